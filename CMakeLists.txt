@@ -1,0 +1,30 @@
+cmake_minimum_required(VERSION 3.25)
+project(stippler VERSION 0.1.0 LANGUAGES CXX C)
+
+option(STIPPLE_BUILD_TESTS "Build the unit and integration tests" ON)
+option(STIPPLE_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
+option(STIPPLE_BUILD_WEB "Build the web client with npm (needs node and npm)" ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+include(cmake/StippleTarget.cmake)
+
+find_package(Threads REQUIRED)
+find_package(OpenMesh REQUIRED)
+find_package(draco REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(PkgConfig REQUIRED)
+
+add_subdirectory(proto)
+add_subdirectory(worker)
+add_subdirectory(server)
+add_subdirectory(web_client)
+
+if(STIPPLE_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,34 @@
+#pragma once
+// The typed errors of Stippler. The engine throws them; the CLI maps them to exit codes and the
+// service boundary maps them to HTTP problems, each in one place.
+#include <stdexcept>
+#include <string>
+
+namespace stipple {
+
+// Base of every Stippler error. what() is one line, fit to show a user.
+class Error : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// The input is at fault: unreadable or invalid mesh, bad options, corrupt file. CLI exit 2, HTTP 4xx.
+class InvalidInput : public Error {
+ public:
+  using Error::Error;
+};
+
+// The input is well formed but asks for something we do not do (unknown format, unknown method).
+// CLI exit 2, HTTP 415 or 400.
+class Unsupported : public Error {
+ public:
+  using Error::Error;
+};
+
+// We are at fault: a broken invariant, an I/O failure on our side. CLI exit 1, HTTP 500.
+class Internal : public Error {
+ public:
+  using Error::Error;
+};
+
+}  // namespace stipple

@@ -1,0 +1,37 @@
+#pragma once
+// The point hierarchy, the product of the engine and the content of `hierarchy.ply` and
+// `hierarchy.drc`. Structure of arrays; every array has one entry per point.
+//
+// Order guarantee: points are sorted by radius, largest first (ties keep level order, coarse first),
+// so the prefix of the arrays down to any radius, or down to any level, is a complete coarser
+// hierarchy. Point i lies on input face `face[i]` at barycentrics uv[i]:
+//   p = (1 - u - v) * A + u * B + v * C   with (A, B, C) the corners of that input triangle.
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace stipple {
+
+struct PointHierarchy {
+  std::vector<std::array<float, 3>> position;
+  std::vector<std::array<float, 3>> normal;  // unit normal of the input face
+  std::vector<float> radius;                 // world units, non-increasing along the array
+  std::vector<int32_t> level;                // 0 = finest point level
+  std::vector<int32_t> face;                 // index of the input mesh triangle
+  std::vector<std::array<float, 2>> uv;      // barycentrics on that triangle, u, v >= 0, u + v <= 1
+
+  size_t size() const { return radius.size(); }
+};
+
+// What a client needs besides the points (Draco file metadata, stats).
+struct HierarchyInfo {
+  std::vector<int64_t> level_counts;  // level_counts[l] = number of points with level l
+  double surface_area = 0.0;          // of the input mesh
+  std::array<float, 3> bbox_min{};
+  std::array<float, 3> bbox_max{};
+  std::string options_json;  // the build options as JSON, seed included
+  uint64_t seed = 0;
+};
+
+}  // namespace stipple

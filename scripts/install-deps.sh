@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Installs everything Stippler needs on a fresh Debian 12 machine (idempotent).
+# Usage: scripts/install-deps.sh [--browser]   (--browser adds Chromium for the browser tests)
+set -euo pipefail
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO="sudo"
+pkgs=(build-essential cmake ninja-build pkg-config git
+      libopenmesh-dev libdraco-dev draco
+      libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev libssl-dev zlib1g-dev
+      libosmesa6-dev libpng-dev
+      libgtest-dev libgmock-dev libbenchmark-dev
+      curl)
+# Node.js: keep a preinstalled one (it ships npm); otherwise Debian's.
+command -v npm >/dev/null 2>&1 || pkgs+=(nodejs npm)
+for a in "$@"; do
+  case "$a" in
+    --browser) pkgs+=(chromium) ;;
+  esac
+done
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi

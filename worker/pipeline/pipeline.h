@@ -1,0 +1,36 @@
+#pragma once
+// One pipeline for the `stipple` CLI and the `stipple-worker`: mesh file in, build directory out.
+//   load + validate + repair -> subdivide -> patch hierarchy -> token relaxation -> point hierarchy
+//   -> write hierarchy.ply, hierarchy.drc, mesh.drc, stats.json (and previews where built)
+#include <filesystem>
+#include <functional>
+#include <string_view>
+
+#include <nlohmann/json.hpp>
+
+#include "job/job_options.h"
+
+namespace stipple {
+
+struct PipelineInput {
+  std::filesystem::path mesh_path;   // OBJ, PLY, STL or OFF
+  std::filesystem::path output_dir;  // created if missing; files are written to temporary names
+                                     // and renamed into place
+};
+
+// Called with the stage name ("load", "subdivide", "patch_hierarchy", "relaxation", "output",
+// ...) and the fraction done of that stage in [0, 1]. May be called from any thread, never
+// concurrently.
+using ProgressFn = std::function<void(std::string_view stage, double fraction)>;
+
+struct PipelineResult {
+  int64_t points = 0;
+  int levels = 0;
+  nlohmann::json stats;  // the content of stats.json
+};
+
+// Throws InvalidInput / Unsupported for a bad mesh or options, Internal for our faults.
+PipelineResult run_pipeline(const PipelineInput& input, const JobOptions& options,
+                            const ProgressFn& progress = {});
+
+}  // namespace stipple
