@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs everything Stippler needs on a fresh Debian 12 machine (idempotent).
-# Usage: scripts/install-deps.sh [--browser]   (--browser adds Chromium for the browser tests)
+# Usage: scripts/install-deps.sh [--browser] [--bench]   (--browser adds Chromium for the browser
+#        tests, --bench adds wrk for tests/bench/server_load.sh)
 set -euo pipefail
 SUDO=""
 [ "$(id -u)" -eq 0 ] || SUDO="sudo"
@@ -15,6 +16,7 @@ command -v npm >/dev/null 2>&1 || pkgs+=(nodejs npm)
 for a in "$@"; do
   case "$a" in
     --browser) pkgs+=(chromium) ;;
+    --bench) pkgs+=(wrk) ;;  # tests/bench/server_load.sh only
   esac
 done
 missing=()

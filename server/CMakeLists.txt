@@ -1,1 +1,21 @@
-# Filled by its issue.
+# stipple-server: HTTP only (routes, uploads, limits, auth, problem+json, SSE, worker
+# supervision). It never includes a geometry header; it meets the workers in proto/queue.
+# Debian's cpp-httplib is a compiled library; its pkg-config flags (OpenSSL, zlib, brotli) must
+# match the ones it was built with. GLOBAL: the integration tests use its client too.
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
+add_library(stipple_server_lib
+  api.cpp
+  job_json.cpp
+  problem.cpp
+  supervisor.cpp
+  upload_checks.cpp
+)
+target_include_directories(stipple_server_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(stipple_server_lib PUBLIC stipple_queue stipple_proto Threads::Threads
+                      PRIVATE PkgConfig::HTTPLIB)
+stipple_target_defaults(stipple_server_lib)
+
+add_executable(stipple-server main.cpp)
+target_compile_definitions(stipple-server PRIVATE STIPPLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(stipple-server PRIVATE stipple_server_lib cpp-httplib)
+stipple_target_defaults(stipple-server)

@@ -24,3 +24,73 @@ endfunction()
 
 # Unit tests, one per module (keep in the order of the architecture).
 stipple_add_unit_test(job_options_test stipple_proto)
+stipple_add_unit_test(mesh_loader_test stipple_engine)
+stipple_add_unit_test(subdivision_test stipple_engine)
+stipple_add_unit_test(patch_fusion_test stipple_engine)
+stipple_add_unit_test(token_relaxation_test stipple_engine)
+stipple_add_unit_test(point_hierarchy_test stipple_engine)
+stipple_add_unit_test(spacing_test stipple_engine)
+stipple_add_unit_test(sqlite_store_test stipple_queue)
+stipple_add_unit_test(http_problem_test stipple_server_lib)
+stipple_add_unit_test(job_runner_test stipple_job_runner)
+stipple_add_unit_test(hierarchy_ply_test stipple_format)
+stipple_add_unit_test(hierarchy_draco_test stipple_format draco::draco)
+# `stipple info` / `stipple export` in-process: their sources, without the rest of the CLI.
+stipple_add_unit_test(cli_format_test stipple_format)
+target_sources(cli_format_test PRIVATE ${PROJECT_SOURCE_DIR}/worker/cli/info_command.cpp
+  ${PROJECT_SOURCE_DIR}/worker/cli/export_command.cpp ${PROJECT_SOURCE_DIR}/worker/cli/arg_parser.cpp)
+target_include_directories(cli_format_test PRIVATE ${PROJECT_SOURCE_DIR}/worker)
+stipple_add_unit_test(baseline_test stipple_baseline)
+# baseline_test also runs `stipple measure` in-process.
+target_sources(baseline_test PRIVATE ${PROJECT_SOURCE_DIR}/worker/cli/measure_command.cpp
+               ${PROJECT_SOURCE_DIR}/worker/cli/arg_parser.cpp)
+target_link_libraries(baseline_test PRIVATE stipple_format)
+stipple_add_unit_test(preview_test stipple_preview stipple_pipeline stipple_baseline)
+# preview_test also runs `stipple render` in-process.
+target_sources(preview_test PRIVATE ${PROJECT_SOURCE_DIR}/worker/cli/render_command.cpp
+               ${PROJECT_SOURCE_DIR}/worker/cli/arg_parser.cpp)
+
+# Benchmarks: the per-stage Google Benchmark target and the tools of tests/bench/run.
+if(STIPPLE_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+
+# Web client: Vitest unit tests (label web; the Draco interop test runs `stipple build`) and the
+# Playwright browser tests against a real stipple-server with real workers (label browser; exit
+# code 77 = skipped when the server binary or the built web client is missing).
+if(TARGET stipple_web)
+  set(web_env "")
+  if(TARGET stipple)
+    list(APPEND web_env "STIPPLE_CLI=$<TARGET_FILE:stipple>")
+  endif()
+  add_test(NAME web_unit COMMAND ${STIPPLE_NPM} --prefix ${STIPPLE_WEB_DIR} test)
+  set_tests_properties(web_unit PROPERTIES LABELS web ENVIRONMENT "${web_env}" TIMEOUT 300)
+  set(browser_env "STIPPLE_WEB_DIST=${STIPPLE_WEB_DIST}"
+      "STIPPLE_ARTIFACTS=${CMAKE_BINARY_DIR}/browser-artifacts")
+  if(TARGET stipple-server)
+    list(APPEND browser_env "STIPPLE_SERVER=$<TARGET_FILE:stipple-server>")
+  endif()
+  add_test(NAME browser_viewer COMMAND node ${CMAKE_CURRENT_SOURCE_DIR}/browser/viewer.test.mjs)
+  set_tests_properties(browser_viewer PROPERTIES LABELS browser ENVIRONMENT "${browser_env}"
+                       SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
+endif()
+
+# Integration tests: the built stipple-server, stipple-worker and stipple over real HTTP on
+# 127.0.0.1 (tests/integration/server_process.h starts and stops them).
+function(stipple_add_integration_test name)
+  add_executable(${name} integration/${name}.cpp)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/integration)
+  target_link_libraries(${name} PRIVATE PkgConfig::HTTPLIB stipple_test_support
+                        nlohmann_json::nlohmann_json Threads::Threads GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    STIPPLE_SERVER_BIN="$<TARGET_FILE:stipple-server>"
+    STIPPLE_WORKER_BIN="$<TARGET_FILE:stipple-worker>"
+    STIPPLE_CLI_BIN="$<TARGET_FILE:stipple>"
+    STIPPLE_OPENAPI="${PROJECT_SOURCE_DIR}/proto/openapi.yaml")
+  add_dependencies(${name} stipple-server stipple-worker stipple)
+  stipple_target_defaults(${name})
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES LABELS integration
+                       TIMEOUT 300)
+endfunction()
+stipple_add_integration_test(server_api_test)
+stipple_add_integration_test(server_resilience_test)

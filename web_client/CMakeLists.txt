@@ -1,1 +1,59 @@
-# Filled by its issue.
+# The web client (TypeScript, Vite, three.js, draco3d), built with npm into web_client/dist, which
+# stipple-server serves at `/`. `npm ci` runs only when node_modules is missing or the lock file
+# is newer than the installed tree (npm writes node_modules/.package-lock.json on every install).
+if(NOT STIPPLE_BUILD_WEB)
+  return()
+endif()
+
+find_program(STIPPLE_NPM npm)
+if(NOT STIPPLE_NPM)
+  message(WARNING "STIPPLE_BUILD_WEB is ON but npm is missing: the web client is not built")
+  return()
+endif()
+
+set(STIPPLE_WEB_DIR ${CMAKE_CURRENT_SOURCE_DIR} CACHE INTERNAL "web_client source folder")
+set(STIPPLE_WEB_DIST ${CMAKE_CURRENT_SOURCE_DIR}/dist CACHE INTERNAL "built web client")
+
+set(web_installed ${CMAKE_CURRENT_SOURCE_DIR}/node_modules/.package-lock.json)
+add_custom_command(
+  OUTPUT ${web_installed}
+  COMMAND ${STIPPLE_NPM} ci --no-audit --no-fund
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/package-lock.json ${CMAKE_CURRENT_SOURCE_DIR}/package.json
+  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+  COMMENT "npm ci (web_client)"
+  VERBATIM)
+
+set(web_sources
+  index.html
+  vite.config.ts
+  tsconfig.json
+  src/main.ts
+  src/style.css
+  src/api.ts
+  src/lod.ts
+  src/options.ts
+  src/draco/decode.ts
+  src/draco/worker.ts
+  src/draco/client.ts
+  src/pages/dom.ts
+  src/pages/upload.ts
+  src/pages/jobs.ts
+  src/pages/viewer.ts
+  src/pages/local.ts
+  src/viewer/edges.ts
+  src/viewer/renderer.ts
+  ${PROJECT_SOURCE_DIR}/proto/shaders/stipple.vert
+  ${PROJECT_SOURCE_DIR}/proto/shaders/stipple.frag
+  ${PROJECT_SOURCE_DIR}/proto/shaders/mesh.vert
+  ${PROJECT_SOURCE_DIR}/proto/shaders/mesh.frag
+)
+list(TRANSFORM web_sources PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/ REGEX "^[^/]")
+
+add_custom_command(
+  OUTPUT ${STIPPLE_WEB_DIST}/index.html
+  COMMAND ${STIPPLE_NPM} run build
+  DEPENDS ${web_installed} ${web_sources}
+  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+  COMMENT "npm run build (web_client -> web_client/dist)"
+  VERBATIM)
+add_custom_target(stipple_web ALL DEPENDS ${STIPPLE_WEB_DIST}/index.html)

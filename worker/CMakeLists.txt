@@ -2,7 +2,104 @@
 # Hot loops run on flat arrays; OpenMesh is used for input only.
 add_library(stipple_engine
   mesh/surface_mesh.cpp
+  hierarchy/parallel.cpp
+  hierarchy/patch_fusion.cpp
+  hierarchy/point_hierarchy.cpp
+  hierarchy/spacing.cpp
+  hierarchy/spatial_hash.cpp
+  hierarchy/surface_walk.cpp
+  hierarchy/token_relaxation.cpp
+  mesh/mesh_loader.cpp
+  mesh/subdivision.cpp
 )
 target_include_directories(stipple_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(stipple_engine PUBLIC stipple_proto Threads::Threads PRIVATE OpenMeshCore)
 stipple_target_defaults(stipple_engine)
+
+# One pipeline for the CLI and the worker process.
+add_library(stipple_pipeline
+  pipeline/pipeline.cpp
+  pipeline/progress_reporter.cpp
+)
+target_link_libraries(stipple_pipeline PUBLIC stipple_engine stipple_format stipple_baseline)
+stipple_target_defaults(stipple_pipeline)
+
+# The `stipple` command line tool.
+add_executable(stipple
+  cli/main.cpp
+  cli/arg_parser.cpp
+  cli/build_command.cpp
+)
+target_link_libraries(stipple PRIVATE stipple_pipeline)
+stipple_target_defaults(stipple)
+# `stipple info` and `stipple export`: the hierarchy files (stipple_format).
+target_sources(stipple PRIVATE cli/info_command.cpp cli/export_command.cpp)
+target_link_libraries(stipple PRIVATE stipple_format)
+
+# The paper's baseline (RTA mesh simplification) and uniform random sampling, for the benchmarks
+# and `stipple build --method simplification`. OpenMesh's Decimater lives in OpenMeshTools.
+add_library(stipple_baseline
+  baseline/simplification_hierarchy.cpp
+  baseline/uniform_sampling.cpp
+  baseline/point_cloud_ply.cpp
+)
+target_link_libraries(stipple_baseline PUBLIC stipple_engine PRIVATE OpenMeshCore OpenMeshTools)
+stipple_target_defaults(stipple_baseline)
+# `stipple measure`: the spacing of any PLY point set (reads it through stipple_baseline).
+target_sources(stipple PRIVATE cli/measure_command.cpp)
+target_link_libraries(stipple PRIVATE stipple_baseline)
+
+# Offscreen stipple rendering (OSMesa) with the shared shaders of proto/shaders, PNG previews.
+# The shaders are embedded at build time, so the installed binary needs no source tree.
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+find_package(PNG REQUIRED)
+set(STIPPLE_SHADER_SOURCES
+  ${PROJECT_SOURCE_DIR}/proto/shaders/stipple.vert
+  ${PROJECT_SOURCE_DIR}/proto/shaders/stipple.frag
+  ${PROJECT_SOURCE_DIR}/proto/shaders/mesh.vert
+  ${PROJECT_SOURCE_DIR}/proto/shaders/mesh.frag
+)
+set(STIPPLE_SHADER_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/preview/shader_sources.h)
+add_custom_command(
+  OUTPUT ${STIPPLE_SHADER_HEADER}
+  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${STIPPLE_SHADER_HEADER} "-DINPUTS=${STIPPLE_SHADER_SOURCES}"
+          -P ${PROJECT_SOURCE_DIR}/proto/shaders/embed_shaders.cmake
+  DEPENDS ${STIPPLE_SHADER_SOURCES} ${PROJECT_SOURCE_DIR}/proto/shaders/embed_shaders.cmake
+  COMMENT "Embedding the stipple shaders"
+  VERBATIM
+)
+add_library(stipple_preview
+  preview/gl_api.cpp
+  preview/stipple_renderer.cpp
+  preview/previews.cpp
+  ${STIPPLE_SHADER_HEADER}
+)
+target_include_directories(stipple_preview
+  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+  PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(stipple_preview PUBLIC stipple_proto
+                      PRIVATE stipple_format PkgConfig::OSMESA PNG::PNG)
+stipple_target_defaults(stipple_preview)
+# `stipple render`.
+target_sources(stipple PRIVATE cli/render_command.cpp)
+target_link_libraries(stipple PRIVATE stipple_preview)
+
+# The stipple-worker process: claim from proto/queue, run the pipeline in a child process under
+# limits, heartbeat, complete fenced on (job, attempt). No HTTP here.
+add_library(stipple_job_runner
+  service/job_runner.cpp
+)
+target_include_directories(stipple_job_runner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(stipple_job_runner PUBLIC stipple_proto)
+stipple_target_defaults(stipple_job_runner)
+
+add_library(stipple_worker_service
+  service/worker_service.cpp
+)
+target_link_libraries(stipple_worker_service PUBLIC stipple_job_runner stipple_queue
+                      stipple_pipeline)
+stipple_target_defaults(stipple_worker_service)
+
+add_executable(stipple-worker service/worker_main.cpp)
+target_link_libraries(stipple-worker PRIVATE stipple_worker_service)
+stipple_target_defaults(stipple-worker)

@@ -1,0 +1,270 @@
+openapi: 3.1.0
+info:
+  title: Stippler API
+  version: 0.1.0
+  description: |
+    Upload a triangle mesh, get its point hierarchy (3D stippling after "graph-based point
+    relaxation"). Jobs are durable (SQLite in the server's --data directory) and run in
+    stipple-worker processes. Every error is application/problem+json (RFC 9457).
+    With --token / STIPPLE_TOKEN set, every write (POST, DELETE) needs
+    `Authorization: Bearer <token>`.
+servers:
+  - url: http://127.0.0.1:8080
+paths:
+  /v1/jobs:
+    post:
+      summary: Upload a mesh and queue a job
+      description: |
+        Either multipart/form-data with a file field `mesh` and an optional field `options`
+        (JSON, see JobOptions), or the raw mesh file as the body with the format in ?format= or
+        the Content-Type (model/obj, model/stl, model/x-ply, model/x-off) and options in
+        ?options=<JSON>. The format comes from ?format=, then the Content-Type, then the
+        extension of the uploaded file name (the name is used for nothing else).
+        The same mesh bytes with the same options (threads aside) return the existing queued,
+        running or succeeded job (200) instead of computing again. An Idempotency-Key header
+        makes retries safe: the same key returns the job it created (200).
+        A Content-Length over --max-upload (default 512 MiB) is refused with 413 before the
+        body is read.
+      parameters:
+        - {name: format, in: query, schema: {type: string, enum: [obj, ply, stl, off]}}
+        - {name: options, in: query, description: JobOptions as JSON (raw-body uploads),
+           schema: {type: string}}
+        - {name: Idempotency-Key, in: header, schema: {type: string, maxLength: 200}}
+      requestBody:
+        required: true
+        content:
+          multipart/form-data:
+            schema:
+              type: object
+              required: [mesh]
+              properties:
+                mesh: {type: string, format: binary}
+                options: {type: string, description: JobOptions as JSON}
+          application/octet-stream:
+            schema: {type: string, format: binary}
+      responses:
+        "202":
+          description: Queued. Location is /v1/jobs/{id}.
+          headers:
+            Location: {schema: {type: string}}
+          content:
+            application/json: {schema: {$ref: "#/components/schemas/Job"}}
+        "200":
+          description: An existing job for the same content or Idempotency-Key.
+          headers:
+            Location: {schema: {type: string}}
+          content:
+            application/json: {schema: {$ref: "#/components/schemas/Job"}}
+        "400": {$ref: "#/components/responses/Problem"}
+        "401": {$ref: "#/components/responses/Problem"}
+        "413": {$ref: "#/components/responses/Problem"}
+        "415": {$ref: "#/components/responses/Problem"}
+        "422": {$ref: "#/components/responses/Problem"}
+    get:
+      summary: List jobs, newest first
+      parameters:
+        - {name: limit, in: query, schema: {type: integer, minimum: 1, maximum: 100, default: 20}}
+        - {name: after, in: query, description: id of the last job of the previous page,
+           schema: {type: string}}
+      responses:
+        "200":
+          description: One page; `next` is the URL of the next page or null.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  jobs: {type: array, items: {$ref: "#/components/schemas/Job"}}
+                  next: {type: [string, "null"]}
+        "400": {$ref: "#/components/responses/Problem"}
+  /v1/jobs/{id}:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      summary: The job, its progress and its result
+      responses:
+        "200":
+          description: The job.
+          content:
+            application/json: {schema: {$ref: "#/components/schemas/Job"}}
+        "404": {$ref: "#/components/responses/Problem"}
+    delete:
+      summary: Cancel a queued or running job; delete a finished one and its files
+      responses:
+        "200":
+          description: Canceled (a running worker stops at its next heartbeat).
+          content:
+            application/json: {schema: {$ref: "#/components/schemas/Job"}}
+        "204": {description: Deleted.}
+        "401": {$ref: "#/components/responses/Problem"}
+        "404": {$ref: "#/components/responses/Problem"}
+  /v1/jobs/{id}/events:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      summary: Server-sent events on each status or progress change
+      description: |
+        `event: job` with the Job as data on every change of status, stage or fraction; the
+        stream ends after a terminal status (succeeded, failed, canceled). `event: deleted`
+        when the job disappears. Comment lines keep idle streams alive.
+      responses:
+        "200":
+          description: An event stream.
+          content:
+            text/event-stream: {schema: {type: string}}
+        "404": {$ref: "#/components/responses/Problem"}
+  /v1/jobs/{id}/hierarchy.drc:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      summary: The point hierarchy as Draco (see proto/hierarchy-format.md)
+      responses: {$ref: "#/components/x-result-file-responses"}
+  /v1/jobs/{id}/mesh.drc:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      summary: The repaired input mesh as Draco
+      responses: {$ref: "#/components/x-result-file-responses"}
+  /v1/jobs/{id}/hierarchy.ply:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      summary: The point hierarchy as binary PLY
+      responses: {$ref: "#/components/x-result-file-responses"}
+  /v1/jobs/{id}/stats.json:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      summary: Build statistics
+      responses: {$ref: "#/components/x-result-file-responses"}
+  /v1/jobs/{id}/preview.png:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      summary: A rendered preview (when the worker produced one)
+      responses: {$ref: "#/components/x-result-file-responses"}
+  /v1/jobs/{id}/thumbnail.png:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      summary: A small rendered thumbnail (when the worker produced one)
+      responses: {$ref: "#/components/x-result-file-responses"}
+  /healthz:
+    get:
+      summary: Liveness and the supervised workers
+      responses:
+        "200":
+          description: OK
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  status: {type: string, const: ok}
+                  queued: {type: integer}
+                  running: {type: integer}
+                  workers:
+                    type: array
+                    items:
+                      type: object
+                      properties:
+                        id: {type: string}
+                        pid: {type: integer, description: 0 while being restarted}
+                        restarts: {type: integer}
+        "503": {description: The job store cannot be read.}
+  /metrics:
+    get:
+      summary: Prometheus metrics
+      description: |
+        stipple_queue_depth, stipple_jobs{state}, stipple_job_seconds (summary of succeeded
+        jobs), stipple_workers, stipple_worker_restarts_total.
+      responses:
+        "200":
+          description: Prometheus text format 0.0.4.
+          content:
+            text/plain: {schema: {type: string}}
+components:
+  parameters:
+    JobId:
+      name: id
+      in: path
+      required: true
+      description: 32 lowercase hex digits (128 random bits)
+      schema: {type: string, pattern: "^[0-9a-f]{32}$"}
+  x-result-file-responses:
+    "200":
+      description: |
+        The file. Immutable: strong ETag (SHA-256 of the content), Cache-Control immutable,
+        Accept-Ranges bytes.
+      headers:
+        ETag: {schema: {type: string}}
+      content:
+        application/octet-stream: {schema: {type: string, format: binary}}
+    "206": {description: The requested byte range (Range header).}
+    "304": {description: If-None-Match matched the ETag.}
+    "404": {$ref: "#/components/responses/Problem"}
+    "409": {$ref: "#/components/responses/Problem"}
+    "416": {$ref: "#/components/responses/Problem"}
+  responses:
+    Problem:
+      description: An RFC 9457 problem.
+      content:
+        application/problem+json: {schema: {$ref: "#/components/schemas/Problem"}}
+  schemas:
+    Problem:
+      type: object
+      required: [type, title, status, detail]
+      properties:
+        type: {type: string, examples: [/problems/invalid-mesh]}
+        title: {type: string}
+        status: {type: integer}
+        detail: {type: string}
+        fault:
+          type: string
+          enum: [input, internal]
+          description: In a failed job's error - was the input at fault, or were we?
+    JobOptions:
+      type: object
+      additionalProperties: false
+      properties:
+        points: {type: integer, minimum: 100, maximum: 20000000, default: 100000}
+        seed: {type: integer, minimum: 0, default: 1}
+        threads: {type: integer, minimum: 0, maximum: 256, default: 0}
+        method: {type: string, enum: [graph, simplification], default: graph}
+        lossless: {type: boolean, default: false}
+    Job:
+      type: object
+      properties:
+        id: {type: string}
+        status: {type: string, enum: [queued, running, succeeded, failed, canceled]}
+        progress:
+          type: object
+          properties:
+            stage: {type: string, description: "queued, claimed, load, ..., done"}
+            fraction: {type: number, minimum: 0, maximum: 1}
+        created: {type: [string, "null"], format: date-time}
+        started: {type: [string, "null"], format: date-time}
+        finished: {type: [string, "null"], format: date-time}
+        attempts: {type: integer}
+        options: {$ref: "#/components/schemas/JobOptions"}
+        result:
+          type: [object, "null"]
+          properties:
+            points: {type: integer}
+            levels: {type: integer}
+            seconds: {type: number}
+            files:
+              type: object
+              additionalProperties:
+                type: object
+                properties:
+                  size: {type: integer}
+                  sha256: {type: string}
+        error:
+          oneOf:
+            - {type: "null"}
+            - {$ref: "#/components/schemas/Problem"}
+        links:
+          type: object
+          description: self, events, and one link per result file once succeeded
+          additionalProperties: {type: string}

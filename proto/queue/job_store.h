@@ -1,0 +1,89 @@
+#pragma once
+// The durable job queue: one interface, implemented on SQLite (sqlite_store.h). It is shaped so a
+// PostgreSQL backend maps each call onto one statement or one short transaction:
+//   claim()     -> UPDATE jobs SET status='running', attempts=attempts+1, ... WHERE id =
+//                  (SELECT id FROM jobs WHERE status='queued' ORDER BY seq LIMIT 1
+//                   FOR UPDATE SKIP LOCKED) RETURNING *
+//   heartbeat() -> UPDATE ... WHERE id=$1 AND attempts=$2 AND status='running'
+//   complete()/fail() likewise fenced on (id, attempt).
+// Uploads and results are files under the data directory; the store owns their layout.
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "queue/job_record.h"
+
+namespace stipple::queue {
+
+struct NewJob {
+  std::string input_format;             // "obj", "ply", "stl", "off"
+  std::string options_json;             // validated options
+  std::string content_key;              // same key + succeeded/pending job -> that job again
+  std::string idempotency_key;          // optional; same key -> the same job again
+  std::filesystem::path staged_input;   // a file under tmp_dir(); moved into place or removed
+};
+
+struct SubmitResult {
+  JobRecord job;
+  bool created = false;  // false: an existing job was returned (idempotency key or content key)
+};
+
+struct QueueCounts {
+  int64_t by_status[5] = {0, 0, 0, 0, 0};  // indexed by JobStatus
+  double succeeded_seconds_sum = 0.0;       // sum of (finished - started) of succeeded jobs
+  int64_t succeeded_count = 0;
+};
+
+enum class RemoveOutcome { NotFound, Canceled, Deleted };
+
+class JobStore {
+ public:
+  virtual ~JobStore() = default;
+
+  // Layout of the files under the data directory.
+  virtual std::filesystem::path tmp_dir() const = 0;  // for staging uploads (same file system)
+  virtual std::filesystem::path input_path(const JobRecord& job) const = 0;
+  virtual std::filesystem::path result_dir(const std::string& id) const = 0;
+  // Where attempt `attempt` of a job writes its output before complete() publishes it.
+  virtual std::filesystem::path staging_dir(const std::string& id, int attempt) const = 0;
+
+  // Creates a queued job with a fresh random id, unless the idempotency key or the content key
+  // (of a queued, running or succeeded job) names an existing one, which is returned instead.
+  virtual SubmitResult submit(const NewJob& job) = 0;
+  virtual std::optional<JobRecord> get(const std::string& id) = 0;
+  // Newest first; `after_id` (optional) is the last id of the previous page.
+  virtual std::vector<JobRecord> list(int limit, const std::string& after_id) = 0;
+
+  // Takes the oldest queued job for `worker_id` with a lease of `lease_ms`, after requeueing (or
+  // failing, after max_attempts) the running jobs whose lease expired. nullopt: nothing queued.
+  virtual std::optional<JobRecord> claim(const std::string& worker_id, int64_t lease_ms) = 0;
+  // Extends the lease and records progress. False when the attempt lost its job (canceled,
+  // requeued after lease expiry, or claimed again): the worker must stop and discard its output.
+  virtual bool heartbeat(const std::string& id, int attempt, int64_t lease_ms,
+                         const std::string& stage, double fraction) = 0;
+  // Publishes staging_dir(id, attempt) as result_dir(id) and marks the job succeeded, fenced on
+  // (id, attempt). False (nothing published) when the attempt no longer holds the job.
+  virtual bool complete(const std::string& id, int attempt, const std::string& result_json) = 0;
+  // Ends the attempt with a problem. retry = true requeues the job if attempts remain (a crash),
+  // otherwise it fails for good (bad input, our deterministic fault). Fenced like complete().
+  virtual bool fail(const std::string& id, int attempt, const std::string& problem_json,
+                    bool retry) = 0;
+  // Gives back the job of this attempt without blaming it (worker shutting down): queued again,
+  // unless its attempts are used up. Fenced like complete().
+  virtual bool release(const std::string& id, int attempt) = 0;
+  // A worker is known dead: its running jobs are queued again at once (or fail after
+  // max_attempts). Returns how many jobs were touched.
+  virtual int release_worker(const std::string& worker_id) = 0;
+  // Requeues (or fails) running jobs whose lease expired. Returns how many.
+  virtual int requeue_expired() = 0;
+
+  // Queued or running: canceled (a running worker notices at its next heartbeat).
+  // Finished: the job, its idempotency keys and its files are deleted.
+  virtual RemoveOutcome cancel_or_delete(const std::string& id) = 0;
+
+  virtual QueueCounts counts() = 0;
+};
+
+}  // namespace stipple::queue

@@ -1,0 +1,23 @@
+# cmake -DOUTPUT=<header> -DINPUTS=<a.vert;b.frag> -P embed_shaders.cmake
+# Writes one C++ header with each shader source as a raw string literal, so the installed binary
+# needs no source tree. stipple.vert -> stipple::shaders::kStippleVert.
+set(content "#pragma once\n// Generated from proto/shaders by embed_shaders.cmake. Do not edit.\n")
+string(APPEND content "namespace stipple::shaders {\n")
+foreach(input IN LISTS INPUTS)
+  get_filename_component(name "${input}" NAME)
+  string(REPLACE "." "_" name "${name}")
+  string(REGEX REPLACE "_(.)" ";\\1" parts "${name}")
+  set(symbol "k")
+  foreach(part IN LISTS parts)
+    string(SUBSTRING "${part}" 0 1 first)
+    string(SUBSTRING "${part}" 1 -1 rest)
+    string(TOUPPER "${first}" first)
+    string(APPEND symbol "${first}${rest}")
+  endforeach()
+  file(READ "${input}" source)
+  string(APPEND content "inline constexpr const char* ${symbol} = R\"stipple_glsl(${source})stipple_glsl\";\n")
+endforeach()
+string(APPEND content "}  // namespace stipple::shaders\n")
+file(WRITE "${OUTPUT}.tmp" "${content}")
+file(COPY_FILE "${OUTPUT}.tmp" "${OUTPUT}" ONLY_IF_DIFFERENT)
+file(REMOVE "${OUTPUT}.tmp")

@@ -1,0 +1,30 @@
+#pragma once
+// The HTTP API of stipple-server (proto/openapi.yaml) on cpp-httplib. Routes only: uploads,
+// limits, auth, problem+json, SSE, result downloads. No mesh is parsed and no engine runs here.
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include "queue/job_store.h"
+
+namespace httplib {
+class Server;
+}
+
+namespace stipple::server {
+
+class WorkerSupervisor;
+
+struct ApiParams {
+  uint64_t max_upload_bytes = 512ull << 20;  // 413 above this, decided from Content-Length
+  std::string token;                         // non-empty: writes need "Authorization: Bearer"
+  std::filesystem::path web_dir;             // static files at "/"; empty: "/" says so
+  int events_poll_ms = 200;                  // how often an SSE stream looks for changes
+};
+
+// Installs every route, the error handler and the auth/size checks on `server`.
+// `supervisor` may be null (no supervised workers: /healthz and /metrics say so).
+void install_api(httplib::Server& server, queue::JobStore& store, const ApiParams& params,
+                 const WorkerSupervisor* supervisor);
+
+}  // namespace stipple::server

@@ -1,0 +1,248 @@
+// stipple-server: the HTTP API, the web client's files, and N supervised stipple-worker
+// processes, all on one data directory (see proto/openapi.yaml and docs/).
+#include <httplib.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "api.h"
+#include "errors/errors.h"
+#include "queue/sqlite_store.h"
+#include "supervisor.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace stipple;
+
+const char* kUsage =
+    "usage: stipple-server [--port N] [--host ADDR] [--data DIR] [--workers N] [--web DIR]\n"
+    "                      [--max-upload BYTES] [--token T] [--lease-seconds S]\n"
+    "                      [--worker-bin PATH] [--memory-mb M] [--cpu-seconds S]\n"
+    "                      [--wall-seconds S] [--worker-threads T] [--port-file PATH]\n"
+    "  --port 0 picks a free port (written to --port-file); STIPPLE_TOKEN sets --token\n";
+
+struct Flags {
+  std::string host = "0.0.0.0";
+  int port = 8080;
+  fs::path data = "stipple-data";
+  int workers = -1;  // -1: number of cores
+  fs::path web;
+  uint64_t max_upload = 512ull << 20;
+  std::string token;
+  int lease_seconds = 30;
+  fs::path worker_bin;
+  int64_t memory_mb = 8192;
+  int64_t cpu_seconds = 7200;
+  int64_t wall_seconds = 3600;
+  int worker_threads = 0;  // 0: cores / workers
+  fs::path port_file;
+};
+
+int64_t parse_int(const std::string& flag, const std::string& v, int64_t lo, int64_t hi) {
+  size_t used = 0;
+  long long n = 0;
+  try {
+    n = std::stoll(v, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != v.size() || v.empty() || n < lo || n > hi) {
+    throw InvalidInput(flag + " must be an integer in [" + std::to_string(lo) + ", " +
+                       std::to_string(hi) + "], got '" + v + "'");
+  }
+  return n;
+}
+
+// "512M", "100000", "2G" -> bytes.
+uint64_t parse_size(const std::string& flag, std::string v) {
+  uint64_t mult = 1;
+  if (!v.empty()) {
+    char s = char(std::toupper(static_cast<unsigned char>(v.back())));
+    if (s == 'K' || s == 'M' || s == 'G') {
+      mult = s == 'K' ? 1ull << 10 : s == 'M' ? 1ull << 20 : 1ull << 30;
+      v.pop_back();
+    }
+  }
+  return uint64_t(parse_int(flag, v, 1, int64_t(1) << 40)) * mult;
+}
+
+Flags parse_flags(int argc, char** argv) {
+  Flags f;
+  if (const char* t = std::getenv("STIPPLE_TOKEN")) f.token = t;
+  for (int i = 1; i < argc; ++i) {
+    std::string a = argv[i];
+    if (a == "--help" || a == "-h") {
+      std::fputs(kUsage, stdout);
+      std::exit(0);
+    }
+    if (i + 1 >= argc) throw InvalidInput("flag " + a + " needs a value\n" + kUsage);
+    std::string v = argv[++i];
+    if (a == "--port") f.port = int(parse_int(a, v, 0, 65535));
+    else if (a == "--host") f.host = v;
+    else if (a == "--data") f.data = v;
+    else if (a == "--workers") f.workers = int(parse_int(a, v, 0, 256));
+    else if (a == "--web") f.web = v;
+    else if (a == "--max-upload") f.max_upload = parse_size(a, v);
+    else if (a == "--token") f.token = v;
+    else if (a == "--lease-seconds") f.lease_seconds = int(parse_int(a, v, 1, 3600));
+    else if (a == "--worker-bin") f.worker_bin = v;
+    else if (a == "--memory-mb") f.memory_mb = parse_int(a, v, 64, int64_t(1) << 24);
+    else if (a == "--cpu-seconds") f.cpu_seconds = parse_int(a, v, 1, int64_t(1) << 31);
+    else if (a == "--wall-seconds") f.wall_seconds = parse_int(a, v, 1, int64_t(1) << 31);
+    else if (a == "--worker-threads") f.worker_threads = int(parse_int(a, v, 0, 256));
+    else if (a == "--port-file") f.port_file = v;
+    else throw InvalidInput("unknown flag " + a + "\n" + kUsage);
+  }
+  return f;
+}
+
+fs::path exe_dir() {
+  std::error_code ec;
+  fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? fs::current_path() : self.parent_path();
+}
+
+fs::path find_worker(const Flags& f) {
+  if (!f.worker_bin.empty()) return f.worker_bin;
+  fs::path d = exe_dir();
+  for (const fs::path& c : {d / "stipple-worker", d / ".." / "worker" / "stipple-worker"}) {
+    if (fs::exists(c)) return fs::weakly_canonical(c);
+  }
+  throw InvalidInput("cannot find stipple-worker next to stipple-server; give --worker-bin");
+}
+
+fs::path find_web(const Flags& f) {
+  if (!f.web.empty()) return f.web;
+  fs::path d = exe_dir();
+  std::vector<fs::path> candidates = {d / "web", d / ".." / "web_client" / "dist",
+                                      d / ".." / "share" / "stippler" / "web"};
+#ifdef STIPPLE_SOURCE_DIR
+  candidates.push_back(fs::path(STIPPLE_SOURCE_DIR) / "web_client" / "dist");
+#endif
+  for (const fs::path& c : candidates) {
+    std::error_code ec;
+    if (fs::exists(c / "index.html", ec)) return fs::weakly_canonical(c);
+  }
+  return {};
+}
+
+int run(int argc, char** argv) {
+  Flags f = parse_flags(argc, argv);
+  int cores = int(std::max(1u, std::thread::hardware_concurrency()));
+  if (f.workers < 0) f.workers = cores;
+  queue::SqliteStore store(f.data);
+
+  // Signals go to one thread (sigwait); every other thread, and so httplib, never sees them.
+  sigset_t sigs;
+  sigemptyset(&sigs);
+  sigaddset(&sigs, SIGTERM);
+  sigaddset(&sigs, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &sigs, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+
+  std::unique_ptr<server::WorkerSupervisor> sup;
+  if (f.workers > 0) {
+    server::SupervisorParams sp;
+    sp.worker_binary = find_worker(f);
+    sp.data_dir = f.data;
+    sp.workers = f.workers;
+    int threads = f.worker_threads > 0 ? f.worker_threads : std::max(1, cores / f.workers);
+    sp.worker_args = {"--lease-seconds", std::to_string(f.lease_seconds),
+                      "--memory-mb",     std::to_string(f.memory_mb),
+                      "--cpu-seconds",   std::to_string(f.cpu_seconds),
+                      "--wall-seconds",  std::to_string(f.wall_seconds),
+                      "--threads",       std::to_string(threads)};
+    sup = std::make_unique<server::WorkerSupervisor>(sp, store);
+    sup->start();
+  }
+
+  httplib::Server http;
+  http.new_task_queue = [] { return new httplib::ThreadPool(64); };
+  http.set_tcp_nodelay(true);  // small JSON answers otherwise wait for the peer's delayed ACK
+  http.set_read_timeout(60, 0);
+  http.set_write_timeout(60, 0);
+  server::ApiParams ap;
+  ap.max_upload_bytes = f.max_upload;
+  ap.token = f.token;
+  ap.web_dir = find_web(f);
+  server::install_api(http, store, ap, sup.get());
+
+  int port = f.port;
+  if (port == 0) {
+    port = http.bind_to_any_port(f.host);
+  } else if (!http.bind_to_port(f.host, port)) {
+    port = -1;
+  }
+  if (port < 0) throw Internal("cannot listen on " + f.host + ":" + std::to_string(f.port));
+  if (!f.port_file.empty()) {
+    fs::path tmp = f.port_file;
+    tmp += ".tmp";
+    std::ofstream(tmp) << port << "\n";
+    fs::rename(tmp, f.port_file);
+  }
+  std::printf("stipple-server: listening on %s:%d, data %s, %d workers, web %s\n",
+              f.host.c_str(), port, f.data.c_str(), f.workers,
+              ap.web_dir.empty() ? "(not built)" : ap.web_dir.c_str());
+  std::fflush(stdout);
+
+  std::mutex mu;
+  std::condition_variable cv;
+  bool stopping = false;
+  std::thread signals([&] {
+    int sig = 0;
+    sigwait(&sigs, &sig);
+    {
+      std::lock_guard lock(mu);
+      stopping = true;
+    }
+    cv.notify_all();
+    http.stop();
+  });
+  // Leases also expire while no worker is claiming; keep the job states honest for clients.
+  std::thread reaper([&] {
+    std::unique_lock lock(mu);
+    while (!cv.wait_for(lock, std::chrono::milliseconds(500 * f.lease_seconds),
+                        [&] { return stopping; })) {
+      lock.unlock();
+      try {
+        store.requeue_expired();
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "stipple-server: %s\n", e.what());
+      }
+      lock.lock();
+    }
+  });
+
+  http.listen_after_bind();
+  if (!stopping) kill(getpid(), SIGTERM);  // listen failed: wake the signal thread
+  signals.join();
+  reaper.join();
+  if (sup) sup->stop();
+  std::printf("stipple-server: stopped\n");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const stipple::InvalidInput& e) {
+    std::fprintf(stderr, "stipple-server: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "stipple-server: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,129 @@
+#include "upload_checks.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cstring>
+
+#include "errors/errors.h"
+
+namespace stipple::server {
+namespace {
+
+std::string lower(std::string_view s) {
+  std::string out(s);
+  for (char& c : out) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return out;
+}
+
+bool is_known(std::string_view f) { return f == "obj" || f == "ply" || f == "stl" || f == "off"; }
+
+std::string format_of_type(std::string type) {
+  // Drop parameters such as "; charset=utf-8".
+  if (auto semi = type.find(';'); semi != std::string::npos) type.resize(semi);
+  while (!type.empty() && type.back() == ' ') type.pop_back();
+  if (type == "model/obj" || type == "text/x-obj" || type == "application/x-tgif") return "obj";
+  if (type == "model/stl" || type == "model/x.stl-binary" || type == "model/x.stl-ascii" ||
+      type == "application/sla" || type == "application/vnd.ms-pki.stl") {
+    return "stl";
+  }
+  if (type == "model/x-ply" || type == "application/ply" || type == "application/x-ply" ||
+      type == "text/x-ply") {
+    return "ply";
+  }
+  if (type == "model/x-off" || type == "application/x-off" || type == "text/x-off") return "off";
+  return "";
+}
+
+// Types that say nothing about the format: fall through to the file name.
+bool is_generic_type(const std::string& type) {
+  return type.empty() || type.rfind("application/octet-stream", 0) == 0 ||
+         type.rfind("text/plain", 0) == 0 || type.rfind("multipart/form-data", 0) == 0 ||
+         type.rfind("application/x-www-form-urlencoded", 0) == 0;
+}
+
+}  // namespace
+
+std::string detect_format(std::string_view query_format, std::string_view content_type,
+                          std::string_view filename) {
+  if (!query_format.empty()) {
+    std::string f = lower(query_format);
+    if (!is_known(f)) {
+      throw Unsupported("format '" + std::string(query_format) +
+                        "' is not supported (use obj, ply, stl or off)");
+    }
+    return f;
+  }
+  std::string type = lower(content_type);
+  if (!is_generic_type(type)) {
+    std::string f = format_of_type(type);
+    if (f.empty()) {
+      throw Unsupported("Content-Type '" + std::string(content_type) +
+                        "' is not a supported mesh format (use obj, ply, stl or off)");
+    }
+    return f;
+  }
+  if (auto dot = filename.rfind('.'); dot != std::string_view::npos) {
+    std::string ext = lower(filename.substr(dot + 1));
+    if (is_known(ext)) return ext;
+    throw Unsupported("file extension '." + ext +
+                      "' is not a supported mesh format (use obj, ply, stl or off)");
+  }
+  throw Unsupported(
+      "cannot tell the mesh format: give ?format=obj|ply|stl|off, a model/* Content-Type or a "
+      "file name with its extension");
+}
+
+void check_mesh_magic(std::string_view format, std::string_view head, uint64_t size) {
+  if (size == 0) throw InvalidInput("the uploaded mesh is empty");
+  if (format == "ply") {
+    if (!(head.starts_with("ply\n") || head.starts_with("ply\r\n"))) {
+      throw InvalidInput("not a PLY file: it does not start with the 'ply' magic line");
+    }
+    return;
+  }
+  if (format == "off") {
+    size_t i = 0;
+    // Leading blank space and '#' comment lines are allowed before the keyword.
+    while (i < head.size()) {
+      if (std::isspace(static_cast<unsigned char>(head[i]))) {
+        ++i;
+      } else if (head[i] == '#') {
+        while (i < head.size() && head[i] != '\n') ++i;
+      } else {
+        break;
+      }
+    }
+    size_t j = i;
+    while (j < head.size() && std::isalnum(static_cast<unsigned char>(head[j]))) ++j;
+    std::string_view word = head.substr(i, j - i);
+    if (!word.ends_with("OFF")) {
+      throw InvalidInput("not an OFF file: it does not start with the 'OFF' keyword");
+    }
+    return;
+  }
+  bool has_nul = head.find('\0') != std::string_view::npos;
+  if (format == "stl") {
+    if (head.starts_with("solid") && !has_nul) return;  // ASCII STL
+    if (size < 84 || head.size() < 84) {
+      throw InvalidInput("not an STL file: binary STL needs an 84-byte header, got " +
+                         std::to_string(size) + " bytes");
+    }
+    uint32_t n = 0;
+    std::memcpy(&n, head.data() + 80, 4);  // little endian on every platform we build for
+    uint64_t need = 84 + 50 * uint64_t(n);
+    if (n == 0) throw InvalidInput("binary STL declares 0 triangles");
+    if (size < need) {
+      throw InvalidInput("binary STL declares " + std::to_string(n) + " triangles (" +
+                         std::to_string(need) + " bytes) but the file has " +
+                         std::to_string(size) + " bytes");
+    }
+    return;
+  }
+  if (format == "obj") {
+    if (has_nul) throw InvalidInput("not an OBJ file: it contains binary (NUL) bytes");
+    return;
+  }
+  throw Unsupported("format '" + std::string(format) + "' is not supported");
+}
+
+}  // namespace stipple::server

@@ -1,0 +1,490 @@
+// The HTTP API over real HTTP on 127.0.0.1: the built stipple-server with real stipple-worker
+// processes, real uploads, real results compared byte for byte with `stipple build`.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <regex>
+#include <set>
+
+#include "mesh_generators.h"
+#include "server_process.h"
+
+namespace stipple::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+class ServerApiTest : public ::testing::Test {
+ protected:
+  void SetUp() override { dir_ = make_temp_dir("api"); }
+  void TearDown() override {
+    server_.reset();
+    if (!HasFailure()) fs::remove_all(dir_);
+  }
+  ServerProcess& start(std::vector<std::string> extra = {}) {
+    server_ = std::make_unique<ServerProcess>(dir_ / "data", std::move(extra));
+    return *server_;
+  }
+  std::string mesh_file(const TriangleMesh& m, const std::string& name) {
+    fs::path p = dir_ / name;
+    if (name.ends_with(".obj")) write_obj(m, p);
+    if (name.ends_with(".ply")) write_ply_binary(m, p);
+    if (name.ends_with(".stl")) write_stl_binary(m, p);
+    if (name.ends_with(".off")) write_off(m, p);
+    return read_file(p);
+  }
+  // Uploads and waits; returns the finished job.
+  nlohmann::json build(const std::string& mesh, const std::string& name,
+                       const std::string& options) {
+    auto cli = server_->client();
+    auto r = upload(cli, mesh, name, options);
+    EXPECT_TRUE(r);
+    if (!r) return {};
+    EXPECT_TRUE(r->status == 202 || r->status == 200) << r->status << " " << r->body;
+    auto job = nlohmann::json::parse(r->body);
+    return wait_for_job(*server_, job["id"]);
+  }
+
+  fs::path dir_;
+  std::unique_ptr<ServerProcess> server_;
+};
+
+
+TEST_F(ServerApiTest, UploadedMeshGivesTheSameBytesAsTheCli) {
+  ServerProcess& s = start();
+  std::string mesh = mesh_file(make_icosphere(2), "sphere.obj");
+  auto cli = s.client();
+  auto r = upload(cli, mesh, "sphere.obj", R"({"points":2000,"seed":7})");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 202) << r->body;
+  auto created = nlohmann::json::parse(r->body);
+  std::string id = created["id"];
+  EXPECT_EQ(r->get_header_value("Location"), "/v1/jobs/" + id);
+  EXPECT_EQ(id.size(), 32u);
+  EXPECT_EQ(created["status"], "queued");
+
+  nlohmann::json job = wait_for_job(s, id);
+  ASSERT_EQ(job["status"], "succeeded") << job.dump();
+  EXPECT_EQ(job["attempts"], 1);
+  EXPECT_EQ(job["progress"]["stage"], "done");
+  EXPECT_GT(job["result"]["points"].get<int64_t>(), 1000);
+  EXPECT_GT(job["result"]["levels"].get<int>(), 1);
+  EXPECT_FALSE(job["started"].is_null());
+  EXPECT_FALSE(job["finished"].is_null());
+
+  fs::path cli_out = dir_ / "cli";
+  ASSERT_EQ(run_program({STIPPLE_CLI_BIN, "build", (dir_ / "sphere.obj").string(), "-o",
+                         cli_out.string(), "--points", "2000", "--seed", "7"},
+                        dir_ / "cli.log"),
+            0)
+      << read_file(dir_ / "cli.log");
+  for (const char* name : {"hierarchy.drc", "mesh.drc", "hierarchy.ply"}) {
+    auto d = cli.Get(("/v1/jobs/" + id + "/" + name).c_str());
+    ASSERT_TRUE(d);
+    ASSERT_EQ(d->status, 200) << name << ": " << d->body;
+    std::string expected = read_file(cli_out / name);
+    ASSERT_FALSE(expected.empty()) << name;
+    EXPECT_TRUE(d->body == expected) << name << " differs from `stipple build` (" << d->body.size()
+                                     << " vs " << expected.size() << " bytes)";
+  }
+  auto stats = cli.Get(("/v1/jobs/" + id + "/stats.json").c_str());
+  ASSERT_TRUE(stats);
+  EXPECT_EQ(stats->status, 200);
+  EXPECT_FALSE(nlohmann::json::parse(stats->body, nullptr, false).is_discarded());
+}
+
+TEST_F(ServerApiTest, ResultFilesHaveStrongEtagsAndServeRanges) {
+  ServerProcess& s = start();
+  nlohmann::json job = build(mesh_file(make_icosahedron(), "ico.obj"), "ico.obj",
+                             R"({"points":2000})");
+  ASSERT_EQ(job["status"], "succeeded") << job.dump();
+  std::string url = job["links"]["hierarchy.drc"];
+  auto cli = s.client();
+  auto full = cli.Get(url.c_str());
+  ASSERT_TRUE(full);
+  ASSERT_EQ(full->status, 200);
+  std::string etag = full->get_header_value("ETag");
+  std::string sha = job["result"]["files"]["hierarchy.drc"]["sha256"];
+  EXPECT_EQ(etag, std::string(1, '"').append(sha).append(1, '"'));
+  EXPECT_NE(full->get_header_value("Cache-Control").find("immutable"), std::string::npos);
+
+  auto again = cli.Get(url.c_str(), {{"If-None-Match", etag}});
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->status, 304);
+  EXPECT_TRUE(again->body.empty());
+  auto other = cli.Get(url.c_str(), {{"If-None-Match", "\"0000\""}});
+  ASSERT_TRUE(other);
+  EXPECT_EQ(other->status, 200);
+
+  auto part = cli.Get(url.c_str(), {{"Range", "bytes=5-14"}});
+  ASSERT_TRUE(part);
+  EXPECT_EQ(part->status, 206);
+  EXPECT_EQ(part->body, full->body.substr(5, 10));
+  EXPECT_EQ(part->get_header_value("Content-Range"),
+            "bytes 5-14/" + std::to_string(full->body.size()));
+  auto past = cli.Get(url.c_str(),
+                      {{"Range", "bytes=" + std::to_string(full->body.size() + 10) + "-"}});
+  ASSERT_TRUE(past);
+  EXPECT_EQ(past->status, 416);
+}
+
+TEST_F(ServerApiTest, SameMeshAndOptionsReturnTheFinishedJobWithoutRecomputing) {
+  ServerProcess& s = start();
+  std::string mesh = mesh_file(make_icosahedron(), "ico.obj");
+  nlohmann::json first = build(mesh, "ico.obj", R"({"points":2000,"seed":3})");
+  ASSERT_EQ(first["status"], "succeeded");
+  auto cli = s.client();
+  // Another name and another thread count: neither changes the output.
+  auto r = upload(cli, mesh, "other-name.obj", R"({"points":2000,"seed":3,"threads":1})");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200) << r->body;
+  auto again = nlohmann::json::parse(r->body);
+  EXPECT_EQ(again["id"], first["id"]);
+  EXPECT_EQ(again["status"], "succeeded");
+  EXPECT_EQ(again["attempts"], 1);
+  // A different seed is a different job.
+  auto r2 = upload(cli, mesh, "ico.obj", R"({"points":2000,"seed":4})");
+  ASSERT_TRUE(r2);
+  EXPECT_EQ(r2->status, 202);
+  EXPECT_NE(nlohmann::json::parse(r2->body)["id"], first["id"]);
+}
+
+TEST_F(ServerApiTest, IdempotencyKeyMakesRetriedPostsSafe) {
+  ServerProcess& s = start({"--workers", "0"});
+  std::string mesh = mesh_file(make_icosahedron(), "ico.obj");
+  auto cli = s.client();
+  auto a = upload(cli, mesh, "ico.obj", R"({"seed":1})", {{"Idempotency-Key", "retry-42"}});
+  auto b = upload(cli, mesh, "ico.obj", R"({"seed":2})", {{"Idempotency-Key", "retry-42"}});
+  ASSERT_TRUE(a && b);
+  EXPECT_EQ(a->status, 202);
+  EXPECT_EQ(b->status, 200);
+  EXPECT_EQ(parse_json(a)["id"], parse_json(b)["id"]);
+  auto list = parse_json(cli.Get("/v1/jobs"));
+  EXPECT_EQ(list["jobs"].size(), 1u);
+}
+
+TEST_F(ServerApiTest, EventsStreamEveryChangeUntilTheJobEnds) {
+  ServerProcess& s = start();
+  auto cli = s.client();
+  auto r = upload(cli, mesh_file(make_icosphere(2), "s.obj"), "s.obj", R"({"points":20000})");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 202);
+  std::string id = parse_json(r)["id"];
+  std::string stream;
+  auto ev = cli.Get(("/v1/jobs/" + id + "/events").c_str(), [&](const char* data, size_t n) {
+    stream.append(data, n);
+    return true;
+  });
+  ASSERT_TRUE(ev);
+  EXPECT_EQ(ev->status, 200);
+  EXPECT_EQ(ev->get_header_value("Content-Type"), "text/event-stream");
+  std::vector<nlohmann::json> events;
+  std::regex data_line("data: (.*)");
+  for (std::sregex_iterator it(stream.begin(), stream.end(), data_line), end; it != end; ++it) {
+    events.push_back(nlohmann::json::parse((*it)[1].str()));
+  }
+  ASSERT_GE(events.size(), 2u) << stream;
+  EXPECT_EQ(events.back()["status"], "succeeded");
+  // Statuses only move forward: queued -> running -> succeeded.
+  auto rank = [](const std::string& st) { return st == "queued" ? 0 : st == "running" ? 1 : 2; };
+  for (size_t i = 1; i < events.size(); ++i) {
+    EXPECT_LE(rank(events[i - 1]["status"]), rank(events[i]["status"]));
+  }
+  std::set<std::string> stages;
+  for (const auto& e : events) stages.insert(e["progress"]["stage"].get<std::string>());
+  EXPECT_GE(stages.size(), 3u) << "too few progress stages seen: " << stream.size() << " bytes";
+}
+
+TEST_F(ServerApiTest, ListIsNewestFirstAndPaginates) {
+  ServerProcess& s = start({"--workers", "0"});
+  auto cli = s.client();
+  std::string mesh = mesh_file(make_icosahedron(), "ico.obj");
+  std::vector<std::string> ids;
+  for (int i = 0; i < 5; ++i) {
+    auto r = upload(cli, mesh, "ico.obj", "{\"seed\":" + std::to_string(i) + "}");
+    ASSERT_TRUE(r);
+    ids.push_back(parse_json(r)["id"]);
+  }
+  auto p1 = parse_json(cli.Get("/v1/jobs?limit=2"));
+  ASSERT_EQ(p1["jobs"].size(), 2u);
+  EXPECT_EQ(p1["jobs"][0]["id"], ids[4]);
+  EXPECT_EQ(p1["jobs"][1]["id"], ids[3]);
+  std::string next = p1["next"];
+  auto p2 = parse_json(cli.Get(next.c_str()));
+  ASSERT_EQ(p2["jobs"].size(), 2u);
+  EXPECT_EQ(p2["jobs"][0]["id"], ids[2]);
+  auto p3 = parse_json(cli.Get(p2["next"].get<std::string>().c_str()));
+  ASSERT_EQ(p3["jobs"].size(), 1u);
+  EXPECT_EQ(p3["jobs"][0]["id"], ids[0]);
+  EXPECT_TRUE(p3["next"].is_null());
+  auto bad = cli.Get("/v1/jobs?limit=1000");
+  ASSERT_TRUE(bad);
+  EXPECT_EQ(bad->status, 400);
+}
+
+TEST_F(ServerApiTest, DeleteCancelsAQueuedJobThenDeletesItAndItsFiles) {
+  ServerProcess& s = start({"--workers", "0"});
+  auto cli = s.client();
+  auto r = upload(cli, mesh_file(make_icosahedron(), "ico.obj"), "ico.obj", "");
+  ASSERT_TRUE(r);
+  std::string id = parse_json(r)["id"];
+  EXPECT_TRUE(fs::exists(dir_ / "data" / "jobs" / id));
+  auto c = cli.Delete(("/v1/jobs/" + id).c_str());
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->status, 200);
+  EXPECT_EQ(parse_json(c)["status"], "canceled");
+  auto d = cli.Delete(("/v1/jobs/" + id).c_str());
+  ASSERT_TRUE(d);
+  EXPECT_EQ(d->status, 204);
+  auto g = cli.Get(("/v1/jobs/" + id).c_str());
+  ASSERT_TRUE(g);
+  EXPECT_EQ(g->status, 404);
+  EXPECT_EQ(g->get_header_value("Content-Type"), "application/problem+json");
+  EXPECT_FALSE(fs::exists(dir_ / "data" / "jobs" / id));
+}
+
+TEST_F(ServerApiTest, CancelStopsARunningJob) {
+  ServerProcess& s = start({"--workers", "1"});
+  auto cli = s.client();
+  auto r = upload(cli, mesh_file(make_icosphere(2), "s.obj"), "s.obj", R"({"points":400000})");
+  ASSERT_TRUE(r);
+  std::string id = parse_json(r)["id"];
+  ASSERT_TRUE(wait_until(
+      [&] { return parse_json(cli.Get(("/v1/jobs/" + id).c_str()))["status"] == "running"; },
+      std::chrono::seconds(20)));
+  auto c = cli.Delete(("/v1/jobs/" + id).c_str());
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->status, 200);
+  // The worker notices at its next heartbeat (lease 2 s / 3) and takes the next job.
+  auto r2 = upload(cli, mesh_file(make_icosahedron(), "i.obj"), "i.obj", R"({"points":2000})");
+  ASSERT_TRUE(r2);
+  nlohmann::json next = wait_for_job(s, parse_json(r2)["id"], std::chrono::seconds(30));
+  EXPECT_EQ(next["status"], "succeeded");
+  EXPECT_EQ(parse_json(cli.Get(("/v1/jobs/" + id).c_str()))["status"], "canceled");
+}
+
+// The routes of proto/openapi.yaml, read with a tiny reader: "  /path:" then "    method:".
+std::vector<std::pair<std::string, std::string>> documented_routes() {
+  std::ifstream f(STIPPLE_OPENAPI);
+  std::vector<std::pair<std::string, std::string>> out;
+  std::string line, path;
+  std::regex path_re("^  (/[^:]*):\\s*$"), method_re("^    (get|post|put|patch|delete):.*$");
+  bool in_paths = false;
+  while (std::getline(f, line)) {
+    if (line.rfind("paths:", 0) == 0) {
+      in_paths = true;
+      continue;
+    }
+    if (in_paths && !line.empty() && line[0] != ' ') in_paths = false;
+    if (!in_paths) continue;
+    std::smatch m;
+    if (std::regex_match(line, m, path_re)) path = m[1];
+    if (std::regex_match(line, m, method_re)) out.emplace_back(m[1], path);
+  }
+  return out;
+}
+
+TEST_F(ServerApiTest, EveryDocumentedRouteIsServed) {
+  auto routes = documented_routes();
+  ASSERT_GE(routes.size(), 10u) << "cannot read " << STIPPLE_OPENAPI;
+  ServerProcess& s = start();
+  nlohmann::json job = build(mesh_file(make_icosahedron(), "ico.obj"), "ico.obj",
+                             R"({"points":2000})");
+  ASSERT_EQ(job["status"], "succeeded");
+  auto cli = s.client();
+  for (const auto& [method, templ] : routes) {
+    // DELETE on an unknown id: the route answers "no job", and the real job survives.
+    std::string id = method == "delete" ? std::string(32, '0') : job["id"].get<std::string>();
+    std::string path = std::regex_replace(templ, std::regex("\\{id\\}"), id);
+    httplib::Result r = method == "get"      ? cli.Get(path.c_str())
+                        : method == "post"   ? cli.Post(path.c_str(), "", "model/obj")
+                        : method == "delete" ? cli.Delete(path.c_str())
+                                             : cli.Put(path.c_str(), "", "text/plain");
+    ASSERT_TRUE(r) << method << " " << path;
+    EXPECT_NE(r->status, 405) << method << " " << path;
+    // A routed 404 names the missing thing; an unrouted one says "no resource at".
+    if (r->status == 404) {
+      EXPECT_EQ(parse_json(r)["detail"].get<std::string>().find("no resource at"),
+                std::string::npos)
+          << method << " " << path << " is documented but not served";
+    }
+  }
+}
+
+// Sends only the headers of a POST and returns the status line the server answers with.
+std::string status_line_for_headers_only(int port, uint64_t content_length) {
+  int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(uint16_t(port));
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
+    close(fd);
+    return "connect failed";
+  }
+  timeval tv{10, 0};
+  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  std::string req = "POST /v1/jobs?format=obj HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: "
+                    "model/obj\r\nContent-Length: " +
+                    std::to_string(content_length) + "\r\n\r\n";
+  send(fd, req.data(), req.size(), 0);
+  char buf[512];
+  ssize_t n = recv(fd, buf, sizeof buf - 1, 0);
+  close(fd);
+  if (n <= 0) return "no answer";
+  std::string s(buf, size_t(n));
+  return s.substr(0, s.find("\r\n"));
+}
+
+TEST_F(ServerApiTest, BadUploadsGetClearProblemsAndTheServerKeepsWorking) {
+  ServerProcess& s = start({"--max-upload", "1M"});
+  auto cli = s.client();
+  auto expect_problem = [&](const httplib::Result& r, int status, const std::string& what) {
+    ASSERT_TRUE(r) << what;
+    EXPECT_EQ(r->status, status) << what << ": " << r->body;
+    EXPECT_EQ(r->get_header_value("Content-Type"), "application/problem+json") << what;
+    auto p = parse_json(r);
+    EXPECT_EQ(p["status"], status) << what;
+    EXPECT_FALSE(p.value("detail", "").empty()) << what;
+    EXPECT_FALSE(p.value("type", "").empty()) << what;
+  };
+  std::string random_bytes(4096, '\0');
+  uint64_t x = 88172645463325252ull;
+  for (char& c : random_bytes) {
+    x ^= x << 13, x ^= x >> 7, x ^= x << 17;
+    c = char(x);
+  }
+  expect_problem(cli.Post("/v1/jobs?format=obj", "", "model/obj"), 422, "empty body");
+  expect_problem(cli.Post("/v1/jobs?format=ply", random_bytes, "application/octet-stream"), 422,
+                 "random bytes as PLY");
+  expect_problem(cli.Post("/v1/jobs?format=obj", random_bytes, "application/octet-stream"), 422,
+                 "random bytes as OBJ");
+  expect_problem(cli.Post("/v1/jobs?format=fbx", "v 0 0 0\n", "application/octet-stream"), 415,
+                 "unknown format");
+  expect_problem(cli.Post("/v1/jobs", "v 0 0 0\n", "image/png"), 415, "unknown content type");
+  expect_problem(upload(cli, "v 0 0 0\n", "mesh.xyz", ""), 415, "unknown extension");
+  expect_problem(upload(cli, mesh_file(make_icosahedron(), "i.obj"), "i.obj", R"({"points":)"),
+                 400, "options not JSON");
+  expect_problem(upload(cli, mesh_file(make_icosahedron(), "i.obj"), "i.obj", R"({"colour":1})"),
+                 400, "unknown option");
+  expect_problem(upload(cli, mesh_file(make_icosahedron(), "i.obj"), "i.obj", R"({"points":5})"),
+                 400, "points out of range");
+  // Over the limit: refused from the headers alone, before any of the body is sent.
+  EXPECT_EQ(status_line_for_headers_only(s.port(), 2u << 20), "HTTP/1.1 413 Payload Too Large");
+  // Sent without a length (chunked): the server stops reading at the limit. The client may see
+  // the 413 or, still writing, only the closed connection; never a success.
+  {
+    std::string big(1100 << 10, 'v');
+    auto r = cli.Post(
+        "/v1/jobs?format=obj",
+        [&](size_t offset, httplib::DataSink& sink) {
+          if (offset >= big.size()) {
+            sink.done();
+            return true;
+          }
+          return sink.write(big.data() + offset, std::min<size_t>(64 << 10, big.size() - offset));
+        },
+        "model/obj");
+    if (r) expect_problem(r, 413, "chunked body over the limit");
+  }
+
+  // Meshes that pass the cheap checks but not the loader: the job fails, blaming the input.
+  std::string ply = mesh_file(make_icosphere(1), "s.ply");
+  std::string huge_header =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty "
+      "float y\nproperty float z\nelement face 2147483648\nproperty list uchar int "
+      "vertex_indices\nend_header\n" +
+      std::string(36, '\0');
+  std::vector<std::pair<std::string, std::string>> bad = {
+      {"truncated.ply", ply.substr(0, ply.size() / 2)},
+      {"huge.ply", huge_header},
+      {"nan.obj", "v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"},
+  };
+  for (const auto& [name, bytes] : bad) {
+    auto r = upload(cli, bytes, name, R"({"points":2000})");
+    ASSERT_TRUE(r) << name;
+    if (r->status == 422) continue;  // caught by the cheap checks: fine too
+    ASSERT_EQ(r->status, 202) << name << ": " << r->body;
+    nlohmann::json job = wait_for_job(s, parse_json(r)["id"], std::chrono::seconds(60));
+    EXPECT_EQ(job["status"], "failed") << name << ": " << job.dump();
+    EXPECT_EQ(job["error"]["fault"], "input") << name << ": " << job.dump();
+    EXPECT_EQ(job["error"]["status"], 422) << name;
+    EXPECT_FALSE(job["error"].value("detail", "").empty()) << name;
+    EXPECT_EQ(job["error"].value("detail", "").find(dir_.string()), std::string::npos)
+        << name << ": the problem shows the server's file layout";
+    EXPECT_EQ(job["attempts"], 1) << name << ": bad input is not retried";
+  }
+  // Nothing above hurt the server or the next job.
+  auto h = cli.Get("/healthz");
+  ASSERT_TRUE(h);
+  EXPECT_EQ(h->status, 200);
+  nlohmann::json good = build(mesh_file(make_icosahedron(), "ok.obj"), "ok.obj",
+                              R"({"points":2000})");
+  EXPECT_EQ(good["status"], "succeeded") << good.dump();
+  EXPECT_TRUE(fs::is_empty(dir_ / "data" / "tmp")) << "uploads left behind";
+}
+
+TEST_F(ServerApiTest, RawBodyUploadsTakeTheFormatFromTheContentType) {
+  ServerProcess& s = start();
+  auto cli = s.client();
+  auto r = cli.Post("/v1/jobs?options=%7B%22points%22%3A2000%7D",
+                    mesh_file(make_icosahedron(), "i.stl"), "model/stl");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 202) << r->body;
+  nlohmann::json job = wait_for_job(s, parse_json(r)["id"]);
+  EXPECT_EQ(job["status"], "succeeded") << job.dump();
+  EXPECT_EQ(job["options"]["points"], 2000);
+}
+
+TEST_F(ServerApiTest, TokenGuardsEveryWrite) {
+  ServerProcess& s = start({"--workers", "0", "--token", "s3cret"});
+  auto cli = s.client();
+  std::string mesh = mesh_file(make_icosahedron(), "ico.obj");
+  auto no = upload(cli, mesh, "ico.obj", "");
+  ASSERT_TRUE(no);
+  EXPECT_EQ(no->status, 401);
+  auto wrong = upload(cli, mesh, "ico.obj", "", {{"Authorization", "Bearer guess"}});
+  ASSERT_TRUE(wrong);
+  EXPECT_EQ(wrong->status, 401);
+  auto ok = upload(cli, mesh, "ico.obj", "", {{"Authorization", "Bearer s3cret"}});
+  ASSERT_TRUE(ok);
+  EXPECT_EQ(ok->status, 202);
+  std::string id = parse_json(ok)["id"];
+  auto read = cli.Get(("/v1/jobs/" + id).c_str());
+  ASSERT_TRUE(read);
+  EXPECT_EQ(read->status, 200);
+  auto del = cli.Delete(("/v1/jobs/" + id).c_str());
+  ASSERT_TRUE(del);
+  EXPECT_EQ(del->status, 401);
+}
+
+TEST_F(ServerApiTest, MetricsCountJobsByState) {
+  ServerProcess& s = start();
+  nlohmann::json job = build(mesh_file(make_icosahedron(), "ico.obj"), "ico.obj",
+                             R"({"points":2000})");
+  ASSERT_EQ(job["status"], "succeeded");
+  auto m = s.client().Get("/metrics");
+  ASSERT_TRUE(m);
+  EXPECT_EQ(m->status, 200);
+  EXPECT_NE(m->body.find("stipple_jobs{state=\"succeeded\"} 1\n"), std::string::npos) << m->body;
+  EXPECT_NE(m->body.find("stipple_queue_depth 0\n"), std::string::npos) << m->body;
+  EXPECT_NE(m->body.find("stipple_job_seconds_count 1\n"), std::string::npos) << m->body;
+  EXPECT_NE(m->body.find("stipple_workers 2\n"), std::string::npos) << m->body;
+}
+
+TEST_F(ServerApiTest, RootSaysWhenTheWebClientIsNotBuilt) {
+  ServerProcess& s = start({"--workers", "0"});
+  auto r = s.client().Get("/");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200);
+  EXPECT_NE(r->body.find("not built"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace stipple::test

@@ -1,0 +1,152 @@
+// Durability over real processes: workers killed mid-job, the server killed and restarted with
+// jobs in flight, many concurrent clients. Every job must end succeeded, exactly once.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <mutex>
+#include <regex>
+#include <set>
+#include <thread>
+
+#include "mesh_generators.h"
+#include "server_process.h"
+
+namespace stipple::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+class ServerResilienceTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = make_temp_dir("resilience");
+    write_obj(make_icosphere(2), dir_ / "sphere.obj");
+    write_obj(make_icosahedron(), dir_ / "ico.obj");
+    sphere_ = read_file(dir_ / "sphere.obj");
+    ico_ = read_file(dir_ / "ico.obj");
+  }
+  void TearDown() override {
+    if (!HasFailure()) fs::remove_all(dir_);
+  }
+  static std::string job_status(httplib::Client& cli, const std::string& id) {
+    return parse_json(cli.Get(("/v1/jobs/" + id).c_str())).value("status", "");
+  }
+  static size_t count(const std::string& text, const std::string& what) {
+    size_t n = 0;
+    for (size_t p = text.find(what); p != std::string::npos; p = text.find(what, p + 1)) ++n;
+    return n;
+  }
+
+  fs::path dir_;
+  std::string sphere_, ico_;
+};
+
+TEST_F(ServerResilienceTest, KilledWorkerJobIsQueuedAgainAndSucceeds) {
+  ServerProcess s(dir_ / "data", {"--workers", "1"});
+  auto cli = s.client();
+  auto r = upload(cli, sphere_, "sphere.obj", R"({"points":150000})");
+  ASSERT_TRUE(r);
+  std::string id = parse_json(r)["id"];
+  // Mid-job: running, and past the first stage.
+  ASSERT_TRUE(wait_until(
+      [&] {
+        auto j = parse_json(cli.Get(("/v1/jobs/" + id).c_str()));
+        return j.value("status", "") == "running" && j["progress"]["stage"] != "claimed";
+      },
+      std::chrono::seconds(20)));
+  auto health = parse_json(cli.Get("/healthz"));
+  ASSERT_EQ(health["workers"].size(), 1u);
+  pid_t victim = health["workers"][0]["pid"];
+  ASSERT_GT(victim, 0);
+  ASSERT_EQ(kill(victim, SIGKILL), 0);
+
+  nlohmann::json job = wait_for_job(s, id, std::chrono::seconds(90));
+  EXPECT_EQ(job["status"], "succeeded") << job.dump();
+  EXPECT_EQ(job["attempts"], 2) << "the killed attempt counts, the second one succeeds";
+  auto after = parse_json(cli.Get("/healthz"));
+  EXPECT_EQ(after["workers"][0]["restarts"], 1);
+  EXPECT_NE(after["workers"][0]["pid"], victim);
+}
+
+TEST_F(ServerResilienceTest, RestartWithJobsQueuedAndRunningFinishesThemAll) {
+  std::vector<std::string> ids;
+  {
+    ServerProcess s(dir_ / "data", {"--workers", "1"});
+    auto cli = s.client();
+    for (int i = 0; i < 4; ++i) {
+      auto r = upload(cli, sphere_, "sphere.obj",
+                      "{\"points\":60000,\"seed\":" + std::to_string(i) + "}");
+      ASSERT_TRUE(r);
+      ASSERT_EQ(r->status, 202);
+      ids.push_back(parse_json(r)["id"]);
+    }
+    ASSERT_TRUE(wait_until([&] { return job_status(cli, ids[0]) == "running"; },
+                           std::chrono::seconds(20)));
+    // No goodbye: the server dies at once; its worker follows (parent-death signal).
+    s.kill_hard();
+  }
+  ServerProcess again(dir_ / "data", {"--workers", "2"});
+  for (const auto& id : ids) {
+    nlohmann::json job = wait_for_job(again, id, std::chrono::seconds(120));
+    EXPECT_EQ(job["status"], "succeeded") << job.dump();
+  }
+}
+
+TEST_F(ServerResilienceTest, FortyUploadsFromEightClientsAllSucceedExactlyOnce) {
+  ServerProcess s(dir_ / "data", {"--workers", "2"});
+  constexpr int kClients = 8, kPerClient = 5;
+  std::mutex mu;
+  std::vector<std::string> ids;
+  std::atomic<bool> done{false};
+  std::atomic<int> health_ok{0}, health_bad{0};
+  std::thread health([&] {
+    auto cli = s.client();
+    while (!done) {
+      auto r = cli.Get("/healthz");
+      (r && r->status == 200 ? health_ok : health_bad)++;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+  });
+  std::vector<std::thread> clients;
+  std::atomic<int> upload_errors{0};
+  for (int c = 0; c < kClients; ++c) {
+    clients.emplace_back([&, c] {
+      auto cli = s.client();
+      for (int i = 0; i < kPerClient; ++i) {
+        int seed = c * kPerClient + i;  // distinct jobs: no content-key reuse
+        auto r = upload(cli, ico_, "ico.obj",
+                        "{\"points\":2000,\"seed\":" + std::to_string(seed) + "}");
+        if (!r || r->status != 202) {
+          ++upload_errors;
+          continue;
+        }
+        std::lock_guard lock(mu);
+        ids.push_back(parse_json(r)["id"]);
+      }
+    });
+  }
+  for (auto& t : clients) t.join();
+  EXPECT_EQ(upload_errors.load(), 0);
+  ASSERT_EQ(ids.size(), size_t(kClients * kPerClient));
+  for (const auto& id : ids) {
+    nlohmann::json job = wait_for_job(s, id, std::chrono::seconds(120));
+    EXPECT_EQ(job["status"], "succeeded") << job.dump();
+    EXPECT_EQ(job["attempts"], 1) << id;
+  }
+  done = true;
+  health.join();
+  EXPECT_EQ(health_bad.load(), 0);
+  EXPECT_GT(health_ok.load(), 0);
+  std::set<std::string> unique(ids.begin(), ids.end());
+  EXPECT_EQ(unique.size(), ids.size());
+  s.stop();
+  // Each job was completed by exactly one attempt of one worker.
+  std::string log = read_file(s.log());
+  for (const auto& id : ids) {
+    EXPECT_EQ(count(log, "job " + id + " attempt 1 succeeded"), 1u) << id;
+  }
+  EXPECT_EQ(count(log, " succeeded in "), ids.size());
+}
+
+}  // namespace
+}  // namespace stipple::test

@@ -1,0 +1,164 @@
+#include "hierarchy/patch_fusion.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "errors/errors.h"
+#include "mesh/surface_mesh.h"
+#include "mesh_generators.h"
+
+namespace stipple {
+namespace {
+
+struct Case {
+  const char* name;
+  TriangleMesh mesh;
+};
+
+std::vector<Case> cases() {
+  return {{"sphere", test::make_icosphere(5)},
+          {"torus", test::make_torus(1.0, 0.3, 96, 48)},
+          {"grid", test::make_grid(1.0, 64)},
+          {"cube", test::make_cube(24)}};
+}
+
+TEST(PatchFusion, EveryPatchHasAParentExceptTheTop) {
+  for (const auto& c : cases()) {
+    const PatchHierarchy h = build_patch_hierarchy(make_surface_mesh(c.mesh));
+    ASSERT_GE(h.levels.size(), 2u) << c.name;
+    for (size_t l = 0; l + 1 < h.levels.size(); ++l) {
+      ASSERT_EQ(h.levels[l].parent.size(), h.levels[l].size()) << c.name << " level " << l;
+      for (uint32_t p : h.levels[l].parent) ASSERT_LT(p, h.levels[l + 1].size()) << c.name;
+    }
+    EXPECT_TRUE(h.levels.back().parent.empty()) << c.name;
+  }
+}
+
+TEST(PatchFusion, ChildrenPartitionTheLevelBelow) {
+  for (const auto& c : cases()) {
+    const PatchHierarchy h = build_patch_hierarchy(make_surface_mesh(c.mesh));
+    EXPECT_TRUE(h.levels[0].child.empty());
+    for (size_t l = 1; l < h.levels.size(); ++l) {
+      const PatchLevel& L = h.levels[l];
+      const PatchLevel& below = h.levels[l - 1];
+      ASSERT_EQ(L.child_offset.size(), L.size() + 1);
+      std::vector<int> seen(below.size(), 0);
+      for (uint32_t p = 0; p < L.size(); ++p) {
+        ASSERT_LT(L.child_offset[p], L.child_offset[p + 1]) << "patch without children";
+        for (uint32_t e = L.child_offset[p]; e < L.child_offset[p + 1]; ++e) {
+          ++seen[L.child[e]];
+          EXPECT_EQ(below.parent[L.child[e]], p);
+        }
+      }
+      for (int s : seen) ASSERT_EQ(s, 1) << c.name << " level " << l;
+    }
+  }
+}
+
+TEST(PatchFusion, AreasSumToTheSurfaceAreaAtEveryLevel) {
+  for (const auto& c : cases()) {
+    const double area = test::surface_area(c.mesh);
+    const PatchHierarchy h = build_patch_hierarchy(make_surface_mesh(c.mesh));
+    for (const PatchLevel& L : h.levels) {
+      double s = 0;
+      for (double a : L.area) s += a;
+      EXPECT_NEAR(s, area, 1e-6 * area) << c.name;
+    }
+  }
+}
+
+TEST(PatchFusion, AdjacencyIsSymmetricWithoutSelfLoops) {
+  for (const auto& c : cases()) {
+    const PatchHierarchy h = build_patch_hierarchy(make_surface_mesh(c.mesh));
+    for (const PatchLevel& L : h.levels) {
+      ASSERT_EQ(L.neighbour_offset.size(), L.size() + 1);
+      for (uint32_t p = 0; p < L.size(); ++p)
+        for (uint32_t e = L.neighbour_offset[p]; e < L.neighbour_offset[p + 1]; ++e) {
+          const uint32_t q = L.neighbour[e];
+          ASSERT_NE(q, p);
+          const auto b = L.neighbour.begin() + L.neighbour_offset[q];
+          const auto en = L.neighbour.begin() + L.neighbour_offset[q + 1];
+          EXPECT_NE(std::find(b, en, p), en) << c.name << ": " << p << " -> " << q;
+        }
+    }
+  }
+}
+
+TEST(PatchFusion, LevelsShrinkByMoreThan1_8xAndTopHasFewerThanTen) {
+  for (const auto& c : cases()) {
+    const PatchHierarchy h = build_patch_hierarchy(make_surface_mesh(c.mesh));
+    for (size_t l = 1; l < h.levels.size(); ++l)
+      EXPECT_GT(double(h.levels[l - 1].size()) / double(h.levels[l].size()), 1.8)
+          << c.name << " level " << l;
+    EXPECT_LT(h.levels.back().size(), 10u) << c.name;
+    EXPECT_GE(h.levels[h.levels.size() - 2].size(), 10u) << c.name;
+  }
+}
+
+TEST(PatchFusion, CentreLiesOnATriangleOfItsPatch) {
+  for (const auto& c : cases()) {
+    const SurfaceMesh m = make_surface_mesh(c.mesh);
+    const PatchHierarchy h = build_patch_hierarchy(m);
+    for (size_t l = 0; l < h.levels.size(); ++l) {
+      const PatchLevel& L = h.levels[l];
+      for (uint32_t p = 0; p < L.size(); ++p) {
+        uint32_t a = L.centre_triangle[p];
+        for (size_t k = 0; k < l; ++k) a = h.levels[k].parent[a];
+        ASSERT_EQ(a, p) << c.name << " level " << l;
+        const auto& t = m.triangles[L.centre_triangle[p]];
+        const auto [b1, b2] = L.centre_bary[p];
+        ASSERT_GE(b1, 0);
+        ASSERT_GE(b2, 0);
+        ASSERT_LE(b1 + b2, 1 + 1e-12);
+        const Vec3 q = m.positions[t[0]] + (m.positions[t[1]] - m.positions[t[0]]) * b1 +
+                       (m.positions[t[2]] - m.positions[t[0]]) * b2;
+        ASSERT_LT(distance(q, L.centre[p]), 1e-12);
+      }
+    }
+  }
+}
+
+TEST(PatchFusion, IsDeterministicForASeedAndSeedChangesCentres) {
+  const SurfaceMesh m = make_surface_mesh(test::make_icosphere(4));
+  const PatchHierarchy a = build_patch_hierarchy(m, {.seed = 7});
+  const PatchHierarchy b = build_patch_hierarchy(m, {.seed = 7});
+  const PatchHierarchy c = build_patch_hierarchy(m, {.seed = 8});
+  ASSERT_EQ(a.levels.size(), b.levels.size());
+  for (size_t l = 0; l < a.levels.size(); ++l) {
+    EXPECT_EQ(a.levels[l].parent, b.levels[l].parent);
+    EXPECT_EQ(a.levels[l].neighbour, b.levels[l].neighbour);
+    EXPECT_EQ(a.levels[l].centre_triangle, b.levels[l].centre_triangle);
+    EXPECT_EQ(a.levels[l].centre_bary, b.levels[l].centre_bary);
+  }
+  EXPECT_NE(a.levels[0].centre_bary, c.levels[0].centre_bary);
+}
+
+TEST(PatchFusion, RejectsAnEmptyMesh) {
+  EXPECT_THROW(build_patch_hierarchy(SurfaceMesh{}), InvalidInput);
+}
+
+TEST(PatchFusion, RejectsAVertexIndexOutOfRange) {
+  TriangleMesh t = test::make_icosahedron();
+  t.triangles[3][1] = 99;
+  EXPECT_THROW(build_patch_hierarchy(make_surface_mesh(t)), InvalidInput);
+}
+
+TEST(PatchFusion, StopsWhenComponentsCannotFuse) {
+  // 30 separate triangles: no patch has a neighbour, so fusion ends at once.
+  TriangleMesh t;
+  for (uint32_t i = 0; i < 30; ++i) {
+    const float x = float(i) * 3;
+    t.positions.push_back({x, 0, 0});
+    t.positions.push_back({x + 1, 0, 0});
+    t.positions.push_back({x, 1, 0});
+    t.triangles.push_back({3 * i, 3 * i + 1, 3 * i + 2});
+  }
+  const PatchHierarchy h = build_patch_hierarchy(make_surface_mesh(t));
+  ASSERT_EQ(h.levels.size(), 1u);
+  EXPECT_EQ(h.levels[0].size(), 30u);
+}
+
+}  // namespace
+}  // namespace stipple

@@ -1,0 +1,209 @@
+// Decoding of hierarchy.drc and mesh.drc (proto/hierarchy-format.md) with a Draco decoder module
+// (the Emscripten `DracoDecoderModule`: three's browser build in the Web Worker, the npm draco3d
+// build in Node tests — the same code runs in both). Attributes are found by their metadata
+// `name`, never by position, so the files may add attributes later.
+
+/* eslint-disable @typescript-eslint/no-explicit-any */
+export type DracoModule = any;
+
+export interface DecodedHierarchy {
+  count: number;
+  position: Float32Array; // 3 per point
+  normal: Float32Array; // 3 per point
+  radius: Float32Array;
+  level: Int32Array;
+  face: Int32Array;
+  uv: Float32Array; // 2 per point
+  metadata: Record<string, string | number | number[]>;
+  levelCounts: number[]; // levelCounts[l] = points with level l (from metadata, else counted)
+  bboxMin: [number, number, number];
+  bboxMax: [number, number, number];
+  sorted: boolean; // radius non-increasing (what the prefix LOD needs)
+}
+
+export interface DecodedMesh {
+  position: Float32Array; // 3 per vertex
+  index: Uint32Array; // 3 per triangle, in input face order
+}
+
+export class DecodeError extends Error {
+  constructor(message: string) {
+    super(message);
+    this.name = 'DecodeError';
+  }
+}
+
+const HIERARCHY_ATTRIBUTES = ['radius', 'level', 'face', 'uv'] as const;
+
+function toDracoArray(M: DracoModule, bytes: Uint8Array): any {
+  const buffer = new M.DecoderBuffer();
+  buffer.Init(new Int8Array(bytes.buffer, bytes.byteOffset, bytes.byteLength), bytes.byteLength);
+  return buffer;
+}
+
+function readAttribute(
+  M: DracoModule,
+  decoder: any,
+  geometry: any,
+  attr: any,
+  kind: 'float' | 'int',
+  expectComponents: number,
+  what: string,
+): Float32Array | Int32Array {
+  const comps = attr.num_components();
+  if (comps !== expectComponents)
+    throw new DecodeError(`${what}: attribute has ${comps} components, expected ${expectComponents}`);
+  const n = geometry.num_points() * comps;
+  const bytes = n * 4;
+  const ptr = M._malloc(bytes);
+  try {
+    const type = kind === 'float' ? M.DT_FLOAT32 : M.DT_INT32;
+    const ok = decoder.GetAttributeDataArrayForAllPoints(geometry, attr, type, bytes, ptr);
+    if (!ok) throw new DecodeError(`${what}: cannot read attribute values`);
+    const heap = kind === 'float' ? M.HEAPF32 : M.HEAP32;
+    const view = heap.subarray(ptr / 4, ptr / 4 + n);
+    return kind === 'float' ? new Float32Array(view) : new Int32Array(view);
+  } finally {
+    M._free(ptr);
+  }
+}
+
+function attributeByName(_M: DracoModule, decoder: any, pc: any, name: string): any | null {
+  const id = decoder.GetAttributeIdByMetadataEntry(pc, 'name', name);
+  if (id < 0) return null;
+  return decoder.GetAttribute(pc, id);
+}
+
+function readMetadata(M: DracoModule, decoder: any, pc: any): Record<string, string | number | number[]> {
+  const out: Record<string, string | number | number[]> = {};
+  const md = decoder.GetMetadata(pc);
+  if (!md || !md.ptr) return out;
+  const q = new M.MetadataQuerier();
+  try {
+    const n = q.NumEntries(md);
+    for (let i = 0; i < n; ++i) {
+      const key = q.GetEntryName(md, i);
+      out[key] = q.GetStringEntry(md, key);
+    }
+  } finally {
+    M.destroy(q);
+  }
+  return out;
+}
+
+// Decodes the `level_counts`-like values that the format stores as text (JSON array or a
+// space/comma separated list); null when absent or malformed.
+function numberList(v: unknown): number[] | null {
+  if (typeof v !== 'string' || v.trim() === '') return null;
+  const t = v.trim();
+  try {
+    const j = JSON.parse(t);
+    if (Array.isArray(j) && j.every((x) => typeof x === 'number' && Number.isFinite(x))) return j;
+  } catch {
+    /* not JSON */
+  }
+  const parts = t.split(/[\s,]+/).map(Number);
+  return parts.every((x) => Number.isFinite(x)) ? parts : null;
+}
+
+function bboxOf(pos: Float32Array): { min: [number, number, number]; max: [number, number, number] } {
+  const min: [number, number, number] = [Infinity, Infinity, Infinity];
+  const max: [number, number, number] = [-Infinity, -Infinity, -Infinity];
+  for (let i = 0; i < pos.length; i += 3) {
+    for (let k = 0; k < 3; ++k) {
+      const v = pos[i + k];
+      if (v < min[k]) min[k] = v;
+      if (v > max[k]) max[k] = v;
+    }
+  }
+  if (pos.length === 0) return { min: [0, 0, 0], max: [0, 0, 0] };
+  return { min, max };
+}
+
+// hierarchy.drc bytes → arrays. Throws DecodeError naming `what` (the file) and the problem.
+export function decodeHierarchy(M: DracoModule, bytes: Uint8Array, what = 'hierarchy.drc'): DecodedHierarchy {
+  const decoder = new M.Decoder();
+  const buffer = toDracoArray(M, bytes);
+  let pc: any = null;
+  try {
+    const type = decoder.GetEncodedGeometryType(buffer);
+    if (type !== M.POINT_CLOUD) throw new DecodeError(`${what}: not a Draco point cloud`);
+    pc = new M.PointCloud();
+    const status = decoder.DecodeBufferToPointCloud(buffer, pc);
+    if (!status.ok() || pc.ptr === 0) throw new DecodeError(`${what}: ${status.error_msg()}`);
+    const count = pc.num_points();
+    const posAttr = attributeByName(M, decoder, pc, 'position') ?? decoder.GetAttribute(pc, decoder.GetAttributeId(pc, M.POSITION));
+    const nrmAttr = attributeByName(M, decoder, pc, 'normal') ?? decoder.GetAttribute(pc, decoder.GetAttributeId(pc, M.NORMAL));
+    if (!posAttr || !posAttr.ptr) throw new DecodeError(`${what}: no POSITION attribute`);
+    if (!nrmAttr || !nrmAttr.ptr) throw new DecodeError(`${what}: no NORMAL attribute`);
+    const attrs: Record<string, any> = {};
+    for (const name of HIERARCHY_ATTRIBUTES) {
+      const a = attributeByName(M, decoder, pc, name);
+      if (!a || !a.ptr) throw new DecodeError(`${what}: no attribute with metadata name "${name}"`);
+      attrs[name] = a;
+    }
+    const position = readAttribute(M, decoder, pc, posAttr, 'float', 3, `${what} position`) as Float32Array;
+    const normal = readAttribute(M, decoder, pc, nrmAttr, 'float', 3, `${what} normal`) as Float32Array;
+    const radius = readAttribute(M, decoder, pc, attrs.radius, 'float', 1, `${what} radius`) as Float32Array;
+    const level = readAttribute(M, decoder, pc, attrs.level, 'int', 1, `${what} level`) as Int32Array;
+    const face = readAttribute(M, decoder, pc, attrs.face, 'int', 1, `${what} face`) as Int32Array;
+    const uv = readAttribute(M, decoder, pc, attrs.uv, 'float', 2, `${what} uv`) as Float32Array;
+    const metadata = readMetadata(M, decoder, pc);
+
+    let sorted = true;
+    let maxLevel = -1;
+    for (let i = 0; i < count; ++i) {
+      if (i > 0 && radius[i] > radius[i - 1]) sorted = false;
+      if (level[i] < 0) throw new DecodeError(`${what}: point ${i} has negative level ${level[i]}`);
+      if (level[i] > maxLevel) maxLevel = level[i];
+    }
+    if (maxLevel > 4096) throw new DecodeError(`${what}: level ${maxLevel} is implausible`);
+    // Count the levels ourselves: it is cheap and a file's metadata is never trusted.
+    const levelCounts = new Array<number>(maxLevel + 1).fill(0);
+    for (let i = 0; i < count; ++i) levelCounts[level[i]]++;
+    const metaCounts = numberList(metadata.level_counts);
+    if (metaCounts && metaCounts.length === levelCounts.length && metaCounts.some((c, l) => c !== levelCounts[l]))
+      throw new DecodeError(`${what}: level_counts metadata disagrees with the levels of the points`);
+    const bb = bboxOf(position);
+    return { count, position, normal, radius, level, face, uv, metadata, levelCounts, bboxMin: bb.min, bboxMax: bb.max, sorted };
+  } finally {
+    if (pc) M.destroy(pc);
+    M.destroy(buffer);
+    M.destroy(decoder);
+  }
+}
+
+// mesh.drc bytes → positions and triangles (face order kept by the encoder).
+export function decodeMesh(M: DracoModule, bytes: Uint8Array, what = 'mesh.drc'): DecodedMesh {
+  const decoder = new M.Decoder();
+  const buffer = toDracoArray(M, bytes);
+  let mesh: any = null;
+  try {
+    const type = decoder.GetEncodedGeometryType(buffer);
+    if (type !== M.TRIANGULAR_MESH) throw new DecodeError(`${what}: not a Draco triangle mesh`);
+    mesh = new M.Mesh();
+    const status = decoder.DecodeBufferToMesh(buffer, mesh);
+    if (!status.ok() || mesh.ptr === 0) throw new DecodeError(`${what}: ${status.error_msg()}`);
+    const posAttr = decoder.GetAttribute(mesh, decoder.GetAttributeId(mesh, M.POSITION));
+    if (!posAttr || !posAttr.ptr) throw new DecodeError(`${what}: no POSITION attribute`);
+    const position = readAttribute(M, decoder, mesh, posAttr, 'float', 3, `${what} position`) as Float32Array;
+    const n = mesh.num_faces() * 3;
+    const bytesLen = n * 4;
+    const ptr = M._malloc(bytesLen);
+    let index: Uint32Array;
+    try {
+      decoder.GetTrianglesUInt32Array(mesh, bytesLen, ptr);
+      index = new Uint32Array(M.HEAPU32.subarray(ptr / 4, ptr / 4 + n));
+    } finally {
+      M._free(ptr);
+    }
+    const nv = position.length / 3;
+    for (let i = 0; i < n; ++i)
+      if (index[i] >= nv) throw new DecodeError(`${what}: triangle corner ${i} refers to vertex ${index[i]} of ${nv}`);
+    return { position, index };
+  } finally {
+    if (mesh) M.destroy(mesh);
+    M.destroy(buffer);
+    M.destroy(decoder);
+  }
+}

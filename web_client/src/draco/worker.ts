@@ -1,0 +1,42 @@
+// Web Worker: decodes hierarchy.drc / mesh.drc off the main thread with three's browser build of
+// the Draco decoder (WASM), and transfers the typed arrays back without copying.
+import wrapperSource from 'three/examples/jsm/libs/draco/draco_wasm_wrapper.js?raw';
+import wasmUrl from 'three/examples/jsm/libs/draco/draco_decoder.wasm?url';
+import { decodeHierarchy, decodeMesh, type DracoModule } from './decode';
+
+export type DecodeRequest = { id: number; kind: 'hierarchy' | 'mesh'; bytes: ArrayBuffer; what: string };
+export type DecodeReply = { id: number; ok: true; result: unknown } | { id: number; ok: false; error: string };
+
+let modulePromise: Promise<DracoModule> | null = null;
+
+function loadModule(): Promise<DracoModule> {
+  if (!modulePromise) {
+    modulePromise = (async () => {
+      const wasmBinary = await (await fetch(wasmUrl)).arrayBuffer();
+      // The wrapper is a classic script defining `DracoDecoderModule`; evaluate it as such.
+      const factory = new Function(`${wrapperSource}\n;return DracoDecoderModule;`)();
+      return new Promise<DracoModule>((resolve) => {
+        factory({ wasmBinary, onModuleLoaded: (m: DracoModule) => resolve(m) });
+      });
+    })();
+  }
+  return modulePromise;
+}
+
+self.onmessage = async (ev: MessageEvent<DecodeRequest>) => {
+  const { id, kind, bytes, what } = ev.data;
+  try {
+    const M = await loadModule();
+    const data = new Uint8Array(bytes);
+    if (kind === 'hierarchy') {
+      const h = decodeHierarchy(M, data, what);
+      const transfer = [h.position, h.normal, h.radius, h.level, h.face, h.uv].map((a) => a.buffer);
+      (self as unknown as Worker).postMessage({ id, ok: true, result: h } satisfies DecodeReply, transfer);
+    } else {
+      const m = decodeMesh(M, data, what);
+      (self as unknown as Worker).postMessage({ id, ok: true, result: m } satisfies DecodeReply, [m.position.buffer, m.index.buffer]);
+    }
+  } catch (e) {
+    (self as unknown as Worker).postMessage({ id, ok: false, error: (e as Error).message } satisfies DecodeReply);
+  }
+};

@@ -1,0 +1,361 @@
+// The viewer page (#/jobs/{id}?view): orbit/pan/zoom with mouse, wheel, touch and keyboard; the
+// stipple drawing with its controls; points-drawn / fps readout; PNG export. The view state lives
+// in the URL (replaceState) so the address is a shareable link to this exact picture.
+import * as THREE from 'three';
+import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
+import { ApiClient, ApiError, isTerminal, jobErrorMessage, overallProgress, type Job } from '../api';
+import { decodeHierarchyInWorker, decodeMeshInWorker } from '../draco/client';
+import type { DecodedHierarchy, DecodedMesh } from '../draco/decode';
+import { parseCamera, parseViewerSettings, serializeViewState, type CameraState, type ViewerSettings } from '../options';
+import { StippleRenderer, type FrameStats } from '../viewer/renderer';
+import { h } from './dom';
+
+// Test and automation hook (window.stippler): what a browser test needs to read back.
+export interface ViewerHook {
+  ready: boolean;
+  error: string | null;
+  stats: () => FrameStats & { fps: number; width: number; height: number };
+  renderNow: () => FrameStats;
+  coverage: (x: number, y: number, w: number, h: number) => number;
+  camera: () => CameraState;
+  setCamera: (c: Partial<CameraState>) => void;
+  settings: () => ViewerSettings;
+  set: (patch: Partial<ViewerSettings>) => void;
+  frameTime: (frames: number) => number;
+}
+
+declare global {
+  interface Window {
+    stippler?: ViewerHook;
+  }
+}
+
+const FOV = 35;
+
+// Files to show without a server: the output folder of `stipple build` (hierarchy.drc, and
+// mesh.drc for the depth pass and edges).
+export interface LocalFiles {
+  name: string;
+  hierarchy: ArrayBuffer;
+  mesh: ArrayBuffer | null;
+}
+
+export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string, query: URLSearchParams, local?: LocalFiles): () => void {
+  let settings = parseViewerSettings(query);
+  const initialCamera = parseCamera(query);
+  const disposers: (() => void)[] = [];
+  const status = h('p', { class: 'status', role: 'status', 'aria-live': 'polite', text: 'Loading…' });
+  const errorBox = h('p', { class: 'error', role: 'alert', hidden: true });
+  const bar = h('progress', { max: 1, value: 0, class: 'bar', 'aria-label': 'Job progress', hidden: true });
+  const canvas = h('canvas', { class: 'view', tabindex: 0, 'aria-label': 'Stipple drawing: drag to orbit, right-drag or arrow keys to pan, wheel or + and − to zoom, Shift+arrows to orbit' });
+  const readout = h('output', { class: 'readout', 'aria-live': 'off', text: '' });
+  const stage = h('div', { class: 'stage' }, canvas, readout);
+  const panel = h('form', { class: 'panel', 'aria-label': 'Drawing controls' });
+  root.replaceChildren(
+    h('section', { class: 'viewer' }, h('h1', { class: 'sr-only', text: `Job ${id}` }), status, bar, errorBox, h('div', { class: 'viewer-body' }, stage, panel)),
+  );
+
+  let renderer: StippleRenderer | null = null;
+  const camera = new THREE.PerspectiveCamera(FOV, 1, 0.01, 100);
+  const target = new THREE.Vector3();
+  let sceneRadius = 1;
+  let controls: OrbitControls | null = null;
+  let dirty = true;
+  let lastStats: FrameStats = { points: 0, ranges: 0, total: 0 };
+  const frameTimes: number[] = [];
+  let raf = 0;
+  let lastFrame = 0;
+
+  const fail = (msg: string) => {
+    errorBox.textContent = msg;
+    errorBox.hidden = false;
+    status.textContent = 'Cannot show this job.';
+    if (window.stippler) window.stippler.error = msg;
+  };
+
+  const cameraState = (): CameraState => {
+    const off = camera.position.clone().sub(target);
+    const dist = off.length();
+    return {
+      azimuth: (Math.atan2(off.x, off.z) * 180) / Math.PI,
+      elevation: (Math.asin(Math.max(-1, Math.min(1, off.y / Math.max(dist, 1e-12)))) * 180) / Math.PI,
+      distance: dist / sceneRadius,
+    };
+  };
+
+  const applyCamera = (c: CameraState) => {
+    const az = (c.azimuth * Math.PI) / 180;
+    const el = (c.elevation * Math.PI) / 180;
+    const d = c.distance * sceneRadius;
+    camera.position.set(target.x + d * Math.cos(el) * Math.sin(az), target.y + d * Math.sin(el), target.z + d * Math.cos(el) * Math.cos(az));
+    camera.lookAt(target);
+    updateClip();
+    controls?.update();
+    dirty = true;
+  };
+
+  const updateClip = () => {
+    const d = camera.position.distanceTo(target);
+    camera.near = Math.max(sceneRadius * 1e-3, (d - sceneRadius) * 0.5);
+    camera.far = d + sceneRadius * 2;
+    camera.updateProjectionMatrix();
+  };
+
+  let urlTimer: ReturnType<typeof setTimeout> | null = null;
+  const saveUrl = () => {
+    if (urlTimer) clearTimeout(urlTimer);
+    urlTimer = setTimeout(() => {
+      const hash = `#/${local ? 'local' : `jobs/${id}`}?${serializeViewState(settings, cameraState())}`;
+      if (location.hash !== hash) history.replaceState(null, '', hash);
+    }, 300);
+  };
+
+  const resize = () => {
+    const dpr = Math.min(window.devicePixelRatio || 1, 2);
+    const w = Math.max(1, Math.round(canvas.clientWidth * dpr));
+    const hh = Math.max(1, Math.round(canvas.clientHeight * dpr));
+    if (canvas.width !== w || canvas.height !== hh) {
+      canvas.width = w;
+      canvas.height = hh;
+      camera.aspect = w / hh;
+      camera.updateProjectionMatrix();
+      dirty = true;
+    }
+  };
+
+  const draw = (): FrameStats => {
+    if (!renderer) return lastStats;
+    resize();
+    updateClip();
+    lastStats = renderer.render(camera, settings);
+    return lastStats;
+  };
+
+  const fps = () => {
+    if (frameTimes.length < 2) return 0;
+    const span = frameTimes[frameTimes.length - 1] - frameTimes[0];
+    return span > 0 ? ((frameTimes.length - 1) * 1000) / span : 0;
+  };
+
+  const loop = (t: number) => {
+    raf = requestAnimationFrame(loop);
+    if (!dirty || !renderer) return;
+    dirty = false;
+    draw();
+    // fps over the frames of the current interaction (a gap > 0.5 s starts a new measurement).
+    if (t - lastFrame > 500) frameTimes.length = 0;
+    lastFrame = t;
+    frameTimes.push(t);
+    if (frameTimes.length > 30) frameTimes.shift();
+    const f = fps();
+    readout.textContent = `${lastStats.points.toLocaleString('en-US')} of ${lastStats.total.toLocaleString('en-US')} points drawn${f > 0 ? ` · ${f.toFixed(0)} fps` : ''}`;
+  };
+
+  window.stippler = {
+    ready: false,
+    error: null,
+    stats: () => ({ ...lastStats, fps: fps(), width: canvas.width, height: canvas.height }),
+    renderNow: () => draw(),
+    coverage: (x, y, w, hh) => (renderer ? renderer.coverage(x, y, w, hh, settings) : 0),
+    camera: () => cameraState(),
+    setCamera: (c) => {
+      applyCamera({ ...cameraState(), ...c });
+      saveUrl();
+    },
+    settings: () => ({ ...settings }),
+    set: (patch) => {
+      settings = { ...settings, ...patch };
+      syncPanel();
+      dirty = true;
+      saveUrl();
+    },
+    frameTime: (frames) => {
+      if (!renderer) return 0;
+      draw();
+      renderer.finish();
+      const t0 = performance.now();
+      for (let i = 0; i < frames; ++i) draw();
+      renderer.finish();
+      return (performance.now() - t0) / frames;
+    },
+  };
+
+  // ---- Controls panel ----
+  const syncers: (() => void)[] = [];
+  const field = (label: string, input: HTMLElement, hint?: string) => h('label', { class: 'field' }, h('span', { text: label }), input, hint ? h('small', { text: hint }) : null);
+  const range = (key: keyof ViewerSettings, label: string, min: number, max: number, step: number, fmt: (v: number) => string) => {
+    const input = h('input', { type: 'range', min, max, step, name: key, value: String(settings[key]) });
+    const out = h('output', { text: fmt(settings[key] as number) });
+    input.addEventListener('input', () => {
+      settings = { ...settings, [key]: Number(input.value) };
+      out.textContent = fmt(settings[key] as number);
+      dirty = true;
+      saveUrl();
+    });
+    syncers.push(() => {
+      input.value = String(settings[key]);
+      out.textContent = fmt(settings[key] as number);
+    });
+    return h('label', { class: 'field' }, h('span', { text: label }), input, out);
+  };
+  const check = (key: 'silhouettes' | 'edges', label: string) => {
+    const input = h('input', { type: 'checkbox', name: key });
+    input.checked = settings[key];
+    input.addEventListener('change', () => {
+      settings = { ...settings, [key]: input.checked };
+      dirty = true;
+      saveUrl();
+    });
+    syncers.push(() => (input.checked = settings[key]));
+    return h('label', { class: 'check' }, input, h('span', { text: label }));
+  };
+  const color = (key: 'stippleColor' | 'paperColor', label: string) => {
+    const input = h('input', { type: 'color', name: key, value: settings[key] });
+    input.addEventListener('input', () => {
+      settings = { ...settings, [key]: input.value };
+      dirty = true;
+      saveUrl();
+    });
+    syncers.push(() => (input.value = settings[key]));
+    return field(label, input);
+  };
+  const layer = h('select', { name: 'layer' }, h('option', { value: 'opaque', text: 'Opaque stipples over the depth pass' }), h('option', { value: 'transparent', text: 'Transparent layer (see inside)' }));
+  layer.value = settings.layer;
+  layer.addEventListener('change', () => {
+    settings = { ...settings, layer: layer.value === 'transparent' ? 'transparent' : 'opaque' };
+    dirty = true;
+    saveUrl();
+  });
+  syncers.push(() => (layer.value = settings.layer));
+  const exportBtn = h('button', { type: 'button', class: 'primary', text: 'Export PNG' });
+  exportBtn.addEventListener('click', () => {
+    draw();
+    canvas.toBlob((blob) => {
+      if (!blob) return;
+      const a = h('a', { href: URL.createObjectURL(blob), download: `stipple-${id}.png` });
+      document.body.append(a);
+      a.click();
+      setTimeout(() => {
+        URL.revokeObjectURL(a.href);
+        a.remove();
+      }, 1000);
+    }, 'image/png');
+  });
+  const resetBtn = h('button', { type: 'button', text: 'Reset view' });
+  resetBtn.addEventListener('click', () => {
+    applyCamera(parseCamera(new URLSearchParams()));
+    saveUrl();
+  });
+  const syncPanel = () => syncers.forEach((f) => f());
+  const deg = (v: number) => `${v.toFixed(0)}°`;
+  panel.append(
+    h('fieldset', {}, h('legend', { text: 'Light' }), range('lightAzimuth', 'Direction (left–right)', -180, 180, 1, deg), range('lightElevation', 'Height', -90, 90, 1, deg), range('darkness', 'Darkness', 0.2, 5, 0.05, (v) => v.toFixed(2))),
+    h('fieldset', {}, h('legend', { text: 'Stipples' }), range('maxSize', 'Maximum stipple size', 0.5, 16, 0.25, (v) => `${v.toFixed(2)} px`), range('saturation', 'Saturation cap', 0, 1, 0.01, (v) => `${Math.round(v * 100)}%`), color('stippleColor', 'Stipple colour'), color('paperColor', 'Paper colour')),
+    h('fieldset', {}, h('legend', { text: 'Detail' }), check('silhouettes', 'Silhouettes'), check('edges', 'Sharp edges'), range('edgeAngle', 'Edge angle', 5, 120, 1, deg), field('Layer style', layer)),
+    h('div', { class: 'actions' }, exportBtn, resetBtn),
+  );
+  panel.addEventListener('submit', (e) => e.preventDefault());
+
+  // ---- Loading ----
+  let stopWatch: (() => void) | null = null;
+  let cancelled = false;
+  const start = async (job: Job) => {
+    status.textContent = 'Loading the stipple hierarchy…';
+    bar.hidden = true;
+    try {
+      const [hb, mb] = local
+        ? [local.hierarchy, local.mesh]
+        : await Promise.all([api!.fetchResult(id, 'hierarchy.drc'), api!.fetchResult(id, 'mesh.drc')]);
+      const [hier, mesh] = await Promise.all([decodeHierarchyInWorker(hb), mb ? decodeMeshInWorker(mb) : Promise.resolve(null)]);
+      if (cancelled) return;
+      show(hier, mesh, job);
+    } catch (e) {
+      fail(e instanceof Error ? e.message : String(e));
+    }
+  };
+  const show = (hier: DecodedHierarchy, mesh: DecodedMesh | null, job: Job) => {
+    try {
+      renderer = new StippleRenderer(canvas);
+    } catch (e) {
+      fail((e as Error).message);
+      return;
+    }
+    if (!hier.sorted) fail('hierarchy.drc: radii are not sorted largest first; drawing all points');
+    renderer.setHierarchy(hier);
+    if (mesh) renderer.setMesh(mesh);
+    const min = new THREE.Vector3(...hier.bboxMin);
+    const max = new THREE.Vector3(...hier.bboxMax);
+    for (let i = 0; mesh && i < mesh.position.length; i += 3) {
+      min.min(new THREE.Vector3(mesh.position[i], mesh.position[i + 1], mesh.position[i + 2]));
+      max.max(new THREE.Vector3(mesh.position[i], mesh.position[i + 1], mesh.position[i + 2]));
+    }
+    target.copy(min).add(max).multiplyScalar(0.5);
+    sceneRadius = Math.max(max.distanceTo(min) / 2, 1e-6);
+    controls = new OrbitControls(camera, canvas);
+    controls.target.copy(target);
+    controls.enableDamping = false;
+    controls.zoomSpeed = 1.2;
+    controls.minDistance = sceneRadius * 0.05;
+    controls.maxDistance = sceneRadius * 100;
+    controls.listenToKeyEvents(canvas);
+    controls.addEventListener('change', () => {
+      dirty = true;
+      saveUrl();
+    });
+    canvas.addEventListener('keydown', (e) => {
+      if (e.key === '+' || e.key === '=' || e.key === '-' || e.key === '_') {
+        const c = cameraState();
+        applyCamera({ ...c, distance: Math.min(100, Math.max(0.05, c.distance * (e.key === '+' || e.key === '=' ? 1 / 1.15 : 1.15))) });
+        saveUrl();
+        e.preventDefault();
+      }
+    });
+    applyCamera(initialCamera);
+    const title = typeof job.options?.points === 'number' ? ` (${Number(job.options.points).toLocaleString('en-US')} target points)` : '';
+    const what = local ? local.name : `Job ${id}${title}`;
+    const tris = mesh ? `${(mesh.index.length / 3).toLocaleString('en-US')} triangles` : 'no mesh.drc (no depth pass)';
+    status.textContent = `${what}: ${hier.count.toLocaleString('en-US')} points, ${hier.levelCounts.length} levels, ${tris}.`;
+    const ro = new ResizeObserver(() => {
+      dirty = true;
+    });
+    ro.observe(canvas);
+    disposers.push(() => ro.disconnect());
+    raf = requestAnimationFrame(loop);
+    draw();
+    if (window.stippler) window.stippler.ready = true;
+  };
+
+  void (async () => {
+    if (local || !api) return start({ id, status: 'succeeded' });
+    try {
+      const job = await api.getJob(id);
+      if (job.status === 'succeeded') return start(job);
+      if (isTerminal(job.status)) return fail(jobErrorMessage(job));
+      status.textContent = `Job ${id} is ${job.status}…`;
+      bar.hidden = false;
+      stopWatch = api.watchJob(
+        id,
+        (j) => {
+          bar.value = Math.max(Number(bar.value), overallProgress(j));
+          status.textContent = `Job ${id} is ${j.status}${j.progress?.stage ? ` (${j.progress.stage})` : ''}…`;
+          if (j.status === 'succeeded') void start(j);
+          else if (isTerminal(j.status)) fail(jobErrorMessage(j));
+        },
+        (e) => fail(e.message),
+      );
+    } catch (e) {
+      fail(e instanceof ApiError && e.status === 404 ? `No job ${id} on this server` : (e as Error).message);
+    }
+  })();
+
+  return () => {
+    cancelled = true;
+    stopWatch?.();
+    cancelAnimationFrame(raf);
+    if (urlTimer) clearTimeout(urlTimer);
+    controls?.dispose();
+    renderer?.dispose();
+    disposers.forEach((f) => f());
+    if (window.stippler) delete window.stippler;
+  };
+}

@@ -1,0 +1,352 @@
+// WebGL2 host of the shared stipple shaders (proto/shaders, contract in its README.md): the mesh
+// depth pass, the instanced stipple quads drawn chunk by chunk down to each chunk's visible prefix,
+// and the sharp-edge lines. three.js only supplies the camera and its matrices.
+import * as THREE from 'three';
+import stippleVert from '@shaders/stipple.vert?raw';
+import stippleFrag from '@shaders/stipple.frag?raw';
+import meshVert from '@shaders/mesh.vert?raw';
+import meshFrag from '@shaders/mesh.frag?raw';
+import type { DecodedHierarchy, DecodedMesh } from '../draco/decode';
+import { buildChunks, fadeFromLevelCounts, minRadiusPx, selectRanges, totalCount, type ChunkLayout, type DrawRange } from '../lod';
+import type { ViewerSettings } from '../options';
+import { sharpEdges } from './edges';
+
+const PREAMBLE = '#version 300 es\nprecision highp float;\nprecision highp int;\n';
+const SILHOUETTE_THRESHOLD = 0.3;
+
+export interface FrameStats {
+  points: number; // instances submitted this frame (the visible prefixes)
+  ranges: number; // chunk draw calls
+  total: number; // points in the hierarchy
+}
+
+type Program = { program: WebGLProgram; uniforms: Map<string, WebGLUniformLocation>; attribs: Map<string, number> };
+
+function compile(gl: WebGL2RenderingContext, vs: string, fs: string, what: string): Program {
+  const shader = (type: number, src: string) => {
+    const s = gl.createShader(type)!;
+    gl.shaderSource(s, PREAMBLE + src);
+    gl.compileShader(s);
+    if (!gl.getShaderParameter(s, gl.COMPILE_STATUS))
+      throw new Error(`${what}: shader compile failed: ${gl.getShaderInfoLog(s) ?? ''}`);
+    return s;
+  };
+  const program = gl.createProgram()!;
+  gl.attachShader(program, shader(gl.VERTEX_SHADER, vs));
+  gl.attachShader(program, shader(gl.FRAGMENT_SHADER, fs));
+  gl.linkProgram(program);
+  if (!gl.getProgramParameter(program, gl.LINK_STATUS))
+    throw new Error(`${what}: link failed: ${gl.getProgramInfoLog(program) ?? ''}`);
+  const uniforms = new Map<string, WebGLUniformLocation>();
+  const nu = gl.getProgramParameter(program, gl.ACTIVE_UNIFORMS) as number;
+  for (let i = 0; i < nu; ++i) {
+    const info = gl.getActiveUniform(program, i)!;
+    const loc = gl.getUniformLocation(program, info.name);
+    if (loc) uniforms.set(info.name, loc);
+  }
+  const attribs = new Map<string, number>();
+  const na = gl.getProgramParameter(program, gl.ACTIVE_ATTRIBUTES) as number;
+  for (let i = 0; i < na; ++i) {
+    const info = gl.getActiveAttrib(program, i)!;
+    attribs.set(info.name, gl.getAttribLocation(program, info.name));
+  }
+  return { program, uniforms, attribs };
+}
+
+export function hexToRgb(hex: string): [number, number, number] {
+  const v = parseInt(hex.replace('#', ''), 16);
+  return [((v >> 16) & 255) / 255, ((v >> 8) & 255) / 255, (v & 255) / 255];
+}
+
+// Light direction (towards the light) from angles relative to the camera: azimuth turns it to the
+// right of the view direction, elevation lifts it above the view's horizon. Camera-relative so the
+// light stays where the user set it while orbiting (the tone follows the view, like a headlamp).
+export function lightDirection(camera: THREE.Camera, azimuthDeg: number, elevationDeg: number): THREE.Vector3 {
+  const az = (azimuthDeg * Math.PI) / 180;
+  const el = (elevationDeg * Math.PI) / 180;
+  const eye = new THREE.Vector3(Math.cos(el) * Math.sin(az), Math.sin(el), Math.cos(el) * Math.cos(az));
+  return eye.applyQuaternion(camera.quaternion).normalize();
+}
+
+export class StippleRenderer {
+  readonly gl: WebGL2RenderingContext;
+  private stipple: Program;
+  private mesh: Program;
+  private stippleVao: WebGLVertexArrayObject;
+  private meshVao: WebGLVertexArrayObject;
+  private buffers: WebGLBuffer[] = [];
+  private pointBuffers: { position: WebGLBuffer; normal: WebGLBuffer; radius: WebGLBuffer } | null = null;
+  private layout: ChunkLayout | null = null;
+  private radii: Float32Array = new Float32Array(0);
+  private fade = 4;
+  private meshTriangles = 0;
+  private edgeBuffer: WebGLBuffer | null = null;
+  private edgeCount = 0;
+  private edgeAngle = -1;
+  private meshData: DecodedMesh | null = null;
+  private meshIndexBuffer: WebGLBuffer | null = null;
+  private lastRanges: DrawRange[] = [];
+
+  constructor(readonly canvas: HTMLCanvasElement) {
+    const gl = canvas.getContext('webgl2', { antialias: false, alpha: false, depth: true, preserveDrawingBuffer: true, premultipliedAlpha: false });
+    if (!gl) throw new Error('This browser has no WebGL2: the viewer needs it');
+    this.gl = gl;
+    this.stipple = compile(gl, stippleVert, stippleFrag, 'stipple program');
+    this.mesh = compile(gl, meshVert, meshFrag, 'mesh program');
+    this.stippleVao = gl.createVertexArray()!;
+    this.meshVao = gl.createVertexArray()!;
+    // The quad corners, shared by every instance.
+    gl.bindVertexArray(this.stippleVao);
+    const corners = this.buffer(gl.ARRAY_BUFFER, new Float32Array([-1, -1, 1, -1, -1, 1, 1, 1]));
+    const loc = this.stipple.attribs.get('a_corner');
+    if (loc !== undefined && loc >= 0) {
+      gl.bindBuffer(gl.ARRAY_BUFFER, corners);
+      gl.enableVertexAttribArray(loc);
+      gl.vertexAttribPointer(loc, 2, gl.FLOAT, false, 0, 0);
+      gl.vertexAttribDivisor(loc, 0);
+    }
+    gl.bindVertexArray(null);
+  }
+
+  private buffer(target: number, data: ArrayBufferView): WebGLBuffer {
+    const gl = this.gl;
+    const b = gl.createBuffer()!;
+    gl.bindBuffer(target, b);
+    gl.bufferData(target, data as ArrayBufferView<ArrayBuffer>, gl.STATIC_DRAW);
+    this.buffers.push(b);
+    return b;
+  }
+
+  get pointCount(): number {
+    return this.radii.length;
+  }
+
+  // Uploads the hierarchy regrouped into spatial chunks (hierarchy order kept inside each).
+  setHierarchy(h: DecodedHierarchy): void {
+    const gl = this.gl;
+    const layout = buildChunks(h.position, 4);
+    const n = h.count;
+    const pos = new Float32Array(3 * n);
+    const nrm = new Float32Array(3 * n);
+    const rad = new Float32Array(n);
+    for (let j = 0; j < n; ++j) {
+      const i = layout.order[j];
+      pos[3 * j] = h.position[3 * i];
+      pos[3 * j + 1] = h.position[3 * i + 1];
+      pos[3 * j + 2] = h.position[3 * i + 2];
+      nrm[3 * j] = h.normal[3 * i];
+      nrm[3 * j + 1] = h.normal[3 * i + 1];
+      nrm[3 * j + 2] = h.normal[3 * i + 2];
+      rad[j] = h.radius[i];
+    }
+    this.layout = layout;
+    this.radii = rad;
+    this.fade = fadeFromLevelCounts(h.levelCounts);
+    this.pointBuffers = {
+      position: this.buffer(gl.ARRAY_BUFFER, pos),
+      normal: this.buffer(gl.ARRAY_BUFFER, nrm),
+      radius: this.buffer(gl.ARRAY_BUFFER, rad),
+    };
+  }
+
+  setMesh(m: DecodedMesh): void {
+    const gl = this.gl;
+    this.meshData = m;
+    gl.bindVertexArray(this.meshVao);
+    const vb = this.buffer(gl.ARRAY_BUFFER, m.position);
+    const loc = this.mesh.attribs.get('a_position');
+    if (loc !== undefined && loc >= 0) {
+      gl.enableVertexAttribArray(loc);
+      gl.vertexAttribPointer(loc, 3, gl.FLOAT, false, 0, 0);
+    }
+    const nloc = this.mesh.attribs.get('a_normal');
+    if (nloc !== undefined && nloc >= 0) {
+      gl.disableVertexAttribArray(nloc);
+      gl.vertexAttrib3f(nloc, 0, 0, 1);
+    }
+    void vb;
+    this.meshIndexBuffer = this.buffer(gl.ELEMENT_ARRAY_BUFFER, m.index);
+    this.meshTriangles = m.index.length / 3;
+    gl.bindVertexArray(null);
+  }
+
+  private ensureEdges(angle: number): void {
+    if (!this.meshData || angle === this.edgeAngle) return;
+    const gl = this.gl;
+    const pairs = sharpEdges(this.meshData.position, this.meshData.index, angle);
+    if (this.edgeBuffer) gl.deleteBuffer(this.edgeBuffer);
+    this.edgeBuffer = gl.createBuffer()!;
+    gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, this.edgeBuffer);
+    gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, pairs, gl.STATIC_DRAW);
+    this.edgeCount = pairs.length;
+    this.edgeAngle = angle;
+  }
+
+  private setCommon(p: Program, camera: THREE.PerspectiveCamera, light: THREE.Vector3): void {
+    const gl = this.gl;
+    const u = (name: string) => p.uniforms.get(name) ?? null;
+    gl.uniformMatrix4fv(u('u_view'), false, camera.matrixWorldInverse.elements);
+    gl.uniformMatrix4fv(u('u_projection'), false, camera.projectionMatrix.elements);
+    gl.uniform1i(u('u_light_count'), 1);
+    const dirs = new Float32Array(12);
+    dirs.set([light.x, light.y, light.z]);
+    gl.uniform3fv(u('u_light_dir[0]'), dirs);
+    gl.uniform1fv(u('u_light_intensity[0]'), new Float32Array([1, 0, 0, 0]));
+  }
+
+  // Draws one frame; returns what was submitted.
+  render(camera: THREE.PerspectiveCamera, s: ViewerSettings): FrameStats {
+    const gl = this.gl;
+    const w = this.canvas.width;
+    const h = this.canvas.height;
+    camera.updateMatrixWorld();
+    camera.updateProjectionMatrix();
+    const light = lightDirection(camera, s.lightAzimuth, s.lightElevation);
+    const paper = hexToRgb(s.paperColor);
+    const ink = hexToRgb(s.stippleColor);
+    const opaque = s.layer === 'opaque';
+
+    gl.viewport(0, 0, w, h);
+    gl.clearColor(paper[0], paper[1], paper[2], 1);
+    gl.clearDepth(1);
+    gl.depthMask(true);
+    gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
+    gl.disable(gl.CULL_FACE);
+    gl.enable(gl.DEPTH_TEST);
+    gl.depthFunc(gl.LESS);
+
+    // 1. Depth pass in the paper colour, pushed back slightly (README "Depth pass").
+    if (opaque && this.meshTriangles > 0) {
+      gl.useProgram(this.mesh.program);
+      this.setCommon(this.mesh, camera, light);
+      gl.uniform3fv(this.mesh.uniforms.get('u_color') ?? null, paper);
+      gl.uniform1i(this.mesh.uniforms.get('u_shaded') ?? null, 0);
+      gl.enable(gl.POLYGON_OFFSET_FILL);
+      gl.polygonOffset(1, 1);
+      gl.bindVertexArray(this.meshVao);
+      gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, this.meshIndexBuffer);
+      gl.drawElements(gl.TRIANGLES, this.meshTriangles * 3, gl.UNSIGNED_INT, 0);
+      gl.disable(gl.POLYGON_OFFSET_FILL);
+    }
+
+    // 2. Stipples: each visible chunk down to its own prefix.
+    let ranges: DrawRange[] = [];
+    if (this.layout && this.pointBuffers) {
+      const p = this.stipple;
+      const u = (name: string) => p.uniforms.get(name) ?? null;
+      gl.useProgram(p.program);
+      this.setCommon(p, camera, light);
+      const eye = camera.getWorldPosition(new THREE.Vector3());
+      gl.uniform3f(u('u_camera_position'), eye.x, eye.y, eye.z);
+      gl.uniform2f(u('u_viewport'), w, h);
+      gl.uniform1f(u('u_gamma'), 1 / s.darkness);
+      gl.uniform1f(u('u_saturation'), s.saturation);
+      gl.uniform1f(u('u_max_size'), s.maxSize);
+      gl.uniform1f(u('u_fade'), this.fade);
+      gl.uniform1i(u('u_silhouettes'), s.silhouettes ? 1 : 0);
+      gl.uniform1f(u('u_silhouette_threshold'), SILHOUETTE_THRESHOLD);
+      gl.uniform1i(u('u_cull_back'), opaque ? 1 : 0);
+      gl.uniform3fv(u('u_stipple_color'), ink);
+
+      const frustum = new THREE.Frustum().setFromProjectionMatrix(
+        new THREE.Matrix4().multiplyMatrices(camera.projectionMatrix, camera.matrixWorldInverse),
+      );
+      const sphere = new THREE.Sphere();
+      const focalPx = camera.projectionMatrix.elements[5] * 0.5 * h;
+      const rMin = minRadiusPx(s.maxSize, this.fade, s.saturation, s.silhouettes);
+      ranges = selectRanges(
+        this.layout,
+        this.radii,
+        {
+          eye: [eye.x, eye.y, eye.z],
+          focalPx,
+          near: camera.near,
+          sphereVisible: (c, r) => frustum.intersectsSphere(sphere.set(new THREE.Vector3(c[0], c[1], c[2]), r)),
+        },
+        rMin,
+      );
+
+      gl.depthMask(false);
+      gl.enable(gl.BLEND);
+      gl.blendFunc(gl.SRC_ALPHA, gl.ONE_MINUS_SRC_ALPHA);
+      gl.bindVertexArray(this.stippleVao);
+      const attr = (name: string, buf: WebGLBuffer, comps: number, offsetBytes: number) => {
+        const loc = p.attribs.get(name);
+        if (loc === undefined || loc < 0) return;
+        gl.bindBuffer(gl.ARRAY_BUFFER, buf);
+        gl.enableVertexAttribArray(loc);
+        gl.vertexAttribPointer(loc, comps, gl.FLOAT, false, 0, offsetBytes);
+        gl.vertexAttribDivisor(loc, 1);
+      };
+      const b = this.pointBuffers;
+      for (const r of ranges) {
+        // No baseInstance in WebGL2: re-point the instance attributes at the chunk.
+        attr('a_position', b.position, 3, r.start * 12);
+        attr('a_normal', b.normal, 3, r.start * 12);
+        attr('a_radius', b.radius, 1, r.start * 4);
+        gl.drawArraysInstanced(gl.TRIANGLE_STRIP, 0, 4, r.count);
+      }
+      gl.disable(gl.BLEND);
+    }
+
+    // 3. Sharp edges on top, 1-pixel lines in the ink colour, depth-tested against the depth pass.
+    if (s.edges && this.meshData) {
+      this.ensureEdges(s.edgeAngle);
+      if (this.edgeCount > 0) {
+        gl.useProgram(this.mesh.program);
+        this.setCommon(this.mesh, camera, light);
+        gl.uniform3fv(this.mesh.uniforms.get('u_color') ?? null, ink);
+        gl.uniform1i(this.mesh.uniforms.get('u_shaded') ?? null, 0);
+        gl.depthMask(false);
+        gl.bindVertexArray(this.meshVao);
+        gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, this.edgeBuffer);
+        gl.drawElements(gl.LINES, this.edgeCount, gl.UNSIGNED_INT, 0);
+        // Leave the VAO's element buffer pointing at the triangles for the next depth pass.
+        gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, this.meshIndexBuffer);
+      }
+    }
+    gl.bindVertexArray(null);
+    gl.depthMask(true);
+    this.lastRanges = ranges;
+    return { points: totalCount(ranges), ranges: ranges.length, total: this.radii.length };
+  }
+
+  // Ink coverage of a rectangle of the framebuffer (pixels, origin top-left): the mean of
+  // (paper − pixel) / (paper − ink) in luminance, clamped to [0, 1].
+  coverage(x: number, y: number, width: number, height: number, s: ViewerSettings): number {
+    const gl = this.gl;
+    const H = this.canvas.height;
+    const px = new Uint8Array(width * height * 4);
+    gl.readPixels(x, H - y - height, width, height, gl.RGBA, gl.UNSIGNED_BYTE, px);
+    const lum = (r: number, g: number, b: number) => 0.2126 * r + 0.7152 * g + 0.0722 * b;
+    const paper = hexToRgb(s.paperColor).map((c) => c * 255) as [number, number, number];
+    const ink = hexToRgb(s.stippleColor).map((c) => c * 255) as [number, number, number];
+    const lp = lum(...paper);
+    const li = lum(...ink);
+    const span = Math.abs(lp - li) > 1 ? lp - li : 1;
+    let sum = 0;
+    for (let i = 0; i < px.length; i += 4) sum += Math.min(1, Math.max(0, (lp - lum(px[i], px[i + 1], px[i + 2])) / span));
+    return sum / (width * height);
+  }
+
+  // Forces the GPU to finish (a 1-pixel read), for frame-time measurements.
+  finish(): void {
+    const px = new Uint8Array(4);
+    this.gl.readPixels(0, 0, 1, 1, this.gl.RGBA, this.gl.UNSIGNED_BYTE, px);
+  }
+
+  get ranges(): readonly DrawRange[] {
+    return this.lastRanges;
+  }
+
+  dispose(): void {
+    const gl = this.gl;
+    for (const b of this.buffers) gl.deleteBuffer(b);
+    if (this.edgeBuffer) gl.deleteBuffer(this.edgeBuffer);
+    gl.deleteVertexArray(this.stippleVao);
+    gl.deleteVertexArray(this.meshVao);
+    gl.deleteProgram(this.stipple.program);
+    gl.deleteProgram(this.mesh.program);
+    this.buffers = [];
+  }
+}

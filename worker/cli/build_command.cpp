@@ -1,0 +1,71 @@
+// `stipple build MESH -o DIR [--points N] [--seed S] [--threads T] [--method M] [--lossless]`
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <string>
+
+#include "cli/arg_parser.h"
+#include "cli/commands.h"
+#include "errors/errors.h"
+#include "pipeline/pipeline.h"
+
+namespace stipple::cli {
+namespace {
+
+// One line per stage on a terminal, rewritten in place as it advances; silent otherwise.
+class TerminalProgress {
+ public:
+  TerminalProgress() : enabled_(isatty(STDERR_FILENO) == 1), start_(Clock::now()) {}
+
+  void operator()(std::string_view stage, double fraction) {
+    if (!enabled_) return;
+    if (stage != stage_ && !stage_.empty()) std::fputc('\n', stderr);
+    stage_ = std::string(stage);
+    double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
+    std::fprintf(stderr, "\r%-16s %3d%%  %7.2fs", stage_.c_str(), int(fraction * 100 + 0.5),
+                 elapsed);
+    std::fflush(stderr);
+  }
+
+  ~TerminalProgress() {
+    if (enabled_ && !stage_.empty()) std::fputc('\n', stderr);
+  }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  bool enabled_;
+  Clock::time_point start_;
+  std::string stage_;
+};
+
+}  // namespace
+
+int run_build(const Args& args) {
+  ArgParser p(args, {"-o", "--output", "--points", "--seed", "--threads", "--method"},
+              {"--lossless"});
+  if (p.positional().size() != 1) {
+    throw InvalidInput("usage: stipple build MESH -o DIR [--points N] [--seed S] [--threads T] "
+                       "[--method graph|simplification] [--lossless]");
+  }
+  auto out = p.get("-o") ? p.get("-o") : p.get("--output");
+  if (!out) throw InvalidInput("stipple build: missing -o DIR");
+
+  nlohmann::json j = nlohmann::json::object();
+  if (p.get("--points")) j["points"] = p.get_int("--points", 0, INT64_MIN, INT64_MAX);
+  if (p.get("--seed")) j["seed"] = p.get_uint("--seed", 0);
+  if (p.get("--threads")) j["threads"] = p.get_int("--threads", 0, INT64_MIN, INT64_MAX);
+  if (auto m = p.get("--method")) j["method"] = *m;
+  if (p.has("--lossless")) j["lossless"] = true;
+  JobOptions options = job_options_from_json(j);
+
+  TerminalProgress progress;
+  PipelineResult r = run_pipeline({p.positional()[0], *out}, options,
+                                  [&](std::string_view s, double f) { progress(s, f); });
+  std::printf("%lld points in %d levels written to %s\n", static_cast<long long>(r.points),
+              r.levels, out->c_str());
+  return 0;
+}
+
+}  // namespace stipple::cli

@@ -1,0 +1,71 @@
+// `stipple measure POINTS.ply --mesh MESH [--json]`: the spacing of every level prefix of any PLY
+// point set, in file order. Points with a `level` property use it (it must be non-increasing in
+// file order, as in our hierarchy files); points without one are measured at the halving prefixes
+// n, n/2, n/4, ... so peers' outputs give tables of the same shape.
+#include <cstdio>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "baseline/point_cloud_ply.h"
+#include "cli/arg_parser.h"
+#include "cli/commands.h"
+#include "errors/errors.h"
+#include "hierarchy/spacing.h"
+#include "mesh/mesh_loader.h"
+
+namespace stipple::cli {
+
+int run_measure(const Args& args) {
+  const ArgParser parser(args, {"--mesh"}, {"--json"});
+  if (parser.positional().size() != 1)
+    throw InvalidInput("usage: stipple measure POINTS.ply --mesh MESH [--json]");
+  const auto mesh_path = parser.get("--mesh");
+  if (!mesh_path) throw InvalidInput("--mesh MESH is required (its area scales the spacing)");
+  const std::string points_path = parser.positional()[0];
+
+  PointCloud cloud = read_point_cloud_ply(points_path);
+  if (cloud.position.size() < 2) throw InvalidInput(points_path + ": fewer than two points");
+  const bool levels_from_file = !cloud.level.empty();
+  if (levels_from_file) {
+    for (size_t i = 1; i < cloud.level.size(); ++i)
+      if (cloud.level[i] > cloud.level[i - 1])
+        throw InvalidInput(points_path + ": levels are not in prefix order (vertex " +
+                           std::to_string(i) + " has a coarser level than the one before it)");
+  } else {
+    cloud.level = halving_prefix_levels(cloud.position.size());
+  }
+  const LoadResult mesh = load_mesh(*mesh_path);
+  const double area = mesh.stats.surface_area;
+  const SpacingReport report = measure_spacing(cloud.position, cloud.level, area);
+
+  if (parser.has("--json")) {
+    nlohmann::json j;
+    j["file"] = points_path;
+    j["mesh"] = *mesh_path;
+    j["points"] = cloud.position.size();
+    j["surface_area"] = area;
+    j["levels"] = levels_from_file ? "file" : "halving";
+    j["prefixes"] = nlohmann::json::array();
+    for (const PrefixSpacing& s : report.prefixes)
+      j["prefixes"].push_back({{"level", s.level},
+                               {"points", s.points},
+                               {"rho", s.rho},
+                               {"p1", s.p1},
+                               {"mean", s.mean},
+                               {"cv", s.cv}});
+    std::printf("%s\n", j.dump(2).c_str());
+  } else {
+    std::printf("%s: %zu points, surface area %.6g, %s\n", points_path.c_str(),
+                cloud.position.size(), area,
+                levels_from_file ? "levels from the file" : "halving prefixes of the file order");
+    std::printf("%6s %10s %8s %8s %8s %8s\n", "level", "points", "rho", "p1", "mean", "cv");
+    for (const PrefixSpacing& s : report.prefixes)
+      std::printf("%6d %10lld %8.3f %8.3f %8.3f %8.3f\n", s.level, static_cast<long long>(s.points),
+                  s.rho, s.p1, s.mean, s.cv);
+  }
+  std::fflush(stdout);
+  return 0;
+}
+
+}  // namespace stipple::cli

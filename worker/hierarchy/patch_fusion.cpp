@@ -1,0 +1,185 @@
+#include "hierarchy/patch_fusion.h"
+
+#include <algorithm>
+#include <numeric>
+#include <string>
+
+#include "errors/errors.h"
+#include "hierarchy/random.h"
+#include "hierarchy/surface_walk.h"
+
+namespace stipple {
+namespace {
+
+struct Box {
+  Vec3 lo, hi;
+  void add(const Box& o) {
+    lo = {std::min(lo.x, o.lo.x), std::min(lo.y, o.lo.y), std::min(lo.z, o.lo.z)};
+    hi = {std::max(hi.x, o.hi.x), std::max(hi.y, o.hi.y), std::max(hi.z, o.hi.z)};
+  }
+};
+
+double span_with(const Box& a, const Box& b) {
+  Box c = a;
+  c.add(b);
+  return sqnorm(c.hi - c.lo);
+}
+
+constexpr uint64_t kPurposeCentre = 1;
+
+PatchLevel base_level(const SurfaceMesh& mesh, uint64_t seed, std::vector<Box>& box) {
+  const size_t n = mesh.triangles.size();
+  const size_t nv = mesh.positions.size();
+  PatchLevel L;
+  L.area.resize(n);
+  L.centre.resize(n);
+  L.centre_triangle.resize(n);
+  L.centre_bary.resize(n);
+  box.resize(n);
+  Rng rng(derive_seed(seed, 0, kPurposeCentre));
+  for (size_t t = 0; t < n; ++t) {
+    const auto& tr = mesh.triangles[t];
+    if (tr[0] >= nv || tr[1] >= nv || tr[2] >= nv)
+      throw InvalidInput("working mesh triangle " + std::to_string(t) +
+                         " has a vertex index out of range");
+    const Vec3 a = mesh.positions[tr[0]], b = mesh.positions[tr[1]], c = mesh.positions[tr[2]];
+    L.area[t] = 0.5 * norm(cross(b - a, c - a));
+    // Uniform point in the triangle (square-root warp).
+    const double s = std::sqrt(rng.uniform()), r = rng.uniform();
+    const double b1 = s * (1 - r), b2 = s * r;
+    L.centre[t] = a + (b - a) * b1 + (c - a) * b2;
+    L.centre_triangle[t] = uint32_t(t);
+    L.centre_bary[t] = {b1, b2};
+    box[t].lo = {std::min({a.x, b.x, c.x}), std::min({a.y, b.y, c.y}), std::min({a.z, b.z, c.z})};
+    box[t].hi = {std::max({a.x, b.x, c.x}), std::max({a.y, b.y, c.y}), std::max({a.z, b.z, c.z})};
+  }
+  const std::vector<uint32_t> nb = edge_neighbours(mesh);
+  L.neighbour_offset.assign(n + 1, 0);
+  L.neighbour.reserve(3 * n);
+  for (size_t t = 0; t < n; ++t) {
+    uint32_t local[3];
+    int k = 0;
+    for (int i = 0; i < 3; ++i) {
+      const uint32_t o = nb[3 * t + i];
+      if (o == kNoTriangle || o == t) continue;
+      bool dup = false;
+      for (int j = 0; j < k; ++j) dup |= local[j] == o;
+      if (!dup) local[k++] = o;
+    }
+    for (int a = 1; a < k; ++a)  // insertion sort of at most three
+      for (int b = a; b > 0 && local[b - 1] > local[b]; --b) std::swap(local[b - 1], local[b]);
+    L.neighbour.insert(L.neighbour.end(), local, local + k);
+    L.neighbour_offset[t + 1] = uint32_t(L.neighbour.size());
+  }
+  return L;
+}
+
+// Fuses `cur` into a new level; returns false (and leaves `cur` untouched) if nothing fused.
+bool fuse_level(PatchLevel& cur, std::vector<Box>& box, const PatchHierarchyParams& p,
+                uint64_t level_index, PatchLevel& next) {
+  const size_t n = cur.size();
+  std::vector<uint32_t> order(n);
+  std::iota(order.begin(), order.end(), 0u);
+  // The paper's search tree ordered by area: with fused patches leaving and new patches going to
+  // the next level only, a sorted array visited in order is the same thing.
+  std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
+    return cur.area[a] != cur.area[b] ? cur.area[a] < cur.area[b] : a < b;
+  });
+  constexpr uint32_t kFree = UINT32_MAX;
+  std::vector<uint32_t> parent(n, kFree);
+  std::vector<uint32_t> child_offset{0}, child;
+  child.reserve(n);
+  std::vector<Box> next_box;
+  std::vector<uint32_t> group, cand;
+  for (uint32_t seed_patch : order) {
+    if (parent[seed_patch] != kFree) continue;
+    const uint32_t id = uint32_t(child_offset.size() - 1);
+    group.assign(1, seed_patch);
+    parent[seed_patch] = id;
+    Box b = box[seed_patch];
+    for (int f = 0; f < p.fuse_count; ++f) {
+      uint32_t best = kFree;
+      double best_span = 0;
+      const size_t sources = p.grow_group ? group.size() : 1;
+      for (size_t g = 0; g < sources; ++g) {
+        const uint32_t q = group[g];
+        for (uint32_t e = cur.neighbour_offset[q]; e < cur.neighbour_offset[q + 1]; ++e) {
+          const uint32_t c = cur.neighbour[e];
+          if (parent[c] != kFree) continue;
+          const double s = span_with(b, box[c]);
+          if (best == kFree || s < best_span || (s == best_span && c < best)) {
+            best = c;
+            best_span = s;
+          }
+        }
+      }
+      if (best == kFree) break;
+      parent[best] = id;
+      group.push_back(best);
+      b.add(box[best]);
+    }
+    std::sort(group.begin(), group.end());
+    child.insert(child.end(), group.begin(), group.end());
+    child_offset.push_back(uint32_t(child.size()));
+    next_box.push_back(b);
+  }
+  const size_t m = child_offset.size() - 1;
+  if (m >= n) return false;
+
+  next = PatchLevel{};
+  next.area.resize(m);
+  next.centre.resize(m);
+  next.centre_triangle.resize(m);
+  next.centre_bary.resize(m);
+  Rng rng(derive_seed(p.seed, level_index + 1, kPurposeCentre));
+  for (size_t i = 0; i < m; ++i) {
+    double a = 0;
+    for (uint32_t e = child_offset[i]; e < child_offset[i + 1]; ++e) a += cur.area[child[e]];
+    next.area[i] = a;
+    // A random descendant's centre: a random child's centre (which is itself one of its own).
+    const uint32_t c = child[child_offset[i] + rng.below(child_offset[i + 1] - child_offset[i])];
+    next.centre[i] = cur.centre[c];
+    next.centre_triangle[i] = cur.centre_triangle[c];
+    next.centre_bary[i] = cur.centre_bary[c];
+  }
+  next.neighbour_offset.assign(m + 1, 0);
+  std::vector<uint32_t> local;
+  for (size_t i = 0; i < m; ++i) {
+    local.clear();
+    for (uint32_t e = child_offset[i]; e < child_offset[i + 1]; ++e) {
+      const uint32_t c = child[e];
+      for (uint32_t k = cur.neighbour_offset[c]; k < cur.neighbour_offset[c + 1]; ++k) {
+        const uint32_t q = parent[cur.neighbour[k]];
+        if (q != i) local.push_back(q);
+      }
+    }
+    std::sort(local.begin(), local.end());
+    local.erase(std::unique(local.begin(), local.end()), local.end());
+    next.neighbour.insert(next.neighbour.end(), local.begin(), local.end());
+    next.neighbour_offset[i + 1] = uint32_t(next.neighbour.size());
+  }
+  next.child_offset = std::move(child_offset);
+  next.child = std::move(child);
+  cur.parent = std::move(parent);
+  box = std::move(next_box);
+  return true;
+}
+
+}  // namespace
+
+PatchHierarchy build_patch_hierarchy(const SurfaceMesh& mesh, const PatchHierarchyParams& p) {
+  if (mesh.triangles.empty()) throw InvalidInput("working mesh has no triangles");
+  if (mesh.triangles.size() >= size_t(UINT32_MAX))
+    throw Unsupported("working mesh has too many triangles for 32-bit indices");
+  PatchHierarchy h;
+  std::vector<Box> box;
+  h.levels.push_back(base_level(mesh, p.seed, box));
+  while (int64_t(h.levels.back().size()) >= p.stop_below) {
+    PatchLevel next;
+    if (!fuse_level(h.levels.back(), box, p, h.levels.size() - 1, next)) break;
+    h.levels.push_back(std::move(next));
+  }
+  return h;
+}
+
+}  // namespace stipple

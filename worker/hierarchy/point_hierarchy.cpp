@@ -1,0 +1,381 @@
+#include "hierarchy/point_hierarchy.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <string>
+
+#include "errors/errors.h"
+#include "hierarchy/parallel.h"
+#include "hierarchy/random.h"
+#include "hierarchy/spatial_hash.h"
+#include "hierarchy/surface_walk.h"
+#include "hierarchy/token_relaxation.h"
+
+namespace stipple {
+namespace {
+
+constexpr uint64_t kPurposePlace = 11, kPurposeOrder = 12, kPurposeJitter = 13;
+constexpr int64_t kChunk = 2048;
+// Working faces per requested point (see target_face_area and docs/ALGORITHM.md).
+constexpr double kFacesPerPoint = 1.0;
+
+double d_hex(double area, double n) { return std::sqrt(2.0 * area / (std::sqrt(3.0) * n)); }
+
+void validate(const SurfaceMesh& mesh, const PatchHierarchy& patches, const TriangleMesh& input,
+              const PointHierarchyParams& p) {
+  if (p.target_points < 1) throw InvalidInput("points must be at least 1");
+  const size_t nt = mesh.triangles.size();
+  if (patches.levels.empty() || patches.levels[0].size() != nt)
+    throw InvalidInput("patch hierarchy does not match the working mesh");
+  if (mesh.input_face.size() != nt || mesh.corner_uv.size() != nt)
+    throw InvalidInput("working mesh lacks its input-face mapping");
+  for (size_t t = 0; t < nt; ++t)
+    if (mesh.input_face[t] >= input.triangles.size())
+      throw InvalidInput("working triangle " + std::to_string(t) + " maps to input face " +
+                         std::to_string(mesh.input_face[t]) + " out of range");
+  for (const auto& tr : input.triangles)
+    for (uint32_t v : tr)
+      if (v >= input.positions.size()) throw InvalidInput("input mesh vertex index out of range");
+}
+
+uint32_t ancestor(const PatchHierarchy& h, uint32_t tri, int level) {
+  uint32_t x = tri;
+  for (int l = 0; l < level; ++l) x = h.levels[l].parent[x];
+  return x;
+}
+
+void descendants(const PatchHierarchy& h, uint32_t patch, int from, int to,
+                 std::vector<uint32_t>& out, std::vector<uint32_t>& tmp) {
+  out.assign(1, patch);
+  for (int l = from; l > to; --l) {
+    tmp.clear();
+    const PatchLevel& L = h.levels[l];
+    for (uint32_t q : out)
+      for (uint32_t e = L.child_offset[q]; e < L.child_offset[q + 1]; ++e) tmp.push_back(L.child[e]);
+    out.swap(tmp);
+  }
+}
+
+Vec3 random_unit(uint64_t bits) {
+  Rng r(bits);
+  for (;;) {
+    Vec3 v{2 * r.uniform() - 1, 2 * r.uniform() - 1, 2 * r.uniform() - 1};
+    const double n2 = sqnorm(v);
+    if (n2 > 1e-4 && n2 <= 1) return v / std::sqrt(n2);
+  }
+}
+
+// Continuous repulsion of the new points against each other and the fixed points, moving on the
+// surface. Synchronous (Jacobi) updates: the result does not depend on the thread count.
+// Neighbours come from Verlet lists (radius R + skin, rebuilt every few iterations): a pair must
+// approach by more than the skin between rebuilds to be missed.
+void polish(const SurfaceWalker& walker, std::vector<SurfaceLocation>& loc,
+            const std::vector<Vec3>& fixed, const SpatialHash& fixed_grid, double R, int iterations,
+            double step, uint64_t seed, ThreadPool& pool) {
+  const size_t n = loc.size();
+  if (n == 0 || iterations <= 0) return;
+  constexpr int kRebuildEvery = 4;
+  constexpr uint32_t kFixedBit = 0x80000000u;
+  const double skin = 0.5 * R, RL = R + skin;
+  std::vector<Vec3> pos(n), next(n);
+  for (size_t i = 0; i < n; ++i) pos[i] = walker.position(loc[i]);
+  SpatialHash grid;
+  const int64_t chunks = ThreadPool::num_chunks(int64_t(n), kChunk);
+  std::vector<std::vector<uint32_t>> chunk_list(static_cast<size_t>(chunks));
+  std::vector<std::vector<uint32_t>> chunk_count(static_cast<size_t>(chunks));
+  std::vector<uint32_t> offset(n + 1), list;
+  const double cap = 0.5 * R;
+  for (int it = 0; it < iterations; ++it) {
+    if (it % kRebuildEvery == 0) {
+      grid.build(pos, 2 * RL);  // cells of 2 RL: a query touches at most 8 cells
+      pool.parallel_for(int64_t(n), kChunk, [&](int64_t b, int64_t e, int64_t c) {
+        auto& l = chunk_list[size_t(c)];
+        auto& cnt = chunk_count[size_t(c)];
+        l.clear();
+        cnt.clear();
+        for (int64_t i = b; i < e; ++i) {
+          const size_t before = l.size();
+          grid.for_each_within(pos[i], RL, [&](uint32_t j, double) {
+            if (j != uint32_t(i)) l.push_back(j);
+          });
+          fixed_grid.for_each_within(pos[i], RL, [&](uint32_t j, double) {
+            l.push_back(j | kFixedBit);
+          });
+          cnt.push_back(uint32_t(l.size() - before));
+        }
+      });
+      list.clear();
+      size_t at = 0;
+      for (int64_t c = 0; c < chunks; ++c) {
+        for (uint32_t k : chunk_count[size_t(c)]) {
+          offset[at + 1] = offset[at] + k;
+          ++at;
+        }
+        list.insert(list.end(), chunk_list[size_t(c)].begin(), chunk_list[size_t(c)].end());
+      }
+    }
+    pool.parallel_for(int64_t(n), kChunk, [&](int64_t b, int64_t e, int64_t) {
+      for (int64_t i = b; i < e; ++i) {
+        const Vec3 q = pos[i];
+        Vec3 d;
+        for (uint32_t k = offset[i]; k < offset[i + 1]; ++k) {
+          const uint32_t e2 = list[k];
+          const bool is_fixed = e2 & kFixedBit;
+          const uint32_t j = e2 & ~kFixedBit;
+          const Vec3 from = is_fixed ? fixed[j] : pos[j];
+          const double d2 = sqnorm(q - from);
+          if (d2 >= R * R) continue;
+          // Two movable points share the overlap; a fixed one leaves it all to the movable one.
+          const double share = is_fixed ? 1.0 : 0.5;
+          if (d2 <= 1e-24 * R * R) {  // coincident: a fixed pseudo-random direction per pair
+            const uint64_t key = is_fixed ? (uint64_t(j) << 32 | uint64_t(i)) ^ 0x5555
+                                          : (uint64_t(std::min<uint64_t>(j, i)) << 32 |
+                                             std::max<uint64_t>(j, i));
+            const double sign = is_fixed || uint64_t(i) < j ? 1.0 : -1.0;
+            d += random_unit(hash64(seed, key)) * (share * R * sign);
+            continue;
+          }
+          const double r = std::sqrt(d2);
+          d += (q - from) * (share * (R - r) / r);
+        }
+        d *= step;
+        const double len = norm(d);
+        if (len > cap) d *= cap / len;
+        if (len > 0) loc[i] = walker.move(loc[i], d);
+        next[i] = walker.position(loc[i]);
+      }
+    });
+    pos.swap(next);
+  }
+}
+
+}  // namespace
+
+double target_face_area(double surface_area, int64_t target_points) {
+  if (!(surface_area > 0)) throw InvalidInput("mesh has zero surface area");
+  if (target_points < 1) throw InvalidInput("points must be at least 1");
+  return surface_area / (kFacesPerPoint * double(target_points));
+}
+
+PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchHierarchy& patches,
+                                           const TriangleMesh& input,
+                                           const PointHierarchyParams& p,
+                                           const std::function<void(double)>& progress) {
+  validate(mesh, patches, input, p);
+  const PatchLevel& base = patches.levels[0];
+  double area = 0;
+  for (double a : base.area) area += a;
+  if (!(area > 0)) throw InvalidInput("mesh has zero surface area");
+
+  ThreadPool pool(p.threads);
+  const SurfaceWalker walker(mesh);
+  const int top = int(patches.levels.size()) - 1;
+  auto count = [&](int l) { return int64_t(patches.levels[l].size()); };
+
+  // The finest point level stands for the finest patch level with at least target_points
+  // patches; prefix sizes follow the patch counts scaled so that the total is target_points.
+  int k = 0;
+  for (int l = top; l >= 0; --l)
+    if (count(l) >= p.target_points) {
+      k = l;
+      break;
+    }
+  const int J = top - k;
+  const double scale = double(p.target_points) / double(count(k));
+  std::vector<int64_t> prefix(J + 1);
+  for (int j = 0; j <= J; ++j)
+    prefix[j] = std::max<int64_t>(1, std::llround(scale * double(count(k + j))));
+  prefix[0] = p.target_points;
+  for (int j = J - 1; j >= 0; --j) prefix[j] = std::max(prefix[j], prefix[j + 1] + 1);
+
+  std::vector<SurfaceLocation> floc;  // fixed points (walker triangles), coarse first
+  std::vector<Vec3> fpos;
+  std::vector<int32_t> flevel;
+  std::vector<double> fradius;
+  floc.reserve(size_t(prefix[0]));
+  fpos.reserve(size_t(prefix[0]));
+
+  PointHierarchyResult result;
+  result.levels.resize(size_t(J + 1));
+  std::vector<uint32_t> desc, tmp, free_desc;
+  double done_weight = 0;
+  for (int j = J; j >= 0; --j) {
+    const int h = k + j;
+    const int g = std::max(0, h - std::max(0, p.descend_levels));
+    const PatchLevel& graph = patches.levels[g];
+    const int64_t new_count = prefix[j] - int64_t(fpos.size());
+    const double R = 2.0 * std::sqrt(area / double(prefix[j]) / M_PI);  // 1.128 sqrt(a/n)
+
+    // 4.1: one token per patch of level h that holds no fixed point yet (random order), placed
+    // on a random free descendant of that patch on the graph level.
+    std::vector<uint8_t> blocked(graph.size(), 0), has_fixed(size_t(count(h)), 0);
+    for (const auto& l : floc) {
+      const uint32_t t = walker.external(l.tri);
+      blocked[ancestor(patches, t, g)] = 1;
+      has_fixed[ancestor(patches, t, h)] = 1;
+    }
+    std::vector<uint32_t> order(size_t(count(h)));
+    std::iota(order.begin(), order.end(), 0u);
+    Rng order_rng(derive_seed(p.seed, uint64_t(j), kPurposeOrder));
+    for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[order_rng.below(i)]);
+    std::stable_partition(order.begin(), order.end(), [&](uint32_t q) { return !has_fixed[q]; });
+    Rng place_rng(derive_seed(p.seed, uint64_t(j), kPurposePlace));
+    std::vector<uint8_t> taken(graph.size(), 0);
+    std::vector<uint32_t> tokens(static_cast<size_t>(new_count));
+    for (int64_t i = 0; i < new_count; ++i) {
+      const uint32_t patch = order[size_t(i) % order.size()];
+      descendants(patches, patch, h, g, desc, tmp);
+      free_desc.clear();
+      for (uint32_t v : desc)
+        if (!blocked[v] && !taken[v]) free_desc.push_back(v);
+      const auto& pool_of = free_desc.empty() ? desc : free_desc;
+      const uint32_t v = pool_of[place_rng.below(pool_of.size())];
+      tokens[size_t(i)] = v;
+      taken[v] = 1;
+    }
+
+    // Number the tokens along a space-filling curve: neighbour queries then stay in cache.
+    {
+      std::vector<Vec3> at(tokens.size());
+      for (size_t i = 0; i < tokens.size(); ++i) at[i] = graph.centre[tokens[i]];
+      const std::vector<uint32_t> perm = spatial_order(at, R);
+      std::vector<uint32_t> sorted(tokens.size());
+      for (size_t i = 0; i < perm.size(); ++i) sorted[i] = tokens[perm[i]];
+      tokens.swap(sorted);
+    }
+
+    // 4.2-4.5 on the graph level.
+    TokenRelaxationParams tp;
+    tp.rep_radius = R;
+    // The paper's rule needs free nodes to move to: with fewer than min_room free nodes per token
+    // it only shuffles tokens between equally bad nodes (measured: no energy decrease), so such
+    // levels skip it and rely on the polish.
+    const double free_nodes = double(graph.size()) - double(floc.size());
+    if (free_nodes < p.min_room * double(new_count)) tp.max_iterations = 0;
+    TokenRelaxationResult tr = relax_tokens(graph, std::move(tokens), fpos, blocked, tp, pool);
+
+    std::vector<SurfaceLocation> loc(static_cast<size_t>(new_count));
+    for (int64_t i = 0; i < new_count; ++i) {
+      const uint32_t v = tr.token_node[size_t(i)];
+      loc[size_t(i)] = {walker.internal(graph.centre_triangle[v]), graph.centre_bary[v][0],
+                        graph.centre_bary[v][1]};
+    }
+
+    // Continuous polish against the fixed points.
+    const double dh = d_hex(area, double(prefix[j]));
+    if (p.polish_iterations > 0) {
+      const bool coarse = new_count * 16 <= prefix[0];
+      // Coarse levels are small: give them more iterations (their cost is negligible), the
+      // first half with a wider radius.
+      const int iters = coarse ? p.coarse_factor * p.polish_iterations : p.polish_iterations;
+      const int wide = coarse ? int(p.wide_fraction * iters) : 0;
+      SpatialHash fixed_grid;
+      if (wide > 0) {
+        const double Rw = p.wide_radius * dh;
+        fixed_grid.build(fpos, 3 * Rw);  // lists reach 1.5 R
+        polish(walker, loc, fpos, fixed_grid, Rw, wide, p.polish_step,
+               derive_seed(p.seed, uint64_t(j), kPurposeJitter), pool);
+      }
+      const double Rp = p.polish_radius * dh;
+      fixed_grid.build(fpos, 3 * Rp);
+      polish(walker, loc, fpos, fixed_grid, Rp, iters - wide, p.polish_step,
+             derive_seed(p.seed, uint64_t(j), kPurposeJitter), pool);
+    }
+
+    // Fix the level and give its points radii: the mean distance to the nearest points of the
+    // prefix (the paper's "distances to the points of the neighbouring patches").
+    const size_t first_new = fpos.size();
+    for (const auto& l : loc) {
+      floc.push_back(l);
+      fpos.push_back(walker.position(l));
+      flevel.push_back(j);
+    }
+    {
+      SpatialHash grid;
+      grid.build(fpos, 3 * dh);
+      fradius.resize(fpos.size());
+      const int kn = std::max(1, p.radius_neighbours);
+      pool.parallel_for(int64_t(fpos.size() - first_new), kChunk,
+                        [&](int64_t b, int64_t e, int64_t) {
+                          std::vector<std::pair<double, uint32_t>> nn;
+                          for (int64_t i = b; i < e; ++i) {
+                            const size_t id = first_new + size_t(i);
+                            grid.nearest_hint(fpos[id], uint32_t(id), kn, 1.5 * dh, nn);
+                            double s = 0;
+                            for (const auto& [d2, q] : nn) s += std::sqrt(d2);
+                            fradius[id] = nn.empty() ? 2 * dh : s / double(nn.size());
+                          }
+                        });
+    }
+
+    LevelStats& st = result.levels[size_t(j)];
+    st.level = j;
+    st.points = new_count;
+    st.graph_level = g;
+    st.iterations = tr.iterations;
+    st.energy = std::move(tr.energy);
+    st.patch_level = h;
+    st.graph_nodes = int64_t(graph.size());
+    done_weight += double(new_count);
+    if (progress) progress(std::min(1.0, done_weight / double(prefix[0])));
+  }
+
+  // Output order: level descending (coarse first), then radius descending, then fixing order.
+  const size_t n = fpos.size();
+  std::vector<uint32_t> order(n);
+  std::iota(order.begin(), order.end(), 0u);
+  std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
+    if (flevel[a] != flevel[b]) return flevel[a] > flevel[b];
+    if (fradius[a] != fradius[b]) return fradius[a] > fradius[b];
+    return a < b;
+  });
+  PointHierarchy& out = result.points;
+  out.position.resize(n);
+  out.normal.resize(n);
+  out.radius.resize(n);
+  out.level.resize(n);
+  out.face.resize(n);
+  out.uv.resize(n);
+  float prev_radius = INFINITY;
+  for (size_t i = 0; i < n; ++i) {
+    const uint32_t s = order[i];
+    const SurfaceLocation& l = floc[s];
+    const uint32_t wt = walker.external(l.tri);
+    const auto& cuv = mesh.corner_uv[wt];
+    const double b0 = 1 - l.b1 - l.b2;
+    double u = b0 * cuv[0][0] + l.b1 * cuv[1][0] + l.b2 * cuv[2][0];
+    double v = b0 * cuv[0][1] + l.b1 * cuv[1][1] + l.b2 * cuv[2][1];
+    u = std::clamp(u, 0.0, 1.0);
+    v = std::clamp(v, 0.0, 1.0);
+    if (u + v > 1) {
+      const double t = u + v;
+      u /= t;
+      v /= t;
+    }
+    const uint32_t f = mesh.input_face[wt];
+    const auto& tri = input.triangles[f];
+    const Vec3 A{input.positions[tri[0]][0], input.positions[tri[0]][1], input.positions[tri[0]][2]};
+    const Vec3 B{input.positions[tri[1]][0], input.positions[tri[1]][1], input.positions[tri[1]][2]};
+    const Vec3 C{input.positions[tri[2]][0], input.positions[tri[2]][1], input.positions[tri[2]][2]};
+    const Vec3 P = A + (B - A) * u + (C - A) * v;
+    Vec3 nrm = normalized(cross(B - A, C - A));
+    if (sqnorm(nrm) == 0) nrm = walker.normal(l.tri);
+    if (sqnorm(nrm) == 0) nrm = {0, 0, 1};
+    out.position[i] = {float(P.x), float(P.y), float(P.z)};
+    out.normal[i] = {float(nrm.x), float(nrm.y), float(nrm.z)};
+    // The paper's radius, clamped so radii never increase along the array (a finer level's
+    // point never gets a larger radius than a coarser one's).
+    const float r = std::min(prev_radius, float(fradius[s]));
+    out.radius[i] = r;
+    prev_radius = r;
+    out.level[i] = flevel[s];
+    out.face[i] = int32_t(f);
+    float uf = float(u), vf = float(v);
+    if (uf + vf > 1.0f) vf = std::max(0.0f, 1.0f - uf);
+    out.uv[i] = {uf, vf};
+  }
+  return result;
+}
+
+}  // namespace stipple

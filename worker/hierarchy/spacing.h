@@ -1,0 +1,31 @@
+#pragma once
+// The spacing measure of a point hierarchy, per level prefix: what stats.json, the tests and the
+// benchmarks report.
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace stipple {
+
+// For the prefix of all points with level >= `level`: n = points, A = surface area,
+// d_hex = sqrt(2A / (sqrt(3) n)) (the spacing of a hexagonal lattice of that density);
+// rho = min nearest-neighbour distance / d_hex, p1 = 1st percentile of the NN distances / d_hex,
+// mean = mean NN distance / d_hex, cv = standard deviation / mean of the NN distances.
+// A prefix of one point has all four at 0.
+struct PrefixSpacing {
+  int level = 0;
+  int64_t points = 0;
+  double rho = 0, p1 = 0, mean = 0, cv = 0;
+};
+
+struct SpacingReport {
+  std::vector<PrefixSpacing> prefixes;  // coarsest prefix first
+};
+
+// positions in prefix order with their levels (non-increasing along the array). Exact nearest
+// neighbours (hashed grid, ring search), O(n) per prefix.
+// Throws InvalidInput if the sizes differ, levels increase along the array, or surface_area <= 0.
+SpacingReport measure_spacing(const std::vector<std::array<float, 3>>& positions,
+                              const std::vector<int32_t>& level, double surface_area);
+
+}  // namespace stipple

@@ -1,0 +1,141 @@
+#include "hierarchy/surface_walk.h"
+
+#include <algorithm>
+
+#include "hierarchy/spatial_hash.h"
+
+namespace stipple {
+
+std::vector<uint32_t> edge_neighbours(const SurfaceMesh& mesh) {
+  const size_t nt = mesh.triangles.size(), nv = mesh.positions.size();
+  // Half-edges bucketed by their smaller vertex; matched by the larger one inside the bucket.
+  std::vector<uint32_t> start(nv + 1, 0);
+  for (const auto& t : mesh.triangles)
+    for (int i = 0; i < 3; ++i) ++start[std::min(t[(i + 1) % 3], t[(i + 2) % 3]) + 1];
+  for (size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
+  std::vector<uint32_t> fill(start.begin(), start.end() - 1), half(3 * nt);
+  for (size_t t = 0; t < nt; ++t)
+    for (int i = 0; i < 3; ++i) {
+      const auto& tr = mesh.triangles[t];
+      half[fill[std::min(tr[(i + 1) % 3], tr[(i + 2) % 3])]++] = uint32_t(3 * t + i);
+    }
+  std::vector<uint32_t> nb(3 * nt, kNoTriangle);
+  auto other = [&](uint32_t h) {
+    const auto& tr = mesh.triangles[h / 3];
+    const int i = int(h % 3);
+    return std::max(tr[(i + 1) % 3], tr[(i + 2) % 3]);
+  };
+  for (size_t v = 0; v < nv; ++v)
+    for (uint32_t a = start[v]; a < start[v + 1]; ++a) {
+      const uint32_t ha = half[a], w = other(ha);
+      uint32_t match = kNoTriangle;
+      int count = 0;
+      for (uint32_t b = start[v]; b < start[v + 1]; ++b)
+        if (b != a && other(half[b]) == w) {
+          ++count;
+          match = half[b];
+        }
+      if (count == 1 && match / 3 != ha / 3) nb[ha] = match / 3;
+    }
+  return nb;
+}
+
+SurfaceWalker::SurfaceWalker(const SurfaceMesh& mesh) {
+  const size_t n = mesh.triangles.size();
+  std::vector<Vec3> centroid(n);
+  double mean_edge = 0;
+  for (size_t t = 0; t < n; ++t) {
+    const auto& tr = mesh.triangles[t];
+    centroid[t] = (mesh.positions[tr[0]] + mesh.positions[tr[1]] + mesh.positions[tr[2]]) / 3.0;
+    mean_edge += distance(mesh.positions[tr[0]], mesh.positions[tr[1]]);
+  }
+  mean_edge = n ? mean_edge / double(n) : 1.0;
+  ext_of_int_ = spatial_order(centroid, 4 * mean_edge);
+  int_of_ext_.resize(n);
+  for (size_t i = 0; i < n; ++i) int_of_ext_[ext_of_int_[i]] = uint32_t(i);
+
+  tri_.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const auto& tr = mesh.triangles[ext_of_int_[i]];
+    Tri& o = tri_[i];
+    o.a = mesh.positions[tr[0]];
+    o.e1 = mesh.positions[tr[1]] - o.a;
+    o.e2 = mesh.positions[tr[2]] - o.a;
+    o.n = normalized(cross(o.e1, o.e2));
+    o.g11 = dot(o.e1, o.e1);
+    o.g12 = dot(o.e1, o.e2);
+    o.g22 = dot(o.e2, o.e2);
+    const double det = o.g11 * o.g22 - o.g12 * o.g12;
+    o.inv_det = det > 1e-30 * (o.g11 * o.g22) && det > 0 ? 1.0 / det : 0.0;
+  }
+  const std::vector<uint32_t> nb = edge_neighbours(mesh);
+  nb_.assign(3 * n, kNoTriangle);
+  nb_corner_.assign(3 * n, 0);
+  for (size_t i = 0; i < n; ++i) {
+    const uint32_t t = ext_of_int_[i];
+    const auto& cur = mesh.triangles[t];
+    for (int e = 0; e < 3; ++e) {
+      const uint32_t o = nb[3 * t + e];
+      if (o == kNoTriangle) continue;
+      const auto& nxt = mesh.triangles[o];
+      int j1 = -1, j2 = -1;
+      for (int j = 0; j < 3; ++j) {
+        if (nxt[j] == cur[(e + 1) % 3]) j1 = j;
+        if (nxt[j] == cur[(e + 2) % 3]) j2 = j;
+      }
+      if (j1 < 0 || j2 < 0) continue;
+      nb_[3 * i + e] = int_of_ext_[o];
+      nb_corner_[3 * i + e] = uint8_t(j1 | (j2 << 2));
+    }
+  }
+}
+
+SurfaceLocation SurfaceWalker::move(SurfaceLocation l, Vec3 d) const {
+  for (int step = 0; step < 64; ++step) {
+    const Tri& t = tri_[l.tri];
+    if (t.inv_det == 0) return l;
+    d -= t.n * dot(d, t.n);
+    const double r1 = dot(d, t.e1), r2 = dot(d, t.e2);
+    const double x = (t.g22 * r1 - t.g12 * r2) * t.inv_det;
+    const double y = (t.g11 * r2 - t.g12 * r1) * t.inv_det;
+    const double b[3] = {1 - l.b1 - l.b2, l.b1, l.b2};
+    const double db[3] = {-(x + y), x, y};
+    double s = 1;
+    int exit = -1;
+    for (int i = 0; i < 3; ++i)
+      if (db[i] < 0) {
+        const double si = std::max(0.0, b[i]) / -db[i];
+        if (si < s) {
+          s = si;
+          exit = i;
+        }
+      }
+    double nb[3] = {b[0] + s * db[0], b[1] + s * db[1], b[2] + s * db[2]};
+    if (exit < 0) {
+      l.b1 = nb[1];
+      l.b2 = nb[2];
+      return l;
+    }
+    nb[exit] = 0;
+    for (double& v : nb) v = std::max(0.0, v);
+    const double sum = nb[0] + nb[1] + nb[2];
+    for (double& v : nb) v /= sum;
+    l.b1 = nb[1];
+    l.b2 = nb[2];
+    const uint32_t next = nb_[3 * l.tri + exit];
+    if (next == kNoTriangle) return l;  // boundary: stay on the edge
+    // Re-express the point (on the shared edge) in the next triangle's corners.
+    const uint8_t code = nb_corner_[3 * l.tri + exit];
+    double w[3] = {0, 0, 0};
+    w[code & 3] = nb[(exit + 1) % 3];
+    w[(code >> 2) & 3] = nb[(exit + 2) % 3];
+    l.tri = next;
+    l.b1 = w[1];
+    l.b2 = w[2];
+    d = d * (1 - s);
+    if (sqnorm(d) == 0) return l;
+  }
+  return l;
+}
+
+}  // namespace stipple

@@ -1,0 +1,54 @@
+#pragma once
+// Loading an input mesh file into the contracts' TriangleMesh: parse through OpenMesh, validate,
+// triangulate, repair non-manifold faces, drop zero-area triangles.
+#include <array>
+#include <cstdint>
+#include <filesystem>
+
+#include "format/triangle_mesh.h"
+
+namespace stipple {
+
+struct LoadParams {
+  // Largest file accepted; larger files are refused before parsing (InvalidInput).
+  uint64_t max_file_bytes = uint64_t(4) << 30;
+};
+
+struct LoadStats {
+  int64_t vertices = 0;               // in the file
+  int64_t faces_read = 0;             // polygons in the file
+  int64_t triangles = 0;              // after triangulation and repair and dropping
+  int64_t polygons_triangulated = 0;  // faces with more than 3 corners
+  int64_t faces_repaired = 0;         // faces OpenMesh rejected (complex edges) and we re-added
+  int64_t vertices_duplicated = 0;    // copies made for that repair
+  int64_t degenerate_dropped = 0;     // zero-area triangles dropped
+  double surface_area = 0.0;
+  std::array<float, 3> bbox_min{}, bbox_max{};
+};
+
+struct LoadResult {
+  TriangleMesh mesh;  // the input mesh as the contracts see it; point `face` indices refer to it
+  LoadStats stats;
+};
+
+// Reads OBJ, PLY (ascii + binary), STL (ascii + binary), OFF (by extension, case-insensitive).
+//
+// What the result guarantees:
+// - every triangle has three distinct corners and non-zero area; polygons are split as a fan from
+//   their first corner (as OpenMesh's triangulate() does) and counted in polygons_triangulated;
+// - the triangles form a valid OpenMesh halfedge mesh (manifold with boundary): a triangle that
+//   OpenMesh rejects (complex edge, complex vertex) is kept with its own copies of its corners and
+//   counted in faces_repaired / vertices_duplicated, so no face of the file is lost;
+// - triangles keep the order of the file; vertices no triangle uses are removed, the others keep
+//   their order (duplicates for the repair come after the file's vertices);
+// - every coordinate is finite and the bounding box has at least two non-zero extents.
+//
+// Header counts (PLY, OFF, binary STL) are checked against the file size before OpenMesh parses
+// anything, so a file that declares more than it holds fails fast without a large allocation.
+//
+// Throws Unsupported for another extension, InvalidInput for a file that is missing, unreadable or
+// invalid. Every message is one line: "<path>: <problem>". Thread-safe (OpenMesh's readers are
+// serialised internally).
+LoadResult load_mesh(const std::filesystem::path& path, const LoadParams& params = {});
+
+}  // namespace stipple

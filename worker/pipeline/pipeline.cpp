@@ -1,0 +1,198 @@
+#include "pipeline/pipeline.h"
+
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <system_error>
+#include <vector>
+
+#include "baseline/simplification_hierarchy.h"
+#include "errors/errors.h"
+#include "format/hierarchy_draco.h"
+#include "format/hierarchy_ply.h"
+#include "hierarchy/patch_fusion.h"
+#include "hierarchy/point_hierarchy.h"
+#include "hierarchy/spacing.h"
+#include "mesh/mesh_loader.h"
+#include "mesh/subdivision.h"
+#include "pipeline/progress_reporter.h"
+
+namespace stipple {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Writes next to the target and renames, so a reader never sees a half-written file.
+void write_file_atomically(const fs::path& path, const std::string& bytes) {
+  fs::path tmp = path;
+  tmp += ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) throw Internal(tmp.string() + ": cannot open for writing");
+    f.write(bytes.data(), std::streamsize(bytes.size()));
+    f.flush();
+    if (!f) throw Internal(tmp.string() + ": write failed");
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) throw Internal(path.string() + ": cannot rename into place: " + ec.message());
+}
+
+void write_bytes_atomically(const fs::path& path, const std::vector<char>& bytes) {
+  write_file_atomically(path, std::string(bytes.begin(), bytes.end()));
+}
+
+nlohmann::json load_stats_json(const LoadStats& s, const fs::path& path) {
+  return {{"file", path.filename().string()},
+          {"vertices", s.vertices},
+          {"faces_read", s.faces_read},
+          {"triangles", s.triangles},
+          {"polygons_triangulated", s.polygons_triangulated},
+          {"faces_repaired", s.faces_repaired},
+          {"vertices_duplicated", s.vertices_duplicated},
+          {"degenerate_dropped", s.degenerate_dropped},
+          {"surface_area", s.surface_area},
+          {"bbox_min", s.bbox_min},
+          {"bbox_max", s.bbox_max}};
+}
+
+nlohmann::json spacing_json(const SpacingReport& r) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const PrefixSpacing& p : r.prefixes) {
+    out.push_back({{"level", p.level},
+                   {"points", p.points},
+                   {"rho", p.rho},
+                   {"p1", p.p1},
+                   {"mean", p.mean},
+                   {"cv", p.cv}});
+  }
+  return out;
+}
+
+std::vector<int64_t> count_levels(const PointHierarchy& h) {
+  std::vector<int64_t> counts;
+  for (int32_t l : h.level) {
+    if (l < 0) throw Internal("engine produced a negative level");
+    if (size_t(l) >= counts.size()) counts.resize(size_t(l) + 1, 0);
+    ++counts[size_t(l)];
+  }
+  return counts;
+}
+
+// The build options as they enter the files: everything that changes the output, nothing else
+// (threads never changes it, so it is left out and the bytes stay the same).
+nlohmann::json output_options(const JobOptions& o) {
+  nlohmann::json j = to_json(o);
+  j.erase("threads");
+  return j;
+}
+
+}  // namespace
+
+PipelineResult run_pipeline(const PipelineInput& input, const JobOptions& options,
+                            const ProgressFn& progress) {
+  StageClock clock(progress);
+  nlohmann::json stats;
+  stats["options"] = output_options(options);
+
+  clock.begin("load");
+  LoadResult loaded = load_mesh(input.mesh_path);
+  stats["input"] = load_stats_json(loaded.stats, input.mesh_path);
+
+  PointHierarchy points;
+  if (options.method == "graph") {
+    clock.begin("subdivide");
+    SubdivisionParams sp;
+    sp.max_face_area = target_face_area(loaded.stats.surface_area, options.points);
+    SubdivisionResult sub = subdivide(loaded.mesh, sp);
+    stats["subdivision"] = {{"faces_in", sub.faces_in},
+                            {"faces_out", sub.faces_out},
+                            {"rounds", sub.rounds},
+                            {"max_face_area", sp.max_face_area}};
+
+    clock.begin("patch_hierarchy");
+    PatchHierarchyParams pp;
+    pp.seed = options.seed;
+    PatchHierarchy patches = build_patch_hierarchy(sub.mesh, pp);
+    nlohmann::json patch_counts = nlohmann::json::array();
+    for (const PatchLevel& l : patches.levels) patch_counts.push_back(l.area.size());
+    stats["patch_levels"] = patch_counts;
+
+    clock.begin("relaxation");
+    PointHierarchyParams hp;
+    hp.target_points = options.points;
+    hp.seed = options.seed;
+    hp.threads = options.threads;
+    PointHierarchyResult built = build_point_hierarchy(
+        sub.mesh, patches, loaded.mesh, hp, [&](double f) { clock.report(f); });
+    nlohmann::json levels = nlohmann::json::array();
+    for (const LevelStats& l : built.levels) {
+      levels.push_back({{"level", l.level},
+                        {"points", l.points},
+                        {"graph_level", l.graph_level},
+                        {"iterations", l.iterations},
+                        {"energy", l.energy}});
+    }
+    stats["levels"] = levels;
+    points = std::move(built.points);
+  } else if (options.method == "simplification") {
+    clock.begin("simplification");
+    SimplificationParams sp;
+    sp.target_points = options.points;
+    sp.seed = options.seed;
+    SimplificationResult built = build_simplification_hierarchy(loaded.mesh, sp);
+    stats["simplification"] = {{"collapses", built.collapses}};
+    points = std::move(built.points);
+  } else {
+    throw Unsupported("unknown method '" + options.method + "'");
+  }
+
+  clock.begin("output");
+  HierarchyInfo info;
+  info.level_counts = count_levels(points);
+  info.surface_area = loaded.stats.surface_area;
+  info.bbox_min = loaded.stats.bbox_min;
+  info.bbox_max = loaded.stats.bbox_max;
+  info.options_json = output_options(options).dump();
+  info.seed = options.seed;
+
+  std::error_code ec;
+  fs::create_directories(input.output_dir, ec);
+  if (ec) throw Internal(input.output_dir.string() + ": cannot create: " + ec.message());
+
+  {
+    fs::path ply = input.output_dir / "hierarchy.ply";
+    fs::path tmp = ply;
+    tmp += ".tmp";
+    write_hierarchy_ply(points, info, tmp);
+    fs::rename(tmp, ply, ec);
+    if (ec) throw Internal(ply.string() + ": cannot rename into place: " + ec.message());
+  }
+  DracoParams dp;
+  dp.lossless = options.lossless;
+  write_bytes_atomically(input.output_dir / "hierarchy.drc", encode_hierarchy_drc(points, info, dp));
+  write_bytes_atomically(input.output_dir / "mesh.drc", encode_mesh_drc(loaded.mesh, dp));
+  clock.end();
+
+  stats["points"] = int64_t(points.size());
+  stats["level_counts"] = info.level_counts;
+  stats["spacing"] = spacing_json(measure_spacing(points.position, points.level,
+                                                  loaded.stats.surface_area));
+  nlohmann::json seconds = nlohmann::json::object();
+  double total = 0;
+  for (const auto& [stage, s] : clock.seconds()) {
+    seconds[stage] = s;
+    total += s;
+  }
+  seconds["total"] = total;
+  stats["seconds"] = seconds;
+  write_file_atomically(input.output_dir / "stats.json", stats.dump(2) + "\n");
+
+  PipelineResult result;
+  result.points = int64_t(points.size());
+  result.levels = int(info.level_counts.size());
+  result.stats = std::move(stats);
+  return result;
+}
+
+}  // namespace stipple

@@ -1,0 +1,104 @@
+#include "preview/gl_api.h"
+
+#include <string>
+
+#include "errors/errors.h"
+
+namespace stipple::preview::gl {
+
+namespace {
+
+GLuint compile(const Api& gl, GLenum type, const char* source, const char* name,
+               const char* preamble) {
+  GLuint shader = gl.CreateShader(type);
+  const char* parts[2] = {preamble, source};
+  gl.ShaderSource(shader, 2, parts, nullptr);
+  gl.CompileShader(shader);
+  GLint ok = 0;
+  gl.GetShaderiv(shader, GL_COMPILE_STATUS, &ok);
+  if (!ok) {
+    char log[4096] = {};
+    gl.GetShaderInfoLog(shader, sizeof log, nullptr, log);
+    gl.DeleteShader(shader);
+    throw Internal(std::string("shader ") + name + " does not compile: " + log);
+  }
+  return shader;
+}
+
+}  // namespace
+
+Context::Context() {
+  const int attribs[] = {OSMESA_FORMAT,
+                         OSMESA_RGBA,
+                         OSMESA_DEPTH_BITS,
+                         24,
+                         OSMESA_STENCIL_BITS,
+                         0,
+                         OSMESA_ACCUM_BITS,
+                         0,
+                         OSMESA_PROFILE,
+                         OSMESA_CORE_PROFILE,
+                         OSMESA_CONTEXT_MAJOR_VERSION,
+                         3,
+                         OSMESA_CONTEXT_MINOR_VERSION,
+                         3,
+                         0};
+  ctx_ = OSMesaCreateContextAttribs(attribs, nullptr);
+  if (!ctx_) throw Internal("OSMesa: cannot create a GL 3.3 core context");
+  // Entry points are only valid once a context is current.
+  make_current(1, 1);
+#define STIPPLE_GL_LOAD(name)                                                          \
+  api_.name = reinterpret_cast<decltype(api_.name)>(OSMesaGetProcAddress("gl" #name)); \
+  if (!api_.name) {                                                                    \
+    OSMesaDestroyContext(ctx_);                                                        \
+    throw Internal("OSMesa: missing GL entry point gl" #name);                         \
+  }
+  STIPPLE_GL_FUNCTIONS(STIPPLE_GL_LOAD)
+#undef STIPPLE_GL_LOAD
+}
+
+Context::~Context() {
+  if (ctx_) OSMesaDestroyContext(ctx_);
+}
+
+void Context::make_current(int width, int height) {
+  if (width != width_ || height != height_ || buffer_.empty()) {
+    buffer_.assign(static_cast<size_t>(width) * static_cast<size_t>(height) * 4, 0);
+    width_ = width;
+    height_ = height;
+  }
+  if (!OSMesaMakeCurrent(ctx_, buffer_.data(), GL_UNSIGNED_BYTE, width, height)) {
+    throw Internal("OSMesa: cannot make the context current at " + std::to_string(width) + "x" +
+                   std::to_string(height));
+  }
+}
+
+std::string Context::renderer_name() const {
+  const GLubyte* s = api_.GetString(GL_RENDERER);
+  const GLubyte* v = api_.GetString(GL_VERSION);
+  return std::string(s ? reinterpret_cast<const char*>(s) : "?") + " / " +
+         (v ? reinterpret_cast<const char*>(v) : "?");
+}
+
+GLuint build_program(const Api& gl, const char* vertex_source, const char* fragment_source,
+                     const char* name, const char* preamble) {
+  GLuint vs = compile(gl, GL_VERTEX_SHADER, vertex_source, name, preamble);
+  GLuint fs = compile(gl, GL_FRAGMENT_SHADER, fragment_source, name, preamble);
+  GLuint program = gl.CreateProgram();
+  gl.AttachShader(program, vs);
+  gl.AttachShader(program, fs);
+  gl.LinkProgram(program);
+  gl.DeleteShader(vs);
+  gl.DeleteShader(fs);
+  GLint ok = 0;
+  gl.GetProgramiv(program, GL_LINK_STATUS, &ok);
+  if (!ok) {
+    char log[4096] = {};
+    gl.GetProgramInfoLog(program, sizeof log, nullptr, log);
+    gl.DeleteProgram(program);
+    throw Internal(std::string("program ") + name + " does not link: " + log);
+  }
+  return program;
+}
+
+}  // namespace stipple::preview::gl

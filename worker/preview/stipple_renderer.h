@@ -1,0 +1,132 @@
+#pragma once
+// The stipple renderer of the worker: the paper's view-dependent rendering function (section 4.7,
+// extras of section 6) drawn offscreen with OSMesa, from the shared shaders in proto/shaders (their
+// README.md is the contract this code implements on the CPU side).
+//
+// Threading: a StippleRenderer owns one GL context; use it from one thread at a time (each call
+// makes its context current on the calling thread). Separate renderers may run in parallel.
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "format/hierarchy.h"
+#include "format/triangle_mesh.h"
+
+namespace stipple::preview {
+
+// 8-bit RGBA pixels, top row first.
+struct Image {
+  int width = 0;
+  int height = 0;
+  std::vector<uint8_t> rgba;
+};
+
+struct Light {
+  // Direction towards the light in VIEW space (x right, y up, z towards the viewer), so a light
+  // stays put on the picture when the camera orbits. Need not be unit length.
+  std::array<float, 3> direction{-0.5f, 0.6f, 0.62f};
+  float intensity = 1.0f;
+};
+
+// The camera: orbits the bounding sphere's centre and looks at it, y up.
+struct ViewParams {
+  int width = 512;  // pixels, [1, 8192]
+  int height = 512;
+  double azimuth_deg = 0;    // around +y; 0 looks from +z towards -z
+  double elevation_deg = 0;  // above the xz plane, (-90, 90)
+  double distance = 3.0;     // eye distance from the centre in bounding-sphere radii, > 0
+  double fov_deg = 40.0;     // vertical field of view
+};
+
+// The look of the drawing (the uniforms of proto/shaders/README.md; defaults documented there).
+struct StippleParams {
+  std::vector<Light> lights{Light{}};  // up to 4
+  float gamma = 1.0f;                  // darkness curve, tone = (1 - L)^gamma, > 0
+  float saturation = 0.6f;             // maximum tone, [0, 1]
+  float max_size_px = 3.0f;            // maximum stipple diameter, pixels, > 0
+  float fade = 0.0f;                   // fade range q; 0 = from the hierarchy's level counts
+  bool silhouettes = false;
+  float silhouette_threshold = 0.3f;  // |N.V| below which a point is a silhouette point
+  bool sharp_edges = false;
+  float edge_angle_deg = 40.0f;  // dihedral angle above which an edge is drawn
+  bool depth_pass = true;        // false: transparent layer (no mesh, back points drawn)
+  std::array<float, 3> stipple_color{0.08f, 0.08f, 0.1f};
+  std::array<float, 3> paper_color{1.0f, 1.0f, 1.0f};
+};
+
+struct StippleResult {
+  Image image;
+  int64_t points_submitted = 0;  // instances sent to the GPU (after the prefix and chunk culling)
+  int chunks_drawn = 0;
+  int chunks_total = 0;
+  double seconds = 0;  // wall time of the draw and read-back
+};
+
+// A camera as matrices (column-major, GL convention), for hosts and tests that need to project.
+struct Camera {
+  std::array<float, 16> view{};
+  std::array<float, 16> projection{};
+  std::array<float, 3> eye{};
+  double near_plane = 0, far_plane = 0;
+  int width = 0, height = 0;
+  // Pixel position (x right, y DOWN from the top row, pixel centres at +0.5) and clip w of a point.
+  std::array<double, 3> project(const std::array<float, 3>& p) const;
+};
+
+// The bounding sphere the camera orbits: centre of the bounding box, radius to the farthest point.
+struct BoundingSphere {
+  std::array<float, 3> centre{};
+  float radius = 1.0f;
+};
+
+BoundingSphere bounding_sphere(const PointHierarchy& points, const TriangleMesh* mesh);
+// Throws InvalidInput for a view out of range.
+Camera make_camera(const ViewParams& view, const BoundingSphere& sphere);
+
+// q = (N_0 / N_T)^(1/T) over the cumulative level counts, clamped to [2, 8]; 4 for one level.
+float fade_from_level_counts(const std::vector<int64_t>& level_counts);
+std::vector<int64_t> level_counts_of(const PointHierarchy& points);
+
+// The sharp edges of a mesh: vertex index pairs of edges whose dihedral angle exceeds angle_deg,
+// plus boundary and non-manifold edges. Sorted, deterministic.
+std::vector<std::array<uint32_t, 2>> sharp_edges(const TriangleMesh& mesh, double angle_deg);
+
+class StippleRenderer {
+ public:
+  // Uploads the points (split into spatial chunks, each in hierarchy order) and the mesh. `mesh`
+  // may be null: then there is no depth pass and back-facing points are culled by normal only.
+  // Preconditions: points sorted by radius, largest first (as PointHierarchy guarantees).
+  // Throws InvalidInput for an empty hierarchy, Internal when no GL context can be made.
+  StippleRenderer(const PointHierarchy& points, const TriangleMesh* mesh);
+  ~StippleRenderer();
+  StippleRenderer(const StippleRenderer&) = delete;
+  StippleRenderer& operator=(const StippleRenderer&) = delete;
+
+  const BoundingSphere& sphere() const;
+  Camera camera(const ViewParams& view) const { return make_camera(view, sphere()); }
+
+  // The stipple drawing. Throws InvalidInput for parameters out of range.
+  StippleResult render(const ViewParams& view, const StippleParams& params = {});
+  // The mesh, Lambert shaded in grey (the thumbnail); needs a mesh, else the points as dots.
+  Image render_shaded(const ViewParams& view, const StippleParams& params = {});
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Compiles and links the shared programs (stipple, mesh) with `preamble` in a fresh context, e.g.
+// the WebGL2 one "#version 300 es\nprecision highp float;\n" (llvmpipe accepts GLSL ES 3.00
+// through ARB_ES3_compatibility), so a shader change that breaks the web viewer fails here.
+// Throws Internal with the compiler log.
+void compile_shared_shaders(const std::string& preamble);
+
+// Writes an RGB PNG (alpha dropped). Throws Internal when the file cannot be written.
+void write_png(const Image& image, const std::filesystem::path& path);
+// Images side by side, top-aligned, padded with `background`.
+Image side_by_side(const std::vector<Image>& images, std::array<uint8_t, 3> background);
+
+}  // namespace stipple::preview

@@ -1,0 +1,183 @@
+#include "service/worker_service.h"
+
+#include <poll.h>
+
+#include <chrono>
+#include <cstdio>
+#include <system_error>
+
+#include "errors/errors.h"
+#include "job/job_options.h"
+#include "pipeline/pipeline.h"
+#include "queue/content_hash.h"
+
+namespace stipple::worker {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The job problem as the API shows it (RFC 9457 members plus whose fault it was).
+std::string problem(int status, const char* type, const char* title, const std::string& detail,
+                    bool input_fault) {
+  return nlohmann::json{{"type", type},
+                        {"title", title},
+                        {"status", status},
+                        {"detail", detail},
+                        {"fault", input_fault ? "input" : "internal"}}
+      .dump();
+}
+
+void log_line(const WorkerParams& p, const std::string& msg) {
+  std::fprintf(stderr, "stipple-worker %s: %s\n", p.id.c_str(), msg.c_str());
+}
+
+}  // namespace
+
+ChildJob make_pipeline_job(const fs::path& input, const fs::path& out,
+                           const nlohmann::json& options, int default_threads) {
+  return [input, out, options, default_threads](const ChildProgress& progress) {
+    JobOptions o = job_options_from_json(options);
+    if (o.threads == 0 && default_threads > 0) o.threads = default_threads;
+    PipelineInput in{input, out};
+    PipelineResult r = run_pipeline(in, o, [&](std::string_view stage, double f) {
+      progress(stage, f);
+    });
+    return nlohmann::json{{"points", r.points}, {"levels", r.levels}};
+  };
+}
+
+nlohmann::json describe_result(const fs::path& dir, const nlohmann::json& child, double seconds) {
+  nlohmann::json files = nlohmann::json::object();
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (!e.is_regular_file()) continue;
+    std::string name = e.path().filename().string();
+    if (name.ends_with(".tmp")) continue;
+    files[name] = {{"size", e.file_size()}, {"sha256", queue::sha256_file_hex(e.path())}};
+  }
+  nlohmann::json r = {{"points", child.value("points", int64_t(0))},
+                      {"levels", child.value("levels", 0)},
+                      {"seconds", seconds},
+                      {"files", files}};
+  return r;
+}
+
+RunOutcome process_job(queue::JobStore& store, const queue::JobRecord& job,
+                       const WorkerParams& params, const std::atomic<bool>* stop) {
+  fs::path out = store.staging_dir(job.id, job.attempts);
+  std::error_code ec;
+  fs::remove_all(out, ec);
+  nlohmann::json options = nlohmann::json::parse(job.options_json, nullptr, false);
+  if (options.is_discarded()) options = nlohmann::json::object();
+
+  RunParams rp;
+  rp.limits = params.limits;
+  rp.heartbeat_ms = params.heartbeat_ms > 0 ? params.heartbeat_ms : params.lease_ms / 3;
+  rp.stop = stop;
+  auto t0 = std::chrono::steady_clock::now();
+  RunReport rep = run_in_child(
+      make_pipeline_job(store.input_path(job), out, options, params.threads), rp,
+      [&](const std::string& stage, double fraction) {
+        return store.heartbeat(job.id, job.attempts, params.lease_ms, stage, fraction);
+      });
+  double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  // Messages name the mesh by its stored path; clients see "input.<fmt>", not our layout.
+  for (const std::string& path : {store.input_path(job).string(), out.string()}) {
+    std::string shown = path == out.string() ? "output" : "input." + job.input_format;
+    for (size_t at; (at = rep.message.find(path)) != std::string::npos;) {
+      rep.message.replace(at, path.size(), shown);
+    }
+  }
+  std::string where = "job " + job.id + " attempt " + std::to_string(job.attempts);
+  switch (rep.outcome) {
+    case RunOutcome::Succeeded: {
+      nlohmann::json result;
+      try {
+        result = describe_result(out, rep.result, seconds);
+      } catch (const std::exception& e) {
+        store.fail(job.id, job.attempts,
+                   problem(500, "/problems/internal", "Internal error", e.what(), false), false);
+        log_line(params, where + " failed: " + e.what());
+        return RunOutcome::InternalFault;
+      }
+      if (store.complete(job.id, job.attempts, result.dump())) {
+        log_line(params, where + " succeeded in " + std::to_string(seconds) + " s");
+      } else {
+        fs::remove_all(out, ec);
+        log_line(params, where + " finished but no longer holds the job; result discarded");
+      }
+      return rep.outcome;
+    }
+    case RunOutcome::InputFault:
+      if (rep.unsupported) {
+        store.fail(job.id, job.attempts,
+                   problem(415, "/problems/unsupported-format", "The mesh format is not supported",
+                           rep.message, true),
+                   false);
+      } else {
+        store.fail(job.id, job.attempts,
+                   problem(422, "/problems/invalid-mesh", "The mesh is invalid", rep.message, true),
+                   false);
+      }
+      break;
+    case RunOutcome::LimitExceeded:
+      store.fail(job.id, job.attempts,
+                 problem(422, "/problems/limit-exceeded",
+                         "The job needs more than this service's limits allow", rep.message, true),
+                 false);
+      break;
+    case RunOutcome::InternalFault:
+      store.fail(job.id, job.attempts,
+                 problem(500, "/problems/internal", "Internal error", rep.message, false), false);
+      break;
+    case RunOutcome::Crashed:
+      // Perhaps the machine, perhaps us: try again, up to the attempt limit.
+      store.fail(job.id, job.attempts,
+                 problem(500, "/problems/internal", "The job process crashed", rep.message, false),
+                 true);
+      break;
+    case RunOutcome::Stopped:
+      // Canceled or lease lost: the job is not ours any more. Shutting down: give it back.
+      if (stop && stop->load()) store.release(job.id, job.attempts);
+      fs::remove_all(out, ec);
+      log_line(params, where + " stopped");
+      return rep.outcome;
+  }
+  log_line(params, where + " failed: " + rep.message);
+  return rep.outcome;
+}
+
+int run_worker(queue::JobStore& store, const WorkerParams& params, const std::atomic<bool>& stop) {
+  int done = 0;
+  while (!stop.load()) {
+    std::optional<queue::JobRecord> job;
+    try {
+      job = store.claim(params.id, params.lease_ms);
+    } catch (const std::exception& e) {
+      log_line(params, std::string("claim failed: ") + e.what());
+    }
+    if (!job) {
+      if (params.exit_when_idle) break;
+      // poll() with no descriptors: a plain sleep that a signal interrupts.
+      ::poll(nullptr, 0, int(params.poll_ms));
+      continue;
+    }
+    log_line(params, "claimed job " + job->id + " attempt " + std::to_string(job->attempts));
+    try {
+      process_job(store, *job, params, &stop);
+    } catch (const std::exception& e) {
+      // Our fault before or after the child ran; the lease expiry requeues it if we die here.
+      log_line(params, "job " + job->id + ": " + e.what());
+      try {
+        store.fail(job->id, job->attempts,
+                   problem(500, "/problems/internal", "Internal error", e.what(), false), true);
+      } catch (const std::exception&) {
+      }
+    }
+    ++done;
+  }
+  return done;
+}
+
+}  // namespace stipple::worker
