@@ -132,8 +132,7 @@ void submit_upload(const Request& req, Response& res, queue::JobStore& store, Up
     raise(400, "the multipart form has no 'mesh' file field");
   }
   if (sink.size() == 0) throw InvalidInput("the uploaded mesh is empty");
-  std::string format =
-      detect_format(req.get_param_value("format"), up.content_type, up.filename);
+  std::string format = detect_format(req.get_param_value("format"), up.content_type, up.filename);
   check_mesh_magic(format, sink.head(), sink.size());
   std::string mesh_hash = sink.finish();
 
@@ -242,10 +241,10 @@ void install_api(httplib::Server& server, queue::JobStore& store, const ApiParam
     }
     if (req.method == "POST" && over_limit(req, p.max_upload_bytes)) {
       res.set_header("Connection", "close");
-      send_problem(res, make_problem(413, "Content-Length " +
-                                              req.get_header_value("Content-Length") +
-                                              " is over the limit of " +
-                                              std::to_string(p.max_upload_bytes) + " bytes"));
+      send_problem(
+          res, make_problem(413, "Content-Length " + req.get_header_value("Content-Length") +
+                                     " is over the limit of " + std::to_string(p.max_upload_bytes) +
+                                     " bytes"));
       return false;
     }
     return true;
@@ -258,16 +257,16 @@ void install_api(httplib::Server& server, queue::JobStore& store, const ApiParam
   server.set_expect_100_continue_handler([precheck](const Request& req, Response& res) {
     return precheck(req, res) ? 100 : res.status;
   });
-  server.set_error_handler(httplib::Server::HandlerWithResponse([](const Request& req,
-                                                                   Response& res) {
-    if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
-    std::string detail = res.status == 404 ? "no resource at " + req.method + " " + req.path
-                                           : "request failed with status " +
-                                                 std::to_string(res.status);
-    if (res.status == 413) detail = "the request body is over the upload limit";
-    send_problem(res, make_problem(res.status, detail));
-    return httplib::Server::HandlerResponse::Handled;
-  }));
+  server.set_error_handler(
+      httplib::Server::HandlerWithResponse([](const Request& req, Response& res) {
+        if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
+        std::string detail = res.status == 404
+                                 ? "no resource at " + req.method + " " + req.path
+                                 : "request failed with status " + std::to_string(res.status);
+        if (res.status == 413) detail = "the request body is over the upload limit";
+        send_problem(res, make_problem(res.status, detail));
+        return httplib::Server::HandlerResponse::Handled;
+      }));
   server.set_exception_handler([](const Request&, Response& res, std::exception_ptr ep) {
     try {
       std::rethrow_exception(ep);
@@ -279,47 +278,47 @@ void install_api(httplib::Server& server, queue::JobStore& store, const ApiParam
   });
 
   // POST /v1/jobs with a body: streamed into a temporary file.
-  server.Post("/v1/jobs", [st, p](const Request& req, Response& res,
-                                  const httplib::ContentReader& reader) {
-    try {
-      UploadSink sink(st->tmp_dir(), p.max_upload_bytes);
-      Upload up;
-      bool options_too_long = false;
-      if (req.is_multipart_form_data()) {
-        std::string part;
-        reader(
-            [&](const httplib::MultipartFormData& f) {
-              part = f.name;
-              if (part == "mesh") {
-                up.have_mesh = true;
-                up.filename = f.filename;
-                up.content_type = f.content_type;
-              }
-              return true;
-            },
-            [&](const char* data, size_t n) {
-              if (part == "mesh") return sink.write(data, n);
-              if (part == "options") {
-                if (up.options_text.size() + n > kMaxOptionsBytes) {
-                  options_too_long = true;
-                  return false;
+  server.Post("/v1/jobs",
+              [st, p](const Request& req, Response& res, const httplib::ContentReader& reader) {
+                try {
+                  UploadSink sink(st->tmp_dir(), p.max_upload_bytes);
+                  Upload up;
+                  bool options_too_long = false;
+                  if (req.is_multipart_form_data()) {
+                    std::string part;
+                    reader(
+                        [&](const httplib::MultipartFormData& f) {
+                          part = f.name;
+                          if (part == "mesh") {
+                            up.have_mesh = true;
+                            up.filename = f.filename;
+                            up.content_type = f.content_type;
+                          }
+                          return true;
+                        },
+                        [&](const char* data, size_t n) {
+                          if (part == "mesh") return sink.write(data, n);
+                          if (part == "options") {
+                            if (up.options_text.size() + n > kMaxOptionsBytes) {
+                              options_too_long = true;
+                              return false;
+                            }
+                            up.options_text.append(data, n);
+                          }
+                          return true;
+                        });
+                  } else {
+                    up.have_mesh = true;
+                    up.content_type = req.get_header_value("Content-Type");
+                    up.options_text = req.get_param_value("options");
+                    reader([&](const char* data, size_t n) { return sink.write(data, n); });
+                  }
+                  if (options_too_long) raise(400, "the options field is over 64 KiB");
+                  submit_upload(req, res, *st, sink, up, p.max_upload_bytes);
+                } catch (const std::exception& e) {
+                  send_problem(res, problem_from_exception(e));
                 }
-                up.options_text.append(data, n);
-              }
-              return true;
-            });
-      } else {
-        up.have_mesh = true;
-        up.content_type = req.get_header_value("Content-Type");
-        up.options_text = req.get_param_value("options");
-        reader([&](const char* data, size_t n) { return sink.write(data, n); });
-      }
-      if (options_too_long) raise(400, "the options field is over 64 KiB");
-      submit_upload(req, res, *st, sink, up, p.max_upload_bytes);
-    } catch (const std::exception& e) {
-      send_problem(res, problem_from_exception(e));
-    }
-  });
+              });
   // POST /v1/jobs without a body (httplib routes those here): the mesh is empty.
   server.Post("/v1/jobs", guarded([st, p](const Request& req, Response& res) {
                 UploadSink sink(st->tmp_dir(), p.max_upload_bytes);
@@ -330,30 +329,29 @@ void install_api(httplib::Server& server, queue::JobStore& store, const ApiParam
                 submit_upload(req, res, *st, sink, up, p.max_upload_bytes);
               }));
 
-  server.Get("/v1/jobs", guarded([st](const Request& req, Response& res) {
-               int limit = 20;
-               if (req.has_param("limit")) {
-                 const std::string& v = req.get_param_value("limit");
-                 if (v.empty() || v.size() > 4 ||
-                     v.find_first_not_of("0123456789") != std::string::npos) {
-                   raise(400, "limit must be an integer in [1, 100]");
-                 }
-                 limit = std::stoi(v);
-                 if (limit < 1 || limit > 100) raise(400, "limit must be an integer in [1, 100]");
-               }
-               std::string after = req.get_param_value("after");
-               if (!after.empty() && !queue::is_valid_id(after)) {
-                 raise(400, "after must be a job id");
-               }
-               auto jobs = st->list(limit, after);
-               nlohmann::json out = {{"jobs", nlohmann::json::array()}, {"next", nullptr}};
-               for (const auto& j : jobs) out["jobs"].push_back(job_to_json(j));
-               if (int(jobs.size()) == limit) {
-                 out["next"] =
-                     "/v1/jobs?limit=" + std::to_string(limit) + "&after=" + jobs.back().id;
-               }
-               send_json(res, 200, out);
-             }));
+  server.Get(
+      "/v1/jobs", guarded([st](const Request& req, Response& res) {
+        int limit = 20;
+        if (req.has_param("limit")) {
+          const std::string& v = req.get_param_value("limit");
+          if (v.empty() || v.size() > 4 || v.find_first_not_of("0123456789") != std::string::npos) {
+            raise(400, "limit must be an integer in [1, 100]");
+          }
+          limit = std::stoi(v);
+          if (limit < 1 || limit > 100) raise(400, "limit must be an integer in [1, 100]");
+        }
+        std::string after = req.get_param_value("after");
+        if (!after.empty() && !queue::is_valid_id(after)) {
+          raise(400, "after must be a job id");
+        }
+        auto jobs = st->list(limit, after);
+        nlohmann::json out = {{"jobs", nlohmann::json::array()}, {"next", nullptr}};
+        for (const auto& j : jobs) out["jobs"].push_back(job_to_json(j));
+        if (int(jobs.size()) == limit) {
+          out["next"] = "/v1/jobs?limit=" + std::to_string(limit) + "&after=" + jobs.back().id;
+        }
+        send_json(res, 200, out);
+      }));
 
   server.Get(R"(/v1/jobs/([0-9a-f]{32}))", guarded([st](const Request& req, Response& res) {
                auto job = st->get(req.matches[1]);
@@ -376,18 +374,22 @@ void install_api(httplib::Server& server, queue::JobStore& store, const ApiParam
                   }
                 }));
 
-  server.Get(R"(/v1/jobs/([0-9a-f]{32})/events)", guarded([st, p](const Request& req,
-                                                                   Response& res) {
+  server.Get(R"(/v1/jobs/([0-9a-f]{32})/events)",
+             guarded([st, p](const Request& req, Response& res) {
                std::string id = req.matches[1];
                if (!st->get(id)) raise(404, "no job " + id);
                res.set_header("Cache-Control", "no-store");
-               auto last = std::make_shared<std::string>();
+               struct Stream {
+                 std::string last;  // status|stage|fraction of the last event sent
+                 int idle_ms = 0;   // since the last write
+               };
+               auto state = std::make_shared<Stream>();
                res.set_chunked_content_provider(
-                   "text/event-stream", [st, id, last, poll = p.events_poll_ms](
+                   "text/event-stream", [st, id, state, poll = std::max(10, p.events_poll_ms)](
                                             size_t, httplib::DataSink& sink) {
-                     // Wait (bounded) for the next change; a comment line keeps proxies and
-                     // dead-peer detection going in between.
-                     for (int waited = 0; waited < 15000; waited += poll) {
+                     // Each call waits at most ~1 s, so a stopping server is not held up;
+                     // a comment line every 15 s keeps proxies and dead-peer detection going.
+                     for (int waited = 0; waited < 1000; waited += poll) {
                        auto job = st->get(id);
                        if (!job) {
                          std::string ev = "event: deleted\ndata: {}\n\n";
@@ -397,8 +399,9 @@ void install_api(httplib::Server& server, queue::JobStore& store, const ApiParam
                        }
                        std::string key = std::string(queue::to_string(job->status)) + "|" +
                                          job->stage + "|" + std::to_string(job->fraction);
-                       if (key != *last) {
-                         *last = key;
+                       if (key != state->last) {
+                         state->last = key;
+                         state->idle_ms = 0;
                          std::string ev = "event: job\nid: " + std::to_string(job->version) +
                                           "\ndata: " + job_to_json(*job).dump() + "\n\n";
                          if (!sink.write(ev.data(), ev.size())) return false;
@@ -407,7 +410,10 @@ void install_api(httplib::Server& server, queue::JobStore& store, const ApiParam
                        }
                        if (!sink.is_writable()) return false;
                        std::this_thread::sleep_for(std::chrono::milliseconds(poll));
+                       state->idle_ms += poll;
                      }
+                     if (state->idle_ms < 15000) return true;
+                     state->idle_ms = 0;
                      static const std::string ping = ": keep-alive\n\n";
                      return sink.write(ping.data(), ping.size());
                    });
@@ -450,16 +456,15 @@ void install_api(httplib::Server& server, queue::JobStore& store, const ApiParam
                            std::to_string(size) + " bytes of " + name);
           }
         }
-        res.set_content_provider(
-            size_t(size), result_content_type(name),
-            [file](size_t offset, size_t length, httplib::DataSink& sink) {
-              std::vector<char> buf(std::min<size_t>(length, 1 << 16));
-              file->seekg(std::streamoff(offset));
-              file->read(buf.data(), std::streamsize(buf.size()));
-              auto got = size_t(file->gcount());
-              if (got == 0) return false;
-              return sink.write(buf.data(), got);
-            });
+        res.set_content_provider(size_t(size), result_content_type(name),
+                                 [file](size_t offset, size_t length, httplib::DataSink& sink) {
+                                   std::vector<char> buf(std::min<size_t>(length, 1 << 16));
+                                   file->seekg(std::streamoff(offset));
+                                   file->read(buf.data(), std::streamsize(buf.size()));
+                                   auto got = size_t(file->gcount());
+                                   if (got == 0) return false;
+                                   return sink.write(buf.data(), got);
+                                 });
       }));
 
   server.Get("/healthz", guarded([st, supervisor](const Request&, Response& res) {
@@ -475,8 +480,7 @@ void install_api(httplib::Server& server, queue::JobStore& store, const ApiParam
                h["workers"] = nlohmann::json::array();
                if (supervisor) {
                  for (const WorkerInfo& w : supervisor->workers()) {
-                   h["workers"].push_back(
-                       {{"id", w.id}, {"pid", w.pid}, {"restarts", w.restarts}});
+                   h["workers"].push_back({{"id", w.id}, {"pid", w.pid}, {"restarts", w.restarts}});
                  }
                }
                res.set_header("Cache-Control", "no-store");

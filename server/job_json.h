@@ -17,7 +17,7 @@ nlohmann::json rfc3339_or_null(int64_t unix_ms);
 nlohmann::json job_to_json(const queue::JobRecord& job);
 
 // The result files a client may download, in the order they are listed.
-inline constexpr const char* kResultFiles[] = {"hierarchy.drc", "mesh.drc",     "hierarchy.ply",
+inline constexpr const char* kResultFiles[] = {"hierarchy.drc", "mesh.drc",    "hierarchy.ply",
                                                "stats.json",    "preview.png", "thumbnail.png"};
 bool is_result_file(const std::string& name);
 std::string result_content_type(const std::string& name);

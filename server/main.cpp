@@ -30,6 +30,7 @@ const char* kUsage =
     "                      [--max-upload BYTES] [--token T] [--lease-seconds S]\n"
     "                      [--worker-bin PATH] [--memory-mb M] [--cpu-seconds S]\n"
     "                      [--wall-seconds S] [--worker-threads T] [--port-file PATH]\n"
+    "                      [--events-poll-ms MS]\n"
     "  --port 0 picks a free port (written to --port-file); STIPPLE_TOKEN sets --token\n";
 
 struct Flags {
@@ -47,6 +48,7 @@ struct Flags {
   int64_t wall_seconds = 3600;
   int worker_threads = 0;  // 0: cores / workers
   fs::path port_file;
+  int events_poll_ms = 200;
 };
 
 int64_t parse_int(const std::string& flag, const std::string& v, int64_t lo, int64_t hi) {
@@ -88,21 +90,38 @@ Flags parse_flags(int argc, char** argv) {
     }
     if (i + 1 >= argc) throw InvalidInput("flag " + a + " needs a value\n" + kUsage);
     std::string v = argv[++i];
-    if (a == "--port") f.port = int(parse_int(a, v, 0, 65535));
-    else if (a == "--host") f.host = v;
-    else if (a == "--data") f.data = v;
-    else if (a == "--workers") f.workers = int(parse_int(a, v, 0, 256));
-    else if (a == "--web") f.web = v;
-    else if (a == "--max-upload") f.max_upload = parse_size(a, v);
-    else if (a == "--token") f.token = v;
-    else if (a == "--lease-seconds") f.lease_seconds = int(parse_int(a, v, 1, 3600));
-    else if (a == "--worker-bin") f.worker_bin = v;
-    else if (a == "--memory-mb") f.memory_mb = parse_int(a, v, 64, int64_t(1) << 24);
-    else if (a == "--cpu-seconds") f.cpu_seconds = parse_int(a, v, 1, int64_t(1) << 31);
-    else if (a == "--wall-seconds") f.wall_seconds = parse_int(a, v, 1, int64_t(1) << 31);
-    else if (a == "--worker-threads") f.worker_threads = int(parse_int(a, v, 0, 256));
-    else if (a == "--port-file") f.port_file = v;
-    else throw InvalidInput("unknown flag " + a + "\n" + kUsage);
+    if (a == "--port")
+      f.port = int(parse_int(a, v, 0, 65535));
+    else if (a == "--host")
+      f.host = v;
+    else if (a == "--data")
+      f.data = v;
+    else if (a == "--workers")
+      f.workers = int(parse_int(a, v, 0, 256));
+    else if (a == "--web")
+      f.web = v;
+    else if (a == "--max-upload")
+      f.max_upload = parse_size(a, v);
+    else if (a == "--token")
+      f.token = v;
+    else if (a == "--lease-seconds")
+      f.lease_seconds = int(parse_int(a, v, 1, 3600));
+    else if (a == "--worker-bin")
+      f.worker_bin = v;
+    else if (a == "--memory-mb")
+      f.memory_mb = parse_int(a, v, 64, int64_t(1) << 24);
+    else if (a == "--cpu-seconds")
+      f.cpu_seconds = parse_int(a, v, 1, int64_t(1) << 31);
+    else if (a == "--wall-seconds")
+      f.wall_seconds = parse_int(a, v, 1, int64_t(1) << 31);
+    else if (a == "--worker-threads")
+      f.worker_threads = int(parse_int(a, v, 0, 256));
+    else if (a == "--events-poll-ms")
+      f.events_poll_ms = int(parse_int(a, v, 10, 10000));
+    else if (a == "--port-file")
+      f.port_file = v;
+    else
+      throw InvalidInput("unknown flag " + a + "\n" + kUsage);
   }
   return f;
 }
@@ -176,6 +195,7 @@ int run(int argc, char** argv) {
   ap.max_upload_bytes = f.max_upload;
   ap.token = f.token;
   ap.web_dir = find_web(f);
+  ap.events_poll_ms = f.events_poll_ms;
   server::install_api(http, store, ap, sup.get());
 
   int port = f.port;
@@ -191,8 +211,8 @@ int run(int argc, char** argv) {
     std::ofstream(tmp) << port << "\n";
     fs::rename(tmp, f.port_file);
   }
-  std::printf("stipple-server: listening on %s:%d, data %s, %d workers, web %s\n",
-              f.host.c_str(), port, f.data.c_str(), f.workers,
+  std::printf("stipple-server: listening on %s:%d, data %s, %d workers, web %s\n", f.host.c_str(),
+              port, f.data.c_str(), f.workers,
               ap.web_dir.empty() ? "(not built)" : ap.web_dir.c_str());
   std::fflush(stdout);
 

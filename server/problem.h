@@ -14,9 +14,9 @@ namespace stipple::server {
 
 struct Problem {
   int status = 500;
-  std::string type;   // a relative URI such as "/problems/invalid-mesh"
-  std::string title;  // short, fixed per type
-  std::string detail; // one line about this occurrence
+  std::string type;    // a relative URI such as "/problems/invalid-mesh"
+  std::string title;   // short, fixed per type
+  std::string detail;  // one line about this occurrence
 };
 
 // A problem raised directly by a route (unknown job, too large, unauthorized...).

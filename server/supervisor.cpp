@@ -40,8 +40,11 @@ void WorkerSupervisor::start() {
 void WorkerSupervisor::spawn(Slot& slot) {
   size_t index = size_t(&slot - slots_.data());
   slot.info.id = prefix_ + "-w" + std::to_string(index) + "-g" + std::to_string(generation_++);
-  std::vector<std::string> args = {params_.worker_binary.string(), "--data",
-                                   params_.data_dir.string(), "--id", slot.info.id,
+  std::vector<std::string> args = {params_.worker_binary.string(),
+                                   "--data",
+                                   params_.data_dir.string(),
+                                   "--id",
+                                   slot.info.id,
                                    "--supervised"};
   args.insert(args.end(), params_.worker_args.begin(), params_.worker_args.end());
   std::vector<char*> argv;

@@ -114,8 +114,8 @@ void check_mesh_magic(std::string_view format, std::string_view head, uint64_t s
     if (n == 0) throw InvalidInput("binary STL declares 0 triangles");
     if (size < need) {
       throw InvalidInput("binary STL declares " + std::to_string(n) + " triangles (" +
-                         std::to_string(need) + " bytes) but the file has " +
-                         std::to_string(size) + " bytes");
+                         std::to_string(need) + " bytes) but the file has " + std::to_string(size) +
+                         " bytes");
     }
     return;
   }

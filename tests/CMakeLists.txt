@@ -33,6 +33,7 @@ stipple_add_unit_test(spacing_test stipple_engine)
 stipple_add_unit_test(sqlite_store_test stipple_queue)
 stipple_add_unit_test(http_problem_test stipple_server_lib)
 stipple_add_unit_test(job_runner_test stipple_job_runner)
+stipple_add_unit_test(worker_service_test stipple_worker_service)
 stipple_add_unit_test(hierarchy_ply_test stipple_format)
 stipple_add_unit_test(hierarchy_draco_test stipple_format draco::draco)
 # `stipple info` / `stipple export` in-process: their sources, without the rest of the CLI.
@@ -49,6 +50,12 @@ stipple_add_unit_test(preview_test stipple_preview stipple_pipeline stipple_base
 # preview_test also runs `stipple render` in-process.
 target_sources(preview_test PRIVATE ${PROJECT_SOURCE_DIR}/worker/cli/render_command.cpp
                ${PROJECT_SOURCE_DIR}/worker/cli/arg_parser.cpp)
+
+# The pipeline in-process, and the `stipple` binary as users run it.
+stipple_add_unit_test(pipeline_test stipple_pipeline)
+stipple_add_unit_test(cli_build_test)
+target_compile_definitions(cli_build_test PRIVATE STIPPLE_CLI_BIN="$<TARGET_FILE:stipple>")
+add_dependencies(cli_build_test stipple)
 
 # Benchmarks: the per-stage Google Benchmark target and the tools of tests/bench/run.
 if(STIPPLE_BUILD_BENCHMARKS)

@@ -15,7 +15,9 @@ namespace stipple {
 
 struct PointHierarchy {
   std::vector<std::array<float, 3>> position;
-  std::vector<std::array<float, 3>> normal;  // unit normal of the input face
+  // Unit normal of the input face, pointing outwards: flipped for every point when the input mesh
+  // winds clockwise (negative signed volume), so renderers can cull back-facing stipples.
+  std::vector<std::array<float, 3>> normal;
   std::vector<float> radius;                 // world units, non-increasing along the array
   std::vector<int32_t> level;                // 0 = finest point level
   std::vector<int32_t> face;                 // index of the input mesh triangle

@@ -30,8 +30,8 @@ struct JobRecord {
   int64_t created_ms = 0;    // Unix milliseconds; 0 = not yet
   int64_t started_ms = 0;    // start of the current (or last) attempt
   int64_t finished_ms = 0;
-  int attempts = 0;            // number of claims so far; the fence of every worker write
-  std::string worker_id;       // the worker holding the lease while running
+  int attempts = 0;       // number of claims so far; the fence of every worker write
+  std::string worker_id;  // the worker holding the lease while running
   int64_t lease_expires_ms = 0;
   std::string result_json;  // when succeeded: {"points","levels","files":{name:{size,sha256}}}
   std::string error_json;   // when failed: an RFC 9457 problem plus "fault": "input" | "internal"

@@ -18,11 +18,11 @@
 namespace stipple::queue {
 
 struct NewJob {
-  std::string input_format;             // "obj", "ply", "stl", "off"
-  std::string options_json;             // validated options
-  std::string content_key;              // same key + succeeded/pending job -> that job again
-  std::string idempotency_key;          // optional; same key -> the same job again
-  std::filesystem::path staged_input;   // a file under tmp_dir(); moved into place or removed
+  std::string input_format;            // "obj", "ply", "stl", "off"
+  std::string options_json;            // validated options
+  std::string content_key;             // same key + succeeded/pending job -> that job again
+  std::string idempotency_key;         // optional; same key -> the same job again
+  std::filesystem::path staged_input;  // a file under tmp_dir(); moved into place or removed
 };
 
 struct SubmitResult {
@@ -32,7 +32,7 @@ struct SubmitResult {
 
 struct QueueCounts {
   int64_t by_status[5] = {0, 0, 0, 0, 0};  // indexed by JobStatus
-  double succeeded_seconds_sum = 0.0;       // sum of (finished - started) of succeeded jobs
+  double succeeded_seconds_sum = 0.0;      // sum of (finished - started) of succeeded jobs
   int64_t succeeded_count = 0;
 };
 

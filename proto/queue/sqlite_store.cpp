@@ -245,8 +245,7 @@ SubmitResult SqliteStore::submit(const NewJob& nj) {
     return s.step() ? s.text(0) : std::string();
   };
   if (!nj.idempotency_key.empty()) {
-    std::string id =
-        first_text("SELECT job_id FROM idempotency WHERE key = ?", nj.idempotency_key);
+    std::string id = first_text("SELECT job_id FROM idempotency WHERE key = ?", nj.idempotency_key);
     if (!id.empty()) {
       if (auto r = existing(id)) return *r;
     }
@@ -326,8 +325,9 @@ int SqliteStore::requeue_expired_locked() {
       Stmt u(db_,
              "UPDATE jobs SET status = 'failed', finished_ms = ?, error_json = ?, worker_id = '', "
              "stage = 'failed', version = version + 1 WHERE id = ?");
-      u.bind(t).bind(lost_problem(attempts, params_.max_attempts, "lost its worker (lease "
-                                                                  "expired)"));
+      u.bind(t).bind(lost_problem(attempts, params_.max_attempts,
+                                  "lost its worker (lease "
+                                  "expired)"));
       u.bind(id).step();
     } else {
       Stmt u(db_,

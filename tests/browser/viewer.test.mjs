@@ -11,6 +11,7 @@ import { dirname, join, resolve } from 'node:path';
 import { after, before, describe, it } from 'node:test';
 import assert from 'node:assert/strict';
 import { fileURLToPath } from 'node:url';
+import { encodeIcoHierarchy, encodeMesh, icosphere, objText } from './fixtures.mjs';
 
 const here = dirname(fileURLToPath(import.meta.url));
 const root = resolve(here, '../..');
@@ -32,37 +33,12 @@ if (missing.length > 0) {
 
 const require = createRequire(join(root, 'web_client/package.json'));
 const { chromium } = require('playwright-core');
+const encoderSync = await require('draco3d').createEncoderModule({});
 mkdirSync(artifacts, { recursive: true });
 
 const FLAGS = ['--use-gl=angle', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--no-sandbox',
   '--disable-background-networking', '--disable-component-update', '--disable-sync', '--no-first-run'];
 const VIEWPORT = { width: 900, height: 700 };
-
-// Unit icosphere OBJ (radius 1, centre 0), `sub` subdivisions of the icosahedron.
-function icosphereObj(sub) {
-  const t = (1 + Math.sqrt(5)) / 2;
-  let v = [[-1, t, 0], [1, t, 0], [-1, -t, 0], [1, -t, 0], [0, -1, t], [0, 1, t], [0, -1, -t], [0, 1, -t], [t, 0, -1], [t, 0, 1], [-t, 0, -1], [-t, 0, 1]]
-    .map((p) => p.map((c) => c / Math.hypot(...p)));
-  let f = [[0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
-    [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1]];
-  for (let s = 0; s < sub; ++s) {
-    const mid = new Map();
-    const m = (a, b) => {
-      const key = a < b ? `${a},${b}` : `${b},${a}`;
-      if (!mid.has(key)) {
-        const p = [0, 1, 2].map((k) => (v[a][k] + v[b][k]) / 2);
-        v.push(p.map((c) => c / Math.hypot(...p)));
-        mid.set(key, v.length - 1);
-      }
-      return mid.get(key);
-    };
-    f = f.flatMap(([a, b, c]) => {
-      const ab = m(a, b), bc = m(b, c), ca = m(c, a);
-      return [[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]];
-    });
-  }
-  return v.map((p) => `v ${p.join(' ')}`).join('\n') + '\n' + f.map((t3) => `f ${t3.map((i) => i + 1).join(' ')}`).join('\n') + '\n';
-}
 
 async function waitFor(fn, what, timeoutMs) {
   const deadline = Date.now() + timeoutMs;
@@ -135,18 +111,14 @@ async function uploadThroughPage(page, file, points, seed = 1) {
   await page.setInputFiles('#mesh-file', file);
   await page.fill('#points', String(points));
   await page.fill('#seed', String(seed));
-  // Record every value the progress bar takes (sampled each animation frame).
+  // Record every value the progress bar takes (`value` is a reflected attribute: observe it).
   await page.evaluate(() => {
     window.__bar = [];
-    const tick = () => {
-      const el = document.querySelector('#job-progress');
-      if (el && !el.hidden) {
-        const v = Number(el.value);
-        if (window.__bar[window.__bar.length - 1] !== v) window.__bar.push(v);
-      }
-      if (!location.hash.startsWith('#/jobs/')) requestAnimationFrame(tick);
-    };
-    requestAnimationFrame(tick);
+    const el = document.querySelector('#job-progress');
+    new MutationObserver(() => {
+      const v = Number(el.value);
+      if (window.__bar[window.__bar.length - 1] !== v) window.__bar.push(v);
+    }).observe(el, { attributes: true, attributeFilter: ['value', 'hidden'] });
   });
   await page.getByRole('button', { name: 'Build stipples' }).click();
   await page.waitForURL(/#\/jobs\/[0-9a-f]+/, { timeout: 120000 });
@@ -170,12 +142,14 @@ describe('web client against a real stipple-server', () => {
 
   it('uploads a mesh through the file input, shows a moving progress bar and opens the viewer', async () => {
     sphereFile = join(work, 'sphere.obj');
-    writeFileSync(sphereFile, icosphereObj(4));
+    writeFileSync(sphereFile, objText(icosphere(3)));
     const page = await newPage();
-    const { id, bar } = await uploadThroughPage(page, sphereFile, 20000, 5);
+    const { id, bar } = await uploadThroughPage(page, sphereFile, 60000, 5);
     jobId = id;
     await page.screenshot({ path: join(artifacts, 'viewer-sphere.png') });
-    assert.ok(bar.length >= 2, `progress bar values: ${JSON.stringify(bar)}`);
+    measurements.progressBar = bar;
+    // It moved: at least one value strictly between empty and full, then full.
+    assert.ok(bar.some((v) => v > 0 && v < 1), `progress bar values: ${JSON.stringify(bar)}`);
     for (let i = 1; i < bar.length; ++i) assert.ok(bar[i] >= bar[i - 1], `bar ran backwards: ${JSON.stringify(bar)}`);
     assert.equal(bar[bar.length - 1], 1);
     const st = await page.evaluate(() => window.stippler.stats());
@@ -186,56 +160,98 @@ describe('web client against a real stipple-server', () => {
 
   it('draws stipples whose ink coverage is in range, dark on the shadow side', async () => {
     const page = await newPage();
-    await page.goto(`${base}/#/jobs/${jobId}?az=0&el=0&dist=2.2&laz=90&lel=0`);
+    // Lit from 60° to the right of the view direction, seen from the front: the right side faces
+    // the light, the centre gets half of it, the left side none.
+    await page.goto(`${base}/#/jobs/${jobId}?az=0&el=0&dist=8&laz=60&lel=0`);
     await viewerReady(page);
-    const st = await page.evaluate(() => window.stippler.stats());
-    const cov = await page.evaluate(({ w, h }) => {
+    const cov = await page.evaluate(() => {
       window.stippler.renderNow();
-      const q = Math.round(h / 8);
+      const st = window.stippler.stats();
+      const c = window.stippler.camera();
+      const ppu = st.height / 2 / Math.tan((35 * Math.PI) / 360) / (c.distance * Math.sqrt(3) - 1);
+      const q = Math.round(0.3 * ppu);
+      const y = Math.round(st.height / 2 - q / 2);
       return {
-        all: window.stippler.coverage(0, 0, w, h),
-        lit: window.stippler.coverage(Math.round(w / 2 + q), Math.round(h / 2 - q / 2), q, q),
-        dark: window.stippler.coverage(Math.round(w / 2 - 2 * q), Math.round(h / 2 - q / 2), q, q),
+        all: window.stippler.coverage(0, 0, st.width, st.height),
+        lit: window.stippler.coverage(Math.round(st.width / 2 + 0.45 * ppu), y, q, q),
+        centre: window.stippler.coverage(Math.round(st.width / 2 - q / 2), y, q, q),
+        dark: window.stippler.coverage(Math.round(st.width / 2 - 0.45 * ppu - q), y, q, q),
       };
-    }, { w: st.width, h: st.height });
+    });
     await page.screenshot({ path: join(artifacts, 'viewer-lit-from-right.png') });
     measurements.coverage = cov;
-    assert.ok(cov.all > 0.03 && cov.all < 0.6, `overall coverage ${cov.all}`);
-    assert.ok(cov.dark > 0.2 && cov.dark < 0.95, `shadow coverage ${cov.dark}`);
-    assert.ok(cov.dark > 2 * cov.lit, `shadow ${cov.dark} vs lit ${cov.lit}`);
+    assert.ok(cov.all > 0.005 && cov.all < 0.3, `overall coverage ${cov.all}`);
+    assert.ok(cov.dark > 0.2 && cov.dark < 0.9, `shadow coverage ${cov.dark}`);
+    assert.ok(cov.dark > 1.15 * cov.centre && cov.centre > 1.15 * cov.lit, `shadow ${cov.dark}, centre ${cov.centre}, lit ${cov.lit}`);
     await page.close();
   });
 
   it('zooming in with the wheel draws more stipples while the same region keeps its tone (±15%)', async () => {
     const page = await newPage();
-    await page.goto(`${base}/#/jobs/${jobId}?az=0&el=0&dist=9`);
+    await page.goto(`${base}/#/jobs/${jobId}?az=0&el=0&dist=8`);
     await viewerReady(page);
-    const before = await page.evaluate(() => ({ st: window.stippler.stats(), cam: window.stippler.camera() }));
-    const side0 = 24;
-    const c0 = await centreCoverage(page, side0);
+    // The view centre is the sphere's front point at depth distance·R − 1 (R: bounding-sphere
+    // radius of the unit sphere's box): a surface region there scales on screen as 1 / depth.
+    const region = () => page.evaluate(() => {
+      window.stippler.renderNow();
+      const st = window.stippler.stats();
+      const c = window.stippler.camera();
+      const ppu = st.height / 2 / Math.tan((35 * Math.PI) / 360) / (c.distance * Math.sqrt(3) - 1);
+      const side = Math.round(0.5 * ppu);
+      const coverage = window.stippler.coverage(Math.round(st.width / 2 - side / 2), Math.round(st.height / 2 - side / 2), side, side);
+      return { distance: c.distance, points: st.points, total: st.total, side, coverage };
+    });
+    const before = await region();
+    await page.screenshot({ path: join(artifacts, 'viewer-before-zoom.png') });
     const box = await page.locator('canvas.view').boundingBox();
     await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
-    for (let i = 0; i < 4; ++i) await page.mouse.wheel(0, -120);
-    await page.waitForFunction((d) => window.stippler.camera().distance < d * 0.7, before.cam.distance, { timeout: 10000 });
-    const afterZoom = await page.evaluate(() => {
-      window.stippler.renderNow();
-      return { st: window.stippler.stats(), cam: window.stippler.camera() };
-    });
-    // The centre of the view is the sphere's front point: its screen scale goes as 1 / depth.
-    const R = Math.sqrt(3); // bounding-sphere radius of the unit sphere's box
-    const scale = (before.cam.distance * R - 1) / (afterZoom.cam.distance * R - 1);
-    const c1 = await centreCoverage(page, side0 * scale);
+    for (let i = 0; i < 12; ++i) await page.mouse.wheel(0, -120);
+    await page.waitForFunction((d) => window.stippler.camera().distance < d * 0.65, before.distance, { timeout: 10000 });
+    const after = await region();
     await page.screenshot({ path: join(artifacts, 'viewer-zoomed.png') });
-    measurements.zoom = { before: { points: before.st.points, distance: before.cam.distance, coverage: c0 }, after: { points: afterZoom.st.points, distance: afterZoom.cam.distance, coverage: c1 }, scale };
-    assert.ok(afterZoom.st.points > before.st.points, `points ${before.st.points} -> ${afterZoom.st.points}`);
-    assert.ok(c0 > 0.02, `coverage before zoom ${c0}`);
-    assert.ok(Math.abs(c1 - c0) / c0 < 0.15, `coverage ${c0} -> ${c1}`);
+    measurements.wheelZoom = { before, after };
+    console.log('wheel zoom:', JSON.stringify(measurements.wheelZoom));
+    assert.ok(before.points < before.total, `nothing cut at the far view: ${JSON.stringify(before)}`);
+    assert.ok(after.points > 1.5 * before.points, `points ${before.points} -> ${after.points}`);
+    assert.ok(before.coverage > 0.05, `coverage before zoom ${before.coverage}`);
+    const rel = Math.abs(after.coverage - before.coverage) / before.coverage;
+    assert.ok(rel < 0.15, `coverage ${before.coverage} -> ${after.coverage} (${(rel * 100).toFixed(1)}%)`);
     await page.close();
+  });
+
+  it('frame time at a fixed view grows far slower than a 10x larger hierarchy (real jobs)', async () => {
+    const ids = {};
+    for (const points of [20000, 200000]) {
+      const form = new FormData();
+      form.append('mesh', new Blob([readFileSync(sphereFile)]), 'sphere.obj');
+      form.append('options', JSON.stringify({ points, seed: 5 }));
+      const res = await fetch(`${base}/v1/jobs`, { method: 'POST', body: form });
+      assert.equal(res.status, 202);
+      ids[points] = (await res.json()).id;
+    }
+    const rows = [];
+    for (const points of [20000, 200000]) {
+      await waitFor(async () => {
+        const j = await (await fetch(`${base}/v1/jobs/${ids[points]}`)).json();
+        assert.notEqual(j.status, 'failed', JSON.stringify(j.error));
+        return j.status === 'succeeded';
+      }, `the ${points}-point job`, 120000);
+      const page = await newPage();
+      await page.goto(`${base}/#/jobs/${ids[points]}?az=0&el=0&dist=5`);
+      await viewerReady(page);
+      rows.push(await page.evaluate(() => ({ ms: +window.stippler.frameTime(5).toFixed(1), ...window.stippler.stats() })));
+      await page.screenshot({ path: join(artifacts, `frame-job-${points}.png`) });
+      await page.close();
+    }
+    measurements.frameTimeJobs = rows;
+    console.log('frame time vs hierarchy size (real jobs):', JSON.stringify(rows));
+    assert.ok(rows[1].total > 8 * rows[0].total);
+    assert.ok(rows[1].points < 4 * rows[0].points, `drawn ${rows[0].points} -> ${rows[1].points}`);
   });
 
   it('toggling silhouettes (keyboard) changes the image', async () => {
     const page = await newPage();
-    await page.goto(`${base}/#/jobs/${jobId}?az=0&el=0&dist=2.5&sat=0.3`);
+    await page.goto(`${base}/#/jobs/${jobId}?az=0&el=0&dist=4&sat=0.3`);
     await viewerReady(page);
     const shot = () => page.locator('canvas.view').screenshot();
     const cov = () => page.evaluate(() => {
@@ -255,7 +271,7 @@ describe('web client against a real stipple-server', () => {
     measurements.silhouettes = { off, on };
     assert.ok(!imgOff.equals(imgOn), 'image unchanged');
     assert.ok(on > off * 1.02, `coverage ${off} -> ${on}`);
-    assert.match(page.url(), /sil=1/);
+    await page.waitForURL(/sil=1/); // the shareable link follows the setting
     await page.close();
   });
 
@@ -327,25 +343,76 @@ describe('web client against a real stipple-server', () => {
     await page.close();
   });
 
-  it('frame time stays nearly flat for a 10x larger hierarchy at a fixed view (prefix LOD)', async () => {
-    const sizes = [20000, 200000];
-    const result = [];
-    for (const points of sizes) {
-      const page = await newPage();
-      const { id } = points === 20000 && jobId ? { id: jobId } : await uploadThroughPage(page, sphereFile, points, 5);
-      await page.goto(`${base}/#/jobs/${id}?az=0&el=0&dist=3`);
-      await viewerReady(page);
+});
+
+// The local viewer (#/local, no server) with a large, perfectly nested hierarchy: icosphere
+// vertices, 4x points per level, spacing halving per level — the case the tone function is built for.
+describe('viewer LOD and tone on large hierarchies (local files)', () => {
+  const files = {};
+
+  before(() => {
+    const E = encoderSync;
+    writeFileSync(join(work, 'mesh.drc'), encodeMesh(E, icosphere(4)));
+    for (const sub of [6, 7, 8]) {
+      const h = encodeIcoHierarchy(E, sub);
+      files[sub] = join(work, `hierarchy-${sub}.drc`);
+      writeFileSync(files[sub], h.bytes);
+    }
+  });
+
+  async function openLocal(sub, query, viewport = VIEWPORT) {
+    const page = await newPage(viewport);
+    await page.goto(`${base}/#/local?${query}`);
+    await page.setInputFiles('#drc-files', [files[sub], join(work, 'mesh.drc')]);
+    await viewerReady(page);
+    return page;
+  }
+
+  it('zooming in draws more stipples while the same surface region keeps its tone (within 15%)', async () => {
+    const page = await openLocal(7, 'az=0&el=0&dist=8');
+    const R = Math.sqrt(3); // bounding-sphere radius (half the box diagonal) of the unit sphere
+    const rows = [];
+    for (const dist of [8, 4, 2]) {
+      await page.evaluate((d) => window.stippler.setCamera({ distance: d }), dist);
+      const st = await page.evaluate(() => (window.stippler.renderNow(), window.stippler.stats()));
+      // The view centre is the sphere's front point at depth dist·R − 1: a surface patch there
+      // scales on screen as 1 / depth. Region: 0.3 sphere radii wide.
+      const pxPerUnit = st.height / 2 / Math.tan((35 * Math.PI) / 360) / (dist * R - 1);
+      const side = 0.3 * pxPerUnit;
+      rows.push({ dist, points: st.points, total: st.total, side: Math.round(side), coverage: await centreCoverage(page, side) });
+      await page.screenshot({ path: join(artifacts, `tone-zoom-${dist}.png`) });
+    }
+    measurements.toneUnderZoom = rows;
+    console.log('tone under zoom:', JSON.stringify(rows));
+    for (let i = 1; i < rows.length; ++i) {
+      assert.ok(rows[i].points > rows[i - 1].points, `points ${rows[i - 1].points} -> ${rows[i].points}`);
+      const rel = Math.abs(rows[i].coverage - rows[0].coverage) / rows[0].coverage;
+      assert.ok(rel < 0.15, `coverage ${rows[0].coverage} -> ${rows[i].coverage} (${(rel * 100).toFixed(1)}%)`);
+    }
+    assert.ok(rows[0].coverage > 0.05 && rows[0].coverage < 0.8, `coverage ${rows[0].coverage}`);
+    await page.close();
+  });
+
+  it('frame time stays nearly flat for 4x and 16x larger hierarchies at a fixed view (prefix LOD)', async () => {
+    const rows = [];
+    for (const sub of [6, 7, 8]) {
+      const page = await openLocal(sub, 'az=0&el=0&dist=3');
       const r = await page.evaluate(() => {
-        const ms = window.stippler.frameTime(10);
-        return { ms, ...window.stippler.stats() };
+        const lod = { ms: window.stippler.frameTime(5), ...window.stippler.stats() };
+        window.stippler.setLod(false);
+        const all = { ms: window.stippler.frameTime(1), ...window.stippler.stats() };
+        window.stippler.setLod(true);
+        return { lod, all };
       });
-      result.push({ points, ...r });
-      await page.screenshot({ path: join(artifacts, `frame-${points}.png`) });
+      rows.push({ total: r.lod.total, drawn: r.lod.points, ms: +r.lod.ms.toFixed(1), msWithoutLod: +r.all.ms.toFixed(1), width: r.lod.width, height: r.lod.height });
+      await page.screenshot({ path: join(artifacts, `frame-${r.lod.total}.png`) });
       await page.close();
     }
-    measurements.frameTime = result;
-    console.log('frame time vs hierarchy size:', JSON.stringify(result));
-    assert.ok(result[1].total > 5 * result[0].total, 'the large hierarchy is not larger');
-    assert.ok(result[1].points < 3 * result[0].points, `drawn ${result[0].points} -> ${result[1].points}`);
+    measurements.frameTime = rows;
+    console.log('frame time vs hierarchy size:', JSON.stringify(rows));
+    const [small, , large] = rows;
+    assert.ok(large.total > 10 * small.total);
+    assert.ok(large.drawn < 1.5 * small.drawn, `drawn ${small.drawn} -> ${large.drawn}`);
+    assert.ok(large.ms < 2.5 * small.ms + 5, `frame ${small.ms} ms -> ${large.ms} ms`);
   });
 });

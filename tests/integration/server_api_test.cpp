@@ -55,7 +55,6 @@ class ServerApiTest : public ::testing::Test {
   std::unique_ptr<ServerProcess> server_;
 };
 
-
 TEST_F(ServerApiTest, UploadedMeshGivesTheSameBytesAsTheCli) {
   ServerProcess& s = start();
   std::string mesh = mesh_file(make_icosphere(2), "sphere.obj");
@@ -101,8 +100,8 @@ TEST_F(ServerApiTest, UploadedMeshGivesTheSameBytesAsTheCli) {
 
 TEST_F(ServerApiTest, ResultFilesHaveStrongEtagsAndServeRanges) {
   ServerProcess& s = start();
-  nlohmann::json job = build(mesh_file(make_icosahedron(), "ico.obj"), "ico.obj",
-                             R"({"points":2000})");
+  nlohmann::json job =
+      build(mesh_file(make_icosahedron(), "ico.obj"), "ico.obj", R"({"points":2000})");
   ASSERT_EQ(job["status"], "succeeded") << job.dump();
   std::string url = job["links"]["hierarchy.drc"];
   auto cli = s.client();
@@ -128,8 +127,8 @@ TEST_F(ServerApiTest, ResultFilesHaveStrongEtagsAndServeRanges) {
   EXPECT_EQ(part->body, full->body.substr(5, 10));
   EXPECT_EQ(part->get_header_value("Content-Range"),
             "bytes 5-14/" + std::to_string(full->body.size()));
-  auto past = cli.Get(url.c_str(),
-                      {{"Range", "bytes=" + std::to_string(full->body.size() + 10) + "-"}});
+  auto past =
+      cli.Get(url.c_str(), {{"Range", "bytes=" + std::to_string(full->body.size() + 10) + "-"}});
   ASSERT_TRUE(past);
   EXPECT_EQ(past->status, 416);
 }
@@ -170,9 +169,9 @@ TEST_F(ServerApiTest, IdempotencyKeyMakesRetriedPostsSafe) {
 }
 
 TEST_F(ServerApiTest, EventsStreamEveryChangeUntilTheJobEnds) {
-  ServerProcess& s = start();
+  ServerProcess& s = start({"--events-poll-ms", "20"});
   auto cli = s.client();
-  auto r = upload(cli, mesh_file(make_icosphere(2), "s.obj"), "s.obj", R"({"points":20000})");
+  auto r = upload(cli, mesh_file(make_icosphere(2), "s.obj"), "s.obj", R"({"points":60000})");
   ASSERT_TRUE(r);
   ASSERT_EQ(r->status, 202);
   std::string id = parse_json(r)["id"];
@@ -294,8 +293,8 @@ TEST_F(ServerApiTest, EveryDocumentedRouteIsServed) {
   auto routes = documented_routes();
   ASSERT_GE(routes.size(), 10u) << "cannot read " << STIPPLE_OPENAPI;
   ServerProcess& s = start();
-  nlohmann::json job = build(mesh_file(make_icosahedron(), "ico.obj"), "ico.obj",
-                             R"({"points":2000})");
+  nlohmann::json job =
+      build(mesh_file(make_icosahedron(), "ico.obj"), "ico.obj", R"({"points":2000})");
   ASSERT_EQ(job["status"], "succeeded");
   auto cli = s.client();
   for (const auto& [method, templ] : routes) {
@@ -330,9 +329,10 @@ std::string status_line_for_headers_only(int port, uint64_t content_length) {
   }
   timeval tv{10, 0};
   setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-  std::string req = "POST /v1/jobs?format=obj HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: "
-                    "model/obj\r\nContent-Length: " +
-                    std::to_string(content_length) + "\r\n\r\n";
+  std::string req =
+      "POST /v1/jobs?format=obj HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: "
+      "model/obj\r\nContent-Length: " +
+      std::to_string(content_length) + "\r\n\r\n";
   send(fd, req.data(), req.size(), 0);
   char buf[512];
   ssize_t n = recv(fd, buf, sizeof buf - 1, 0);
@@ -369,8 +369,8 @@ TEST_F(ServerApiTest, BadUploadsGetClearProblemsAndTheServerKeepsWorking) {
                  "unknown format");
   expect_problem(cli.Post("/v1/jobs", "v 0 0 0\n", "image/png"), 415, "unknown content type");
   expect_problem(upload(cli, "v 0 0 0\n", "mesh.xyz", ""), 415, "unknown extension");
-  expect_problem(upload(cli, mesh_file(make_icosahedron(), "i.obj"), "i.obj", R"({"points":)"),
-                 400, "options not JSON");
+  expect_problem(upload(cli, mesh_file(make_icosahedron(), "i.obj"), "i.obj", R"({"points":)"), 400,
+                 "options not JSON");
   expect_problem(upload(cli, mesh_file(make_icosahedron(), "i.obj"), "i.obj", R"({"colour":1})"),
                  400, "unknown option");
   expect_problem(upload(cli, mesh_file(make_icosahedron(), "i.obj"), "i.obj", R"({"points":5})"),
@@ -424,8 +424,8 @@ TEST_F(ServerApiTest, BadUploadsGetClearProblemsAndTheServerKeepsWorking) {
   auto h = cli.Get("/healthz");
   ASSERT_TRUE(h);
   EXPECT_EQ(h->status, 200);
-  nlohmann::json good = build(mesh_file(make_icosahedron(), "ok.obj"), "ok.obj",
-                              R"({"points":2000})");
+  nlohmann::json good =
+      build(mesh_file(make_icosahedron(), "ok.obj"), "ok.obj", R"({"points":2000})");
   EXPECT_EQ(good["status"], "succeeded") << good.dump();
   EXPECT_TRUE(fs::is_empty(dir_ / "data" / "tmp")) << "uploads left behind";
 }
@@ -466,8 +466,8 @@ TEST_F(ServerApiTest, TokenGuardsEveryWrite) {
 
 TEST_F(ServerApiTest, MetricsCountJobsByState) {
   ServerProcess& s = start();
-  nlohmann::json job = build(mesh_file(make_icosahedron(), "ico.obj"), "ico.obj",
-                             R"({"points":2000})");
+  nlohmann::json job =
+      build(mesh_file(make_icosahedron(), "ico.obj"), "ico.obj", R"({"points":2000})");
   ASSERT_EQ(job["status"], "succeeded");
   auto m = s.client().Get("/metrics");
   ASSERT_TRUE(m);

@@ -84,10 +84,19 @@ class ServerProcess {
     std::filesystem::create_directories(data_);
     port_file_ = data_ / "port";
     std::filesystem::remove(port_file_);
-    std::vector<std::string> args = {STIPPLE_SERVER_BIN, "--host", "127.0.0.1", "--port", "0",
-                                     "--port-file", port_file_.string(), "--data",
-                                     data_.string(), "--worker-bin", STIPPLE_WORKER_BIN,
-                                     "--web", (data_ / "no-web").string()};
+    std::vector<std::string> args = {STIPPLE_SERVER_BIN,
+                                     "--host",
+                                     "127.0.0.1",
+                                     "--port",
+                                     "0",
+                                     "--port-file",
+                                     port_file_.string(),
+                                     "--data",
+                                     data_.string(),
+                                     "--worker-bin",
+                                     STIPPLE_WORKER_BIN,
+                                     "--web",
+                                     (data_ / "no-web").string()};
     bool has_workers = false, has_lease = false;
     for (const auto& e : extra_) {
       has_workers = has_workers || e == "--workers";

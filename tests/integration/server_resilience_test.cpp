@@ -80,8 +80,8 @@ TEST_F(ServerResilienceTest, RestartWithJobsQueuedAndRunningFinishesThemAll) {
       ASSERT_EQ(r->status, 202);
       ids.push_back(parse_json(r)["id"]);
     }
-    ASSERT_TRUE(wait_until([&] { return job_status(cli, ids[0]) == "running"; },
-                           std::chrono::seconds(20)));
+    ASSERT_TRUE(
+        wait_until([&] { return job_status(cli, ids[0]) == "running"; }, std::chrono::seconds(20)));
     // No goodbye: the server dies at once; its worker follows (parent-death signal).
     s.kill_hard();
   }
@@ -90,6 +90,49 @@ TEST_F(ServerResilienceTest, RestartWithJobsQueuedAndRunningFinishesThemAll) {
     nlohmann::json job = wait_for_job(again, id, std::chrono::seconds(120));
     EXPECT_EQ(job["status"], "succeeded") << job.dump();
   }
+}
+
+TEST_F(ServerResilienceTest, GracefulStopGivesRunningJobsBackToTheQueue) {
+  std::string id;
+  {
+    ServerProcess s(dir_ / "data", {"--workers", "1"});
+    auto cli = s.client();
+    auto r = upload(cli, sphere_, "sphere.obj", R"({"points":150000})");
+    ASSERT_TRUE(r);
+    id = parse_json(r)["id"];
+    ASSERT_TRUE(
+        wait_until([&] { return job_status(cli, id) == "running"; }, std::chrono::seconds(20)));
+    s.stop();  // SIGTERM: the worker stops its job and releases it
+  }
+  {
+    // No workers: nothing can touch the job; it must already be back in the queue.
+    ServerProcess idle(dir_ / "data", {"--workers", "0"});
+    auto cli = idle.client();
+    auto job = parse_json(cli.Get(("/v1/jobs/" + id).c_str()));
+    EXPECT_EQ(job["status"], "queued") << job.dump();
+    EXPECT_EQ(job["attempts"], 1);
+  }
+  ServerProcess again(dir_ / "data", {"--workers", "1"});
+  nlohmann::json job = wait_for_job(again, id, std::chrono::seconds(90));
+  EXPECT_EQ(job["status"], "succeeded") << job.dump();
+  EXPECT_EQ(job["attempts"], 2);
+}
+
+TEST_F(ServerResilienceTest, WorkerStartedOnItsOwnServesTheSameQueue) {
+  ServerProcess s(dir_ / "data", {"--workers", "0"});
+  auto cli = s.client();
+  auto r = upload(cli, ico_, "ico.obj", R"({"points":2000})");
+  ASSERT_TRUE(r);
+  std::string id = parse_json(r)["id"];
+  // A batch worker: drains the queue and exits.
+  EXPECT_EQ(run_program({STIPPLE_WORKER_BIN, "--data", (dir_ / "data").string(), "--id",
+                         "standalone-1", "--exit-when-idle"},
+                        dir_ / "worker.log"),
+            0)
+      << read_file(dir_ / "worker.log");
+  auto job = parse_json(cli.Get(("/v1/jobs/" + id).c_str()));
+  EXPECT_EQ(job["status"], "succeeded") << job.dump();
+  EXPECT_NE(read_file(dir_ / "worker.log").find("standalone-1"), std::string::npos);
 }
 
 TEST_F(ServerResilienceTest, FortyUploadsFromEightClientsAllSucceedExactlyOnce) {
@@ -114,8 +157,8 @@ TEST_F(ServerResilienceTest, FortyUploadsFromEightClientsAllSucceedExactlyOnce) 
       auto cli = s.client();
       for (int i = 0; i < kPerClient; ++i) {
         int seed = c * kPerClient + i;  // distinct jobs: no content-key reuse
-        auto r = upload(cli, ico_, "ico.obj",
-                        "{\"points\":2000,\"seed\":" + std::to_string(seed) + "}");
+        auto r =
+            upload(cli, ico_, "ico.obj", "{\"points\":2000,\"seed\":" + std::to_string(seed) + "}");
         if (!r || r->status != 202) {
           ++upload_errors;
           continue;

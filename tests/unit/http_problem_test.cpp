@@ -91,8 +91,7 @@ TEST(JobJson, SucceededJobLinksItsFiles) {
   r.id = std::string(32, 'b');
   r.status = queue::JobStatus::Succeeded;
   r.options_json = "{}";
-  r.result_json =
-      R"({"points":10,"levels":2,"files":{"hierarchy.drc":{"size":5,"sha256":"ab"}}})";
+  r.result_json = R"({"points":10,"levels":2,"files":{"hierarchy.drc":{"size":5,"sha256":"ab"}}})";
   nlohmann::json j = job_to_json(r);
   EXPECT_EQ(j["result"]["points"], 10);
   EXPECT_EQ(j["links"]["hierarchy.drc"], "/v1/jobs/" + r.id + "/hierarchy.drc");

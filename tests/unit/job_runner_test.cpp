@@ -21,22 +21,36 @@ RunParams quick(int64_t heartbeat_ms = 20) {
 
 const Heartbeat kAlwaysOk = [](const std::string&, double) { return true; };
 
-TEST(JobRunner, ReturnsTheChildResultAndItsProgress) {
-  std::vector<std::string> stages;
+TEST(JobRunner, ReturnsTheChildResult) {
   RunReport r = run_in_child(
       [](const ChildProgress& progress) {
         progress("load", 0.0);
-        progress("load", 1.0);
         progress("relaxation", 0.5);
         return nlohmann::json{{"points", 1234}};
       },
-      quick(),
-      [&](const std::string& stage, double) {
-        stages.push_back(stage);
-        return true;
-      });
+      quick(), kAlwaysOk);
   EXPECT_EQ(r.outcome, RunOutcome::Succeeded);
   EXPECT_EQ(r.result["points"], 1234);
+}
+
+TEST(JobRunner, HeartbeatsCarryTheLatestProgress) {
+  std::string last_stage;
+  double last_fraction = -1;
+  RunReport r = run_in_child(
+      [](const ChildProgress& progress) {
+        progress("relaxation", 0.25);
+        pause();  // until the parent has seen the progress and stops us
+        return nlohmann::json{};
+      },
+      quick(10),
+      [&](const std::string& stage, double fraction) {
+        last_stage = stage;
+        last_fraction = fraction;
+        return stage != "relaxation";
+      });
+  EXPECT_EQ(r.outcome, RunOutcome::Stopped);
+  EXPECT_EQ(last_stage, "relaxation");
+  EXPECT_DOUBLE_EQ(last_fraction, 0.25);
 }
 
 TEST(JobRunner, InvalidInputIsAnInputFaultWithItsMessage) {
@@ -51,17 +65,17 @@ TEST(JobRunner, InvalidInputIsAnInputFaultWithItsMessage) {
 }
 
 TEST(JobRunner, UnsupportedIsAnInputFault) {
-  RunReport r = run_in_child(
-      [](const ChildProgress&) -> nlohmann::json { throw Unsupported("method 'x'"); }, quick(),
-      kAlwaysOk);
+  RunReport r =
+      run_in_child([](const ChildProgress&) -> nlohmann::json { throw Unsupported("method 'x'"); },
+                   quick(), kAlwaysOk);
   EXPECT_EQ(r.outcome, RunOutcome::InputFault);
   EXPECT_TRUE(r.unsupported);
 }
 
 TEST(JobRunner, InternalErrorIsOurFault) {
-  RunReport r = run_in_child(
-      [](const ChildProgress&) -> nlohmann::json { throw Internal("disk full"); }, quick(),
-      kAlwaysOk);
+  RunReport r =
+      run_in_child([](const ChildProgress&) -> nlohmann::json { throw Internal("disk full"); },
+                   quick(), kAlwaysOk);
   EXPECT_EQ(r.outcome, RunOutcome::InternalFault);
   EXPECT_EQ(r.message, "disk full");
 }
@@ -137,7 +151,8 @@ TEST(JobRunner, StopFlagEndsTheChild) {
         pause();
         return nlohmann::json{};
       },
-      p, [&](const std::string&, double) {
+      p,
+      [&](const std::string&, double) {
         stop = true;
         return true;
       });

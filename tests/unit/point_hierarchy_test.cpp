@@ -142,8 +142,8 @@ TEST(PointHierarchy, OutputIsByteIdenticalForOneTwoAndFourThreads) {
   EXPECT_FALSE(same(a.result.points, d.result.points)) << "the seed must matter";
 }
 
-// Bounds from measurements (sphere, 20,000 points, seeds 1-3: p1 >= 0.6, cv <= 0.10 on prefixes
-// of 50 points or more) with margin.
+// Bounds from measurements with margin: icosphere(5), 20,000 points, seeds 1-3 measured
+// p1 >= 0.528 and cv <= 0.109 on every prefix of 20 points or more.
 TEST(PointHierarchy, EveryPrefixIsWellSpaced) {
   for (uint64_t seed : {1, 2}) {
     const TriangleMesh m = test::make_icosphere(5);
@@ -151,13 +151,15 @@ TEST(PointHierarchy, EveryPrefixIsWellSpaced) {
     const SpacingReport r = measure_spacing(b.result.points.position, b.result.points.level,
                                             test::surface_area(m));
     for (const PrefixSpacing& s : r.prefixes) {
-      if (s.points < 50) continue;
+      if (s.points < 20) continue;
       EXPECT_GE(s.p1, 0.45) << "seed " << seed << " prefix " << s.level << " n " << s.points;
-      EXPECT_LE(s.cv, 0.22) << "seed " << seed << " prefix " << s.level << " n " << s.points;
+      EXPECT_LE(s.cv, 0.18) << "seed " << seed << " prefix " << s.level << " n " << s.points;
     }
   }
 }
 
+// The product's bar at the default 100,000 points: every prefix p1 >= 0.5 and cv <= 0.20
+// (measured with seeds 1-3: p1 >= 0.596, cv <= 0.138 on the horse; 0.610 / 0.075 on the bunny).
 TEST(PointHierarchy, ScansHaveWellSpacedPrefixes) {
   const std::filesystem::path dir = STIPPLE_SHARED_MESHES;
   if (!std::filesystem::exists(dir / "horse.ply")) GTEST_SKIP() << "no " << dir;
@@ -169,11 +171,8 @@ TEST(PointHierarchy, ScansHaveWellSpacedPrefixes) {
     EXPECT_NEAR(double(b.result.points.size()), 100000, 1000);
     for (const PrefixSpacing& s : r.prefixes) {
       if (s.points < 20) continue;
-      EXPECT_GE(s.p1, 0.40) << name << " prefix " << s.level << " n " << s.points;
+      EXPECT_GE(s.p1, 0.50) << name << " prefix " << s.level << " n " << s.points;
       EXPECT_LE(s.cv, 0.20) << name << " prefix " << s.level << " n " << s.points;
-      if (s.points >= 1000) {
-        EXPECT_GE(s.p1, 0.55) << name << " prefix " << s.level;
-      }
     }
   }
 }

@@ -354,6 +354,29 @@ TEST(StippleRenderer, ZoomingChangesTheInkSmoothly) {
                                       << total[i + 1] << " (median step " << median << ")";
 }
 
+TEST(StippleRenderer, CpuCullingSubmitsFewerPointsAndNeverChangesThePicture) {
+  auto& s = sphere_scene();
+  for (double distance : {1.3, 3.0, 12.0}) {
+    for (bool silhouettes : {false, true}) {
+      StippleParams culled = side_light();
+      culled.silhouettes = silhouettes;
+      StippleParams all = culled;
+      all.cpu_culling = false;
+      const auto a = s.renderer.render(small_view(distance), culled);
+      const auto b = s.renderer.render(small_view(distance), all);
+      EXPECT_EQ(b.points_submitted, int64_t(s.points.size()));
+      EXPECT_LT(double(a.points_submitted), 0.7 * double(b.points_submitted))
+          << "distance " << distance;
+      int64_t differ = 0;
+      for (size_t i = 0; i < a.image.rgba.size(); ++i) differ += a.image.rgba[i] != b.image.rgba[i];
+      EXPECT_EQ(differ, 0) << "distance " << distance << " silhouettes " << silhouettes;
+    }
+  }
+  // Close up, chunks outside the frustum are skipped.
+  const auto close = s.renderer.render(small_view(1.3), side_light());
+  EXPECT_LT(close.chunks_drawn, close.chunks_total / 2);
+}
+
 TEST(StippleRenderer, NoInkOutsideTheSphereAndBackPointsAreCulled) {
   auto& s = sphere_scene();
   StippleParams p = side_light();

@@ -20,8 +20,7 @@ namespace fs = std::filesystem;
 class SqliteStoreTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("stipple_store_test_" + random_id().substr(0, 12));
+    dir_ = fs::temp_directory_path() / ("stipple_store_test_" + random_id().substr(0, 12));
     fs::create_directories(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
@@ -50,8 +49,7 @@ class SqliteStoreTest : public ::testing::Test {
 };
 
 TEST(ContentHash, Sha256MatchesKnownVector) {
-  EXPECT_EQ(sha256_hex("abc"),
-            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(sha256_hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
 }
 
 TEST(ContentHash, RandomIdsAreValidAndDistinct) {

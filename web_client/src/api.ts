@@ -248,15 +248,31 @@ export function mergeJob(prev: Job | null, patch: Partial<Job>, id: string): Job
   return { ...base, ...patch, id, progress: { ...base.progress, ...patch.progress } } as Job;
 }
 
-// Overall progress in [0, 1] for the bar: the stage's fraction, placed within the pipeline's
-// stages when the stage is known (so the bar never runs backwards between stages).
-// Stage names of worker/pipeline/pipeline.h (ProgressFn); unknown stages use their own fraction.
-const STAGES = ['queued', 'load', 'validate', 'repair', 'subdivide', 'patch_hierarchy', 'relaxation', 'point_hierarchy', 'output', 'preview', 'done'];
+// Overall progress in [0, 1] for the bar: the stage's fraction placed within the pipeline's
+// stages (worker/pipeline/pipeline.h names), each weighted by its usual share of the run time
+// (relaxation dominates), so the bar moves evenly and never runs backwards between stages.
+// An unknown stage shows its own fraction.
+const STAGE_WEIGHTS: [string, number][] = [
+  ['load', 0.04],
+  ['validate', 0.01],
+  ['repair', 0.01],
+  ['subdivide', 0.04],
+  ['patch_hierarchy', 0.08],
+  ['relaxation', 0.68],
+  ['point_hierarchy', 0.04],
+  ['output', 0.07],
+  ['preview', 0.03],
+];
 export function overallProgress(job: Job): number {
   if (job.status === 'succeeded') return 1;
+  if (job.status === 'queued') return 0;
   const f = Math.min(1, Math.max(0, Number(job.progress?.fraction ?? 0) || 0));
   const stage = job.progress?.stage ?? '';
-  const i = STAGES.indexOf(stage);
-  if (i < 0 || job.status === 'queued') return job.status === 'queued' ? 0 : f;
-  return Math.min(1, (i + f) / (STAGES.length - 1));
+  if (stage === 'done') return 1;
+  let before = 0;
+  for (const [name, w] of STAGE_WEIGHTS) {
+    if (name === stage) return Math.min(1, before + w * f);
+    before += w;
+  }
+  return f;
 }

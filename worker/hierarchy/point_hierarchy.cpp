@@ -1,6 +1,9 @@
 #include "hierarchy/point_hierarchy.h"
 
 #include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <cmath>
 #include <numeric>
 #include <string>
@@ -14,6 +17,25 @@
 
 namespace stipple {
 namespace {
+
+// Wall time per phase, summed over levels; printed to stderr when STIPPLE_HIERARCHY_TRACE is set
+// (for tuning; never changes the output).
+struct PhaseClock {
+  using C = std::chrono::steady_clock;
+  bool on = std::getenv("STIPPLE_HIERARCHY_TRACE") != nullptr;
+  C::time_point last = C::now();
+  double t[6] = {0, 0, 0, 0, 0, 0};
+  void lap(int phase) {
+    const auto now = C::now();
+    t[phase] += std::chrono::duration<double>(now - last).count();
+    last = now;
+  }
+  ~PhaseClock() {
+    if (on)
+      std::fprintf(stderr, "hierarchy phases: setup %.3f place %.3f relax %.3f polish %.3f "
+                   "radius %.3f output %.3f\n", t[0], t[1], t[2], t[3], t[4], t[5]);
+  }
+};
 
 constexpr uint64_t kPurposePlace = 11, kPurposeOrder = 12, kPurposeJitter = 13;
 constexpr int64_t kChunk = 2048;
@@ -168,6 +190,7 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
   for (double a : base.area) area += a;
   if (!(area > 0)) throw InvalidInput("mesh has zero surface area");
 
+  PhaseClock clock;
   ThreadPool pool(p.threads);
   const SurfaceWalker walker(mesh);
   const int top = int(patches.levels.size()) - 1;
@@ -207,6 +230,7 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
     const int64_t new_count = prefix[j] - int64_t(fpos.size());
     const double R = 2.0 * std::sqrt(area / double(prefix[j]) / M_PI);  // 1.128 sqrt(a/n)
 
+    clock.lap(0);
     // 4.1: one token per patch of level h that holds no fixed point yet (random order), placed
     // on a random free descendant of that patch on the graph level.
     std::vector<uint8_t> blocked(graph.size(), 0), has_fixed(size_t(count(h)), 0);
@@ -215,74 +239,124 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
       blocked[ancestor(patches, t, g)] = 1;
       has_fixed[ancestor(patches, t, h)] = 1;
     }
-    std::vector<uint32_t> order(size_t(count(h)));
-    std::iota(order.begin(), order.end(), 0u);
-    Rng order_rng(derive_seed(p.seed, uint64_t(j), kPurposeOrder));
-    for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[order_rng.below(i)]);
-    std::stable_partition(order.begin(), order.end(), [&](uint32_t q) { return !has_fixed[q]; });
-    Rng place_rng(derive_seed(p.seed, uint64_t(j), kPurposePlace));
-    std::vector<uint8_t> taken(graph.size(), 0);
-    std::vector<uint32_t> tokens(static_cast<size_t>(new_count));
-    for (int64_t i = 0; i < new_count; ++i) {
-      const uint32_t patch = order[size_t(i) % order.size()];
-      descendants(patches, patch, h, g, desc, tmp);
-      free_desc.clear();
-      for (uint32_t v : desc)
-        if (!blocked[v] && !taken[v]) free_desc.push_back(v);
-      const auto& pool_of = free_desc.empty() ? desc : free_desc;
-      const uint32_t v = pool_of[place_rng.below(pool_of.size())];
-      tokens[size_t(i)] = v;
-      taken[v] = 1;
-    }
-
-    // Number the tokens along a space-filling curve: neighbour queries then stay in cache.
-    {
-      std::vector<Vec3> at(tokens.size());
-      for (size_t i = 0; i < tokens.size(); ++i) at[i] = graph.centre[tokens[i]];
-      const std::vector<uint32_t> perm = spatial_order(at, R);
-      std::vector<uint32_t> sorted(tokens.size());
-      for (size_t i = 0; i < perm.size(); ++i) sorted[i] = tokens[perm[i]];
-      tokens.swap(sorted);
-    }
-
-    // 4.2-4.5 on the graph level.
-    TokenRelaxationParams tp;
-    tp.rep_radius = R;
-    // The paper's rule needs free nodes to move to: with fewer than min_room free nodes per token
-    // it only shuffles tokens between equally bad nodes (measured: no energy decrease), so such
-    // levels skip it and rely on the polish.
-    const double free_nodes = double(graph.size()) - double(floc.size());
-    if (free_nodes < p.min_room * double(new_count)) tp.max_iterations = 0;
-    TokenRelaxationResult tr = relax_tokens(graph, std::move(tokens), fpos, blocked, tp, pool);
-
-    std::vector<SurfaceLocation> loc(static_cast<size_t>(new_count));
-    for (int64_t i = 0; i < new_count; ++i) {
-      const uint32_t v = tr.token_node[size_t(i)];
-      loc[size_t(i)] = {walker.internal(graph.centre_triangle[v]), graph.centre_bary[v][0],
-                        graph.centre_bary[v][1]};
-    }
-
-    // Continuous polish against the fixed points.
     const double dh = d_hex(area, double(prefix[j]));
-    if (p.polish_iterations > 0) {
-      const bool coarse = new_count * 16 <= prefix[0];
-      // Coarse levels are small: give them more iterations (their cost is negligible), the
-      // first half with a wider radius.
-      const int iters = coarse ? p.coarse_factor * p.polish_iterations : p.polish_iterations;
-      const int wide = coarse ? int(p.wide_fraction * iters) : 0;
-      SpatialHash fixed_grid;
-      if (wide > 0) {
-        const double Rw = p.wide_radius * dh;
-        fixed_grid.build(fpos, 3 * Rw);  // lists reach 1.5 R
-        polish(walker, loc, fpos, fixed_grid, Rw, wide, p.polish_step,
-               derive_seed(p.seed, uint64_t(j), kPurposeJitter), pool);
+    // Attempt 0 uses the level's own seeds; restarts of tiny levels use derived ones.
+    auto seed_for = [&](uint64_t purpose, int attempt) {
+      return derive_seed(p.seed, uint64_t(j), purpose + 1000 * uint64_t(attempt));
+    };
+    auto run_attempt = [&](int attempt, TokenRelaxationResult& tr) {
+      std::vector<uint32_t> order(size_t(count(h)));
+      std::iota(order.begin(), order.end(), 0u);
+      Rng order_rng(seed_for(kPurposeOrder, attempt));
+      for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[order_rng.below(i)]);
+      std::stable_partition(order.begin(), order.end(), [&](uint32_t q) { return !has_fixed[q]; });
+      Rng place_rng(seed_for(kPurposePlace, attempt));
+      std::vector<uint8_t> taken(graph.size(), 0);
+      std::vector<uint32_t> tokens(static_cast<size_t>(new_count));
+      for (int64_t i = 0; i < new_count; ++i) {
+        const uint32_t patch = order[size_t(i) % order.size()];
+        descendants(patches, patch, h, g, desc, tmp);
+        free_desc.clear();
+        for (uint32_t v : desc)
+          if (!blocked[v] && !taken[v]) free_desc.push_back(v);
+        const auto& pool_of = free_desc.empty() ? desc : free_desc;
+        const uint32_t v = pool_of[place_rng.below(pool_of.size())];
+        tokens[size_t(i)] = v;
+        taken[v] = 1;
       }
-      const double Rp = p.polish_radius * dh;
-      fixed_grid.build(fpos, 3 * Rp);
-      polish(walker, loc, fpos, fixed_grid, Rp, iters - wide, p.polish_step,
-             derive_seed(p.seed, uint64_t(j), kPurposeJitter), pool);
+      // Number the tokens along a space-filling curve: neighbour queries then stay in cache.
+      {
+        std::vector<Vec3> at(tokens.size());
+        for (size_t i = 0; i < tokens.size(); ++i) at[i] = graph.centre[tokens[i]];
+        const std::vector<uint32_t> perm = spatial_order(at, R);
+        std::vector<uint32_t> sorted(tokens.size());
+        for (size_t i = 0; i < perm.size(); ++i) sorted[i] = tokens[perm[i]];
+        tokens.swap(sorted);
+      }
+
+      clock.lap(1);
+      // 4.2-4.5 on the graph level.
+      TokenRelaxationParams tp;
+      tp.rep_radius = R;
+      // The paper's rule needs free nodes to move to: with fewer than min_room free nodes per
+      // token it only shuffles tokens between equally bad nodes (measured: no energy decrease),
+      // so such levels skip it and rely on the polish. Likewise where the paper's graph n levels
+      // down does not exist (h < n, the graph clamped to the working triangles): measured, the
+      // relaxation there changes no prefix's spacing.
+      const double free_nodes = double(graph.size()) - double(floc.size());
+      const bool relax =
+          h - p.descend_levels >= 0 && free_nodes >= p.min_room * double(new_count);
+      if (relax) {
+        tr = relax_tokens(graph, std::move(tokens), fpos, blocked, tp, pool);
+      } else {
+        tr = {};
+        tr.token_node = std::move(tokens);  // energy stays empty: no relaxation on this level
+      }
+
+      std::vector<SurfaceLocation> loc(static_cast<size_t>(new_count));
+      for (int64_t i = 0; i < new_count; ++i) {
+        const uint32_t v = tr.token_node[size_t(i)];
+        loc[size_t(i)] = {walker.internal(graph.centre_triangle[v]), graph.centre_bary[v][0],
+                          graph.centre_bary[v][1]};
+      }
+
+      clock.lap(2);
+      // Continuous polish against the fixed points.
+      if (p.polish_iterations > 0) {
+        const bool coarse = new_count * 16 <= prefix[0];
+        // Coarse levels are small: give them more iterations (their cost is negligible), the
+        // first half with a wider radius.
+        const int iters = coarse ? p.coarse_factor * p.polish_iterations : p.polish_iterations;
+        const int wide = int((coarse ? p.wide_fraction : p.fine_wide_fraction) * iters);
+        SpatialHash fixed_grid;
+        if (wide > 0) {
+          const double Rw = p.wide_radius * dh;
+          fixed_grid.build(fpos, 3 * Rw);  // lists reach 1.5 R
+          polish(walker, loc, fpos, fixed_grid, Rw, wide, p.polish_step,
+                 seed_for(kPurposeJitter, attempt), pool);
+        }
+        const double Rp = p.polish_radius * dh;
+        fixed_grid.build(fpos, 3 * Rp);
+        polish(walker, loc, fpos, fixed_grid, Rp, iters - wide, p.polish_step,
+               seed_for(kPurposeJitter, attempt), pool);
+      }
+      return loc;
+    };
+
+    // Tiny levels (the coarse prefixes, where one close pair decides the prefix's minimum
+    // distance) are built several times; the attempt with the largest minimum distance wins.
+    const bool tiny = new_count <= std::max<int64_t>(64, prefix[0] / 256);
+    const int attempts = tiny ? std::max(1, p.tiny_attempts) : 1;
+    TokenRelaxationResult tr;
+    std::vector<SurfaceLocation> loc = run_attempt(0, tr);
+    if (attempts > 1) {
+      auto min_distance = [&](const std::vector<SurfaceLocation>& cand) {
+        std::vector<Vec3> all = fpos;
+        for (const auto& l : cand) all.push_back(walker.position(l));
+        SpatialHash grid;
+        grid.build(all, 2 * dh);
+        std::vector<std::pair<double, uint32_t>> nn;
+        double best = INFINITY;
+        for (size_t i = fpos.size(); i < all.size(); ++i) {
+          grid.nearest_hint(all[i], uint32_t(i), 1, dh, nn);
+          if (!nn.empty()) best = std::min(best, nn[0].first);
+        }
+        return best;
+      };
+      double best = min_distance(loc);
+      for (int a = 1; a < attempts; ++a) {
+        TokenRelaxationResult tr_a;
+        std::vector<SurfaceLocation> loc_a = run_attempt(a, tr_a);
+        const double score = min_distance(loc_a);
+        if (score > best) {
+          best = score;
+          loc = std::move(loc_a);
+          tr = std::move(tr_a);
+        }
+      }
     }
 
+    clock.lap(3);
     // Fix the level and give its points radii: the mean distance to the nearest points of the
     // prefix (the paper's "distances to the points of the neighbouring patches").
     const size_t first_new = fpos.size();
@@ -309,6 +383,7 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
                         });
     }
 
+    clock.lap(4);
     LevelStats& st = result.levels[size_t(j)];
     st.level = j;
     st.points = new_count;
@@ -321,6 +396,7 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
     if (progress) progress(std::min(1.0, done_weight / double(prefix[0])));
   }
 
+  clock.lap(0);
   // Output order: level descending (coarse first), then radius descending, then fixing order.
   const size_t n = fpos.size();
   std::vector<uint32_t> order(n);
@@ -375,6 +451,7 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
     if (uf + vf > 1.0f) vf = std::max(0.0f, 1.0f - uf);
     out.uv[i] = {uf, vf};
   }
+  clock.lap(5);
   return result;
 }
 

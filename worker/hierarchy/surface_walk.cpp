@@ -1,6 +1,7 @@
 #include "hierarchy/surface_walk.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "hierarchy/spatial_hash.h"
 
@@ -58,23 +59,30 @@ SurfaceWalker::SurfaceWalker(const SurfaceMesh& mesh) {
   for (size_t i = 0; i < n; ++i) {
     const auto& tr = mesh.triangles[ext_of_int_[i]];
     Tri& o = tri_[i];
-    o.a = mesh.positions[tr[0]];
-    o.e1 = mesh.positions[tr[1]] - o.a;
-    o.e2 = mesh.positions[tr[2]] - o.a;
-    o.n = normalized(cross(o.e1, o.e2));
-    o.g11 = dot(o.e1, o.e1);
-    o.g12 = dot(o.e1, o.e2);
-    o.g22 = dot(o.e2, o.e2);
-    const double det = o.g11 * o.g22 - o.g12 * o.g12;
-    o.inv_det = det > 1e-30 * (o.g11 * o.g22) && det > 0 ? 1.0 / det : 0.0;
+    const Vec3 a = mesh.positions[tr[0]];
+    const Vec3 e1 = mesh.positions[tr[1]] - a, e2 = mesh.positions[tr[2]] - a;
+    for (int k = 0; k < 3; ++k) {
+      o.a[k] = a[k];
+      o.e1[k] = float(e1[k]);
+      o.e2[k] = float(e2[k]);
+    }
+    const double g11 = dot(e1, e1), g12 = dot(e1, e2), g22 = dot(e2, e2);
+    const double det = sqnorm(cross(e1, e2));  // = g11 g22 - g12^2 without the cancellation
+    o.g11 = float(g11);
+    o.g12 = float(g12);
+    o.g22 = float(g22);
+    o.inv_det = det > 1e-24 * (g11 * g22) && det > 0 ? float(1.0 / det) : 0.0f;
+    if (!std::isfinite(o.inv_det)) o.inv_det = 0.0f;
   }
   const std::vector<uint32_t> nb = edge_neighbours(mesh);
-  nb_.assign(3 * n, kNoTriangle);
-  nb_corner_.assign(3 * n, 0);
+  adj_.resize(n);
   for (size_t i = 0; i < n; ++i) {
     const uint32_t t = ext_of_int_[i];
     const auto& cur = mesh.triangles[t];
+    Adjacent& A = adj_[i];
     for (int e = 0; e < 3; ++e) {
+      A.tri[e] = kNoTriangle;
+      A.corner[e] = 0;
       const uint32_t o = nb[3 * t + e];
       if (o == kNoTriangle) continue;
       const auto& nxt = mesh.triangles[o];
@@ -84,20 +92,27 @@ SurfaceWalker::SurfaceWalker(const SurfaceMesh& mesh) {
         if (nxt[j] == cur[(e + 2) % 3]) j2 = j;
       }
       if (j1 < 0 || j2 < 0) continue;
-      nb_[3 * i + e] = int_of_ext_[o];
-      nb_corner_[3 * i + e] = uint8_t(j1 | (j2 << 2));
+      A.tri[e] = int_of_ext_[o];
+      A.corner[e] = uint8_t(j1 | (j2 << 2));
     }
   }
+}
+
+Vec3 SurfaceWalker::normal(uint32_t tri) const {
+  const Tri& t = tri_[tri];
+  const Vec3 e1{t.e1[0], t.e1[1], t.e1[2]}, e2{t.e2[0], t.e2[1], t.e2[2]};
+  return normalized(cross(e1, e2));
 }
 
 SurfaceLocation SurfaceWalker::move(SurfaceLocation l, Vec3 d) const {
   for (int step = 0; step < 64; ++step) {
     const Tri& t = tri_[l.tri];
     if (t.inv_det == 0) return l;
-    d -= t.n * dot(d, t.n);
-    const double r1 = dot(d, t.e1), r2 = dot(d, t.e2);
-    const double x = (t.g22 * r1 - t.g12 * r2) * t.inv_det;
-    const double y = (t.g11 * r2 - t.g12 * r1) * t.inv_det;
+    const Vec3 e1{t.e1[0], t.e1[1], t.e1[2]}, e2{t.e2[0], t.e2[1], t.e2[2]};
+    // Tangential part: solve d ~ x e1 + y e2 in the plane (least squares = projection).
+    const double r1 = dot(d, e1), r2 = dot(d, e2);
+    const double x = (double(t.g22) * r1 - double(t.g12) * r2) * double(t.inv_det);
+    const double y = (double(t.g11) * r2 - double(t.g12) * r1) * double(t.inv_det);
     const double b[3] = {1 - l.b1 - l.b2, l.b1, l.b2};
     const double db[3] = {-(x + y), x, y};
     double s = 1;
@@ -122,17 +137,19 @@ SurfaceLocation SurfaceWalker::move(SurfaceLocation l, Vec3 d) const {
     for (double& v : nb) v /= sum;
     l.b1 = nb[1];
     l.b2 = nb[2];
-    const uint32_t next = nb_[3 * l.tri + exit];
+    const Adjacent& A = adj_[l.tri];
+    const uint32_t next = A.tri[exit];
     if (next == kNoTriangle) return l;  // boundary: stay on the edge
     // Re-express the point (on the shared edge) in the next triangle's corners.
-    const uint8_t code = nb_corner_[3 * l.tri + exit];
+    const uint8_t code = A.corner[exit];
     double w[3] = {0, 0, 0};
     w[code & 3] = nb[(exit + 1) % 3];
     w[(code >> 2) & 3] = nb[(exit + 2) % 3];
     l.tri = next;
     l.b1 = w[1];
     l.b2 = w[2];
-    d = d * (1 - s);
+    // The rest of the displacement, as the 3D vector it was (projected again on the next plane).
+    d = (e1 * x + e2 * y) * (1 - s);
     if (sqnorm(d) == 0) return l;
   }
   return l;

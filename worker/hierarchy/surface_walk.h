@@ -33,9 +33,11 @@ class SurfaceWalker {
 
   Vec3 position(const SurfaceLocation& l) const {
     const Tri& t = tri_[l.tri];
-    return t.a + t.e1 * l.b1 + t.e2 * l.b2;
+    return {t.a[0] + double(t.e1[0]) * l.b1 + double(t.e2[0]) * l.b2,
+            t.a[1] + double(t.e1[1]) * l.b1 + double(t.e2[1]) * l.b2,
+            t.a[2] + double(t.e1[2]) * l.b1 + double(t.e2[2]) * l.b2};
   }
-  const Vec3& normal(uint32_t tri) const { return tri_[tri].n; }  // unit (zero if degenerate)
+  Vec3 normal(uint32_t tri) const;  // unit (zero if degenerate)
   size_t num_triangles() const { return tri_.size(); }
 
   // Moves l by the tangential part of d, crossing edges into adjacent triangles (the rest of the
@@ -43,15 +45,19 @@ class SurfaceWalker {
   SurfaceLocation move(SurfaceLocation l, Vec3 d) const;
 
  private:
-  struct Tri {
-    Vec3 a, e1, e2, n;
-    double g11, g12, g22, inv_det;  // Gram matrix of (e1, e2) and 1 / its determinant (0 if flat)
+  // One cache line per triangle (the walk is bound by memory latency): corner 0 in double (the
+  // mesh may sit far from the origin), edges and their Gram matrix in float, relative to it.
+  struct alignas(64) Tri {
+    double a[3];
+    float e1[3], e2[3];
+    float g11, g12, g22, inv_det;  // 1 / (g11 g22 - g12^2), 0 if degenerate
+  };
+  struct Adjacent {
+    uint32_t tri[3];   // neighbour across edge i (opposite corner i), kNoTriangle if none
+    uint8_t corner[3]; // corners of that neighbour holding corners (i+1)%3 and (i+2)%3, 2 bits each
   };
   std::vector<Tri> tri_;
-  // Per internal triangle and edge: the neighbour (internal) and, packed in two bits each, the
-  // corners of the neighbour that hold this triangle's corners (i+1)%3 and (i+2)%3.
-  std::vector<uint32_t> nb_;
-  std::vector<uint8_t> nb_corner_;
+  std::vector<Adjacent> adj_;
   std::vector<uint32_t> ext_of_int_, int_of_ext_;
 };
 

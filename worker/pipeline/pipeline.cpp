@@ -79,6 +79,22 @@ std::vector<int64_t> count_levels(const PointHierarchy& h) {
   return counts;
 }
 
+// Six times the signed volume enclosed by the mesh (negative when its faces wind clockwise seen
+// from outside). Exact for closed meshes, a good vote for scans with holes.
+double signed_volume6(const TriangleMesh& m) {
+  double v = 0;
+  for (const auto& t : m.triangles) {
+    const auto& a = m.positions[t[0]];
+    const auto& b = m.positions[t[1]];
+    const auto& c = m.positions[t[2]];
+    double cx = double(b[1]) * c[2] - double(b[2]) * c[1];
+    double cy = double(b[2]) * c[0] - double(b[0]) * c[2];
+    double cz = double(b[0]) * c[1] - double(b[1]) * c[0];
+    v += a[0] * cx + a[1] * cy + a[2] * cz;
+  }
+  return v;
+}
+
 // The build options as they enter the files: everything that changes the output, nothing else
 // (threads never changes it, so it is left out and the bytes stay the same).
 nlohmann::json output_options(const JobOptions& o) {
@@ -146,6 +162,14 @@ PipelineResult run_pipeline(const PipelineInput& input, const JobOptions& option
   } else {
     throw Unsupported("unknown method '" + options.method + "'");
   }
+
+  // Renderers cull stipples whose normal faces away, so normals must point outwards. Meshes wound
+  // clockwise (the horse is) get every point normal flipped; `face`/uv still refer to the input.
+  const bool inward = signed_volume6(loaded.mesh) < 0;
+  if (inward) {
+    for (auto& n : points.normal) n = {-n[0], -n[1], -n[2]};
+  }
+  stats["input"]["normals_flipped"] = inward;
 
   clock.begin("output");
   HierarchyInfo info;

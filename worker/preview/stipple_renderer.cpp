@@ -590,11 +590,11 @@ StippleResult StippleRenderer::render(const ViewParams& view, const StippleParam
 
   StippleResult result;
   result.chunks_total = static_cast<int>(im.chunks.size());
-  // Opaque style: whole chunks facing away are skipped (normal cones); the shader culls single
-  // points by normal only when there is no depth pass, so a locally mis-oriented patch of a mesh
-  // still shows (the depth pass hides what is behind).
+  // Opaque style: back-facing points are dropped by the shader (so a stipple just behind the
+  // silhouette does not stick out of it) and whole chunks facing away are skipped on the CPU (the
+  // same rule, so culling never changes the picture). Transparent style: everything is drawn.
   const bool cull_back = params.depth_pass;
-  const bool shader_cull = params.depth_pass && !depth_pass;
+  const bool shader_cull = cull_back;
   const double q = params.fade > 0 ? params.fade : im.fade;
   const double t_max = params.silhouettes ? 1.0 : std::min(double(params.saturation), 1.0);
   if (t_max > 0) {
@@ -643,20 +643,27 @@ StippleResult StippleRenderer::render(const ViewParams& view, const StippleParam
           outside = true;
           break;
         }
-      if (outside) continue;
+      if (outside && params.cpu_culling) continue;
       // Normal cone: every point faces away when the cone and the view cone cannot meet.
       if (cull_back && dist > c.radius) {
         const double beta = std::asin(std::min(1.0, c.radius / dist));
         const V3 v{-to_chunk[0] / dist, -to_chunk[1] / dist, -to_chunk[2] / dist};
         const double theta = std::acos(std::clamp(dot3(c.axis, v), -1.0, 1.0));
-        if (theta > 0.5 * kPi + c.cone_angle + beta) continue;
+        if (theta > 0.5 * kPi + c.cone_angle + beta && params.cpu_culling) continue;
       }
       // Prefix: points too small at the chunk's nearest depth can never be drawn.
-      const double w_min = std::max(dist - c.radius, cam.near_plane);
+      // The smallest clip w (eye depth, not distance) of any point in the chunk's sphere.
+      const M4& vm = cam.view;
+      const double depth =
+          -(vm[2] * c.centre[0] + vm[6] * c.centre[1] + vm[10] * c.centre[2] + vm[14]);
+      const double w_min = std::max(depth - c.radius, cam.near_plane);
       const float r_min = static_cast<float>(r_min_px * w_min / px_per_world_at_w1);
       const float* first = im.chunk_radius.data() + c.offset;
       const int64_t count =
-          std::partition_point(first, first + c.count, [&](float r) { return r >= r_min; }) - first;
+          params.cpu_culling
+              ? std::partition_point(first, first + c.count, [&](float r) { return r >= r_min; }) -
+                    first
+              : c.count;
       if (count == 0) continue;
       const size_t base = static_cast<size_t>(c.offset) * stride;
       if (pos >= 0)

@@ -53,6 +53,9 @@ struct StippleParams {
   bool sharp_edges = false;
   float edge_angle_deg = 40.0f;  // dihedral angle above which an edge is drawn
   bool depth_pass = true;        // false: transparent layer (no mesh, back points drawn)
+  // Visible prefix, frustum and normal-cone culling on the CPU; false submits every point (the
+  // picture must not change: for tests and measurements).
+  bool cpu_culling = true;
   std::array<float, 3> stipple_color{0.08f, 0.08f, 0.1f};
   std::array<float, 3> paper_color{1.0f, 1.0f, 1.0f};
 };

@@ -216,8 +216,8 @@ RunReport run_in_child(const ChildJob& job, const RunParams& params, const Heart
                        std::to_string(params.limits.cpu_seconds) + " s";
     } else {
       report.outcome = RunOutcome::Crashed;
-      report.message = std::string("the job process was killed by signal ") +
-                       std::to_string(sig) + " (" + strsignal(sig) + ")";
+      report.message = std::string("the job process was killed by signal ") + std::to_string(sig) +
+                       " (" + strsignal(sig) + ")";
     }
   }
   return report;

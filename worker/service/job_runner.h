@@ -30,9 +30,9 @@ enum class RunOutcome {
 
 struct RunReport {
   RunOutcome outcome = RunOutcome::InternalFault;
-  std::string message;   // one line: the error, the limit, or the signal
+  std::string message;       // one line: the error, the limit, or the signal
   bool unsupported = false;  // InputFault because of Unsupported (HTTP 415) rather than invalid
-  nlohmann::json result;  // what the job function returned, when it succeeded
+  nlohmann::json result;     // what the job function returned, when it succeeded
 };
 
 // Progress inside the child; cheap to call often (the child throttles what it sends).

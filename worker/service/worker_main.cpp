@@ -57,16 +57,26 @@ int main(int argc, char** argv) {
       if (a == "--supervised") continue;  // marks processes started by stipple-server
       if (i + 1 >= argc) throw InvalidInput("flag " + a + " needs a value\n" + kUsage);
       std::string v = argv[++i];
-      if (a == "--data") p.data_dir = v;
-      else if (a == "--id") p.id = v;
-      else if (a == "--lease-seconds") p.lease_ms = 1000 * parse_int(a, v, 1, 3600);
-      else if (a == "--heartbeat-ms") p.heartbeat_ms = parse_int(a, v, 10, 3600000);
-      else if (a == "--poll-ms") p.poll_ms = parse_int(a, v, 10, 60000);
-      else if (a == "--memory-mb") p.limits.memory_mb = parse_int(a, v, 64, int64_t(1) << 24);
-      else if (a == "--cpu-seconds") p.limits.cpu_seconds = parse_int(a, v, 1, int64_t(1) << 31);
-      else if (a == "--wall-seconds") p.limits.wall_seconds = parse_int(a, v, 1, int64_t(1) << 31);
-      else if (a == "--threads") p.threads = int(parse_int(a, v, 0, 256));
-      else throw InvalidInput("unknown flag " + a + "\n" + kUsage);
+      if (a == "--data")
+        p.data_dir = v;
+      else if (a == "--id")
+        p.id = v;
+      else if (a == "--lease-seconds")
+        p.lease_ms = 1000 * parse_int(a, v, 1, 3600);
+      else if (a == "--heartbeat-ms")
+        p.heartbeat_ms = parse_int(a, v, 10, 3600000);
+      else if (a == "--poll-ms")
+        p.poll_ms = parse_int(a, v, 10, 60000);
+      else if (a == "--memory-mb")
+        p.limits.memory_mb = parse_int(a, v, 64, int64_t(1) << 24);
+      else if (a == "--cpu-seconds")
+        p.limits.cpu_seconds = parse_int(a, v, 1, int64_t(1) << 31);
+      else if (a == "--wall-seconds")
+        p.limits.wall_seconds = parse_int(a, v, 1, int64_t(1) << 31);
+      else if (a == "--threads")
+        p.threads = int(parse_int(a, v, 0, 256));
+      else
+        throw InvalidInput("unknown flag " + a + "\n" + kUsage);
     }
     if (p.data_dir.empty()) throw InvalidInput(std::string("--data DIR is required\n") + kUsage);
     if (p.id.empty()) {

@@ -39,9 +39,8 @@ ChildJob make_pipeline_job(const fs::path& input, const fs::path& out,
     JobOptions o = job_options_from_json(options);
     if (o.threads == 0 && default_threads > 0) o.threads = default_threads;
     PipelineInput in{input, out};
-    PipelineResult r = run_pipeline(in, o, [&](std::string_view stage, double f) {
-      progress(stage, f);
-    });
+    PipelineResult r =
+        run_pipeline(in, o, [&](std::string_view stage, double f) { progress(stage, f); });
     return nlohmann::json{{"points", r.points}, {"levels", r.levels}};
   };
 }
@@ -77,10 +76,15 @@ RunOutcome process_job(queue::JobStore& store, const queue::JobRecord& job,
   RunReport rep = run_in_child(
       make_pipeline_job(store.input_path(job), out, options, params.threads), rp,
       [&](const std::string& stage, double fraction) {
-        return store.heartbeat(job.id, job.attempts, params.lease_ms, stage, fraction);
+        try {
+          return store.heartbeat(job.id, job.attempts, params.lease_ms, stage, fraction);
+        } catch (const std::exception& e) {
+          // A busy or failing database: keep working; the fence decides later.
+          log_line(params, std::string("heartbeat failed: ") + e.what());
+          return true;
+        }
       });
-  double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   // Messages name the mesh by its stored path; clients see "input.<fmt>", not our layout.
   for (const std::string& path : {store.input_path(job).string(), out.string()}) {

@@ -16,13 +16,13 @@ namespace stipple::worker {
 
 struct WorkerParams {
   std::filesystem::path data_dir;
-  std::string id;              // unique per worker process; default host-pid
-  int64_t lease_ms = 30000;    // a job whose worker is silent this long is queued again
-  int64_t heartbeat_ms = 0;    // 0: lease_ms / 3
-  int64_t poll_ms = 500;       // how often an idle worker looks for work
+  std::string id;            // unique per worker process; default host-pid
+  int64_t lease_ms = 30000;  // a job whose worker is silent this long is queued again
+  int64_t heartbeat_ms = 0;  // 0: lease_ms / 3
+  int64_t poll_ms = 250;     // how often an idle worker looks for work
   JobLimits limits;
-  int threads = 0;             // engine threads for jobs that ask for 0 (all cores)
-  bool exit_when_idle = false; // stop once the queue is empty (batch use, tests)
+  int threads = 0;              // engine threads for jobs that ask for 0 (all cores)
+  bool exit_when_idle = false;  // stop once the queue is empty (batch use, tests)
 };
 
 // What a worker does with one claimed job. `run` performs the job in the child; the default

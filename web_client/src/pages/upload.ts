@@ -91,13 +91,14 @@ export function uploadPage(root: HTMLElement, api: ApiClient): () => void {
         job.id,
         (j) => {
           bar.value = Math.max(Number(bar.value), overallProgress(j));
-          const stage = j.progress?.stage ? ` — ${j.progress.stage} ${Math.round((j.progress.fraction ?? 0) * 100)}%` : '';
+          const stage = j.status === 'running' && j.progress?.stage ? ` — ${j.progress.stage.replace(/_/g, ' ')} ${Math.round((j.progress.fraction ?? 0) * 100)}%` : '';
           state.textContent = `Job ${j.id} ${j.status}${stage}`;
           if (j.status === 'succeeded') {
             bar.value = 1;
             location.hash = `#/jobs/${j.id}`;
           } else if (j.status === 'failed' || j.status === 'canceled') {
             submit.disabled = false;
+            bar.hidden = true;
             showError(`${file?.name ?? 'mesh'}: ${jobErrorMessage(j)}`);
           }
         },

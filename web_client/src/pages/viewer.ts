@@ -22,6 +22,7 @@ export interface ViewerHook {
   settings: () => ViewerSettings;
   set: (patch: Partial<ViewerSettings>) => void;
   frameTime: (frames: number) => number;
+  setLod: (enabled: boolean) => void;
 }
 
 declare global {
@@ -168,6 +169,10 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
       syncPanel();
       dirty = true;
       saveUrl();
+    },
+    setLod: (enabled) => {
+      if (renderer) renderer.lod = enabled;
+      dirty = true;
     },
     frameTime: (frames) => {
       if (!renderer) return 0;

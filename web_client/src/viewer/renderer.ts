@@ -86,6 +86,8 @@ export class StippleRenderer {
   private meshData: DecodedMesh | null = null;
   private meshIndexBuffer: WebGLBuffer | null = null;
   private lastRanges: DrawRange[] = [];
+  // false: draw every point of every chunk (no prefix LOD, no culling) — for measurements only.
+  lod = true;
 
   constructor(readonly canvas: HTMLCanvasElement) {
     const gl = canvas.getContext('webgl2', { antialias: false, alpha: false, depth: true, preserveDrawingBuffer: true, premultipliedAlpha: false });
@@ -254,7 +256,9 @@ export class StippleRenderer {
       const sphere = new THREE.Sphere();
       const focalPx = camera.projectionMatrix.elements[5] * 0.5 * h;
       const rMin = minRadiusPx(s.maxSize, this.fade, s.saturation, s.silhouettes);
-      ranges = selectRanges(
+      ranges = !this.lod
+        ? this.layout.chunks.map((c) => ({ start: c.start, count: c.count }))
+        : selectRanges(
         this.layout,
         this.radii,
         {
