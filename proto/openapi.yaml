@@ -118,37 +118,50 @@ paths:
       - $ref: "#/components/parameters/JobId"
     get:
       summary: The point hierarchy as Draco (see proto/hierarchy-format.md)
-      responses: {$ref: "#/components/x-result-file-responses"}
+      responses: &result_file_responses
+        "200":
+          description: |
+            The file. Immutable: strong ETag (SHA-256 of the content), Cache-Control immutable,
+            Accept-Ranges bytes.
+          headers:
+            ETag: {schema: {type: string}}
+          content:
+            application/octet-stream: {schema: {type: string, format: binary}}
+        "206": {description: The requested byte range (Range header).}
+        "304": {description: If-None-Match matched the ETag.}
+        "404": {$ref: "#/components/responses/Problem"}
+        "409": {$ref: "#/components/responses/Problem"}
+        "416": {$ref: "#/components/responses/Problem"}
   /v1/jobs/{id}/mesh.drc:
     parameters:
       - $ref: "#/components/parameters/JobId"
     get:
       summary: The repaired input mesh as Draco
-      responses: {$ref: "#/components/x-result-file-responses"}
+      responses: *result_file_responses
   /v1/jobs/{id}/hierarchy.ply:
     parameters:
       - $ref: "#/components/parameters/JobId"
     get:
       summary: The point hierarchy as binary PLY
-      responses: {$ref: "#/components/x-result-file-responses"}
+      responses: *result_file_responses
   /v1/jobs/{id}/stats.json:
     parameters:
       - $ref: "#/components/parameters/JobId"
     get:
       summary: Build statistics
-      responses: {$ref: "#/components/x-result-file-responses"}
+      responses: *result_file_responses
   /v1/jobs/{id}/preview.png:
     parameters:
       - $ref: "#/components/parameters/JobId"
     get:
       summary: A rendered preview (when the worker produced one)
-      responses: {$ref: "#/components/x-result-file-responses"}
+      responses: *result_file_responses
   /v1/jobs/{id}/thumbnail.png:
     parameters:
       - $ref: "#/components/parameters/JobId"
     get:
       summary: A small rendered thumbnail (when the worker produced one)
-      responses: {$ref: "#/components/x-result-file-responses"}
+      responses: *result_file_responses
   /healthz:
     get:
       summary: Liveness and the supervised workers
@@ -191,20 +204,6 @@ components:
       required: true
       description: 32 lowercase hex digits (128 random bits)
       schema: {type: string, pattern: "^[0-9a-f]{32}$"}
-  x-result-file-responses:
-    "200":
-      description: |
-        The file. Immutable: strong ETag (SHA-256 of the content), Cache-Control immutable,
-        Accept-Ranges bytes.
-      headers:
-        ETag: {schema: {type: string}}
-      content:
-        application/octet-stream: {schema: {type: string, format: binary}}
-    "206": {description: The requested byte range (Range header).}
-    "304": {description: If-None-Match matched the ETag.}
-    "404": {$ref: "#/components/responses/Problem"}
-    "409": {$ref: "#/components/responses/Problem"}
-    "416": {$ref: "#/components/responses/Problem"}
   responses:
     Problem:
       description: An RFC 9457 problem.

@@ -1,6 +1,10 @@
 #include "api.h"
 
 #include <httplib.h>
+#include <netdb.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <fstream>
@@ -37,6 +41,68 @@ void send_problem(Response& res, const Problem& p) {
 void send_json(Response& res, int status, const nlohmann::json& j) {
   res.status = status;
   res.set_content(j.dump(), "application/json");
+}
+
+// The socket of a request's connection (httplib does not expose it): the one whose peer is the
+// request's remote address, named the way httplib names it.
+int connection_fd(const Request& req) {
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator("/proc/self/fd", ec)) {
+    int fd = -1;
+    try {
+      fd = std::stoi(e.path().filename().string());
+    } catch (const std::exception&) {
+      continue;
+    }
+    sockaddr_storage addr{};
+    socklen_t len = sizeof addr;
+    if (getpeername(fd, reinterpret_cast<sockaddr*>(&addr), &len) != 0) continue;
+    char host[NI_MAXHOST], port[NI_MAXSERV];
+    if (getnameinfo(reinterpret_cast<sockaddr*>(&addr), len, host, sizeof host, port, sizeof port,
+                    NI_NUMERICHOST | NI_NUMERICSERV) != 0) {
+      continue;
+    }
+    if (req.remote_addr == host && std::to_string(req.remote_port) == port) return fd;
+  }
+  return -1;
+}
+
+// Ends a connection whose request body we refused to read, so that body is never parsed as
+// further requests. Lingering close: send FIN after the answer, discard what the client still
+// sends for a moment (so it can read the answer instead of a reset), then stop reading.
+void linger_close(int fd) {
+  shutdown(fd, SHUT_WR);
+  std::vector<char> buf(1 << 16);
+  auto end = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+  size_t discarded = 0;
+  while (discarded < (64u << 20)) {
+    auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+                    end - std::chrono::steady_clock::now())
+                    .count();
+    pollfd p{fd, POLLIN, 0};
+    if (left <= 0 || poll(&p, 1, int(left)) <= 0) break;
+    ssize_t n = recv(fd, buf.data(), buf.size(), MSG_DONTWAIT);
+    if (n <= 0) break;
+    discarded += size_t(n);
+  }
+  shutdown(fd, SHUT_RD);  // httplib's next read sees the end and closes the socket
+}
+
+// A problem answered without reading the request body; the connection ends after it.
+void send_problem_and_close(const Request& req, Response& res, const Problem& p) {
+  auto body = std::make_shared<std::string>(to_json(p).dump());
+  int fd = connection_fd(req);
+  auto once = std::make_shared<bool>(false);
+  res.status = p.status;
+  res.set_content_provider(
+      body->size(), "application/problem+json",
+      [body](size_t offset, size_t length, httplib::DataSink& sink) {
+        return sink.write(body->data() + offset, length);
+      },
+      [fd, once](bool) {
+        if (fd >= 0 && !*once) linger_close(fd);
+        *once = true;
+      });
 }
 
 [[noreturn]] void raise(int status, std::string detail) {
@@ -119,7 +185,11 @@ JobOptions parse_options(const std::string& text) {
 void submit_upload(const Request& req, Response& res, queue::JobStore& store, UploadSink& sink,
                    const Upload& up, uint64_t max_upload) {
   if (sink.too_large()) {
-    raise(413, "the mesh is larger than the limit of " + std::to_string(max_upload) + " bytes");
+    // We stopped reading mid-body: the rest must not be taken for requests.
+    send_problem_and_close(req, res,
+                           make_problem(413, "the mesh is larger than the limit of " +
+                                                 std::to_string(max_upload) + " bytes"));
+    return;
   }
   JobOptions options;
   try {
@@ -240,11 +310,12 @@ void install_api(httplib::Server& server, queue::JobStore& store, const ApiParam
       return false;
     }
     if (req.method == "POST" && over_limit(req, p.max_upload_bytes)) {
-      res.set_header("Connection", "close");
-      send_problem(
-          res, make_problem(413, "Content-Length " + req.get_header_value("Content-Length") +
-                                     " is over the limit of " + std::to_string(p.max_upload_bytes) +
-                                     " bytes"));
+      // The unread body must never be parsed as further requests: the connection ends.
+      send_problem_and_close(
+          req, res,
+          make_problem(413, "Content-Length " + req.get_header_value("Content-Length") +
+                                " is over the limit of " + std::to_string(p.max_upload_bytes) +
+                                " bytes"));
       return false;
     }
     return true;
@@ -259,7 +330,9 @@ void install_api(httplib::Server& server, queue::JobStore& store, const ApiParam
   });
   server.set_error_handler(
       httplib::Server::HandlerWithResponse([](const Request& req, Response& res) {
-        if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
+        if (!res.body.empty() || res.content_provider_) {
+          return httplib::Server::HandlerResponse::Unhandled;  // the route answered already
+        }
         std::string detail = res.status == 404
                                  ? "no resource at " + req.method + " " + req.path
                                  : "request failed with status " + std::to_string(res.status);
@@ -278,47 +351,50 @@ void install_api(httplib::Server& server, queue::JobStore& store, const ApiParam
   });
 
   // POST /v1/jobs with a body: streamed into a temporary file.
-  server.Post("/v1/jobs",
-              [st, p](const Request& req, Response& res, const httplib::ContentReader& reader) {
-                try {
-                  UploadSink sink(st->tmp_dir(), p.max_upload_bytes);
-                  Upload up;
-                  bool options_too_long = false;
-                  if (req.is_multipart_form_data()) {
-                    std::string part;
-                    reader(
-                        [&](const httplib::MultipartFormData& f) {
-                          part = f.name;
-                          if (part == "mesh") {
-                            up.have_mesh = true;
-                            up.filename = f.filename;
-                            up.content_type = f.content_type;
-                          }
-                          return true;
-                        },
-                        [&](const char* data, size_t n) {
-                          if (part == "mesh") return sink.write(data, n);
-                          if (part == "options") {
-                            if (up.options_text.size() + n > kMaxOptionsBytes) {
-                              options_too_long = true;
-                              return false;
-                            }
-                            up.options_text.append(data, n);
-                          }
-                          return true;
-                        });
-                  } else {
+  server.Post(
+      "/v1/jobs", [st, p](const Request& req, Response& res, const httplib::ContentReader& reader) {
+        try {
+          UploadSink sink(st->tmp_dir(), p.max_upload_bytes);
+          Upload up;
+          bool options_too_long = false;
+          if (req.is_multipart_form_data()) {
+            std::string part;
+            reader(
+                [&](const httplib::MultipartFormData& f) {
+                  part = f.name;
+                  if (part == "mesh") {
                     up.have_mesh = true;
-                    up.content_type = req.get_header_value("Content-Type");
-                    up.options_text = req.get_param_value("options");
-                    reader([&](const char* data, size_t n) { return sink.write(data, n); });
+                    up.filename = f.filename;
+                    up.content_type = f.content_type;
                   }
-                  if (options_too_long) raise(400, "the options field is over 64 KiB");
-                  submit_upload(req, res, *st, sink, up, p.max_upload_bytes);
-                } catch (const std::exception& e) {
-                  send_problem(res, problem_from_exception(e));
-                }
-              });
+                  return true;
+                },
+                [&](const char* data, size_t n) {
+                  if (part == "mesh") return sink.write(data, n);
+                  if (part == "options") {
+                    if (up.options_text.size() + n > kMaxOptionsBytes) {
+                      options_too_long = true;
+                      return false;
+                    }
+                    up.options_text.append(data, n);
+                  }
+                  return true;
+                });
+          } else {
+            up.have_mesh = true;
+            up.content_type = req.get_header_value("Content-Type");
+            up.options_text = req.get_param_value("options");
+            reader([&](const char* data, size_t n) { return sink.write(data, n); });
+          }
+          if (options_too_long) {
+            send_problem_and_close(req, res, make_problem(400, "the options field is over 64 KiB"));
+            return;
+          }
+          submit_upload(req, res, *st, sink, up, p.max_upload_bytes);
+        } catch (const std::exception& e) {
+          send_problem(res, problem_from_exception(e));
+        }
+      });
   // POST /v1/jobs without a body (httplib routes those here): the mesh is empty.
   server.Post("/v1/jobs", guarded([st, p](const Request& req, Response& res) {
                 UploadSink sink(st->tmp_dir(), p.max_upload_bytes);

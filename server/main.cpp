@@ -188,6 +188,7 @@ int run(int argc, char** argv) {
 
   httplib::Server http;
   http.new_task_queue = [] { return new httplib::ThreadPool(64); };
+  http.set_keep_alive_max_count(100);  // httplib's default of 5 makes clients reconnect often
   http.set_tcp_nodelay(true);  // small JSON answers otherwise wait for the peer's delayed ACK
   http.set_read_timeout(60, 0);
   http.set_write_timeout(60, 0);

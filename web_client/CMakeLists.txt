@@ -6,8 +6,15 @@ if(NOT STIPPLE_BUILD_WEB)
 endif()
 
 find_program(STIPPLE_NPM npm)
-if(NOT STIPPLE_NPM)
-  message(WARNING "STIPPLE_BUILD_WEB is ON but npm is missing: the web client is not built")
+find_program(STIPPLE_NODE node)
+# Several build folders may share this source folder: serialise npm on a lock of package.json.
+find_program(STIPPLE_FLOCK flock)
+set(web_lock "")
+if(STIPPLE_FLOCK)
+  set(web_lock ${STIPPLE_FLOCK} ${CMAKE_CURRENT_SOURCE_DIR}/package.json)
+endif()
+if(NOT STIPPLE_NPM OR NOT STIPPLE_NODE)
+  message(WARNING "STIPPLE_BUILD_WEB is ON but node/npm are missing: the web client is not built")
   return()
 endif()
 
@@ -17,7 +24,7 @@ set(STIPPLE_WEB_DIST ${CMAKE_CURRENT_SOURCE_DIR}/dist CACHE INTERNAL "built web 
 set(web_installed ${CMAKE_CURRENT_SOURCE_DIR}/node_modules/.package-lock.json)
 add_custom_command(
   OUTPUT ${web_installed}
-  COMMAND ${STIPPLE_NPM} ci --no-audit --no-fund
+  COMMAND ${web_lock} ${STIPPLE_NPM} ci --no-audit --no-fund
   DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/package-lock.json ${CMAKE_CURRENT_SOURCE_DIR}/package.json
   WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
   COMMENT "npm ci (web_client)"
@@ -51,7 +58,7 @@ list(TRANSFORM web_sources PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/ REGEX "^[^/]")
 
 add_custom_command(
   OUTPUT ${STIPPLE_WEB_DIST}/index.html
-  COMMAND ${STIPPLE_NPM} run build
+  COMMAND ${web_lock} ${STIPPLE_NPM} run build
   DEPENDS ${web_installed} ${web_sources}
   WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
   COMMENT "npm run build (web_client -> web_client/dist)"

@@ -404,6 +404,10 @@ bool SqliteStore::complete(const std::string& id, int attempt, const std::string
          "fraction = 1, worker_id = '', version = version + 1 WHERE id = ?");
   u.bind(now()).bind(result_json).bind(id).step();
   t.commit();
+  // Output of attempts that lost their lease is of no use any more.
+  for (const auto& e : fs::directory_iterator(dir_ / "jobs" / id, ec)) {
+    if (e.path().filename().string().starts_with("attempt-")) remove_quietly(e.path());
+  }
   return true;
 }
 

@@ -40,8 +40,8 @@ def log(msg):
 class Timed:
     """Result of one process run: wall seconds, peak RSS (MiB) of it and its waited descendants."""
 
-    def __init__(self, code, wall, rss_mib, stdout, stderr, timed_out):
-        self.code, self.wall, self.rss_mib = code, wall, rss_mib
+    def __init__(self, code, wall, cpu, rss_mib, stdout, stderr, timed_out):
+        self.code, self.wall, self.cpu, self.rss_mib = code, wall, cpu, rss_mib
         self.stdout, self.stderr, self.timed_out = stdout, stderr, timed_out
 
 
@@ -66,7 +66,7 @@ def run_timed(cmd, timeout, env=None):
         proc.returncode = os.waitstatus_to_exitcode(status)
         out.seek(0)
         err.seek(0)
-        return Timed(proc.returncode, wall, usage.ru_maxrss / 1024.0,
+        return Timed(proc.returncode, wall, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024.0,
                      out.read().decode(errors="replace"), err.read().decode(errors="replace"),
                      timed_out.is_set())
 
@@ -235,7 +235,7 @@ def bench_mesh(mesh, contestants, tools, runs, work_root, display, peers_on, tim
             continue
         work = work_root / f"{mesh['name']}-{c.key}"
         work.mkdir(parents=True, exist_ok=True)
-        walls, rss = [], []
+        walls, cpus, rss = [], [], []
         failure = None
         points_file = None
         request = mesh["points"]
@@ -260,14 +260,16 @@ def bench_mesh(mesh, contestants, tools, runs, work_root, display, peers_on, tim
                 failure = f"failed (exit {t.code}): {tail}"
                 break
             walls.append(t.wall)
+            cpus.append(t.cpu)
             rss.append(t.rss_mib)
-            log(f"  {c.key} run {i + 1}: {t.wall:.2f} s, {t.rss_mib:.0f} MiB")
+            log(f"  {c.key} run {i + 1}: {t.wall:.2f} s ({t.cpu:.2f} s CPU), {t.rss_mib:.0f} MiB")
         if failure:
             entry["failed"] = failure
             log(f"  {c.key}: {failure}")
             continue
         entry["wall"] = statistics.median(walls)
         entry["walls"] = walls
+        entry["cpu"] = statistics.median(cpus)
         entry["rss"] = statistics.median(rss)
         if c.key in ("graph", "simplification") and (points_file.parent / "stats.json").exists():
             stats = json.loads((points_file.parent / "stats.json").read_text())
@@ -333,6 +335,8 @@ def render(meshes, all_results, info, args, stage_table, plot_rel):
                "prefixes; the non-progressive peers at the full set and at halving prefixes of "
                "their output order (n, n/2, n/4, ...), which is how a renderer drawing a prefix "
                "would see them. \"worst\" is over all prefixes of at least 10 points. "
+               "CPU s is user + system time of the process: graph runs with --threads 0 (all "
+               "cores); the baselines and peers use one core. "
                "The machine is shared by several builds at once: times are noisy, compare within "
                "a table rather than across runs.")
     out.append("")
@@ -350,19 +354,19 @@ def render(meshes, all_results, info, args, stage_table, plot_rel):
         out.append(f"{mesh['faces']:,} faces, {mesh['vertices']:,} vertices; target "
                    f"{mesh['points']:,} points, seed {SEED}, {mesh['runs']} run(s) per contestant.")
         out.append("")
-        out.append("| contestant | points | wall s | peak MiB | points/s | worst p1 | worst CV | "
-                   "full rho | full p1 | full mean | full CV | prefixes |")
-        out.append("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|")
+        out.append("| contestant | points | wall s | CPU s | peak MiB | points/s | worst p1 | "
+                   "worst CV | full rho | full p1 | full mean | full CV | prefixes |")
+        out.append("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|")
         for key, r in res.items():
             if "skipped" in r or "failed" in r:
                 why = r.get("skipped") or r.get("failed")
-                out.append(f"| {r['label']} | – | – | – | – | – | – | – | – | – | – | "
+                out.append(f"| {r['label']} | – | – | – | – | – | – | – | – | – | – | – | "
                            f"{'skipped' if 'skipped' in r else 'FAILED'}: {why} |")
                 continue
             full = r["full"]
             kind = "levels" if r["levels"] == "file" else "halving"
             out.append(f"| {r['label']} | {fmt_int(r['points'])} | {fmt(r['wall'])} | "
-                       f"{fmt(r['rss'], 0)} | {fmt_int(r['pps'])} | {fmt(r['worst_p1'])} | "
+                       f"{fmt(r.get('cpu'))} | {fmt(r['rss'], 0)} | {fmt_int(r['pps'])} | {fmt(r['worst_p1'])} | "
                        f"{fmt(r['worst_cv'], 3)} | {fmt(full['rho'])} | {fmt(full['p1'])} | "
                        f"{fmt(full['mean'])} | {fmt(full['cv'], 3)} | {len(r['prefixes'])} {kind} |")
         out.append("")
@@ -374,17 +378,21 @@ def render(meshes, all_results, info, args, stage_table, plot_rel):
             line = (f"The paper's claim (graph-based relaxation takes 45–60% of the time of "
                     f"simplification and subdivision): here graph / simplification = "
                     f"{g['wall']:.2f} s / {s['wall']:.2f} s = **{100 * ratio:.0f}%** of the whole "
-                    f"process, {verdict} the paper's range")
+                    f"process, {verdict} the paper's range (CPU time: "
+                    f"{100 * g.get('cpu', 0) / max(s.get('cpu', 0), 1e-9):.0f}%)")
             gs, ss = g.get("stages", {}), s.get("stages", {})
             g_work = sum(v for k, v in gs.items() if k not in ("load", "output", "total"))
             s_work = sum(v for k, v in ss.items() if k not in ("load", "output", "total"))
             if g_work > 0 and s_work > 0:
                 line += (f"; without loading and writing ({g_work:.2f} s vs {s_work:.2f} s of "
                          f"stages) {100 * g_work / s_work:.0f}%")
+            cap = mesh["vertices"]
             out.append(line + ". Points produced: graph " + fmt_int(g.get("points", 0)) +
                        ", simplification " + fmt_int(s.get("points", 0)) +
-                       " (the paper's simplification could not exceed the vertex count; this one "
-                       "subdivides first, so both reach the target).")
+                       ". This baseline subdivides first, so both reach the target; the paper's "
+                       "simplification-only runs were capped at the vertex count (" +
+                       fmt_int(cap) + " here), and against that cap the graph method gives " +
+                       f"{g.get('points', 0) / cap:.1f}x the points (the paper: about 2x).")
             out.append("")
         if "stages" in g:
             out.append("Graph stages (stats.json, s): " + ", ".join(
@@ -415,7 +423,7 @@ def render(meshes, all_results, info, args, stage_table, plot_rel):
         out.append(f"![Spacing against prefix size]({plot_rel})")
         out.append("")
         out.append("The plot: 1st-percentile ratio (top, higher is better) and CV (bottom, lower is "
-                   "better) of each prefix against its size, per mesh and contestant.")
+                   "better, clipped at 1) of each prefix against its size, per mesh and contestant.")
         out.append("")
     if stage_table:
         out.append("### Engine stages (Google Benchmark, `stipple_stage_bench`)")
@@ -476,8 +484,17 @@ def plot(meshes, all_results, path):
             ax.set_ylabel(name)
             if row == 0:
                 ax.set_title(m["title"], fontsize=10)
-    axes[0][0].legend(fontsize=7, loc="lower left")
-    fig.tight_layout()
+                ax.set_ylim(0, 0.9)
+            else:
+                ax.set_ylim(0, 1.0)  # prefixes of a non-progressive order reach CV 3: clipped
+    handles, labels = [], []
+    for ax in axes[0]:
+        for h, l in zip(*ax.get_legend_handles_labels()):
+            if l not in labels:
+                handles.append(h)
+                labels.append(l)
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -515,7 +532,21 @@ def main():
     ap.add_argument("--quick", action="store_true", help="one small mesh, one run (checks the harness)")
     ap.add_argument("--command-line", default="tests/bench/run")
     ap.add_argument("--no-stage-bench", action="store_true")
+    ap.add_argument("--render-only", metavar="RESULTS.json",
+                    help="rewrite the doc and plot from a previous run's results file")
+    ap.add_argument("--results", default=str(Path(tempfile.gettempdir()) / "stipple-bench-last.json"),
+                    help="where to keep this run's raw results (for --render-only)")
     args = ap.parse_args()
+    doc, plot_path = Path(args.doc), Path(args.plot)
+
+    if args.render_only:
+        saved = json.loads(Path(args.render_only).read_text())
+        meshes, results = saved["meshes"], saved["results"]
+        plot_rel = os.path.relpath(plot_path, doc.parent) if plot(meshes, results, plot_path) else None
+        args.command_line = saved.get("command_line", args.command_line)
+        write_doc(doc, render(meshes, results, saved["machine"], args, saved["stage_rows"], plot_rel))
+        log(f"wrote {doc} from {args.render_only}")
+        return
 
     build = Path(args.build).resolve()
     tools = {"stipple": build / "worker/stipple", "bench_tool": build / "tests/bench/stipple_bench_tool",
@@ -591,13 +622,12 @@ def main():
             results[m["name"]] = bench_mesh(m, contestants, tools, m["runs"], work_root, display,
                                             m["peers"], timeout)
         stage_rows = [] if args.no_stage_bench else stage_bench(tools, args.quick)
-        doc = Path(args.doc)
-        plot_path = Path(args.plot)
         plot_rel = os.path.relpath(plot_path, doc.parent) if plot(meshes, results, plot_path) else None
         info = machine()
+        Path(args.results).write_text(json.dumps(
+            {"machine": info, "meshes": meshes, "results": results, "stage_rows": stage_rows,
+             "command_line": args.command_line}, indent=1, default=str))
         write_doc(doc, render(meshes, results, info, args, stage_rows, plot_rel))
-        (work_root.parent / "stipple-bench-last.json").write_text(json.dumps(
-            {"machine": info, "results": results}, indent=1, default=str))
         log(f"wrote {doc}" + (f" and {plot_path}" if plot_rel else ""))
     finally:
         if xvfb is not None:

@@ -137,7 +137,12 @@ void BM_BaselineUniform(benchmark::State& state) {
 BENCHMARK(BM_Load)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Subdivide)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PatchHierarchy)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Relaxation)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->ArgName("threads");
+BENCHMARK(BM_Relaxation)
+    ->Arg(1)
+    ->Arg(2)
+    ->ArgName("threads")
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_OutputPly)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_OutputDraco)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Spacing)->Unit(benchmark::kMillisecond);

@@ -108,3 +108,11 @@ export function encodeMesh(E, mesh) {
   for (const o of [out, m, builder, encoder]) E.destroy(o);
   return bytes;
 }
+
+// Unit cube centred at the origin, 12 triangles (for the sharp-edge lines).
+export function cubeObj() {
+  const v = [[-1, -1, -1], [1, -1, -1], [1, 1, -1], [-1, 1, -1], [-1, -1, 1], [1, -1, 1], [1, 1, 1], [-1, 1, 1]];
+  const q = [[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [2, 3, 7, 6], [1, 2, 6, 5], [0, 4, 7, 3]];
+  const f = q.flatMap(([a, b, c, d]) => [[a, b, c], [a, c, d]]);
+  return v.map((p) => `v ${p.join(' ')}`).join('\n') + '\n' + f.map((t) => `f ${t.map((i) => i + 1).join(' ')}`).join('\n') + '\n';
+}

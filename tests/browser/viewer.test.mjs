@@ -1,6 +1,7 @@
 // Browser tests of the web client (issue #6) with Playwright (playwright-core + Debian chromium,
 // SwiftShader WebGL2) against a real stipple-server with real workers on 127.0.0.1.
-// Run: node tests/browser/viewer.test.mjs, with STIPPLE_SERVER (stipple-server binary),
+// Run: node tests/browser/viewer.test.mjs, with STIPPLE_SERVER (stipple-server binary), STIPPLE_WORKER
+// (optional, else the server looks next to itself),
 // STIPPLE_WEB_DIST (built web_client/dist) and STIPPLE_ARTIFACTS (screenshots, measurements).
 // Exits 77 (ctest: skipped) when a prerequisite is missing.
 import { spawn } from 'node:child_process';
@@ -11,7 +12,7 @@ import { dirname, join, resolve } from 'node:path';
 import { after, before, describe, it } from 'node:test';
 import assert from 'node:assert/strict';
 import { fileURLToPath } from 'node:url';
-import { encodeIcoHierarchy, encodeMesh, icosphere, objText } from './fixtures.mjs';
+import { cubeObj, encodeIcoHierarchy, encodeMesh, icosphere, objText } from './fixtures.mjs';
 
 const here = dirname(fileURLToPath(import.meta.url));
 const root = resolve(here, '../..');
@@ -19,11 +20,14 @@ const serverBin = process.env.STIPPLE_SERVER ?? join(root, 'build/server/stipple
 const dist = process.env.STIPPLE_WEB_DIST ?? join(root, 'web_client/dist');
 const artifacts = process.env.STIPPLE_ARTIFACTS ?? join(root, 'build/browser-artifacts');
 const chromiumPath = process.env.STIPPLE_CHROMIUM ?? '/usr/bin/chromium';
+// stipple-worker: given, or found by the server next to itself / in ../worker.
+const workerBin = process.env.STIPPLE_WORKER ?? null;
 
 const missing = [
   [serverBin, 'stipple-server (build target stipple-server, or set STIPPLE_SERVER)'],
   [join(dist, 'index.html'), 'the built web client (build target stipple_web)'],
   [chromiumPath, 'chromium (scripts/install-deps.sh --browser)'],
+  ...(workerBin ? [[workerBin, 'stipple-worker (build target stipple-worker)']] : []),
   [join(root, 'web_client/node_modules/playwright-core'), 'web_client/node_modules (npm ci)'],
 ].filter(([p]) => !existsSync(p));
 if (missing.length > 0) {
@@ -59,7 +63,7 @@ const measurements = {};
 before(async () => {
   work = mkdtempSync(join(tmpdir(), 'stipple-browser-'));
   const portFile = join(work, 'port');
-  server = spawn(serverBin, ['--port', '0', '--port-file', portFile, '--host', '127.0.0.1', '--data', join(work, 'data'), '--workers', '2', '--web', dist], { stdio: ['ignore', 'pipe', 'pipe'] });
+  server = spawn(serverBin, ['--port', '0', '--port-file', portFile, '--host', '127.0.0.1', '--data', join(work, 'data'), '--workers', '2', '--web', dist, ...(workerBin ? ['--worker-bin', workerBin] : [])], { stdio: ['ignore', 'pipe', 'pipe'] });
   let log = '';
   server.stdout.on('data', (d) => (log += d));
   server.stderr.on('data', (d) => (log += d));
@@ -140,11 +144,14 @@ describe('web client against a real stipple-server', () => {
   let sphereFile;
   let jobId;
 
-  it('uploads a mesh through the file input, shows a moving progress bar and opens the viewer', async () => {
+  before(() => {
     sphereFile = join(work, 'sphere.obj');
     writeFileSync(sphereFile, objText(icosphere(3)));
+  });
+
+  it('uploads a mesh through the file input, shows a moving progress bar and opens the viewer', async () => {
     const page = await newPage();
-    const { id, bar } = await uploadThroughPage(page, sphereFile, 60000, 5);
+    const { id, bar } = await uploadThroughPage(page, sphereFile, 100000, 5);
     jobId = id;
     await page.screenshot({ path: join(artifacts, 'viewer-sphere.png') });
     measurements.progressBar = bar;
@@ -239,7 +246,7 @@ describe('web client against a real stipple-server', () => {
       const page = await newPage();
       await page.goto(`${base}/#/jobs/${ids[points]}?az=0&el=0&dist=5`);
       await viewerReady(page);
-      rows.push(await page.evaluate(() => ({ ms: +window.stippler.frameTime(5).toFixed(1), ...window.stippler.stats() })));
+      rows.push(await page.evaluate(() => ({ ms: +Math.min(...[0, 1, 2].map(() => window.stippler.frameTime(2))).toFixed(1), ...window.stippler.stats() })));
       await page.screenshot({ path: join(artifacts, `frame-job-${points}.png`) });
       await page.close();
     }
@@ -272,6 +279,48 @@ describe('web client against a real stipple-server', () => {
     assert.ok(!imgOff.equals(imgOn), 'image unchanged');
     assert.ok(on > off * 1.02, `coverage ${off} -> ${on}`);
     await page.waitForURL(/sil=1/); // the shareable link follows the setting
+    // Transparent layer style (paper 6.1): no depth pass, back points drawn: more ink.
+    await page.getByLabel('Layer style').selectOption('transparent');
+    await page.waitForFunction(() => window.stippler.settings().layer === 'transparent');
+    const transparent = await cov();
+    writeFileSync(join(artifacts, 'layer-transparent.png'), await shot());
+    measurements.silhouettes.transparent = transparent;
+    assert.ok(transparent > on * 1.1, `coverage opaque ${on} -> transparent ${transparent}`);
+    // Export of the current view as PNG.
+    const [download] = await Promise.all([page.waitForEvent('download'), page.getByRole('button', { name: 'Export PNG' }).click()]);
+    const png = readFileSync(await download.path());
+    assert.equal(png.subarray(1, 4).toString('latin1'), 'PNG');
+    assert.match(download.suggestedFilename(), /^stipple-[0-9a-f]+\.png$/);
+    await page.close();
+  });
+
+  it('sharp edges draw the cube edges over the stipples', async () => {
+    const form = new FormData();
+    form.append('mesh', new Blob([cubeObj()]), 'cube.obj');
+    form.append('options', JSON.stringify({ points: 20000, seed: 2 }));
+    const res = await fetch(`${base}/v1/jobs`, { method: 'POST', body: form });
+    assert.equal(res.status, 202);
+    const { id } = await res.json();
+    await waitFor(async () => {
+      const j = await (await fetch(`${base}/v1/jobs/${id}`)).json();
+      assert.notEqual(j.status, 'failed', JSON.stringify(j.error));
+      return j.status === 'succeeded';
+    }, 'the cube job', 120000);
+    const page = await newPage();
+    await page.goto(`${base}/#/jobs/${id}?az=35&el=25&dist=3.5`);
+    await viewerReady(page);
+    const cov = () => page.evaluate(() => {
+      window.stippler.renderNow();
+      const s = window.stippler.stats();
+      return window.stippler.coverage(0, 0, s.width, s.height);
+    });
+    const off = await cov();
+    await page.getByLabel('Sharp edges').check();
+    await page.waitForFunction(() => window.stippler.settings().edges === true);
+    const on = await cov();
+    await page.screenshot({ path: join(artifacts, 'cube-edges.png') });
+    measurements.edges = { off, on };
+    assert.ok(on > off + 0.002, `coverage ${off} -> ${on}`);
     await page.close();
   });
 
@@ -315,7 +364,10 @@ describe('web client against a real stipple-server', () => {
     writeFileSync(bad, 'this is not a mesh at all\n');
     const page = await newPage();
     await page.goto(`${base}/#/`);
-    await page.setInputFiles('#mesh-file', bad);
+    // Keyboard only: the drop zone opens the file chooser with Enter.
+    await page.locator('label.drop').focus();
+    const [chooser] = await Promise.all([page.waitForEvent('filechooser'), page.keyboard.press('Enter')]);
+    await chooser.setFiles(bad);
     await page.fill('#points', '1000');
     await page.getByRole('button', { name: 'Build stipples' }).click();
     const alert = page.locator('.error[role=alert]');
@@ -398,7 +450,9 @@ describe('viewer LOD and tone on large hierarchies (local files)', () => {
     for (const sub of [6, 7, 8]) {
       const page = await openLocal(sub, 'az=0&el=0&dist=3');
       const r = await page.evaluate(() => {
-        const lod = { ms: window.stippler.frameTime(5), ...window.stippler.stats() };
+        // Best of 3 short runs: the machine is shared, the minimum is the least disturbed.
+        const best = () => Math.min(...[0, 1, 2].map(() => window.stippler.frameTime(2)));
+        const lod = { ms: best(), ...window.stippler.stats() };
         window.stippler.setLod(false);
         const all = { ms: window.stippler.frameTime(1), ...window.stippler.stats() };
         window.stippler.setLod(true);

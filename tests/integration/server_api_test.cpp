@@ -260,7 +260,7 @@ TEST_F(ServerApiTest, CancelStopsARunningJob) {
   auto c = cli.Delete(("/v1/jobs/" + id).c_str());
   ASSERT_TRUE(c);
   EXPECT_EQ(c->status, 200);
-  // The worker notices at its next heartbeat (lease 2 s / 3) and takes the next job.
+  // The worker notices at its next heartbeat (a third of the lease) and takes the next job.
   auto r2 = upload(cli, mesh_file(make_icosahedron(), "i.obj"), "i.obj", R"({"points":2000})");
   ASSERT_TRUE(r2);
   nlohmann::json next = wait_for_job(s, parse_json(r2)["id"], std::chrono::seconds(30));
@@ -316,8 +316,9 @@ TEST_F(ServerApiTest, EveryDocumentedRouteIsServed) {
   }
 }
 
-// Sends only the headers of a POST and returns the status line the server answers with.
-std::string status_line_for_headers_only(int port, uint64_t content_length) {
+// Sends the headers of a POST declaring `content_length` bytes, reads the answer, then sends
+// `then` on the same connection; returns all the server said until it closed (or 5 s passed).
+std::string answer_to_oversized_post(int port, uint64_t content_length, const std::string& then) {
   int fd = socket(AF_INET, SOCK_STREAM, 0);
   sockaddr_in a{};
   a.sin_family = AF_INET;
@@ -327,19 +328,21 @@ std::string status_line_for_headers_only(int port, uint64_t content_length) {
     close(fd);
     return "connect failed";
   }
-  timeval tv{10, 0};
+  timeval tv{5, 0};
   setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
   std::string req =
       "POST /v1/jobs?format=obj HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: "
       "model/obj\r\nContent-Length: " +
       std::to_string(content_length) + "\r\n\r\n";
-  send(fd, req.data(), req.size(), 0);
-  char buf[512];
-  ssize_t n = recv(fd, buf, sizeof buf - 1, 0);
+  send(fd, req.data(), req.size(), MSG_NOSIGNAL);
+  std::string answer;
+  char buf[4096];
+  ssize_t n = recv(fd, buf, sizeof buf, 0);  // the answer to the headers alone
+  if (n > 0) answer.append(buf, size_t(n));
+  if (!then.empty()) send(fd, then.data(), then.size(), MSG_NOSIGNAL);
+  while ((n = recv(fd, buf, sizeof buf, 0)) > 0) answer.append(buf, size_t(n));
   close(fd);
-  if (n <= 0) return "no answer";
-  std::string s(buf, size_t(n));
-  return s.substr(0, s.find("\r\n"));
+  return answer;
 }
 
 TEST_F(ServerApiTest, BadUploadsGetClearProblemsAndTheServerKeepsWorking) {
@@ -376,7 +379,13 @@ TEST_F(ServerApiTest, BadUploadsGetClearProblemsAndTheServerKeepsWorking) {
   expect_problem(upload(cli, mesh_file(make_icosahedron(), "i.obj"), "i.obj", R"({"points":5})"),
                  400, "points out of range");
   // Over the limit: refused from the headers alone, before any of the body is sent.
-  EXPECT_EQ(status_line_for_headers_only(s.port(), 2u << 20), "HTTP/1.1 413 Payload Too Large");
+  std::string answer = answer_to_oversized_post(s.port(), 2u << 20, "");
+  EXPECT_EQ(answer.substr(0, answer.find("\r\n")), "HTTP/1.1 413 Payload Too Large") << answer;
+  // The unread body is never taken for further requests on the same connection.
+  std::string smuggled = answer_to_oversized_post(
+      s.port(), 2u << 20, "GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n");
+  EXPECT_EQ(smuggled.find("HTTP/1.1 200"), std::string::npos) << smuggled;
+  EXPECT_EQ(smuggled.rfind("HTTP/1.1 413", 0), 0u) << smuggled;
   // Sent without a length (chunked): the server stops reading at the limit. The client may see
   // the 413 or, still writing, only the closed connection; never a success.
   {

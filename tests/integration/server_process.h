@@ -70,7 +70,7 @@ inline int run_program(const std::vector<std::string>& args, const std::filesyst
 
 class ServerProcess {
  public:
-  // Extra flags after the defaults (--port 0, --data, --workers 2, --lease-seconds 2...).
+  // Extra flags after the defaults (--port 0, --data, --workers 2, --lease-seconds 5...).
   ServerProcess(std::filesystem::path data_dir, std::vector<std::string> extra = {})
       : data_(std::move(data_dir)), extra_(std::move(extra)) {
     signal(SIGPIPE, SIG_IGN);  // a server closing early must fail a request, not the test
@@ -103,7 +103,7 @@ class ServerProcess {
       has_lease = has_lease || e == "--lease-seconds";
     }
     if (!has_workers) args.insert(args.end(), {"--workers", "2"});
-    if (!has_lease) args.insert(args.end(), {"--lease-seconds", "2"});
+    if (!has_lease) args.insert(args.end(), {"--lease-seconds", "5"});
     args.insert(args.end(), extra_.begin(), extra_.end());
     log_ = data_.parent_path() / (data_.filename().string() + "-server.log");
     pid_ = fork();

@@ -71,7 +71,8 @@ TEST_F(ServerResilienceTest, KilledWorkerJobIsQueuedAgainAndSucceeds) {
 TEST_F(ServerResilienceTest, RestartWithJobsQueuedAndRunningFinishesThemAll) {
   std::vector<std::string> ids;
   {
-    ServerProcess s(dir_ / "data", {"--workers", "1"});
+    // Short leases: a job whose worker vanished without a word is queued again soon.
+    ServerProcess s(dir_ / "data", {"--workers", "1", "--lease-seconds", "2"});
     auto cli = s.client();
     for (int i = 0; i < 4; ++i) {
       auto r = upload(cli, sphere_, "sphere.obj",
@@ -85,7 +86,7 @@ TEST_F(ServerResilienceTest, RestartWithJobsQueuedAndRunningFinishesThemAll) {
     // No goodbye: the server dies at once; its worker follows (parent-death signal).
     s.kill_hard();
   }
-  ServerProcess again(dir_ / "data", {"--workers", "2"});
+  ServerProcess again(dir_ / "data", {"--workers", "2", "--lease-seconds", "2"});
   for (const auto& id : ids) {
     nlohmann::json job = wait_for_job(again, id, std::chrono::seconds(120));
     EXPECT_EQ(job["status"], "succeeded") << job.dump();

@@ -170,6 +170,8 @@ TEST_F(SqliteStoreTest, ExpiredLeaseIsQueuedAgainAndOldAttemptIsFenced) {
   std::ofstream(store.staging_dir(a.job.id, second->attempts) / "stats.json") << "{}";
   EXPECT_TRUE(store.complete(a.job.id, second->attempts, R"({"points":5})"));
   EXPECT_TRUE(fs::exists(store.result_dir(a.job.id) / "stats.json"));
+  EXPECT_FALSE(fs::exists(store.staging_dir(a.job.id, first->attempts)))
+      << "the lost attempt's output is cleaned up";
   auto done = store.get(a.job.id);
   EXPECT_EQ(done->status, JobStatus::Succeeded);
   EXPECT_EQ(done->result_json, R"({"points":5})");

@@ -157,7 +157,8 @@ export function parseViewerSettings(q: URLSearchParams): ViewerSettings {
   return s;
 }
 
-export const defaultCamera: CameraState = { azimuth: 30, elevation: 20, distance: 3 };
+// 3.5 bounding radii: the bounding sphere (half angle asin(1/3.5) = 16.6°) fits the 35° field of view.
+export const defaultCamera: CameraState = { azimuth: 30, elevation: 20, distance: 3.5 };
 
 export function parseCamera(q: URLSearchParams): CameraState {
   const c = { ...defaultCamera };

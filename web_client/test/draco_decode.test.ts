@@ -6,7 +6,7 @@ describe('Draco decoding (real draco3d encoder and decoder)', () => {
   it('reads every hierarchy attribute by its metadata name, in file order', async () => {
     const M = await decoderModule();
     const f = sphereFixture(4);
-    const bytes = await encodeHierarchy(f, { level_counts: '[768,192,48,12]' });
+    const bytes = await encodeHierarchy(f, { seed: '18446744073709551615' }, [768, 192, 48, 12]);
     const h = decodeHierarchy(M, bytes);
     expect(h.count).toBe(f.radius.length);
     expect(Array.from(h.radius)).toEqual(Array.from(f.radius));
@@ -17,6 +17,10 @@ describe('Draco decoding (real draco3d encoder and decoder)', () => {
     expect(h.levelCounts).toEqual([768, 192, 48, 12]);
     expect(h.sorted).toBe(true);
     expect(h.metadata.format).toBe('stipple-hierarchy');
+    expect(h.metadata.version).toBe(1);
+    expect(h.metadata.point_count).toBe(f.radius.length);
+    expect(h.metadata.level_counts).toEqual([768, 192, 48, 12]);
+    expect(h.metadata.seed).toBe('18446744073709551615');
     for (let k = 0; k < 3; ++k) {
       expect(h.bboxMin[k]).toBeGreaterThanOrEqual(-1.0001);
       expect(h.bboxMax[k]).toBeLessThanOrEqual(1.0001);
@@ -25,7 +29,7 @@ describe('Draco decoding (real draco3d encoder and decoder)', () => {
 
   it('rejects level_counts metadata that disagrees with the points', async () => {
     const M = await decoderModule();
-    const bytes = await encodeHierarchy(sphereFixture(3), { level_counts: '[1,2,3]' });
+    const bytes = await encodeHierarchy(sphereFixture(3), {}, [1, 2, 3]);
     expect(() => decodeHierarchy(M, bytes, 'x.drc')).toThrow(/x.drc: level_counts/);
   });
 

@@ -62,7 +62,7 @@ export function sphereFixture(levels = 4, top = 12): FixtureHierarchy {
   return f;
 }
 
-export async function encodeHierarchy(h: FixtureHierarchy, extraMeta: Record<string, string> = {}): Promise<Uint8Array> {
+export async function encodeHierarchy(h: FixtureHierarchy, extraMeta: Record<string, string> = {}, levelCounts?: number[]): Promise<Uint8Array> {
   const E = await encoderModule();
   const encoder = new E.Encoder();
   const builder = new E.PointCloudBuilder();
@@ -73,6 +73,9 @@ export async function encodeHierarchy(h: FixtureHierarchy, extraMeta: Record<str
   const geo = new E.Metadata();
   mb.AddStringEntry(geo, 'format', 'stipple-hierarchy');
   for (const [k, v] of Object.entries(extraMeta)) mb.AddStringEntry(geo, k, v);
+  mb.AddIntEntry(geo, 'version', 1);
+  mb.AddIntEntry(geo, 'point_count', h.radius.length);
+  if (levelCounts) mb.AddIntEntryArray(geo, 'level_counts', Int32Array.from(levelCounts), levelCounts.length);
   builder.AddMetadata(pc, geo);
   const named = (id: number, name: string) => {
     const md = new E.Metadata();

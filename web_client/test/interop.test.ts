@@ -99,7 +99,14 @@ describe.skipIf(!haveCli)('hierarchy.drc from `stipple build` read with draco3d 
     expect(maxUv).toBeLessThan(2e-3);
     // Per-level counts in the file metadata match the points (checked inside decodeHierarchy).
     expect(drc.levelCounts.reduce((a, b) => a + b, 0)).toBe(drc.count);
-    expect(drc.metadata.format ?? drc.metadata.format_name).toMatch(/stipple-hierarchy/);
+    expect(drc.metadata.format).toBe('stipple-hierarchy');
+    expect(drc.metadata.version).toBe(1);
+    expect(drc.metadata.point_count).toBe(drc.count);
+    expect(drc.metadata.level_counts).toEqual(drc.levelCounts);
+    expect(drc.metadata.seed).toBe('3');
+    expect(JSON.parse(String(drc.metadata.options_json))).toMatchObject({ points: 3000, seed: 3 });
+    expect(drc.metadata.surface_area as number).toBeCloseTo(4 * Math.PI, 0);
+    expect(drc.metadata.bbox_max_x as number).toBeCloseTo(1, 2);
 
     // mesh.drc keeps the input triangles in order: point i lies on its face at its barycentrics.
     const m = decodeMesh(M, readFileSync(join(dir, 'out', 'mesh.drc')));

@@ -1,6 +1,7 @@
 #pragma once
-// Small helpers shared by the baseline samplers (simplification, uniform): a portable random
-// generator and the "halving" level layout. Header-only, internal to worker/baseline.
+// Small helpers shared by the baseline samplers (simplification, uniform): the "halving" level
+// layout and points on input faces. Header-only, internal to worker/baseline. Random numbers come
+// from hierarchy/random.h (portable, unlike std::uniform_*_distribution).
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -11,43 +12,6 @@
 #include "geometry/vec3.h"
 
 namespace stipple::baseline {
-
-// splitmix64-seeded xoshiro256**: the same numbers on every platform and standard library, which
-// std::uniform_*_distribution does not promise.
-class Rng {
- public:
-  explicit Rng(uint64_t seed) {
-    uint64_t x = seed;
-    for (auto& s : s_) s = splitmix(x);
-  }
-  uint64_t next() {
-    const uint64_t result = rotl(s_[1] * 5, 7) * 9;
-    const uint64_t t = s_[1] << 17;
-    s_[2] ^= s_[0];
-    s_[3] ^= s_[1];
-    s_[1] ^= s_[2];
-    s_[0] ^= s_[3];
-    s_[2] ^= t;
-    s_[3] = rotl(s_[3], 45);
-    return result;
-  }
-  // Uniform in [0, 1) from the top 53 bits.
-  double uniform() { return double(next() >> 11) * 0x1.0p-53; }
-  // Uniform in [0, n), n > 0 (multiply-shift; bias below 2^-32 for the sizes used here).
-  uint64_t below(uint64_t n) {
-    return uint64_t((static_cast<unsigned __int128>(next()) * n) >> 64);
-  }
-
- private:
-  static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
-  static uint64_t splitmix(uint64_t& x) {
-    uint64_t z = (x += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    return z ^ (z >> 31);
-  }
-  uint64_t s_[4];
-};
 
 // Levels for n points in prefix order by halving: the prefix sizes are ceil(n / 2^k) for
 // k = 0..K, K the largest with ceil(n / 2^K) >= min_top (or 0). Point i gets the largest k whose

@@ -12,6 +12,7 @@
 
 #include "baseline/baseline_support.h"
 #include "errors/errors.h"
+#include "hierarchy/random.h"
 #include "mesh/surface_mesh.h"
 
 namespace stipple {
@@ -178,7 +179,7 @@ SimplificationResult build_simplification_hierarchy(const TriangleMesh& input,
   // Jitter: move each vertex along one random incident triangle (t, its corner c, the other two
   // corners b and d) to v + jitter (s (b - v) + w (d - v)) with (s, w) uniform on the unit
   // triangle. The point stays in t, so its input face and barycentrics follow from t's corner uvs.
-  baseline::Rng rng(p.seed);
+  Rng rng(p.seed);
   std::vector<SurfacePoint> where(nv);
   std::vector<Vec3> jittered(nv);
   for (size_t v = 0; v < nv; ++v) {

@@ -7,6 +7,7 @@
 
 #include "baseline/baseline_support.h"
 #include "errors/errors.h"
+#include "hierarchy/random.h"
 
 namespace stipple {
 
@@ -40,7 +41,7 @@ PointHierarchy build_uniform_sampling(const TriangleMesh& input, const UniformSa
   h.level = level;
   h.face.resize(n);
   h.uv.resize(n);
-  baseline::Rng rng(p.seed);
+  Rng rng(p.seed);
   for (size_t i = 0; i < n; ++i) {
     const double target = rng.uniform() * total;
     size_t t =

@@ -27,7 +27,8 @@ double span_with(const Box& a, const Box& b) {
 
 constexpr uint64_t kPurposeCentre = 1;
 
-PatchLevel base_level(const SurfaceMesh& mesh, uint64_t seed, std::vector<Box>& box) {
+PatchLevel base_level(const SurfaceMesh& mesh, uint64_t seed, std::vector<Box>& box,
+                      std::vector<uint32_t>& nb) {
   const size_t n = mesh.triangles.size();
   const size_t nv = mesh.positions.size();
   PatchLevel L;
@@ -53,7 +54,7 @@ PatchLevel base_level(const SurfaceMesh& mesh, uint64_t seed, std::vector<Box>& 
     box[t].lo = {std::min({a.x, b.x, c.x}), std::min({a.y, b.y, c.y}), std::min({a.z, b.z, c.z})};
     box[t].hi = {std::max({a.x, b.x, c.x}), std::max({a.y, b.y, c.y}), std::max({a.z, b.z, c.z})};
   }
-  const std::vector<uint32_t> nb = edge_neighbours(mesh);
+  nb = edge_neighbours(mesh);
   L.neighbour_offset.assign(n + 1, 0);
   L.neighbour.reserve(3 * n);
   for (size_t t = 0; t < n; ++t) {
@@ -173,7 +174,7 @@ PatchHierarchy build_patch_hierarchy(const SurfaceMesh& mesh, const PatchHierarc
     throw Unsupported("working mesh has too many triangles for 32-bit indices");
   PatchHierarchy h;
   std::vector<Box> box;
-  h.levels.push_back(base_level(mesh, p.seed, box));
+  h.levels.push_back(base_level(mesh, p.seed, box, h.edge_neighbour));
   while (int64_t(h.levels.back().size()) >= p.stop_below) {
     PatchLevel next;
     if (!fuse_level(h.levels.back(), box, p, h.levels.size() - 1, next)) break;

@@ -35,6 +35,9 @@ struct PatchLevel {
 
 struct PatchHierarchy {
   std::vector<PatchLevel> levels;  // levels[0] = working triangles, back() = top
+  // Per working triangle t and edge i (opposite corner i): the triangle across it, or UINT32_MAX
+  // on a boundary or non-manifold edge. Kept for the point hierarchy's surface walk.
+  std::vector<uint32_t> edge_neighbour;
 };
 
 // Preconditions: mesh has at least one triangle; triangles index valid positions.

@@ -1,7 +1,7 @@
 #include "hierarchy/point_hierarchy.h"
 
 #include <algorithm>
-#include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <cmath>
@@ -18,21 +18,26 @@
 namespace stipple {
 namespace {
 
-// Wall time per phase, summed over levels; printed to stderr when STIPPLE_HIERARCHY_TRACE is set
-// (for tuning; never changes the output).
+// Process CPU time per phase, summed over levels; printed to stderr when STIPPLE_HIERARCHY_TRACE
+// is set (for tuning; never changes the output).
 struct PhaseClock {
-  using C = std::chrono::steady_clock;
   bool on = std::getenv("STIPPLE_HIERARCHY_TRACE") != nullptr;
-  C::time_point last = C::now();
+  double last = now();
   double t[6] = {0, 0, 0, 0, 0, 0};
+  static double now() {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+  }
   void lap(int phase) {
-    const auto now = C::now();
-    t[phase] += std::chrono::duration<double>(now - last).count();
-    last = now;
+    if (!on) return;
+    const double n = now();
+    t[phase] += n - last;
+    last = n;
   }
   ~PhaseClock() {
     if (on)
-      std::fprintf(stderr, "hierarchy phases: setup %.3f place %.3f relax %.3f polish %.3f "
+      std::fprintf(stderr, "hierarchy phases (CPU s): setup %.3f place %.3f relax %.3f polish %.3f "
                    "radius %.3f output %.3f\n", t[0], t[1], t[2], t[3], t[4], t[5]);
   }
 };
@@ -104,44 +109,39 @@ void polish(const SurfaceWalker& walker, std::vector<SurfaceLocation>& loc,
   for (size_t i = 0; i < n; ++i) pos[i] = walker.position(loc[i]);
   SpatialHash grid;
   const int64_t chunks = ThreadPool::num_chunks(int64_t(n), kChunk);
+  // Per chunk: the neighbour lists of its points (CSR, offsets relative to the chunk). The
+  // force loop uses the same chunks, so no global list is assembled.
   std::vector<std::vector<uint32_t>> chunk_list(static_cast<size_t>(chunks));
-  std::vector<std::vector<uint32_t>> chunk_count(static_cast<size_t>(chunks));
-  std::vector<uint32_t> offset(n + 1), list;
+  std::vector<std::vector<uint32_t>> chunk_offset(static_cast<size_t>(chunks));
   const double cap = 0.5 * R;
   for (int it = 0; it < iterations; ++it) {
     if (it % kRebuildEvery == 0) {
       grid.build(pos, 2 * RL);  // cells of 2 RL: a query touches at most 8 cells
       pool.parallel_for(int64_t(n), kChunk, [&](int64_t b, int64_t e, int64_t c) {
         auto& l = chunk_list[size_t(c)];
-        auto& cnt = chunk_count[size_t(c)];
+        auto& off = chunk_offset[size_t(c)];
         l.clear();
-        cnt.clear();
+        off.assign(1, 0);
         for (int64_t i = b; i < e; ++i) {
-          const size_t before = l.size();
           grid.for_each_within(pos[i], RL, [&](uint32_t j, double) {
             if (j != uint32_t(i)) l.push_back(j);
           });
           fixed_grid.for_each_within(pos[i], RL, [&](uint32_t j, double) {
             l.push_back(j | kFixedBit);
           });
-          cnt.push_back(uint32_t(l.size() - before));
+          off.push_back(uint32_t(l.size()));
         }
       });
-      list.clear();
-      size_t at = 0;
-      for (int64_t c = 0; c < chunks; ++c) {
-        for (uint32_t k : chunk_count[size_t(c)]) {
-          offset[at + 1] = offset[at] + k;
-          ++at;
-        }
-        list.insert(list.end(), chunk_list[size_t(c)].begin(), chunk_list[size_t(c)].end());
-      }
     }
-    pool.parallel_for(int64_t(n), kChunk, [&](int64_t b, int64_t e, int64_t) {
+    pool.parallel_for(int64_t(n), kChunk, [&](int64_t b, int64_t e, int64_t c) {
+      const auto& list = chunk_list[size_t(c)];
+      const auto& off = chunk_offset[size_t(c)];
       for (int64_t i = b; i < e; ++i) {
+        if (i + 16 < e) walker.prefetch(loc[size_t(i) + 16].tri);
+        if (i + 8 < e) walker.prefetch_around(loc[size_t(i) + 8].tri);
         const Vec3 q = pos[i];
         Vec3 d;
-        for (uint32_t k = offset[i]; k < offset[i + 1]; ++k) {
+        for (uint32_t k = off[size_t(i - b)]; k < off[size_t(i - b) + 1]; ++k) {
           const uint32_t e2 = list[k];
           const bool is_fixed = e2 & kFixedBit;
           const uint32_t j = e2 & ~kFixedBit;
@@ -172,6 +172,65 @@ void polish(const SurfaceWalker& walker, std::vector<SurfaceLocation>& loc,
   }
 }
 
+// The patches of level h that receive the level's `count` new tokens, stratified down the
+// hierarchy: every patch above gets its share (by free level-h patches below it) rounded by
+// systematic sampling with a random offset, so every region gets its share of new tokens +-1
+// (a random subset of the free patches would leave Poisson-like clumps and holes for the polish).
+std::vector<uint32_t> stratified_patches(const PatchHierarchy& ph, int h,
+                                         const std::vector<uint8_t>& has_fixed, int64_t count,
+                                         Rng& rng) {
+  const int top = int(ph.levels.size()) - 1;
+  // w[l][q]: free level-h patches below patch q of level l (all patches if none is free).
+  std::vector<std::vector<uint32_t>> w(size_t(top + 1));
+  auto& wh = w[size_t(h)];
+  wh.resize(ph.levels[size_t(h)].size());
+  bool any_free = false;
+  for (size_t q = 0; q < wh.size(); ++q) any_free |= !has_fixed[q];
+  for (size_t q = 0; q < wh.size(); ++q) wh[q] = any_free ? (has_fixed[q] ? 0u : 1u) : 1u;
+  for (int l = h; l < top; ++l) {
+    const PatchLevel& L = ph.levels[size_t(l)];
+    w[size_t(l + 1)].assign(ph.levels[size_t(l + 1)].size(), 0u);
+    for (size_t q = 0; q < L.size(); ++q) w[size_t(l + 1)][L.parent[q]] += w[size_t(l)][q];
+  }
+  // Systematic split of the integer `total` over n items by weight (uniform if all are zero);
+  // the parts sum to total exactly.
+  auto split = [&](const uint32_t* wt, const uint32_t* idx, size_t n, int64_t total,
+                   int64_t* out) {
+    uint64_t W = 0;
+    for (size_t i = 0; i < n; ++i) W += wt[idx ? idx[i] : i];
+    const double u = rng.uniform();
+    uint64_t cum = 0;
+    int64_t given = 0;
+    for (size_t i = 0; i < n; ++i) {
+      cum += W ? wt[idx ? idx[i] : i] : 1u;
+      const double share = double(total) * double(cum) / double(W ? W : n);
+      const int64_t upto =
+          i + 1 == n ? total : std::clamp<int64_t>(int64_t(std::floor(share + u)), given, total);
+      out[i] = upto - given;
+      given = upto;
+    }
+  };
+  std::vector<int64_t> quota(ph.levels[size_t(top)].size()), part;
+  split(w[size_t(top)].data(), nullptr, quota.size(), count, quota.data());
+  for (int l = top; l > h; --l) {
+    const PatchLevel& L = ph.levels[size_t(l)];
+    std::vector<int64_t> below(ph.levels[size_t(l - 1)].size(), 0);
+    for (size_t q = 0; q < L.size(); ++q) {
+      if (quota[q] == 0) continue;
+      const uint32_t b = L.child_offset[q], e = L.child_offset[q + 1];
+      part.resize(e - b);
+      split(w[size_t(l - 1)].data(), L.child.data() + b, e - b, quota[q], part.data());
+      for (uint32_t k = b; k < e; ++k) below[L.child[k]] += part[k - b];
+    }
+    quota.swap(below);
+  }
+  std::vector<uint32_t> out;
+  out.reserve(size_t(count));
+  for (size_t q = 0; q < quota.size(); ++q)
+    for (int64_t c = 0; c < quota[q]; ++c) out.push_back(uint32_t(q));
+  return out;
+}
+
 }  // namespace
 
 double target_face_area(double surface_area, int64_t target_points) {
@@ -192,7 +251,7 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
 
   PhaseClock clock;
   ThreadPool pool(p.threads);
-  const SurfaceWalker walker(mesh);
+  const SurfaceWalker walker(mesh, &patches.edge_neighbour);
   const int top = int(patches.levels.size()) - 1;
   auto count = [&](int l) { return int64_t(patches.levels[l].size()); };
 
@@ -221,7 +280,6 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
 
   PointHierarchyResult result;
   result.levels.resize(size_t(J + 1));
-  std::vector<uint32_t> desc, tmp, free_desc;
   double done_weight = 0;
   for (int j = J; j >= 0; --j) {
     const int h = k + j;
@@ -245,25 +303,43 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
       return derive_seed(p.seed, uint64_t(j), purpose + 1000 * uint64_t(attempt));
     };
     auto run_attempt = [&](int attempt, TokenRelaxationResult& tr) {
-      std::vector<uint32_t> order(size_t(count(h)));
-      std::iota(order.begin(), order.end(), 0u);
       Rng order_rng(seed_for(kPurposeOrder, attempt));
-      for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[order_rng.below(i)]);
-      std::stable_partition(order.begin(), order.end(), [&](uint32_t q) { return !has_fixed[q]; });
-      Rng place_rng(seed_for(kPurposePlace, attempt));
-      std::vector<uint8_t> taken(graph.size(), 0);
+      const std::vector<uint32_t> order =
+          stratified_patches(patches, h, has_fixed, new_count, order_rng);
+      // One token per entry of `order`; entries of one patch are consecutive (a run) and take
+      // distinct random free descendants. Runs are independent (disjoint descendants), so they
+      // are placed in parallel, each with its own random stream.
       std::vector<uint32_t> tokens(static_cast<size_t>(new_count));
-      for (int64_t i = 0; i < new_count; ++i) {
-        const uint32_t patch = order[size_t(i) % order.size()];
-        descendants(patches, patch, h, g, desc, tmp);
-        free_desc.clear();
-        for (uint32_t v : desc)
-          if (!blocked[v] && !taken[v]) free_desc.push_back(v);
-        const auto& pool_of = free_desc.empty() ? desc : free_desc;
-        const uint32_t v = pool_of[place_rng.below(pool_of.size())];
-        tokens[size_t(i)] = v;
-        taken[v] = 1;
-      }
+      std::vector<uint32_t> run_start;
+      for (int64_t i = 0; i < new_count; ++i)
+        if (i == 0 || order[size_t(i)] != order[size_t(i) - 1]) run_start.push_back(uint32_t(i));
+      run_start.push_back(uint32_t(new_count));
+      const uint64_t place_seed = seed_for(kPurposePlace, attempt);
+      pool.parallel_for(int64_t(run_start.size()) - 1, 1024, [&](int64_t b, int64_t e, int64_t) {
+        std::vector<uint32_t> desc, tmp, free_desc;
+        for (int64_t r = b; r < e; ++r) {
+          const uint32_t first = run_start[size_t(r)], last = run_start[size_t(r) + 1];
+          const uint32_t patch = order[first];
+          if (h == g) {  // the patch is the node
+            for (uint32_t t = first; t < last; ++t) tokens[t] = patch;
+            continue;
+          }
+          descendants(patches, patch, h, g, desc, tmp);
+          free_desc.clear();
+          for (uint32_t v : desc)
+            if (!blocked[v]) free_desc.push_back(v);
+          Rng rng(hash64(place_seed, patch));
+          for (uint32_t t = first; t < last; ++t) {
+            const size_t k = t - first;
+            if (k < free_desc.size()) {  // partial Fisher-Yates: distinct free nodes
+              std::swap(free_desc[k], free_desc[k + rng.below(free_desc.size() - k)]);
+              tokens[t] = free_desc[k];
+            } else {
+              tokens[t] = desc[rng.below(desc.size())];
+            }
+          }
+        }
+      });
       // Number the tokens along a space-filling curve: neighbour queries then stay in cache.
       {
         std::vector<Vec3> at(tokens.size());
@@ -284,8 +360,8 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
       // down does not exist (h < n, the graph clamped to the working triangles): measured, the
       // relaxation there changes no prefix's spacing.
       const double free_nodes = double(graph.size()) - double(floc.size());
-      const bool relax =
-          h - p.descend_levels >= 0 && free_nodes >= p.min_room * double(new_count);
+      const bool relax = p.relax_every_level || (h - p.descend_levels >= 0 &&
+                                                  free_nodes >= p.min_room * double(new_count));
       if (relax) {
         tr = relax_tokens(graph, std::move(tokens), fpos, blocked, tp, pool);
       } else {
@@ -398,14 +474,20 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
 
   clock.lap(0);
   // Output order: level descending (coarse first), then radius descending, then fixing order.
+  // Points were fixed coarse level first, so each level is a contiguous run: sort inside runs.
   const size_t n = fpos.size();
   std::vector<uint32_t> order(n);
-  std::iota(order.begin(), order.end(), 0u);
-  std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
-    if (flevel[a] != flevel[b]) return flevel[a] > flevel[b];
-    if (fradius[a] != fradius[b]) return fradius[a] > fradius[b];
-    return a < b;
-  });
+  {
+    std::vector<std::pair<double, uint32_t>> key(n);
+    for (size_t i = 0; i < n; ++i) key[i] = {-fradius[i], uint32_t(i)};
+    for (size_t b = 0; b < n;) {
+      size_t e = b;
+      while (e < n && flevel[e] == flevel[b]) ++e;
+      std::sort(key.begin() + long(b), key.begin() + long(e));
+      b = e;
+    }
+    for (size_t i = 0; i < n; ++i) order[i] = key[i].second;
+  }
   PointHierarchy& out = result.points;
   out.position.resize(n);
   out.normal.resize(n);
@@ -413,43 +495,59 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
   out.level.resize(n);
   out.face.resize(n);
   out.uv.resize(n);
-  float prev_radius = INFINITY;
-  for (size_t i = 0; i < n; ++i) {
-    const uint32_t s = order[i];
-    const SurfaceLocation& l = floc[s];
-    const uint32_t wt = walker.external(l.tri);
-    const auto& cuv = mesh.corner_uv[wt];
-    const double b0 = 1 - l.b1 - l.b2;
-    double u = b0 * cuv[0][0] + l.b1 * cuv[1][0] + l.b2 * cuv[2][0];
-    double v = b0 * cuv[0][1] + l.b1 * cuv[1][1] + l.b2 * cuv[2][1];
-    u = std::clamp(u, 0.0, 1.0);
-    v = std::clamp(v, 0.0, 1.0);
-    if (u + v > 1) {
-      const double t = u + v;
-      u /= t;
-      v /= t;
+  // Map to the input mesh in fixing order (neighbouring points touch neighbouring memory), in
+  // parallel, then gather into the output order.
+  {
+    std::vector<std::array<float, 3>> tpos(n), tnrm(n);
+    std::vector<std::array<float, 2>> tuv(n);
+    std::vector<int32_t> tface(n);
+    pool.parallel_for(int64_t(n), kChunk, [&](int64_t b, int64_t e, int64_t) {
+      for (int64_t s = b; s < e; ++s) {
+        const SurfaceLocation& l = floc[size_t(s)];
+        const uint32_t wt = walker.external(l.tri);
+        const auto& cuv = mesh.corner_uv[wt];
+        const double b0 = 1 - l.b1 - l.b2;
+        double u = b0 * cuv[0][0] + l.b1 * cuv[1][0] + l.b2 * cuv[2][0];
+        double v = b0 * cuv[0][1] + l.b1 * cuv[1][1] + l.b2 * cuv[2][1];
+        u = std::clamp(u, 0.0, 1.0);
+        v = std::clamp(v, 0.0, 1.0);
+        if (u + v > 1) {
+          const double t = u + v;
+          u /= t;
+          v /= t;
+        }
+        const uint32_t f = mesh.input_face[wt];
+        const auto& tri = input.triangles[f];
+        const auto& pa = input.positions[tri[0]];
+        const auto& pb = input.positions[tri[1]];
+        const auto& pc = input.positions[tri[2]];
+        const Vec3 A{pa[0], pa[1], pa[2]}, B{pb[0], pb[1], pb[2]}, C{pc[0], pc[1], pc[2]};
+        const Vec3 P = A + (B - A) * u + (C - A) * v;
+        Vec3 nrm = normalized(cross(B - A, C - A));
+        if (sqnorm(nrm) == 0) nrm = walker.normal(l.tri);
+        if (sqnorm(nrm) == 0) nrm = {0, 0, 1};
+        tpos[size_t(s)] = {float(P.x), float(P.y), float(P.z)};
+        tnrm[size_t(s)] = {float(nrm.x), float(nrm.y), float(nrm.z)};
+        float uf = float(u), vf = float(v);
+        if (uf + vf > 1.0f) vf = std::max(0.0f, 1.0f - uf);
+        tuv[size_t(s)] = {uf, vf};
+        tface[size_t(s)] = int32_t(f);
+      }
+    });
+    float prev_radius = INFINITY;
+    for (size_t i = 0; i < n; ++i) {
+      const uint32_t s = order[i];
+      out.position[i] = tpos[s];
+      out.normal[i] = tnrm[s];
+      out.uv[i] = tuv[s];
+      out.face[i] = tface[s];
+      out.level[i] = flevel[s];
+      // The paper's radius, clamped so radii never increase along the array (a finer level's
+      // point never gets a larger radius than a coarser one's).
+      const float r = std::min(prev_radius, float(fradius[s]));
+      out.radius[i] = r;
+      prev_radius = r;
     }
-    const uint32_t f = mesh.input_face[wt];
-    const auto& tri = input.triangles[f];
-    const Vec3 A{input.positions[tri[0]][0], input.positions[tri[0]][1], input.positions[tri[0]][2]};
-    const Vec3 B{input.positions[tri[1]][0], input.positions[tri[1]][1], input.positions[tri[1]][2]};
-    const Vec3 C{input.positions[tri[2]][0], input.positions[tri[2]][1], input.positions[tri[2]][2]};
-    const Vec3 P = A + (B - A) * u + (C - A) * v;
-    Vec3 nrm = normalized(cross(B - A, C - A));
-    if (sqnorm(nrm) == 0) nrm = walker.normal(l.tri);
-    if (sqnorm(nrm) == 0) nrm = {0, 0, 1};
-    out.position[i] = {float(P.x), float(P.y), float(P.z)};
-    out.normal[i] = {float(nrm.x), float(nrm.y), float(nrm.z)};
-    // The paper's radius, clamped so radii never increase along the array (a finer level's
-    // point never gets a larger radius than a coarser one's).
-    const float r = std::min(prev_radius, float(fradius[s]));
-    out.radius[i] = r;
-    prev_radius = r;
-    out.level[i] = flevel[s];
-    out.face[i] = int32_t(f);
-    float uf = float(u), vf = float(v);
-    if (uf + vf > 1.0f) vf = std::max(0.0f, 1.0f - uf);
-    out.uv[i] = {uf, vf};
   }
   clock.lap(5);
   return result;

@@ -22,6 +22,8 @@ struct PointHierarchyParams {
   int descend_levels = 3;
   // Levels whose graph has fewer free nodes per new token than this skip the token relaxation.
   double min_room = 4.0;
+  // Relax every level regardless (the paper as written; for measurements, see ALGORITHM.md).
+  bool relax_every_level = false;
   // Continuous polish of each new level against the fixed points (our addition; 0 = off).
   int polish_iterations = 8;   // per level; levels of at most 1/16 of the points get 4x
   double polish_radius = 0.8;  // interaction radius, in units of d_hex of the level's prefix

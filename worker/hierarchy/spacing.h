@@ -24,8 +24,10 @@ struct SpacingReport {
 
 // positions in prefix order with their levels (non-increasing along the array). Exact nearest
 // neighbours (hashed grid, ring search), O(n) per prefix.
+// threads: 0 = all cores; the result is the same for any count.
 // Throws InvalidInput if the sizes differ, levels increase along the array, or surface_area <= 0.
 SpacingReport measure_spacing(const std::vector<std::array<float, 3>>& positions,
-                              const std::vector<int32_t>& level, double surface_area);
+                              const std::vector<int32_t>& level, double surface_area,
+                              int threads = 0);
 
 }  // namespace stipple

@@ -41,7 +41,7 @@ std::vector<uint32_t> edge_neighbours(const SurfaceMesh& mesh) {
   return nb;
 }
 
-SurfaceWalker::SurfaceWalker(const SurfaceMesh& mesh) {
+SurfaceWalker::SurfaceWalker(const SurfaceMesh& mesh, const std::vector<uint32_t>* edge_nb) {
   const size_t n = mesh.triangles.size();
   std::vector<Vec3> centroid(n);
   double mean_edge = 0;
@@ -74,7 +74,12 @@ SurfaceWalker::SurfaceWalker(const SurfaceMesh& mesh) {
     o.inv_det = det > 1e-24 * (g11 * g22) && det > 0 ? float(1.0 / det) : 0.0f;
     if (!std::isfinite(o.inv_det)) o.inv_det = 0.0f;
   }
-  const std::vector<uint32_t> nb = edge_neighbours(mesh);
+  std::vector<uint32_t> own;
+  if (!edge_nb || edge_nb->size() != 3 * n) {
+    own = edge_neighbours(mesh);
+    edge_nb = &own;
+  }
+  const std::vector<uint32_t>& nb = *edge_nb;
   adj_.resize(n);
   for (size_t i = 0; i < n; ++i) {
     const uint32_t t = ext_of_int_[i];

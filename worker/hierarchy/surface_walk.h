@@ -22,11 +22,13 @@ struct SurfaceLocation {
 std::vector<uint32_t> edge_neighbours(const SurfaceMesh& mesh);
 
 // The walker keeps its triangles in its own order (along a space-filling curve, so that walking
-// points that are near each other touch nearby memory): locations passed to position() and
-// move() use internal triangle numbers; convert with internal() / external().
+// points that are near each other touch nearby memory; measured ~25% less time in move() at 1.5M
+// points): locations passed to position() and move() use internal triangle numbers; convert with
+// internal() / external().
 class SurfaceWalker {
  public:
-  explicit SurfaceWalker(const SurfaceMesh& mesh);
+  // edge_nb: edge_neighbours(mesh) if already known (3 per triangle), else it is computed.
+  explicit SurfaceWalker(const SurfaceMesh& mesh, const std::vector<uint32_t>* edge_nb = nullptr);
 
   uint32_t internal(uint32_t mesh_triangle) const { return int_of_ext_[mesh_triangle]; }
   uint32_t external(uint32_t walker_triangle) const { return ext_of_int_[walker_triangle]; }
@@ -38,6 +40,19 @@ class SurfaceWalker {
             t.a[2] + double(t.e1[2]) * l.b1 + double(t.e2[2]) * l.b2};
   }
   Vec3 normal(uint32_t tri) const;  // unit (zero if degenerate)
+
+  // Memory hints for a point that will move soon (the walk is bound by memory latency):
+  // prefetch(t) its triangle and adjacency, a few points ahead; prefetch_around(t) the three
+  // neighbours (reads the adjacency, so call it after prefetch(t) has had time to land).
+  void prefetch(uint32_t tri) const {
+    __builtin_prefetch(&tri_[tri]);
+    __builtin_prefetch(&adj_[tri]);
+  }
+  void prefetch_around(uint32_t tri) const {
+    const Adjacent& a = adj_[tri];
+    for (uint32_t t : a.tri)
+      if (t != kNoTriangle) __builtin_prefetch(&tri_[t]);
+  }
   size_t num_triangles() const { return tri_.size(); }
 
   // Moves l by the tangential part of d, crossing edges into adjacent triangles (the rest of the

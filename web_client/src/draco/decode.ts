@@ -14,7 +14,7 @@ export interface DecodedHierarchy {
   level: Int32Array;
   face: Int32Array;
   uv: Float32Array; // 2 per point
-  metadata: Record<string, string | number | number[]>;
+  metadata: Metadata; // geometry metadata (proto/hierarchy-format.md), typed by key
   levelCounts: number[]; // levelCounts[l] = points with level l (from metadata, else counted)
   bboxMin: [number, number, number];
   bboxMax: [number, number, number];
@@ -74,36 +74,41 @@ function attributeByName(_M: DracoModule, decoder: any, pc: any, name: string): 
   return decoder.GetAttribute(pc, id);
 }
 
-function readMetadata(M: DracoModule, decoder: any, pc: any): Record<string, string | number | number[]> {
-  const out: Record<string, string | number | number[]> = {};
+// Geometry metadata keys of proto/hierarchy-format.md by Draco entry type (entries carry no type
+// tag, so a reader must know it); unknown keys are skipped.
+const STRING_KEYS = ['format', 'options_json', 'seed'];
+const INT_KEYS = ['version', 'point_count', 'lossless'];
+const DOUBLE_KEYS = ['surface_area', 'bbox_min_x', 'bbox_min_y', 'bbox_min_z', 'bbox_max_x', 'bbox_max_y', 'bbox_max_z'];
+const INT_ARRAY_KEYS = ['level_counts'];
+
+export type Metadata = Record<string, string | number | number[]>;
+
+function readMetadata(M: DracoModule, decoder: any, pc: any): Metadata {
+  const out: Metadata = {};
   const md = decoder.GetMetadata(pc);
   if (!md || !md.ptr) return out;
   const q = new M.MetadataQuerier();
   try {
-    const n = q.NumEntries(md);
-    for (let i = 0; i < n; ++i) {
-      const key = q.GetEntryName(md, i);
-      out[key] = q.GetStringEntry(md, key);
-    }
+    for (const k of STRING_KEYS) if (q.HasEntry(md, k)) out[k] = q.GetStringEntry(md, k);
+    for (const k of INT_KEYS) if (q.HasEntry(md, k)) out[k] = q.GetIntEntry(md, k);
+    for (const k of DOUBLE_KEYS) if (q.HasEntry(md, k)) out[k] = q.GetDoubleEntry(md, k);
+    for (const k of INT_ARRAY_KEYS)
+      if (q.HasEntry(md, k)) {
+        const a = new M.DracoInt32Array();
+        try {
+          q.GetIntEntryArray(md, k, a);
+          const n = a.size();
+          const v: number[] = [];
+          for (let i = 0; i < n; ++i) v.push(a.GetValue(i));
+          out[k] = v;
+        } finally {
+          M.destroy(a);
+        }
+      }
   } finally {
     M.destroy(q);
   }
   return out;
-}
-
-// Decodes the `level_counts`-like values that the format stores as text (JSON array or a
-// space/comma separated list); null when absent or malformed.
-function numberList(v: unknown): number[] | null {
-  if (typeof v !== 'string' || v.trim() === '') return null;
-  const t = v.trim();
-  try {
-    const j = JSON.parse(t);
-    if (Array.isArray(j) && j.every((x) => typeof x === 'number' && Number.isFinite(x))) return j;
-  } catch {
-    /* not JSON */
-  }
-  const parts = t.split(/[\s,]+/).map(Number);
-  return parts.every((x) => Number.isFinite(x)) ? parts : null;
 }
 
 function bboxOf(pos: Float32Array): { min: [number, number, number]; max: [number, number, number] } {
@@ -161,9 +166,11 @@ export function decodeHierarchy(M: DracoModule, bytes: Uint8Array, what = 'hiera
     // Count the levels ourselves: it is cheap and a file's metadata is never trusted.
     const levelCounts = new Array<number>(maxLevel + 1).fill(0);
     for (let i = 0; i < count; ++i) levelCounts[level[i]]++;
-    const metaCounts = numberList(metadata.level_counts);
-    if (metaCounts && metaCounts.length === levelCounts.length && metaCounts.some((c, l) => c !== levelCounts[l]))
+    const metaCounts = metadata.level_counts;
+    if (Array.isArray(metaCounts) && (metaCounts.length !== levelCounts.length || metaCounts.some((c, l) => c !== levelCounts[l])))
       throw new DecodeError(`${what}: level_counts metadata disagrees with the levels of the points`);
+    if (typeof metadata.point_count === 'number' && metadata.point_count !== count)
+      throw new DecodeError(`${what}: point_count metadata says ${metadata.point_count}, the file has ${count} points`);
     const bb = bboxOf(position);
     return { count, position, normal, radius, level, face, uv, metadata, levelCounts, bboxMin: bb.min, bboxMax: bb.max, sorted };
   } finally {

@@ -285,8 +285,9 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
       fail((e as Error).message);
       return;
     }
-    if (!hier.sorted) fail('hierarchy.drc: radii are not sorted largest first; drawing all points');
     renderer.setHierarchy(hier);
+    // The prefix LOD needs radius order; an unsorted file is still shown, every point drawn.
+    if (!hier.sorted) renderer.lod = false;
     if (mesh) renderer.setMesh(mesh);
     const min = new THREE.Vector3(...hier.bboxMin);
     const max = new THREE.Vector3(...hier.bboxMax);
@@ -319,7 +320,8 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
     const title = typeof job.options?.points === 'number' ? ` (${Number(job.options.points).toLocaleString('en-US')} target points)` : '';
     const what = local ? local.name : `Job ${id}${title}`;
     const tris = mesh ? `${(mesh.index.length / 3).toLocaleString('en-US')} triangles` : 'no mesh.drc (no depth pass)';
-    status.textContent = `${what}: ${hier.count.toLocaleString('en-US')} points, ${hier.levelCounts.length} levels, ${tris}.`;
+    const warn = hier.sorted ? '' : ' Warning: radii are not sorted largest first, so every point is drawn (no LOD).';
+    status.textContent = `${what}: ${hier.count.toLocaleString('en-US')} points, ${hier.levelCounts.length} levels, ${tris}.${warn}`;
     const ro = new ResizeObserver(() => {
       dirty = true;
     });
