@@ -161,6 +161,12 @@ int run(int argc, char** argv) {
   int cores = int(std::max(1u, std::thread::hardware_concurrency()));
   if (f.workers < 0) f.workers = cores;
   queue::SqliteStore store(f.data);
+  // Uploads cut off by a crash stay in tmp/; an hour is far longer than any upload takes.
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(store.tmp_dir(), ec)) {
+    auto age = fs::file_time_type::clock::now() - e.last_write_time(ec);
+    if (!ec && age > std::chrono::hours(1)) fs::remove_all(e.path(), ec);
+  }
 
   // Signals go to one thread (sigwait); every other thread, and so httplib, never sees them.
   sigset_t sigs;

@@ -97,7 +97,7 @@ add_library(stipple_worker_service
   service/worker_service.cpp
 )
 target_link_libraries(stipple_worker_service PUBLIC stipple_job_runner stipple_queue
-                      stipple_pipeline)
+                      stipple_pipeline PRIVATE stipple_preview)
 stipple_target_defaults(stipple_worker_service)
 
 add_executable(stipple-worker service/worker_main.cpp)

@@ -395,8 +395,11 @@ def render(meshes, all_results, info, args, stage_table, plot_rel):
                        f"{g.get('points', 0) / cap:.1f}x the points (the paper: about 2x).")
             out.append("")
         if "stages" in g:
+            st = g["stages"]
+            ratio = (f" The whole build takes {st['total'] / st['load']:.1f}x the time of loading "
+                     "the mesh alone." if st.get("load", 0) > 0 and "total" in st else "")
             out.append("Graph stages (stats.json, s): " + ", ".join(
-                f"{k} {v:.3f}" for k, v in g["stages"].items()) + ".")
+                f"{k} {v:.3f}" for k, v in st.items()) + "." + ratio)
             out.append("")
         v = verdicts(res)
         if v:

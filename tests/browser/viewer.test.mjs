@@ -363,11 +363,14 @@ describe('web client against a real stipple-server', () => {
     const bad = join(work, 'broken.obj');
     writeFileSync(bad, 'this is not a mesh at all\n');
     const page = await newPage();
+    // Listen before navigating: Playwright turns on file-chooser interception asynchronously, and a
+    // chooser opened before that is lost.
+    const chooser = new Promise((resolve) => page.once('filechooser', resolve));
     await page.goto(`${base}/#/`);
     // Keyboard only: the drop zone opens the file chooser with Enter.
     await page.locator('label.drop').focus();
-    const [chooser] = await Promise.all([page.waitForEvent('filechooser'), page.keyboard.press('Enter')]);
-    await chooser.setFiles(bad);
+    await page.keyboard.press('Enter');
+    await (await chooser).setFiles(bad);
     await page.fill('#points', '1000');
     await page.getByRole('button', { name: 'Build stipples' }).click();
     const alert = page.locator('.error[role=alert]');

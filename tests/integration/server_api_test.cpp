@@ -96,6 +96,14 @@ TEST_F(ServerApiTest, UploadedMeshGivesTheSameBytesAsTheCli) {
   ASSERT_TRUE(stats);
   EXPECT_EQ(stats->status, 200);
   EXPECT_FALSE(nlohmann::json::parse(stats->body, nullptr, false).is_discarded());
+  // Every job also renders its previews (PNG signature, served as image/png).
+  for (const char* name : {"preview.png", "thumbnail.png"}) {
+    auto d = cli.Get(("/v1/jobs/" + id + "/" + name).c_str());
+    ASSERT_TRUE(d);
+    ASSERT_EQ(d->status, 200) << name;
+    EXPECT_EQ(d->body.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8)) << name;
+    EXPECT_EQ(d->get_header_value("Content-Type"), "image/png") << name;
+  }
 }
 
 TEST_F(ServerApiTest, ResultFilesHaveStrongEtagsAndServeRanges) {

@@ -160,5 +160,23 @@ TEST(PatchFusion, StopsWhenComponentsCannotFuse) {
   EXPECT_EQ(h.levels[0].size(), 30u);
 }
 
+TEST(PatchFusion, ManyComponentsStopWhenFusionStalls) {
+  // 40 separate small spheres: fusion cannot go below one patch per sphere; the rounds that would
+  // shrink a level by less than 1.5x are dropped instead of adding near-copies of a level.
+  TriangleMesh all;
+  for (int c = 0; c < 40; ++c) {
+    const TriangleMesh s = test::make_icosphere(2);
+    const uint32_t base = uint32_t(all.positions.size());
+    for (auto p : s.positions) all.positions.push_back({p[0] + 3.0f * float(c), p[1], p[2]});
+    for (auto t : s.triangles) all.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
+  }
+  const PatchHierarchy h = build_patch_hierarchy(make_surface_mesh(all));
+  ASSERT_GE(h.levels.size(), 3u);
+  for (size_t l = 1; l < h.levels.size(); ++l)
+    EXPECT_GE(double(h.levels[l - 1].size()) / double(h.levels[l].size()), 1.5) << "level " << l;
+  EXPECT_GE(h.levels.back().size(), 40u);
+  EXPECT_EQ(h.edge_neighbour.size(), 3 * all.triangles.size());
+}
+
 }  // namespace
 }  // namespace stipple

@@ -8,7 +8,9 @@
 
 #include "errors/errors.h"
 #include "hierarchy/patch_fusion.h"
+#include "hierarchy/random.h"
 #include "hierarchy/spacing.h"
+#include "hierarchy/surface_walk.h"
 #include "mesh/mesh_loader.h"
 #include "mesh/subdivision.h"
 #include "mesh_generators.h"
@@ -143,23 +145,23 @@ TEST(PointHierarchy, OutputIsByteIdenticalForOneTwoAndFourThreads) {
 }
 
 // Bounds from measurements with margin: icosphere(5), 20,000 points, seeds 1-3 measured
-// p1 >= 0.528 and cv <= 0.109 on every prefix of 20 points or more.
+// p1 >= 0.649 and cv <= 0.087 on every prefix of 20 points or more.
 TEST(PointHierarchy, EveryPrefixIsWellSpaced) {
   for (uint64_t seed : {1, 2}) {
     const TriangleMesh m = test::make_icosphere(5);
     const Built b = build(m, 20000, 0, seed);
-    const SpacingReport r = measure_spacing(b.result.points.position, b.result.points.level,
-                                            test::surface_area(m));
+    const SpacingReport r =
+        measure_spacing(b.result.points.position, b.result.points.level, test::surface_area(m));
     for (const PrefixSpacing& s : r.prefixes) {
       if (s.points < 20) continue;
-      EXPECT_GE(s.p1, 0.45) << "seed " << seed << " prefix " << s.level << " n " << s.points;
-      EXPECT_LE(s.cv, 0.18) << "seed " << seed << " prefix " << s.level << " n " << s.points;
+      EXPECT_GE(s.p1, 0.55) << "seed " << seed << " prefix " << s.level << " n " << s.points;
+      EXPECT_LE(s.cv, 0.15) << "seed " << seed << " prefix " << s.level << " n " << s.points;
     }
   }
 }
 
 // The product's bar at the default 100,000 points: every prefix p1 >= 0.5 and cv <= 0.20
-// (measured with seeds 1-3: p1 >= 0.596, cv <= 0.138 on the horse; 0.610 / 0.075 on the bunny).
+// (measured, seed 1: min p1 0.648, max cv 0.059 on the horse; 0.646 / 0.061 on the bunny).
 TEST(PointHierarchy, ScansHaveWellSpacedPrefixes) {
   const std::filesystem::path dir = STIPPLE_SHARED_MESHES;
   if (!std::filesystem::exists(dir / "horse.ply")) GTEST_SKIP() << "no " << dir;
@@ -211,6 +213,33 @@ TEST(PointHierarchy, MorePointsThanFacesStillSpreadsThem) {
   const SpacingReport s = measure_spacing(r.points.position, r.points.level, test::surface_area(m));
   EXPECT_GT(s.prefixes.back().p1, 0.3);
   EXPECT_GT(s.prefixes.back().rho, 0.0);
+}
+
+TEST(SurfaceWalk, LongMovesStayOnTheSurfaceAndSlideAlongTheBorder) {
+  // Open grid [0,2]^2 at z = 0: a move far outside ends on the border, not beyond it, and the
+  // part of the move along the border is kept (the point slides instead of sticking).
+  const SurfaceMesh m = make_surface_mesh(test::make_grid(2.0, 16));
+  const SurfaceWalker w(m);
+  SurfaceLocation l{w.internal(0), 0.3, 0.3};
+  const Vec3 start = w.position(l);
+  l = w.move(l, {-5.0, 0.7, 3.0});  // out through x = 0, with some y; z is not tangential
+  const Vec3 p = w.position(l);
+  EXPECT_NEAR(p.x, 0.0, 1e-9);
+  EXPECT_NEAR(p.z, 0.0, 1e-12);
+  EXPECT_NEAR(p.y, start.y + 0.7, 1e-9);
+  // A sphere: many small random moves keep barycentrics valid (the point is on a triangle).
+  const SurfaceMesh s = make_surface_mesh(test::make_icosphere(3));
+  const SurfaceWalker ws(s);
+  SurfaceLocation q{0, 0.2, 0.2};
+  uint64_t state = 7;
+  for (int i = 0; i < 2000; ++i) {
+    auto r = [&] { return double(splitmix64(state) >> 11) * 0x1.0p-53 - 0.5; };
+    q = ws.move(q, Vec3{r(), r(), r()} * 0.3);
+    ASSERT_GE(q.b1, 0.0);
+    ASSERT_GE(q.b2, 0.0);
+    ASSERT_LE(q.b1 + q.b2, 1.0 + 1e-12);
+    ASSERT_NEAR(norm(ws.position(q)), 1.0, 0.02);  // on the (slightly inscribed) icosphere
+  }
 }
 
 }  // namespace

@@ -95,8 +95,8 @@ export const defaultViewerSettings: ViewerSettings = {
   lightAzimuth: -35,
   lightElevation: 40,
   darkness: 1.0,
-  maxSize: 4,
-  saturation: 0.8,
+  maxSize: 3, // proto/shaders/README.md default (same as the worker's previews)
+  saturation: 0.6, // README default
   silhouettes: false,
   edges: false,
   edgeAngle: 40,

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "errors/errors.h"
+#include "hierarchy/radix_sort.h"
 #include "hierarchy/random.h"
 #include "hierarchy/surface_walk.h"
 
@@ -79,13 +80,11 @@ PatchLevel base_level(const SurfaceMesh& mesh, uint64_t seed, std::vector<Box>& 
 bool fuse_level(PatchLevel& cur, std::vector<Box>& box, const PatchHierarchyParams& p,
                 uint64_t level_index, PatchLevel& next) {
   const size_t n = cur.size();
-  std::vector<uint32_t> order(n);
-  std::iota(order.begin(), order.end(), 0u);
   // The paper's search tree ordered by area: with fused patches leaving and new patches going to
-  // the next level only, a sorted array visited in order is the same thing.
-  std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
-    return cur.area[a] != cur.area[b] ? cur.area[a] < cur.area[b] : a < b;
-  });
+  // the next level only, a sorted array visited in order is the same thing (ties by index).
+  std::vector<uint64_t> key(n);
+  for (size_t i = 0; i < n; ++i) key[i] = double_key(cur.area[i]);
+  const std::vector<uint32_t> order = radix_order(key);
   constexpr uint32_t kFree = UINT32_MAX;
   std::vector<uint32_t> parent(n, kFree);
   std::vector<uint32_t> child_offset{0}, child;
@@ -125,7 +124,7 @@ bool fuse_level(PatchLevel& cur, std::vector<Box>& box, const PatchHierarchyPara
     next_box.push_back(b);
   }
   const size_t m = child_offset.size() - 1;
-  if (m >= n) return false;
+  if (m >= n || double(m) * std::max(1.0, p.min_shrink) > double(n)) return false;
 
   next = PatchLevel{};
   next.area.resize(m);

@@ -11,9 +11,13 @@
 namespace stipple {
 
 struct PatchHierarchyParams {
-  uint64_t seed = 1;       // of the random patch centres
-  int fuse_count = 4;      // neighbours fused with the smallest patch (the paper's four)
-  int64_t stop_below = 10; // stop once a level has fewer patches than this
+  uint64_t seed = 1;        // of the random patch centres
+  int fuse_count = 4;       // neighbours fused with the smallest patch (the paper's four)
+  int64_t stop_below = 10;  // stop once a level has fewer patches than this
+  // ... or when a round would shrink the level by less than this factor (the round is dropped):
+  // a mesh of many components cannot fuse below one patch per component, and rounds that only
+  // fuse a few leftovers would become point levels of a handful of points.
+  double min_shrink = 1.5;
   // Candidates for fusion: false = only the free neighbours of the seed patch (the paper's
   // wording); true = free neighbours of the whole growing group (fewer lone patches, so levels
   // shrink by about the fusion factor; see docs/ALGORITHM.md).
@@ -23,11 +27,11 @@ struct PatchHierarchyParams {
 // One level: flat arrays, one entry per patch.
 struct PatchLevel {
   std::vector<double> area;
-  std::vector<Vec3> centre;                       // a random point of the surface inside the patch
-  std::vector<uint32_t> centre_triangle;          // working triangle that centre lies on
-  std::vector<std::array<double, 2>> centre_bary; // its barycentrics (corners 1, 2) on it
-  std::vector<uint32_t> parent;                   // index in the next level (empty on the top)
-  std::vector<uint32_t> child_offset, child;      // CSR into the level below (level 0: empty)
+  std::vector<Vec3> centre;                        // a random point of the surface inside the patch
+  std::vector<uint32_t> centre_triangle;           // working triangle that centre lies on
+  std::vector<std::array<double, 2>> centre_bary;  // its barycentrics (corners 1, 2) on it
+  std::vector<uint32_t> parent;                    // index in the next level (empty on the top)
+  std::vector<uint32_t> child_offset, child;       // CSR into the level below (level 0: empty)
   std::vector<uint32_t> neighbour_offset, neighbour;  // CSR adjacency (the patch graph)
 
   size_t size() const { return area.size(); }
@@ -42,9 +46,9 @@ struct PatchHierarchy {
 
 // Preconditions: mesh has at least one triangle; triangles index valid positions.
 // Level 0 has one patch per working triangle, neighbours = triangles sharing a manifold edge.
-// Fusion stops when a level has fewer than stop_below patches or when no patch has a neighbour
-// left (e.g. every connected component is one patch), so a mesh with many components may end
-// with a top level of stop_below or more patches.
+// Fusion stops when a level has fewer than stop_below patches or when a round would shrink the
+// level by less than min_shrink (e.g. when most connected components are one patch already), so a
+// mesh with many components may end with a top level of stop_below or more patches.
 // Throws InvalidInput for an empty mesh or out-of-range indices.
 PatchHierarchy build_patch_hierarchy(const SurfaceMesh& mesh, const PatchHierarchyParams& p = {});
 

@@ -1,10 +1,10 @@
 #include "hierarchy/point_hierarchy.h"
 
 #include <algorithm>
-#include <ctime>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cmath>
+#include <ctime>
 #include <numeric>
 #include <string>
 
@@ -37,8 +37,10 @@ struct PhaseClock {
   }
   ~PhaseClock() {
     if (on)
-      std::fprintf(stderr, "hierarchy phases (CPU s): setup %.3f place %.3f relax %.3f polish %.3f "
-                   "radius %.3f output %.3f\n", t[0], t[1], t[2], t[3], t[4], t[5]);
+      std::fprintf(stderr,
+                   "hierarchy phases (CPU s): setup %.3f place %.3f relax %.3f polish %.3f "
+                   "radius %.3f output %.3f\n",
+                   t[0], t[1], t[2], t[3], t[4], t[5]);
   }
 };
 
@@ -79,7 +81,8 @@ void descendants(const PatchHierarchy& h, uint32_t patch, int from, int to,
     tmp.clear();
     const PatchLevel& L = h.levels[l];
     for (uint32_t q : out)
-      for (uint32_t e = L.child_offset[q]; e < L.child_offset[q + 1]; ++e) tmp.push_back(L.child[e]);
+      for (uint32_t e = L.child_offset[q]; e < L.child_offset[q + 1]; ++e)
+        tmp.push_back(L.child[e]);
     out.swap(tmp);
   }
 }
@@ -126,9 +129,8 @@ void polish(const SurfaceWalker& walker, std::vector<SurfaceLocation>& loc,
           grid.for_each_within(pos[i], RL, [&](uint32_t j, double) {
             if (j != uint32_t(i)) l.push_back(j);
           });
-          fixed_grid.for_each_within(pos[i], RL, [&](uint32_t j, double) {
-            l.push_back(j | kFixedBit);
-          });
+          fixed_grid.for_each_within(pos[i], RL,
+                                     [&](uint32_t j, double) { l.push_back(j | kFixedBit); });
           off.push_back(uint32_t(l.size()));
         }
       });
@@ -151,9 +153,9 @@ void polish(const SurfaceWalker& walker, std::vector<SurfaceLocation>& loc,
           // Two movable points share the overlap; a fixed one leaves it all to the movable one.
           const double share = is_fixed ? 1.0 : 0.5;
           if (d2 <= 1e-24 * R * R) {  // coincident: a fixed pseudo-random direction per pair
-            const uint64_t key = is_fixed ? (uint64_t(j) << 32 | uint64_t(i)) ^ 0x5555
-                                          : (uint64_t(std::min<uint64_t>(j, i)) << 32 |
-                                             std::max<uint64_t>(j, i));
+            const uint64_t key =
+                is_fixed ? (uint64_t(j) << 32 | uint64_t(i)) ^ 0x5555
+                         : (uint64_t(std::min<uint64_t>(j, i)) << 32 | std::max<uint64_t>(j, i));
             const double sign = is_fixed || uint64_t(i) < j ? 1.0 : -1.0;
             d += random_unit(hash64(seed, key)) * (share * R * sign);
             continue;
@@ -180,30 +182,32 @@ std::vector<uint32_t> stratified_patches(const PatchHierarchy& ph, int h,
                                          const std::vector<uint8_t>& has_fixed, int64_t count,
                                          Rng& rng) {
   const int top = int(ph.levels.size()) - 1;
-  // w[l][q]: free level-h patches below patch q of level l (all patches if none is free).
-  std::vector<std::vector<uint32_t>> w(size_t(top + 1));
+  // w[l][q]: area of the free level-h patches below patch q of level l (all patches if none is
+  // free). Area, not count: working faces differ in size (subdivision splits only large ones).
+  std::vector<std::vector<double>> w(size_t(top + 1));
   auto& wh = w[size_t(h)];
-  wh.resize(ph.levels[size_t(h)].size());
+  const PatchLevel& H = ph.levels[size_t(h)];
+  wh.resize(H.size());
   bool any_free = false;
   for (size_t q = 0; q < wh.size(); ++q) any_free |= !has_fixed[q];
-  for (size_t q = 0; q < wh.size(); ++q) wh[q] = any_free ? (has_fixed[q] ? 0u : 1u) : 1u;
+  for (size_t q = 0; q < wh.size(); ++q) wh[q] = any_free && has_fixed[q] ? 0.0 : H.area[q];
   for (int l = h; l < top; ++l) {
     const PatchLevel& L = ph.levels[size_t(l)];
-    w[size_t(l + 1)].assign(ph.levels[size_t(l + 1)].size(), 0u);
+    w[size_t(l + 1)].assign(ph.levels[size_t(l + 1)].size(), 0.0);
     for (size_t q = 0; q < L.size(); ++q) w[size_t(l + 1)][L.parent[q]] += w[size_t(l)][q];
   }
   // Systematic split of the integer `total` over n items by weight (uniform if all are zero);
   // the parts sum to total exactly.
-  auto split = [&](const uint32_t* wt, const uint32_t* idx, size_t n, int64_t total,
-                   int64_t* out) {
-    uint64_t W = 0;
+  auto split = [&](const double* wt, const uint32_t* idx, size_t n, int64_t total, int64_t* out) {
+    double W = 0;
     for (size_t i = 0; i < n; ++i) W += wt[idx ? idx[i] : i];
+    const bool uniform = !(W > 0);
     const double u = rng.uniform();
-    uint64_t cum = 0;
+    double cum = 0;
     int64_t given = 0;
     for (size_t i = 0; i < n; ++i) {
-      cum += W ? wt[idx ? idx[i] : i] : 1u;
-      const double share = double(total) * double(cum) / double(W ? W : n);
+      cum += uniform ? 1.0 : wt[idx ? idx[i] : i];
+      const double share = double(total) * cum / (uniform ? double(n) : W);
       const int64_t upto =
           i + 1 == n ? total : std::clamp<int64_t>(int64_t(std::floor(share + u)), given, total);
       out[i] = upto - given;
@@ -240,8 +244,7 @@ double target_face_area(double surface_area, int64_t target_points) {
 }
 
 PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchHierarchy& patches,
-                                           const TriangleMesh& input,
-                                           const PointHierarchyParams& p,
+                                           const TriangleMesh& input, const PointHierarchyParams& p,
                                            const std::function<void(double)>& progress) {
   validate(mesh, patches, input, p);
   const PatchLevel& base = patches.levels[0];
@@ -361,7 +364,7 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
       // relaxation there changes no prefix's spacing.
       const double free_nodes = double(graph.size()) - double(floc.size());
       const bool relax = p.relax_every_level || (h - p.descend_levels >= 0 &&
-                                                  free_nodes >= p.min_room * double(new_count));
+                                                 free_nodes >= p.min_room * double(new_count));
       if (relax) {
         tr = relax_tokens(graph, std::move(tokens), fpos, blocked, tp, pool);
       } else {
@@ -396,12 +399,13 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
         polish(walker, loc, fpos, fixed_grid, Rp, iters - wide, p.polish_step,
                seed_for(kPurposeJitter, attempt), pool);
       }
+      clock.lap(3);
       return loc;
     };
 
     // Tiny levels (the coarse prefixes, where one close pair decides the prefix's minimum
     // distance) are built several times; the attempt with the largest minimum distance wins.
-    const bool tiny = new_count <= std::max<int64_t>(64, prefix[0] / 256);
+    const bool tiny = new_count <= p.tiny_points;
     const int attempts = tiny ? std::max(1, p.tiny_attempts) : 1;
     TokenRelaxationResult tr;
     std::vector<SurfaceLocation> loc = run_attempt(0, tr);
@@ -535,6 +539,7 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
       }
     });
     float prev_radius = INFINITY;
+    int64_t clamped = 0;
     for (size_t i = 0; i < n; ++i) {
       const uint32_t s = order[i];
       out.position[i] = tpos[s];
@@ -545,9 +550,11 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
       // The paper's radius, clamped so radii never increase along the array (a finer level's
       // point never gets a larger radius than a coarser one's).
       const float r = std::min(prev_radius, float(fradius[s]));
+      clamped += r < float(fradius[s]);
       out.radius[i] = r;
       prev_radius = r;
     }
+    if (clock.on) std::fprintf(stderr, "hierarchy: %lld radii clamped\n", (long long)clamped);
   }
   clock.lap(5);
   return result;

@@ -28,22 +28,23 @@ struct PointHierarchyParams {
   int polish_iterations = 8;   // per level; levels of at most 1/16 of the points get 4x
   double polish_radius = 0.8;  // interaction radius, in units of d_hex of the level's prefix
   double polish_step = 0.8;    // fraction of the summed overlap moved per iteration
-  double wide_radius = 1.5;     // coarse levels: radius of the first wide_fraction of iterations
+  double wide_radius = 1.5;    // coarse levels: radius of the first wide_fraction of iterations
   double wide_fraction = 0.5;
-  double fine_wide_fraction = 0.0;  // the same for the other levels
-  int tiny_attempts = 8;        // builds of each tiny level (<= max(64, points/256) new points)
-  int coarse_factor = 4;        // iteration multiplier for levels of at most 1/16 of the points
-  int radius_neighbours = 6;   // a point's radius = mean distance to this many nearest points
+  double fine_wide_fraction = 0.25;  // the same for the other levels
+  int tiny_attempts = 8;             // builds of each tiny level, the best kept
+  int64_t tiny_points = 256;         // levels with at most this many new points are tiny
+  int coarse_factor = 4;      // iteration multiplier for levels of at most 1/16 of the points
+  int radius_neighbours = 6;  // a point's radius = mean distance to this many nearest points
 };
 
 struct LevelStats {
-  int level = 0;            // point level, 0 = finest
-  int64_t points = 0;       // points of this level (not of the prefix)
-  int graph_level = 0;      // patch level whose graph the tokens relaxed on
-  int iterations = 0;       // token relaxation iterations (0: the level skipped it)
+  int level = 0;               // point level, 0 = finest
+  int64_t points = 0;          // points of this level (not of the prefix)
+  int graph_level = 0;         // patch level whose graph the tokens relaxed on
+  int iterations = 0;          // token relaxation iterations (0: the level skipped it)
   std::vector<double> energy;  // after each iteration, [0] = initial; empty if skipped
-  int patch_level = 0;      // patch level this point level stands for
-  int64_t graph_nodes = 0;  // nodes of that graph
+  int patch_level = 0;         // patch level this point level stands for
+  int64_t graph_nodes = 0;     // nodes of that graph
 };
 
 struct PointHierarchyResult {

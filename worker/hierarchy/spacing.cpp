@@ -16,8 +16,7 @@ constexpr int64_t kChunk = 4096;
 }  // namespace
 
 SpacingReport measure_spacing(const std::vector<std::array<float, 3>>& positions,
-                              const std::vector<int32_t>& level, double surface_area,
-                              int threads) {
+                              const std::vector<int32_t>& level, double surface_area, int threads) {
   if (positions.size() != level.size())
     throw InvalidInput("measure_spacing: positions and levels differ in size");
   if (!(surface_area > 0)) throw InvalidInput("measure_spacing: surface area must be positive");

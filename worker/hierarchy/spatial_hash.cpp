@@ -1,5 +1,7 @@
 #include "hierarchy/spatial_hash.h"
 
+#include "hierarchy/radix_sort.h"
+
 namespace stipple {
 namespace {
 
@@ -25,16 +27,12 @@ std::vector<uint32_t> spatial_order(const std::vector<Vec3>& points, double cell
   const double extent = n ? std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z}) : 0.0;
   double c = std::max(cell, extent / double(1 << 20));
   if (!(c > 0)) c = 1;
-  std::vector<std::pair<uint64_t, uint32_t>> key(n);
+  std::vector<uint64_t> key(n);
   for (size_t i = 0; i < n; ++i) {
     const Vec3 d = (points[i] - lo) / c;
-    key[i] = {spread3(uint64_t(d.x)) | spread3(uint64_t(d.y)) << 1 | spread3(uint64_t(d.z)) << 2,
-              uint32_t(i)};
+    key[i] = spread3(uint64_t(d.x)) | spread3(uint64_t(d.y)) << 1 | spread3(uint64_t(d.z)) << 2;
   }
-  std::sort(key.begin(), key.end());
-  std::vector<uint32_t> order(n);
-  for (size_t i = 0; i < n; ++i) order[i] = key[i].second;
-  return order;
+  return radix_order(key);
 }
 
 void SpatialHash::build(const Vec3* points, size_t n, double cell) {

@@ -85,11 +85,11 @@ class SpatialHash {
   double cell_ = 1, inv_cell_ = 1, origin_ = 0;
   uint64_t mask_ = 0;
   int64_t lo_[3] = {0, 0, 0}, hi_[3] = {0, 0, 0};  // occupied cell range
-  std::vector<uint32_t> start_;                     // mask_ + 2 entries
-  std::vector<uint64_t> key_;                       // packed cell, bucket order
-  std::vector<uint32_t> index_;                     // original index, bucket order
-  std::vector<Vec3> pos_;                           // positions, bucket order
-  std::vector<uint32_t> tmp_bucket_;                // build scratch, kept for its capacity
+  std::vector<uint32_t> start_;                    // mask_ + 2 entries
+  std::vector<uint64_t> key_;                      // packed cell, bucket order
+  std::vector<uint32_t> index_;                    // original index, bucket order
+  std::vector<Vec3> pos_;                          // positions, bucket order
+  std::vector<uint32_t> tmp_bucket_;               // build scratch, kept for its capacity
   std::vector<uint64_t> tmp_key_;
 };
 

@@ -110,16 +110,34 @@ Vec3 SurfaceWalker::normal(uint32_t tri) const {
 }
 
 SurfaceLocation SurfaceWalker::move(SurfaceLocation l, Vec3 d) const {
+  int slide = -1;  // boundary edge of the current triangle the point slides along, if any
   for (int step = 0; step < 64; ++step) {
     const Tri& t = tri_[l.tri];
     if (t.inv_det == 0) return l;
     const Vec3 e1{t.e1[0], t.e1[1], t.e1[2]}, e2{t.e2[0], t.e2[1], t.e2[2]};
-    // Tangential part: solve d ~ x e1 + y e2 in the plane (least squares = projection).
-    const double r1 = dot(d, e1), r2 = dot(d, e2);
-    const double x = (double(t.g22) * r1 - double(t.g12) * r2) * double(t.inv_det);
-    const double y = (double(t.g11) * r2 - double(t.g12) * r1) * double(t.inv_det);
+    double db[3];
+    Vec3 moved;  // the 3D displacement db stands for
+    if (slide < 0) {
+      // Tangential part: solve d ~ x e1 + y e2 in the plane (least squares = projection).
+      const double r1 = dot(d, e1), r2 = dot(d, e2);
+      const double x = (double(t.g22) * r1 - double(t.g12) * r2) * double(t.inv_det);
+      const double y = (double(t.g11) * r2 - double(t.g12) * r1) * double(t.inv_det);
+      db[0] = -(x + y);
+      db[1] = x;
+      db[2] = y;
+      moved = e1 * x + e2 * y;
+    } else {
+      // Along the boundary edge from corner p to corner q: b_p -= u, b_q += u.
+      const int p = (slide + 1) % 3, q = (slide + 2) % 3;
+      const Vec3 corner[3] = {Vec3{}, e1, e2};
+      const Vec3 E = corner[q] - corner[p];
+      const double u = sqnorm(E) > 0 ? dot(d, E) / sqnorm(E) : 0.0;
+      db[slide] = 0;
+      db[p] = -u;
+      db[q] = u;
+      moved = E * u;
+    }
     const double b[3] = {1 - l.b1 - l.b2, l.b1, l.b2};
-    const double db[3] = {-(x + y), x, y};
     double s = 1;
     int exit = -1;
     for (int i = 0; i < 3; ++i)
@@ -142,9 +160,17 @@ SurfaceLocation SurfaceWalker::move(SurfaceLocation l, Vec3 d) const {
     for (double& v : nb) v /= sum;
     l.b1 = nb[1];
     l.b2 = nb[2];
+    d = moved * (1 - s);  // the rest of the displacement
+    if (sqnorm(d) == 0) return l;
     const Adjacent& A = adj_[l.tri];
     const uint32_t next = A.tri[exit];
-    if (next == kNoTriangle) return l;  // boundary: stay on the edge
+    if (next == kNoTriangle) {
+      // Boundary: slide along it with the tangential rest (a point pushed outward spreads along
+      // the border instead of piling up at a corner). A second boundary edge at once: stop.
+      if (slide >= 0 && s == 0) return l;
+      slide = exit;
+      continue;
+    }
     // Re-express the point (on the shared edge) in the next triangle's corners.
     const uint8_t code = A.corner[exit];
     double w[3] = {0, 0, 0};
@@ -153,9 +179,7 @@ SurfaceLocation SurfaceWalker::move(SurfaceLocation l, Vec3 d) const {
     l.tri = next;
     l.b1 = w[1];
     l.b2 = w[2];
-    // The rest of the displacement, as the 3D vector it was (projected again on the next plane).
-    d = (e1 * x + e2 * y) * (1 - s);
-    if (sqnorm(d) == 0) return l;
+    slide = -1;
   }
   return l;
 }

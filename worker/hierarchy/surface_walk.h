@@ -68,8 +68,9 @@ class SurfaceWalker {
     float g11, g12, g22, inv_det;  // 1 / (g11 g22 - g12^2), 0 if degenerate
   };
   struct Adjacent {
-    uint32_t tri[3];   // neighbour across edge i (opposite corner i), kNoTriangle if none
-    uint8_t corner[3]; // corners of that neighbour holding corners (i+1)%3 and (i+2)%3, 2 bits each
+    uint32_t tri[3];  // neighbour across edge i (opposite corner i), kNoTriangle if none
+    uint8_t
+        corner[3];  // corners of that neighbour holding corners (i+1)%3 and (i+2)%3, 2 bits each
   };
   std::vector<Tri> tri_;
   std::vector<Adjacent> adj_;

@@ -10,7 +10,6 @@ namespace {
 
 constexpr int64_t kChunk = 2048;
 
-
 }  // namespace
 
 TokenRelaxationResult relax_tokens(const PatchLevel& graph, std::vector<uint32_t> token_node,

@@ -13,10 +13,10 @@
 namespace stipple {
 
 struct TokenRelaxationParams {
-  double rep_radius = 0;     // repRadius = 1.128 sqrt(a / n); must be > 0
-  int max_iterations = 15;   // the paper's cap
-  int patience = 5;          // stop after this many iterations without a significant decrease
-  double significant = 0.01; // ... of at least this fraction of the initial energy
+  double rep_radius = 0;      // repRadius = 1.128 sqrt(a / n); must be > 0
+  int max_iterations = 15;    // the paper's cap
+  int patience = 5;           // stop after this many iterations without a significant decrease
+  double significant = 0.01;  // ... of at least this fraction of the initial energy
 };
 
 struct TokenRelaxationResult {

@@ -9,6 +9,7 @@
 #include "errors/errors.h"
 #include "job/job_options.h"
 #include "pipeline/pipeline.h"
+#include "preview/previews.h"
 #include "queue/content_hash.h"
 
 namespace stipple::worker {
@@ -41,7 +42,17 @@ ChildJob make_pipeline_job(const fs::path& input, const fs::path& out,
     PipelineInput in{input, out};
     PipelineResult r =
         run_pipeline(in, o, [&](std::string_view stage, double f) { progress(stage, f); });
-    return nlohmann::json{{"points", r.points}, {"levels", r.levels}};
+    // Previews are a convenience: a GL failure leaves the job's real results standing.
+    progress("preview", 0.0);
+    bool previews = true;
+    try {
+      preview::render_previews(out);
+    } catch (const std::exception& e) {
+      previews = false;
+      std::fprintf(stderr, "stipple-worker: previews skipped: %s\n", e.what());
+    }
+    progress("preview", 1.0);
+    return nlohmann::json{{"points", r.points}, {"levels", r.levels}, {"previews", previews}};
   };
 }
 
