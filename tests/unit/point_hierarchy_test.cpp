@@ -145,7 +145,7 @@ TEST(PointHierarchy, OutputIsByteIdenticalForOneTwoAndFourThreads) {
 }
 
 // Bounds from measurements with margin: icosphere(5), 20,000 points, seeds 1-3 measured
-// p1 >= 0.649 and cv <= 0.087 on every prefix of 20 points or more.
+// p1 >= 0.737 and cv <= 0.069 on every prefix of 20 points or more.
 TEST(PointHierarchy, EveryPrefixIsWellSpaced) {
   for (uint64_t seed : {1, 2}) {
     const TriangleMesh m = test::make_icosphere(5);
@@ -161,7 +161,8 @@ TEST(PointHierarchy, EveryPrefixIsWellSpaced) {
 }
 
 // The product's bar at the default 100,000 points: every prefix p1 >= 0.5 and cv <= 0.20
-// (measured, seed 1: min p1 0.648, max cv 0.059 on the horse; 0.646 / 0.061 on the bunny).
+// (measured, seeds 1-3: min p1 >= 0.665, max cv <= 0.075 on the horse; >= 0.685 / <= 0.060 on
+// the bunny).
 TEST(PointHierarchy, ScansHaveWellSpacedPrefixes) {
   const std::filesystem::path dir = STIPPLE_SHARED_MESHES;
   if (!std::filesystem::exists(dir / "horse.ply")) GTEST_SKIP() << "no " << dir;
@@ -211,6 +212,23 @@ TEST(PointHierarchy, MorePointsThanFacesStillSpreadsThem) {
   const PointHierarchyResult r = build_point_hierarchy(sm, ph, m, p);
   ASSERT_EQ(r.points.size(), 2000u);
   const SpacingReport s = measure_spacing(r.points.position, r.points.level, test::surface_area(m));
+  EXPECT_GT(s.prefixes.back().p1, 0.3);
+  EXPECT_GT(s.prefixes.back().rho, 0.0);
+}
+
+TEST(PointHierarchy, OneTriangleWithoutSubdivisionStillSpreadsItsPoints) {
+  // Degenerate use: 20,000 points on one working triangle (one node). The tokens that share the
+  // node start at random points of it, so the polish has no pile of coincident points to undo.
+  TriangleMesh t;
+  t.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  t.triangles = {{0, 1, 2}};
+  const SurfaceMesh sm = make_surface_mesh(t);
+  const PatchHierarchy ph = build_patch_hierarchy(sm);
+  PointHierarchyParams p;
+  p.target_points = 20000;
+  const PointHierarchyResult r = build_point_hierarchy(sm, ph, t, p);
+  ASSERT_EQ(r.points.size(), 20000u);
+  const SpacingReport s = measure_spacing(r.points.position, r.points.level, 0.5);
   EXPECT_GT(s.prefixes.back().p1, 0.3);
   EXPECT_GT(s.prefixes.back().rho, 0.0);
 }

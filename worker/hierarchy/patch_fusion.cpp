@@ -12,18 +12,26 @@
 namespace stipple {
 namespace {
 
+// Bounding box of a patch, in float: only compared, and half the memory of the random accesses
+// that dominate fusion.
 struct Box {
-  Vec3 lo, hi;
+  float lo[3], hi[3];
   void add(const Box& o) {
-    lo = {std::min(lo.x, o.lo.x), std::min(lo.y, o.lo.y), std::min(lo.z, o.lo.z)};
-    hi = {std::max(hi.x, o.hi.x), std::max(hi.y, o.hi.y), std::max(hi.z, o.hi.z)};
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], o.lo[a]);
+      hi[a] = std::max(hi[a], o.hi[a]);
+    }
   }
 };
 
-double span_with(const Box& a, const Box& b) {
-  Box c = a;
-  c.add(b);
-  return sqnorm(c.hi - c.lo);
+// Squared diagonal of the union of two boxes.
+float span_with(const Box& a, const Box& b) {
+  float s = 0;
+  for (int k = 0; k < 3; ++k) {
+    const float e = std::max(a.hi[k], b.hi[k]) - std::min(a.lo[k], b.lo[k]);
+    s += e * e;
+  }
+  return s;
 }
 
 constexpr uint64_t kPurposeCentre = 1;
@@ -52,8 +60,10 @@ PatchLevel base_level(const SurfaceMesh& mesh, uint64_t seed, std::vector<Box>& 
     L.centre[t] = a + (b - a) * b1 + (c - a) * b2;
     L.centre_triangle[t] = uint32_t(t);
     L.centre_bary[t] = {b1, b2};
-    box[t].lo = {std::min({a.x, b.x, c.x}), std::min({a.y, b.y, c.y}), std::min({a.z, b.z, c.z})};
-    box[t].hi = {std::max({a.x, b.x, c.x}), std::max({a.y, b.y, c.y}), std::max({a.z, b.z, c.z})};
+    for (int k = 0; k < 3; ++k) {
+      box[t].lo[k] = float(std::min({a[k], b[k], c[k]}));
+      box[t].hi[k] = float(std::max({a[k], b[k], c[k]}));
+    }
   }
   nb = edge_neighbours(mesh);
   L.neighbour_offset.assign(n + 1, 0);
@@ -99,14 +109,14 @@ bool fuse_level(PatchLevel& cur, std::vector<Box>& box, const PatchHierarchyPara
     Box b = box[seed_patch];
     for (int f = 0; f < p.fuse_count; ++f) {
       uint32_t best = kFree;
-      double best_span = 0;
+      float best_span = 0;
       const size_t sources = p.grow_group ? group.size() : 1;
       for (size_t g = 0; g < sources; ++g) {
         const uint32_t q = group[g];
         for (uint32_t e = cur.neighbour_offset[q]; e < cur.neighbour_offset[q + 1]; ++e) {
           const uint32_t c = cur.neighbour[e];
           if (parent[c] != kFree) continue;
-          const double s = span_with(b, box[c]);
+          const float s = span_with(b, box[c]);
           if (best == kFree || s < best_span || (s == best_span && c < best)) {
             best = c;
             best_span = s;

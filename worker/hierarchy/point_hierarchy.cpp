@@ -44,7 +44,7 @@ struct PhaseClock {
   }
 };
 
-constexpr uint64_t kPurposePlace = 11, kPurposeOrder = 12, kPurposeJitter = 13;
+constexpr uint64_t kPurposePlace = 11, kPurposeOrder = 12, kPurposeJitter = 13, kPurposeSpread = 14;
 constexpr int64_t kChunk = 2048;
 // Working faces per requested point (see target_face_area and docs/ALGORITHM.md).
 constexpr double kFacesPerPoint = 1.0;
@@ -305,6 +305,7 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
     auto seed_for = [&](uint64_t purpose, int attempt) {
       return derive_seed(p.seed, uint64_t(j), purpose + 1000 * uint64_t(attempt));
     };
+    const bool tiny = new_count <= p.tiny_points;
     auto run_attempt = [&](int attempt, TokenRelaxationResult& tr) {
       Rng order_rng(seed_for(kPurposeOrder, attempt));
       const std::vector<uint32_t> order =
@@ -372,11 +373,23 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
         tr.token_node = std::move(tokens);  // energy stays empty: no relaxation on this level
       }
 
+      // Tokens start at their node's centre; a token sharing its node with an earlier one (more
+      // tokens than free nodes) starts at a random point of the centre's triangle instead, so
+      // that no pile of coincident points reaches the polish.
       std::vector<SurfaceLocation> loc(static_cast<size_t>(new_count));
+      std::vector<uint8_t> used(graph.size(), 0);
+      const uint64_t spread_seed = seed_for(kPurposeSpread, attempt);
       for (int64_t i = 0; i < new_count; ++i) {
         const uint32_t v = tr.token_node[size_t(i)];
-        loc[size_t(i)] = {walker.internal(graph.centre_triangle[v]), graph.centre_bary[v][0],
-                          graph.centre_bary[v][1]};
+        const uint32_t t = walker.internal(graph.centre_triangle[v]);
+        if (!used[v]) {
+          used[v] = 1;
+          loc[size_t(i)] = {t, graph.centre_bary[v][0], graph.centre_bary[v][1]};
+        } else {
+          Rng r(hash64(spread_seed, uint64_t(i)));
+          const double a = std::sqrt(r.uniform()), c = r.uniform();
+          loc[size_t(i)] = {t, a * (1 - c), a * c};
+        }
       }
 
       clock.lap(2);
@@ -385,7 +398,8 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
         const bool coarse = new_count * 16 <= prefix[0];
         // Coarse levels are small: give them more iterations (their cost is negligible), the
         // first half with a wider radius.
-        const int iters = coarse ? p.coarse_factor * p.polish_iterations : p.polish_iterations;
+        const int iters = (tiny ? p.tiny_factor : 1) *
+                          (coarse ? p.coarse_factor * p.polish_iterations : p.polish_iterations);
         const int wide = int((coarse ? p.wide_fraction : p.fine_wide_fraction) * iters);
         SpatialHash fixed_grid;
         if (wide > 0) {
@@ -405,7 +419,6 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
 
     // Tiny levels (the coarse prefixes, where one close pair decides the prefix's minimum
     // distance) are built several times; the attempt with the largest minimum distance wins.
-    const bool tiny = new_count <= p.tiny_points;
     const int attempts = tiny ? std::max(1, p.tiny_attempts) : 1;
     TokenRelaxationResult tr;
     std::vector<SurfaceLocation> loc = run_attempt(0, tr);

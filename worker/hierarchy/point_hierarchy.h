@@ -15,7 +15,7 @@
 namespace stipple {
 
 struct PointHierarchyParams {
-  int64_t target_points = 100000;  // total points, >= 1 (the result is within a few of it)
+  int64_t target_points = 100000;  // total points, >= 1 (exact unless below the level count)
   uint64_t seed = 1;
   int threads = 0;  // 0 = all cores; never changes the output
   // The paper's n: tokens of a level relax on the graph this many patch levels below it.
@@ -25,7 +25,7 @@ struct PointHierarchyParams {
   // Relax every level regardless (the paper as written; for measurements, see ALGORITHM.md).
   bool relax_every_level = false;
   // Continuous polish of each new level against the fixed points (our addition; 0 = off).
-  int polish_iterations = 8;   // per level; levels of at most 1/16 of the points get 4x
+  int polish_iterations = 12;  // per level; levels of at most 1/16 of the points get 4x
   double polish_radius = 0.8;  // interaction radius, in units of d_hex of the level's prefix
   double polish_step = 0.8;    // fraction of the summed overlap moved per iteration
   double wide_radius = 1.5;    // coarse levels: radius of the first wide_fraction of iterations
@@ -33,6 +33,7 @@ struct PointHierarchyParams {
   double fine_wide_fraction = 0.25;  // the same for the other levels
   int tiny_attempts = 8;             // builds of each tiny level, the best kept
   int64_t tiny_points = 256;         // levels with at most this many new points are tiny
+  int tiny_factor = 1;               // extra iteration multiplier for tiny levels
   int coarse_factor = 4;      // iteration multiplier for levels of at most 1/16 of the points
   int radius_neighbours = 6;  // a point's radius = mean distance to this many nearest points
 };
