@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <string>
 
+#include <algorithm>
+
 #include <nlohmann/json.hpp>
 
 #include "cli/arg_parser.h"
@@ -92,8 +94,10 @@ void print_hierarchy(const nlohmann::json& j) {
 }  // namespace
 
 int run_info(const Args& args) {
-  ArgParser p(args, {}, {"--json"});
-  if (p.positional().size() != 1) throw InvalidInput("usage: stipple info FILE [--json]");
+  ArgParser p(args, {}, {"--json", "--attributes"});
+  if (p.positional().size() != 1) {
+    throw InvalidInput("usage: stipple info FILE [--json] [--attributes]");
+  }
   const std::filesystem::path path = p.positional()[0];
   const bool json = p.has("--json");
   nlohmann::json j;
@@ -102,6 +106,14 @@ int run_info(const Args& args) {
       const DecodedHierarchy d = read_hierarchy_drc(path);
       j = hierarchy_json(path, d.format, d.version, d.lossless ? "draco lossless" : "draco",
                          d.points.size(), d.info);
+      if (p.has("--attributes")) {
+        // Where the bytes go: each attribute encoded alone with the file's settings.
+        DracoParams dp;
+        dp.lossless = d.lossless;
+        nlohmann::json per = nlohmann::json::object();
+        for (const AttributeBytes& a : measure_hierarchy_drc(d.points, dp)) per[a.name] = a.bytes;
+        j["attribute_bytes"] = per;
+      }
       break;
     }
     case Kind::kHierarchyPly: {
@@ -129,6 +141,13 @@ int run_info(const Args& args) {
     std::printf("%s\n", j.dump(2).c_str());
   } else {
     print_hierarchy(j);
+    if (j.contains("attribute_bytes")) {
+      const double n = std::max(1.0, j["points"].get<double>());
+      for (const auto& [name, bytes] : j["attribute_bytes"].items()) {
+        std::printf("  %-10s  %10zu bytes  %6.2f bytes/point\n", name.c_str(),
+                    bytes.get<size_t>(), bytes.get<double>() / n);
+      }
+    }
   }
   return 0;
 }
