@@ -24,6 +24,15 @@ struct PointHierarchy {
   std::vector<std::array<float, 2>> uv;      // barycentrics on that triangle, u, v >= 0, u + v <= 1
 
   size_t size() const { return radius.size(); }
+  // Gives every array n entries (new entries value-initialised).
+  void resize(size_t n) {
+    position.resize(n);
+    normal.resize(n);
+    radius.resize(n);
+    level.resize(n);
+    face.resize(n);
+    uv.resize(n);
+  }
 };
 
 // What a client needs besides the points (Draco file metadata, stats).

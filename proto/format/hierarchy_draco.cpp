@@ -364,12 +364,7 @@ DecodedHierarchy decode_hierarchy_drc(std::span<const char> bytes) {
     corrupt("metadata point_count does not match the points");
   }
   PointHierarchy& h = d.points;
-  h.position.resize(n);
-  h.normal.resize(n);
-  h.radius.resize(n);
-  h.level.resize(n);
-  h.face.resize(n);
-  h.uv.resize(n);
+  h.resize(n);
   for (int a = 0; a < kAttributeCount; ++a) {
     // Draco's sequential decoder maps point i to value i; check rather than trust.
     if (att[a]->size() < n) corrupt("Draco attribute has too few values");
@@ -566,26 +561,9 @@ TriangleMesh decode_mesh_drc(std::span<const char> bytes) {
 // ---- Files -------------------------------------------------------------------------------------
 
 void write_file_atomically(const std::filesystem::path& path, std::span<const char> bytes) {
-  std::filesystem::path tmp = path;
-  tmp += ".tmp-" + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw Internal(path.string() + ": cannot open for writing");
+  write_atomically(path, [&](std::ostream& out) {
     out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    out.flush();
-    if (!out) {
-      out.close();
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw Internal(path.string() + ": write failed");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw Internal(path.string() + ": cannot rename temporary file into place");
-  }
+  });
 }
 
 std::vector<char> read_whole_file(const std::filesystem::path& path, uint64_t max_bytes) {

@@ -108,11 +108,7 @@ void write_file(const PointHierarchy& h, const HierarchyInfo* info,
       throw Internal(path.string() + ": HierarchyInfo.level_counts does not match the points");
     }
   }
-  std::filesystem::path tmp = path;
-  tmp += ".tmp-" + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw Internal(path.string() + ": cannot open for writing");
+  write_atomically(path, [&](std::ostream& out) {
     const std::string header = make_header(n, info, counts);
     out.write(header.data(), static_cast<std::streamsize>(header.size()));
     // Serialize in chunks: bounded memory whatever the point count.
@@ -132,20 +128,7 @@ void write_file(const PointHierarchy& h, const HierarchyInfo* info,
       }
       out.write(buf.data(), static_cast<std::streamsize>((end - begin) * kBytesPerPoint));
     }
-    out.flush();
-    if (!out) {
-      out.close();
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw Internal(path.string() + ": write failed");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw Internal(path.string() + ": cannot rename temporary file into place");
-  }
+  });
 }
 
 [[noreturn]] void fail(const std::filesystem::path& path, const std::string& problem) {
@@ -304,12 +287,7 @@ PlyHierarchyFile read_file(const std::filesystem::path& path) {
 
   PointHierarchy& h = result.points;
   const size_t n = static_cast<size_t>(count);
-  h.position.resize(n);
-  h.normal.resize(n);
-  h.radius.resize(n);
-  h.level.resize(n);
-  h.face.resize(n);
-  h.uv.resize(n);
+  h.resize(n);
   constexpr size_t kChunk = 1 << 15;
   std::vector<char> buf(kChunk * kBytesPerPoint);
   for (size_t begin = 0; begin < n; begin += kChunk) {

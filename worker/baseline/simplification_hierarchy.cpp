@@ -277,12 +277,7 @@ SimplificationResult build_simplification_hierarchy(const TriangleMesh& input,
   }
 
   PointHierarchy& h = result.points;
-  h.position.resize(n);
-  h.normal.resize(n);
-  h.radius.resize(n);
-  h.level.resize(n);
-  h.face.resize(n);
-  h.uv.resize(n);
+  h.resize(n);
   for (size_t i = 0; i < n; ++i) {
     const SurfacePoint& sp = where[om_to_work[order[i]]];
     const Vec3 q = baseline::point_on_face(input, sp.face, sp.u, sp.v);

@@ -506,12 +506,7 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
     for (size_t i = 0; i < n; ++i) order[i] = key[i].second;
   }
   PointHierarchy& out = result.points;
-  out.position.resize(n);
-  out.normal.resize(n);
-  out.radius.resize(n);
-  out.level.resize(n);
-  out.face.resize(n);
-  out.uv.resize(n);
+  out.resize(n);
   // Map to the input mesh in fixing order (neighbouring points touch neighbouring memory), in
   // parallel, then gather into the output order.
   {

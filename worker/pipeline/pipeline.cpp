@@ -1,13 +1,12 @@
 #include "pipeline/pipeline.h"
 
-#include <cstdio>
-#include <fstream>
 #include <string>
 #include <system_error>
 #include <vector>
 
 #include "baseline/simplification_hierarchy.h"
 #include "errors/errors.h"
+#include "format/hierarchy_common.h"
 #include "format/hierarchy_draco.h"
 #include "format/hierarchy_ply.h"
 #include "hierarchy/patch_fusion.h"
@@ -21,26 +20,6 @@ namespace stipple {
 namespace {
 
 namespace fs = std::filesystem;
-
-// Writes next to the target and renames, so a reader never sees a half-written file.
-void write_file_atomically(const fs::path& path, const std::string& bytes) {
-  fs::path tmp = path;
-  tmp += ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw Internal(tmp.string() + ": cannot open for writing");
-    f.write(bytes.data(), std::streamsize(bytes.size()));
-    f.flush();
-    if (!f) throw Internal(tmp.string() + ": write failed");
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) throw Internal(path.string() + ": cannot rename into place: " + ec.message());
-}
-
-void write_bytes_atomically(const fs::path& path, const std::vector<char>& bytes) {
-  write_file_atomically(path, std::string(bytes.begin(), bytes.end()));
-}
 
 nlohmann::json load_stats_json(const LoadStats& s, const fs::path& path) {
   return {{"file", path.filename().string()},
@@ -67,16 +46,6 @@ nlohmann::json spacing_json(const SpacingReport& r) {
                    {"cv", p.cv}});
   }
   return out;
-}
-
-std::vector<int64_t> count_levels(const PointHierarchy& h) {
-  std::vector<int64_t> counts;
-  for (int32_t l : h.level) {
-    if (l < 0) throw Internal("engine produced a negative level");
-    if (size_t(l) >= counts.size()) counts.resize(size_t(l) + 1, 0);
-    ++counts[size_t(l)];
-  }
-  return counts;
 }
 
 // Six times the signed volume enclosed by the mesh (negative when its faces wind clockwise seen
@@ -184,18 +153,12 @@ PipelineResult run_pipeline(const PipelineInput& input, const JobOptions& option
   fs::create_directories(input.output_dir, ec);
   if (ec) throw Internal(input.output_dir.string() + ": cannot create: " + ec.message());
 
-  {
-    fs::path ply = input.output_dir / "hierarchy.ply";
-    fs::path tmp = ply;
-    tmp += ".tmp";
-    write_hierarchy_ply(points, info, tmp);
-    fs::rename(tmp, ply, ec);
-    if (ec) throw Internal(ply.string() + ": cannot rename into place: " + ec.message());
-  }
+  // Every writer goes through a temporary name and a rename: readers never see half a file.
+  write_hierarchy_ply(points, info, input.output_dir / "hierarchy.ply");
   DracoParams dp;
   dp.lossless = options.lossless;
-  write_bytes_atomically(input.output_dir / "hierarchy.drc", encode_hierarchy_drc(points, info, dp));
-  write_bytes_atomically(input.output_dir / "mesh.drc", encode_mesh_drc(loaded.mesh, dp));
+  write_file_atomically(input.output_dir / "hierarchy.drc", encode_hierarchy_drc(points, info, dp));
+  write_file_atomically(input.output_dir / "mesh.drc", encode_mesh_drc(loaded.mesh, dp));
   clock.end();
 
   stats["points"] = int64_t(points.size());
@@ -210,7 +173,8 @@ PipelineResult run_pipeline(const PipelineInput& input, const JobOptions& option
   }
   seconds["total"] = total;
   stats["seconds"] = seconds;
-  write_file_atomically(input.output_dir / "stats.json", stats.dump(2) + "\n");
+  const std::string stats_text = stats.dump(2) + "\n";
+  write_file_atomically(input.output_dir / "stats.json", stats_text);
 
   PipelineResult result;
   result.points = int64_t(points.size());
