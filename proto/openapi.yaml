@@ -154,8 +154,39 @@ paths:
     parameters:
       - $ref: "#/components/parameters/JobId"
     get:
-      summary: A rendered preview (when the worker produced one)
-      responses: *result_file_responses
+      summary: The worker's preview, or any view rendered on demand
+      description: |
+        Without query parameters: the preview every job renders (three views side by side).
+        With any of the parameters below: that view, rendered by a child `stipple render`
+        process (never in the server), cached by its canonical parameters (so the same view in
+        another spelling is the same file and ETag). At most `--render-concurrency` renders run
+        at once (default 2); beyond that the answer is 503 with Retry-After. Unknown or
+        out-of-range parameters answer 400.
+      parameters:
+        - {name: width, in: query, schema: {type: integer, minimum: 16, maximum: 2048, default: 1024}}
+        - {name: height, in: query, schema: {type: integer, minimum: 16, maximum: 2048}, description: default = width}
+        - {name: azimuth, in: query, schema: {type: number, minimum: -360, maximum: 360, default: 0}, description: degrees}
+        - {name: elevation, in: query, schema: {type: number, minimum: -89.9, maximum: 89.9, default: 0}, description: degrees}
+        - {name: distance, in: query, schema: {type: number, minimum: 1.05, maximum: 100, default: 3}, description: camera distance from the bounding sphere's centre in its radii}
+        - {name: fov, in: query, schema: {type: number, minimum: 5, maximum: 120, default: 40}, description: vertical field of view, degrees}
+        - {name: light, in: query, schema: {type: string, example: "1,1,1"}, description: "x,y,z[,intensity]: a light direction in view space"}
+        - {name: max-size, in: query, schema: {type: number, minimum: 0.25, maximum: 32, default: 3}, description: maximum stipple diameter in pixels}
+        - {name: saturation, in: query, schema: {type: number, minimum: 0, maximum: 1, default: 0.6}, description: maximum tone (the paper's saturation cap)}
+        - {name: gamma, in: query, schema: {type: number, minimum: 0.05, maximum: 20, default: 1}, description: darkness curve}
+        - {name: silhouettes, in: query, schema: {type: boolean}}
+        - {name: edges, in: query, schema: {type: boolean}}
+        - {name: edge-angle, in: query, schema: {type: number, minimum: 1, maximum: 179, default: 40}}
+        - {name: transparent, in: query, schema: {type: boolean}, description: transparent stipple layer (no depth pass)}
+      responses:
+        <<: *result_file_responses
+        "400": {$ref: "#/components/responses/Problem"}
+        "500": {$ref: "#/components/responses/Problem"}
+        "503":
+          description: The renderer is saturated; retry after the Retry-After seconds.
+          headers:
+            Retry-After: {schema: {type: integer}}
+          content:
+            application/problem+json: {schema: {$ref: "#/components/schemas/Problem"}}
   /v1/jobs/{id}/thumbnail.png:
     parameters:
       - $ref: "#/components/parameters/JobId"

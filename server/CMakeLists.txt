@@ -9,6 +9,7 @@ add_library(stipple_server_lib
   problem.cpp
   supervisor.cpp
   upload_checks.cpp
+  view_renderer.cpp
 )
 target_include_directories(stipple_server_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(stipple_server_lib PUBLIC stipple_queue stipple_proto Threads::Threads

@@ -21,6 +21,7 @@
 #include "queue/content_hash.h"
 #include "supervisor.h"
 #include "upload_checks.h"
+#include "view_renderer.h"
 
 namespace stipple::server {
 namespace {
@@ -436,7 +437,7 @@ void install_api(httplib::Server& server, queue::JobStore& store, const ApiParam
                send_json(res, 200, job_to_json(*job));
              }));
 
-  server.Delete(R"(/v1/jobs/([0-9a-f]{32}))", guarded([st](const Request& req, Response& res) {
+  server.Delete(R"(/v1/jobs/([0-9a-f]{32}))", guarded([st, p](const Request& req, Response& res) {
                   std::string id = req.matches[1];
                   switch (st->cancel_or_delete(id)) {
                     case queue::RemoveOutcome::NotFound:
@@ -445,6 +446,7 @@ void install_api(httplib::Server& server, queue::JobStore& store, const ApiParam
                       send_json(res, 200, job_to_json(*st->get(id)));
                       return;
                     case queue::RemoveOutcome::Deleted:
+                      if (p.views) p.views->forget(id);
                       res.status = 204;
                       return;
                   }
@@ -497,7 +499,7 @@ void install_api(httplib::Server& server, queue::JobStore& store, const ApiParam
 
   server.Get(
       R"(/v1/jobs/([0-9a-f]{32})/(hierarchy\.drc|mesh\.drc|hierarchy\.ply|stats\.json|preview\.png|thumbnail\.png))",
-      guarded([st](const Request& req, Response& res) {
+      guarded([st, p](const Request& req, Response& res) {
         std::string id = req.matches[1], name = req.matches[2];
         auto job = st->get(id);
         if (!job) raise(404, "no job " + id);
@@ -510,6 +512,19 @@ void install_api(httplib::Server& server, queue::JobStore& store, const ApiParam
           raise(404, "job " + id + " has no " + name);
         }
         std::string etag = "\"" + r["files"][name].value("sha256", std::string()) + "\"";
+        fs::path path = st->result_dir(id) / name;
+        if (name == "preview.png" && !req.params.empty()) {
+          // A custom view: rendered by a child `stipple render`, cached by its parameters.
+          ViewOptions view = parse_view_query(req.params);
+          try {
+            if (!p.views) raise(503, "on-demand preview views are off on this server");
+            path = p.views->render(id, st->result_dir(id), view);
+          } catch (const HttpProblem& e) {
+            if (e.problem().status == 503) res.set_header("Retry-After", "2");
+            throw;
+          }
+          etag = "\"" + queue::sha256_file_hex(path) + "\"";
+        }
         res.set_header("ETag", etag);
         res.set_header("Cache-Control", "public, max-age=31536000, immutable");
         res.set_header("Accept-Ranges", "bytes");
@@ -517,7 +532,6 @@ void install_api(httplib::Server& server, queue::JobStore& store, const ApiParam
           res.status = 304;
           return;
         }
-        fs::path path = st->result_dir(id) / name;
         auto file = std::make_shared<std::ifstream>(path, std::ios::binary);
         std::error_code ec;
         uint64_t size = fs::file_size(path, ec);

@@ -14,12 +14,15 @@ class Server;
 namespace stipple::server {
 
 class WorkerSupervisor;
+class ViewRenderer;
 
 struct ApiParams {
   uint64_t max_upload_bytes = 512ull << 20;  // 413 above this, decided from Content-Length
   std::string token;                         // non-empty: writes need "Authorization: Bearer"
   std::filesystem::path web_dir;             // static files at "/"; empty: "/" says so
   int events_poll_ms = 200;                  // how often an SSE stream looks for changes
+  // Renders preview.png views with query parameters; null: such requests answer 503.
+  ViewRenderer* views = nullptr;
 };
 
 // Installs every route, the error handler and the auth/size checks on `server`.

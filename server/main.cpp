@@ -19,6 +19,7 @@
 #include "errors/errors.h"
 #include "queue/sqlite_store.h"
 #include "supervisor.h"
+#include "view_renderer.h"
 
 namespace {
 
@@ -30,7 +31,7 @@ const char* kUsage =
     "                      [--max-upload BYTES] [--token T] [--lease-seconds S]\n"
     "                      [--worker-bin PATH] [--memory-mb M] [--cpu-seconds S]\n"
     "                      [--wall-seconds S] [--worker-threads T] [--port-file PATH]\n"
-    "                      [--events-poll-ms MS]\n"
+    "                      [--events-poll-ms MS] [--render-bin PATH] [--render-concurrency N]\n"
     "  --port 0 picks a free port (written to --port-file); STIPPLE_TOKEN sets --token\n";
 
 struct Flags {
@@ -49,6 +50,8 @@ struct Flags {
   int worker_threads = 0;  // 0: cores / workers
   fs::path port_file;
   int events_poll_ms = 200;
+  fs::path render_bin;
+  int render_concurrency = 2;
 };
 
 int64_t parse_int(const std::string& flag, const std::string& v, int64_t lo, int64_t hi) {
@@ -120,6 +123,10 @@ Flags parse_flags(int argc, char** argv) {
       f.events_poll_ms = int(parse_int(a, v, 10, 10000));
     else if (a == "--port-file")
       f.port_file = v;
+    else if (a == "--render-bin")
+      f.render_bin = v;
+    else if (a == "--render-concurrency")
+      f.render_concurrency = int(parse_int(a, v, 0, 64));
     else
       throw InvalidInput("unknown flag " + a + "\n" + kUsage);
   }
@@ -139,6 +146,17 @@ fs::path find_worker(const Flags& f) {
     if (fs::exists(c)) return fs::weakly_canonical(c);
   }
   throw InvalidInput("cannot find stipple-worker next to stipple-server; give --worker-bin");
+}
+
+// The `stipple` CLI that renders on-demand preview views; empty when it is not found (views off).
+fs::path find_render(const Flags& f) {
+  if (!f.render_bin.empty()) return f.render_bin;
+  fs::path d = exe_dir();
+  for (const fs::path& c : {d / "stipple", d / ".." / "worker" / "stipple"}) {
+    std::error_code ec;
+    if (fs::exists(c, ec)) return fs::weakly_canonical(c);
+  }
+  return {};
 }
 
 fs::path find_web(const Flags& f) {
@@ -203,6 +221,15 @@ int run(int argc, char** argv) {
   ap.token = f.token;
   ap.web_dir = find_web(f);
   ap.events_poll_ms = f.events_poll_ms;
+  std::unique_ptr<server::ViewRenderer> views;
+  if (fs::path render = find_render(f); !render.empty()) {
+    server::ViewRendererParams vp;
+    vp.render_binary = render;
+    vp.cache_dir = f.data / "cache";
+    vp.max_concurrent = f.render_concurrency;
+    views = std::make_unique<server::ViewRenderer>(vp);
+    ap.views = views.get();
+  }
   server::install_api(http, store, ap, sup.get());
 
   int port = f.port;

@@ -495,6 +495,77 @@ TEST_F(ServerApiTest, MetricsCountJobsByState) {
   EXPECT_NE(m->body.find("stipple_workers 2\n"), std::string::npos) << m->body;
 }
 
+// PNG width and height from the IHDR chunk.
+std::pair<uint32_t, uint32_t> png_size(const std::string& png) {
+  auto be32 = [&](size_t at) {
+    return uint32_t(uint8_t(png[at])) << 24 | uint32_t(uint8_t(png[at + 1])) << 16 |
+           uint32_t(uint8_t(png[at + 2])) << 8 | uint32_t(uint8_t(png[at + 3]));
+  };
+  if (png.size() < 24 || png.compare(12, 4, "IHDR") != 0) return {0, 0};
+  return {be32(16), be32(20)};
+}
+
+TEST_F(ServerApiTest, PreviewViewsRenderOnDemandAndAreCached) {
+  ServerProcess& s = start({"--render-bin", STIPPLE_CLI_BIN});
+  nlohmann::json job = build(mesh_file(make_icosphere(2), "sphere.obj"), "sphere.obj",
+                             R"({"points":2000,"seed":3})");
+  ASSERT_EQ(job["status"], "succeeded") << job.dump();
+  std::string base = "/v1/jobs/" + job["id"].get<std::string>() + "/preview.png";
+  auto cli = s.client();
+
+  auto a = cli.Get((base + "?width=200&height=120&azimuth=30&elevation=10&silhouettes=1").c_str());
+  ASSERT_TRUE(a);
+  ASSERT_EQ(a->status, 200) << a->body;
+  EXPECT_EQ(a->get_header_value("Content-Type"), "image/png");
+  EXPECT_EQ(png_size(a->body), std::make_pair(200u, 120u));
+
+  // The same view in another spelling is the cached file: same bytes, same strong ETag.
+  auto b =
+      cli.Get((base + "?silhouettes=true&elevation=10.0&azimuth=30&height=120&width=200").c_str());
+  ASSERT_TRUE(b);
+  ASSERT_EQ(b->status, 200);
+  EXPECT_EQ(a->get_header_value("ETag"), b->get_header_value("ETag"));
+  EXPECT_TRUE(a->body == b->body);
+  httplib::Headers h = {{"If-None-Match", a->get_header_value("ETag")}};
+  auto c =
+      cli.Get((base + "?width=200&height=120&azimuth=30&elevation=10&silhouettes=1").c_str(), h);
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->status, 304);
+
+  // Another view is another image; the default preview is still the worker's.
+  auto d = cli.Get((base + "?width=200&height=120&azimuth=120").c_str());
+  ASSERT_TRUE(d);
+  ASSERT_EQ(d->status, 200);
+  EXPECT_NE(a->get_header_value("ETag"), d->get_header_value("ETag"));
+  auto plain = cli.Get(base.c_str());
+  ASSERT_TRUE(plain);
+  EXPECT_EQ(plain->status, 200);
+  EXPECT_EQ(plain->get_header_value("ETag"),
+            "\"" + job["result"]["files"]["preview.png"]["sha256"].get<std::string>() + "\"");
+
+  for (const char* bad : {"?width=5", "?width=abc", "?elevation=95", "?colour=red",
+                          "?silhouettes=maybe", "?light=1,2", "?width=100;rm"}) {
+    auto r = cli.Get((base + bad).c_str());
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 400) << bad << ": " << r->body;
+    EXPECT_EQ(r->get_header_value("Content-Type"), "application/problem+json") << bad;
+  }
+}
+
+TEST_F(ServerApiTest, PreviewViewsAnswer503WithRetryAfterWhenTheRendererIsSaturated) {
+  // Zero concurrent renders: every custom view finds the renderer saturated.
+  ServerProcess& s = start({"--render-bin", STIPPLE_CLI_BIN, "--render-concurrency", "0"});
+  nlohmann::json job = build(mesh_file(make_icosphere(1), "s.obj"), "s.obj", R"({"points":500})");
+  ASSERT_EQ(job["status"], "succeeded") << job.dump();
+  auto cli = s.client();
+  auto r = cli.Get(("/v1/jobs/" + job["id"].get<std::string>() + "/preview.png?width=64").c_str());
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 503);
+  EXPECT_EQ(r->get_header_value("Retry-After"), "2");
+  EXPECT_EQ(r->get_header_value("Content-Type"), "application/problem+json");
+  EXPECT_EQ(cli.Get("/healthz")->status, 200);
+}
+
 TEST_F(ServerApiTest, RootSaysWhenTheWebClientIsNotBuilt) {
   ServerProcess& s = start({"--workers", "0"});
   auto r = s.client().Get("/");
