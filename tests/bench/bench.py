@@ -229,8 +229,8 @@ def bench_mesh(mesh, contestants, tools, runs, work_root, display, peers_on, tim
             log(f"  {c.key}: skipped ({c.why_not})")
             continue
         if not c.progressive and not peers_on:
-            entry["skipped"] = ("not run on this mesh (a peer takes minutes at this size here); "
-                                "STIPPLE_BENCH_LARGE_PEERS=1 runs it")
+            entry["skipped"] = ("not run on this mesh by default (Open3D needs about 5.5 min "
+                                "for 1.5M points here); STIPPLE_BENCH_LARGE_PEERS=1 runs it")
             log(f"  {c.key}: skipped on the large mesh")
             continue
         work = work_root / f"{mesh['name']}-{c.key}"
@@ -340,7 +340,8 @@ def render(meshes, all_results, info, args, stage_table, plot_rel):
                "The machine is shared by several builds at once: times are noisy, compare within "
                "a table rather than across runs.")
     out.append("")
-    out.append("Reproduce: `tests/bench/run` (about 15 minutes here; it apt-installs the peers "
+    out.append("Reproduce: `tests/bench/run` (about 8 minutes on a quiet machine, 16 with "
+               "`STIPPLE_BENCH_LARGE_PEERS=1`; it apt-installs the peers "
                "python3-open3d, meshlab + xvfb and python3-matplotlib, builds `stipple`, "
                "`stipple_bench_tool` and `stipple_stage_bench` in build-bench-run/, and rewrites "
                "this section and the plot); `tests/bench/run --quick` checks the harness in a "
