@@ -292,11 +292,8 @@ int run(int argc, char** argv) {
 int main(int argc, char** argv) {
   try {
     return run(argc, argv);
-  } catch (const stipple::InvalidInput& e) {
-    std::fprintf(stderr, "stipple-server: %s\n", e.what());
-    return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "stipple-server: %s\n", e.what());
-    return 1;
+    return stipple::exit_status(e);
   }
 }

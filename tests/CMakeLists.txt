@@ -23,6 +23,7 @@ function(stipple_add_unit_test name)
 endfunction()
 
 # Unit tests, one per module (keep in the order of the architecture).
+stipple_add_unit_test(errors_test stipple_proto)
 stipple_add_unit_test(job_options_test stipple_proto)
 stipple_add_unit_test(mesh_loader_test stipple_engine)
 stipple_add_unit_test(subdivision_test stipple_engine)

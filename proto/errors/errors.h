@@ -31,4 +31,12 @@ class Internal : public Error {
   using Error::Error;
 };
 
+// The exit status of a program that stops on `e`: 2 when the input is at fault (InvalidInput,
+// Unsupported), 1 when we are. Every main() maps errors through this one function.
+inline int exit_status(const std::exception& e) noexcept {
+  const bool input_fault = dynamic_cast<const InvalidInput*>(&e) != nullptr ||
+                           dynamic_cast<const Unsupported*>(&e) != nullptr;
+  return input_fault ? 2 : 1;
+}
+
 }  // namespace stipple

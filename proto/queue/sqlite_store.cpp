@@ -321,23 +321,26 @@ int SqliteStore::requeue_expired_locked() {
   std::vector<std::pair<std::string, int>> expired;
   while (s.step()) expired.emplace_back(s.text(0), int(s.i64(1)));
   for (const auto& [id, attempts] : expired) {
-    if (attempts >= params_.max_attempts) {
-      Stmt u(db_,
-             "UPDATE jobs SET status = 'failed', finished_ms = ?, error_json = ?, worker_id = '', "
-             "stage = 'failed', version = version + 1 WHERE id = ?");
-      u.bind(t).bind(lost_problem(attempts, params_.max_attempts,
-                                  "lost its worker (lease "
-                                  "expired)"));
-      u.bind(id).step();
-    } else {
-      Stmt u(db_,
-             "UPDATE jobs SET status = 'queued', worker_id = '', stage = 'queued', fraction = 0, "
-             "version = version + 1 WHERE id = ?");
-      u.bind(id).step();
-    }
+    requeue_or_fail_locked(id, attempts, t, "lost its worker (lease expired)");
     ++touched;
   }
   return touched;
+}
+
+void SqliteStore::requeue_or_fail_locked(const std::string& id, int attempts, int64_t now_ms,
+                                         const char* why) {
+  if (attempts >= params_.max_attempts) {
+    Stmt u(db_,
+           "UPDATE jobs SET status = 'failed', finished_ms = ?, error_json = ?, worker_id = '', "
+           "stage = 'failed', version = version + 1 WHERE id = ?");
+    u.bind(now_ms).bind(lost_problem(attempts, params_.max_attempts, why));
+    u.bind(id).step();
+  } else {
+    Stmt u(db_,
+           "UPDATE jobs SET status = 'queued', worker_id = '', stage = 'queued', fraction = 0, "
+           "version = version + 1 WHERE id = ?");
+    u.bind(id).step();
+  }
 }
 
 int SqliteStore::requeue_expired() {
@@ -470,19 +473,9 @@ int SqliteStore::release_worker(const std::string& worker_id) {
   s.bind(worker_id);
   std::vector<std::pair<std::string, int>> jobs;
   while (s.step()) jobs.emplace_back(s.text(0), int(s.i64(1)));
+  const int64_t t_ms = now();
   for (const auto& [id, attempts] : jobs) {
-    if (attempts >= params_.max_attempts) {
-      Stmt u(db_,
-             "UPDATE jobs SET status = 'failed', finished_ms = ?, error_json = ?, worker_id = '', "
-             "stage = 'failed', version = version + 1 WHERE id = ?");
-      u.bind(now()).bind(lost_problem(attempts, params_.max_attempts, "lost its worker (died)"));
-      u.bind(id).step();
-    } else {
-      Stmt u(db_,
-             "UPDATE jobs SET status = 'queued', worker_id = '', stage = 'queued', fraction = 0, "
-             "version = version + 1 WHERE id = ?");
-      u.bind(id).step();
-    }
+    requeue_or_fail_locked(id, attempts, t_ms, "lost its worker (died)");
   }
   t.commit();
   for (const auto& [id, attempts] : jobs) remove_quietly(staging_dir(id, attempts));

@@ -63,6 +63,8 @@ class SqliteStore final : public JobStore {
  private:
   int64_t now() const;
   int requeue_expired_locked();
+  // A running job whose worker is gone: queued again, or failed after its last attempt.
+  void requeue_or_fail_locked(const std::string& id, int attempts, int64_t now_ms, const char* why);
 
   std::filesystem::path dir_;
   SqliteStoreParams params_;

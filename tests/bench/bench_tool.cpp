@@ -154,14 +154,10 @@ int run(int argc, char** argv) {
 int main(int argc, char** argv) {
   try {
     return run(argc, argv);
-  } catch (const stipple::InvalidInput& e) {
-    std::fprintf(stderr, "stipple_bench_tool: %s\n", e.what());
-    return 2;
-  } catch (const stipple::Unsupported& e) {
-    std::fprintf(stderr, "stipple_bench_tool: %s\n", e.what());
-    return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "stipple_bench_tool: internal error: %s\n", e.what());
-    return 1;
+    const int status = stipple::exit_status(e);
+    std::fprintf(stderr, "stipple_bench_tool: %s%s\n", status == 1 ? "internal error: " : "",
+                 e.what());
+    return status;
   }
 }

@@ -44,15 +44,11 @@ int main(int argc, char** argv) {
     if (std::strcmp(argv[1], c.name) != 0) continue;
     try {
       return c.run(args);
-    } catch (const stipple::InvalidInput& e) {
-      std::fprintf(stderr, "stipple %s: %s\n", c.name, e.what());
-      return 2;
-    } catch (const stipple::Unsupported& e) {
-      std::fprintf(stderr, "stipple %s: %s\n", c.name, e.what());
-      return 2;
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "stipple %s: internal error: %s\n", c.name, e.what());
-      return 1;
+      const int status = stipple::exit_status(e);
+      std::fprintf(stderr, "stipple %s: %s%s\n", c.name, status == 1 ? "internal error: " : "",
+                   e.what());
+      return status;
     }
   }
   std::fprintf(stderr, "stipple: unknown command '%s'\n%s", argv[1], kUsage);

@@ -96,11 +96,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "stipple-worker %s: ready on %s\n", p.id.c_str(), p.data_dir.c_str());
     worker::run_worker(store, p, g_stop);
     return 0;
-  } catch (const InvalidInput& e) {
-    std::fprintf(stderr, "stipple-worker: %s\n", e.what());
-    return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "stipple-worker: %s\n", e.what());
-    return 1;
+    return exit_status(e);
   }
 }
