@@ -48,8 +48,8 @@ inline std::string read_file(const std::filesystem::path& p) {
   return ss.str();
 }
 
-// Runs a program to completion, output to `log`. Returns its exit status (-1 when signaled).
-inline int run_program(const std::vector<std::string>& args, const std::filesystem::path& log) {
+// Starts a program with stdout and stderr appended to `log`; returns its pid.
+inline pid_t spawn_logged(const std::vector<std::string>& args, const std::filesystem::path& log) {
   pid_t pid = fork();
   if (pid == 0) {
     FILE* f = std::fopen(log.c_str(), "a");
@@ -63,6 +63,12 @@ inline int run_program(const std::vector<std::string>& args, const std::filesyst
     execv(argv[0], argv.data());
     _exit(127);
   }
+  return pid;
+}
+
+// Runs a program to completion, output to `log`. Returns its exit status (-1 when signaled).
+inline int run_program(const std::vector<std::string>& args, const std::filesystem::path& log) {
+  pid_t pid = spawn_logged(args, log);
   int status = 0;
   waitpid(pid, &status, 0);
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -106,19 +112,7 @@ class ServerProcess {
     if (!has_lease) args.insert(args.end(), {"--lease-seconds", "5"});
     args.insert(args.end(), extra_.begin(), extra_.end());
     log_ = data_.parent_path() / (data_.filename().string() + "-server.log");
-    pid_ = fork();
-    if (pid_ == 0) {
-      FILE* f = std::fopen(log_.c_str(), "a");
-      if (f) {
-        dup2(fileno(f), 1);
-        dup2(fileno(f), 2);
-      }
-      std::vector<char*> argv;
-      for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-      argv.push_back(nullptr);
-      execv(argv[0], argv.data());
-      _exit(127);
-    }
+    pid_ = spawn_logged(args, log_);
     bool up = wait_until(
         [&] {
           std::ifstream f(port_file_);

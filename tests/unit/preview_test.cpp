@@ -205,6 +205,30 @@ ViewParams small_view(double distance = 3.0) {
   return v;
 }
 
+// No popping: 31 renders zooming from `start` to start/2 in geometric steps; no frame-to-frame
+// change of the total ink exceeds 4x the median change.
+void expect_smooth_zoom(StippleRenderer& renderer, const StippleParams& p, double start) {
+  std::vector<double> total;
+  for (int i = 0; i <= 30; ++i) {
+    const auto r = renderer.render(small_view(start * std::pow(0.5, i / 30.0)), p);
+    double sum = 0;
+    for (int y = 0; y < r.image.height; ++y)
+      for (int x = 0; x < r.image.width; ++x) sum += ink(r.image, x, y);
+    total.push_back(sum);
+  }
+  std::vector<double> steps;
+  for (size_t i = 1; i < total.size(); ++i) steps.push_back(std::abs(total[i] - total[i - 1]));
+  std::vector<double> sorted = steps;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  const double median = sorted[sorted.size() / 2];
+  std::printf("zoom steps: median %.1f max %.1f (ink pixels)\n", median,
+              *std::max_element(steps.begin(), steps.end()));
+  ASSERT_GT(median, 0);
+  for (size_t i = 0; i < steps.size(); ++i)
+    EXPECT_LE(steps[i], 4.0 * median) << "step " << i << " of total ink " << total[i] << " -> "
+                                      << total[i + 1] << " (median step " << median << ")";
+}
+
 // Light from view-space +x; everything with N.L < 0 is in shadow.
 StippleParams side_light() {
   StippleParams p;
@@ -332,26 +356,7 @@ TEST(StippleRenderer, ZoomingChangesTheInkSmoothly) {
   auto& s = sphere_scene();
   StippleParams p = side_light();
   p.saturation = 0.5f;
-  std::vector<double> total;
-  for (int i = 0; i <= 30; ++i) {
-    const double distance = 4.0 * std::pow(0.5, i / 30.0);  // 4 -> 2 in 30 geometric steps
-    const auto r = s.renderer.render(small_view(distance), p);
-    double sum = 0;
-    for (int y = 0; y < r.image.height; ++y)
-      for (int x = 0; x < r.image.width; ++x) sum += ink(r.image, x, y);
-    total.push_back(sum);
-  }
-  std::vector<double> steps;
-  for (size_t i = 1; i < total.size(); ++i) steps.push_back(std::abs(total[i] - total[i - 1]));
-  std::vector<double> sorted = steps;
-  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-  const double median = sorted[sorted.size() / 2];
-  std::printf("zoom steps: median %.1f max %.1f (ink pixels)\n", median,
-              *std::max_element(steps.begin(), steps.end()));
-  ASSERT_GT(median, 0);
-  for (size_t i = 0; i < steps.size(); ++i)
-    EXPECT_LE(steps[i], 4.0 * median) << "step " << i << " of total ink " << total[i] << " -> "
-                                      << total[i + 1] << " (median step " << median << ")";
+  expect_smooth_zoom(s.renderer, p, 4.0);  // 4 -> 2 in 30 geometric steps
 }
 
 TEST(StippleRenderer, CpuCullingSubmitsFewerPointsAndNeverChangesThePicture) {
@@ -660,24 +665,7 @@ TEST(EngineHierarchy, ZoomingChangesTheInkSmoothly) {
   auto& s = engine_scene();
   StippleParams p = side_light();
   p.max_size_px = 4.0f;
-  std::vector<double> total;
-  for (int i = 0; i <= 30; ++i) {
-    const double distance = 5.0 * std::pow(0.5, i / 30.0);
-    const auto r = s.renderer->render(small_view(distance), p);
-    double sum = 0;
-    for (int y = 0; y < r.image.height; ++y)
-      for (int x = 0; x < r.image.width; ++x) sum += ink(r.image, x, y);
-    total.push_back(sum);
-  }
-  std::vector<double> steps;
-  for (size_t i = 1; i < total.size(); ++i) steps.push_back(std::abs(total[i] - total[i - 1]));
-  std::vector<double> sorted = steps;
-  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-  const double median = sorted[sorted.size() / 2];
-  std::printf("zoom steps: median %.1f max %.1f (ink pixels)\n", median,
-              *std::max_element(steps.begin(), steps.end()));
-  for (size_t i = 0; i < steps.size(); ++i)
-    EXPECT_LE(steps[i], 4.0 * median) << "step " << i << " (median " << median << ")";
+  expect_smooth_zoom(*s.renderer, p, 5.0);
 }
 
 bool png_size(const std::filesystem::path& path, uint32_t& w, uint32_t& h) {

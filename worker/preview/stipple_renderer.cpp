@@ -128,6 +128,18 @@ Image read_back(const gl::Context& ctx) {
   return img;
 }
 
+// Starts a frame: paper-coloured, depth cleared, depth test on, no blending or face culling.
+void begin_frame(const gl::Api& gl, const ViewParams& view, const std::array<float, 3>& paper) {
+  gl.Viewport(0, 0, view.width, view.height);
+  gl.DepthMask(GL_TRUE);
+  gl.ClearColor(paper[0], paper[1], paper[2], 1.0f);
+  gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  gl.Enable(GL_DEPTH_TEST);
+  gl.DepthFunc(GL_LESS);
+  gl.Disable(GL_BLEND);
+  gl.Disable(GL_CULL_FACE);
+}
+
 }  // namespace
 
 std::array<double, 3> Camera::project(const std::array<float, 3>& p) const {
@@ -569,15 +581,7 @@ StippleResult StippleRenderer::render(const ViewParams& view, const StippleParam
   const gl::Api& gl = im.ctx.api();
   const auto& paper = params.paper_color;
   const auto& ink = params.stipple_color;
-
-  gl.Viewport(0, 0, view.width, view.height);
-  gl.DepthMask(GL_TRUE);
-  gl.ClearColor(paper[0], paper[1], paper[2], 1.0f);
-  gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-  gl.Enable(GL_DEPTH_TEST);
-  gl.DepthFunc(GL_LESS);
-  gl.Disable(GL_BLEND);
-  gl.Disable(GL_CULL_FACE);
+  begin_frame(gl, view, paper);
 
   const bool depth_pass = params.depth_pass && im.has_mesh;
   if (depth_pass) {
@@ -709,14 +713,7 @@ Image StippleRenderer::render_shaded(const ViewParams& view, const StippleParams
   const Camera cam = camera(view);
   im.ctx.make_current(view.width, view.height);
   const gl::Api& gl = im.ctx.api();
-  const auto& paper = params.paper_color;
-  gl.Viewport(0, 0, view.width, view.height);
-  gl.DepthMask(GL_TRUE);
-  gl.ClearColor(paper[0], paper[1], paper[2], 1.0f);
-  gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-  gl.Enable(GL_DEPTH_TEST);
-  gl.DepthFunc(GL_LESS);
-  gl.Disable(GL_BLEND);
+  begin_frame(gl, view, params.paper_color);
   im.draw_mesh(cam, {0.85f, 0.85f, 0.85f}, true, params.lights);
   gl.BindVertexArray(0);
   gl.Finish();
