@@ -119,16 +119,9 @@ paths:
     get:
       summary: The point hierarchy as Draco (see proto/hierarchy-format.md)
       responses: &result_file_responses
-        "200":
-          description: |
-            The file. Immutable: strong ETag (SHA-256 of the content), Cache-Control immutable,
-            Accept-Ranges bytes.
-          headers:
-            ETag: {schema: {type: string}}
-          content:
-            application/octet-stream: {schema: {type: string, format: binary}}
-        "206": {description: The requested byte range (Range header).}
-        "304": {description: If-None-Match matched the ETag.}
+        "200": {$ref: "#/components/responses/ResultFile"}
+        "206": {$ref: "#/components/responses/ResultRange"}
+        "304": {$ref: "#/components/responses/NotModified"}
         "404": {$ref: "#/components/responses/Problem"}
         "409": {$ref: "#/components/responses/Problem"}
         "416": {$ref: "#/components/responses/Problem"}
@@ -168,7 +161,7 @@ paths:
         - {name: azimuth, in: query, schema: {type: number, minimum: -360, maximum: 360, default: 0}, description: degrees}
         - {name: elevation, in: query, schema: {type: number, minimum: -89.9, maximum: 89.9, default: 0}, description: degrees}
         - {name: distance, in: query, schema: {type: number, minimum: 1.05, maximum: 100, default: 3}, description: camera distance from the bounding sphere's centre in its radii}
-        - {name: fov, in: query, schema: {type: number, minimum: 5, maximum: 120, default: 40}, description: vertical field of view, degrees}
+        - {name: fov, in: query, schema: {type: number, minimum: 5, maximum: 120, default: 40}, description: "vertical field of view, degrees"}
         - {name: light, in: query, schema: {type: string, example: "1,1,1"}, description: "x,y,z[,intensity]: a light direction in view space"}
         - {name: max-size, in: query, schema: {type: number, minimum: 0.25, maximum: 32, default: 3}, description: maximum stipple diameter in pixels}
         - {name: saturation, in: query, schema: {type: number, minimum: 0, maximum: 1, default: 0.6}, description: maximum tone (the paper's saturation cap)}
@@ -177,9 +170,15 @@ paths:
         - {name: edges, in: query, schema: {type: boolean}}
         - {name: edge-angle, in: query, schema: {type: number, minimum: 1, maximum: 179, default: 40}}
         - {name: transparent, in: query, schema: {type: boolean}, description: transparent stipple layer (no depth pass)}
+      # Written out: YAML 1.2 (and so OpenAPI 3.1) has no "<<" merge key.
       responses:
-        <<: *result_file_responses
+        "200": {$ref: "#/components/responses/ResultFile"}
+        "206": {$ref: "#/components/responses/ResultRange"}
+        "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Problem"}
+        "404": {$ref: "#/components/responses/Problem"}
+        "409": {$ref: "#/components/responses/Problem"}
+        "416": {$ref: "#/components/responses/Problem"}
         "500": {$ref: "#/components/responses/Problem"}
         "503":
           description: The renderer is saturated; retry after the Retry-After seconds.
@@ -227,6 +226,17 @@ paths:
           description: Prometheus text format 0.0.4.
           content:
             text/plain: {schema: {type: string}}
+  /:
+    get:
+      summary: The web client
+      description: |
+        The built web client (web_client/dist, or --web DIR) with its assets under `/`; without
+        one, a page saying how to build it. Not part of the API.
+      responses:
+        "200":
+          description: HTML.
+          content:
+            text/html: {schema: {type: string}}
 components:
   parameters:
     JobId:
@@ -236,6 +246,16 @@ components:
       description: 32 lowercase hex digits (128 random bits)
       schema: {type: string, pattern: "^[0-9a-f]{32}$"}
   responses:
+    ResultFile:
+      description: |
+        The file. Immutable: strong ETag (SHA-256 of the content), Cache-Control immutable,
+        Accept-Ranges bytes.
+      headers:
+        ETag: {schema: {type: string}}
+      content:
+        application/octet-stream: {schema: {type: string, format: binary}}
+    ResultRange: {description: The requested byte range (Range header).}
+    NotModified: {description: If-None-Match matched the ETag.}
     Problem:
       description: An RFC 9457 problem.
       content:

@@ -105,3 +105,13 @@ function(stipple_add_integration_test name)
 endfunction()
 stipple_add_integration_test(server_api_test)
 stipple_add_integration_test(server_resilience_test)
+
+# Lint (label lint): the checks of the contracts and the code, no build outputs but the server.
+# api_contract: proto/openapi.yaml is valid OpenAPI 3.1 and names exactly the routes of server/,
+# checked in the sources and against a running stipple-server (needs web_client's node_modules).
+if(TARGET stipple_web)
+  add_test(NAME api_contract COMMAND ${STIPPLE_NODE} --test
+           ${CMAKE_CURRENT_SOURCE_DIR}/contract/api_contract.test.mjs)
+  set_tests_properties(api_contract PROPERTIES LABELS lint TIMEOUT 120
+                       ENVIRONMENT "STIPPLE_SERVER=$<TARGET_FILE:stipple-server>")
+endif()
