@@ -114,4 +114,7 @@ if(TARGET stipple_web)
            ${CMAKE_CURRENT_SOURCE_DIR}/contract/api_contract.test.mjs)
   set_tests_properties(api_contract PROPERTIES LABELS lint TIMEOUT 120
                        ENVIRONMENT "STIPPLE_SERVER=$<TARGET_FILE:stipple-server>")
+  # eslint: the TypeScript of web_client (web_client/eslint.config.js), type-aware.
+  add_test(NAME eslint COMMAND ${STIPPLE_NPM} --prefix ${STIPPLE_WEB_DIR} run lint)
+  set_tests_properties(eslint PROPERTIES LABELS lint TIMEOUT 300)
 endif()

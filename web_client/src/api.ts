@@ -51,7 +51,7 @@ export class ApiError extends Error {
 // text (first line, bounded) or the status line, so the user always sees something specific.
 export async function problemFromResponse(res: Response): Promise<ApiError> {
   const type = res.headers.get('content-type') ?? '';
-  let text = '';
+  let text: string;
   try {
     text = await res.text();
   } catch {
@@ -181,7 +181,7 @@ export class ApiClient {
           return;
         }
       }
-      if (!stopped) timer = setTimeout(poll, 1000);
+      if (!stopped) timer = setTimeout(() => void poll(), 1000); // poll catches its errors
     };
     const onData = (ev: MessageEvent) => {
       const patch = parseEventData(ev.data, id);
@@ -245,7 +245,7 @@ export function parseEventData(data: unknown, id: string): Partial<Job> | null {
 
 export function mergeJob(prev: Job | null, patch: Partial<Job>, id: string): Job {
   const base: Job = prev ?? { id, status: 'queued' };
-  return { ...base, ...patch, id, progress: { ...base.progress, ...patch.progress } } as Job;
+  return { ...base, ...patch, id, progress: { ...base.progress, ...patch.progress } };
 }
 
 // Overall progress in [0, 1] for the bar: the stage's fraction placed within the pipeline's

@@ -34,7 +34,7 @@ export function jobsPage(root: HTMLElement, api: ApiClient): () => void {
       ),
       del,
     );
-    del.addEventListener('click', async () => {
+    const remove = async () => {
       del.disabled = true;
       try {
         await api.deleteJob(job.id);
@@ -45,7 +45,8 @@ export function jobsPage(root: HTMLElement, api: ApiClient): () => void {
         error.textContent = e instanceof ApiError ? e.message : String(e);
         error.hidden = false;
       }
-    });
+    };
+    del.addEventListener('click', () => void remove());
     return li;
   };
 

@@ -14,7 +14,7 @@ export function localPage(root: HTMLElement, query: URLSearchParams): () => void
       h('label', { class: 'field', for: 'drc-files' }, h('span', { text: 'Draco files' }), input),
       error),
   );
-  input.addEventListener('change', async () => {
+  const open = async () => {
     const files = [...(input.files ?? [])];
     const hier = files.find((f) => /hierarchy/i.test(f.name)) ?? (files.length === 1 ? files[0] : undefined);
     const mesh = files.find((f) => f !== hier && /mesh/i.test(f.name));
@@ -23,8 +23,15 @@ export function localPage(root: HTMLElement, query: URLSearchParams): () => void
       error.hidden = false;
       return;
     }
-    const [hb, mb] = await Promise.all([hier.arrayBuffer(), mesh ? mesh.arrayBuffer() : Promise.resolve(null)]);
-    dispose = viewerPage(root, null, 'local', query, { name: hier.name, hierarchy: hb, mesh: mb });
-  });
+    try {
+      const [hb, mb] = await Promise.all([hier.arrayBuffer(), mesh ? mesh.arrayBuffer() : Promise.resolve(null)]);
+      dispose = viewerPage(root, null, 'local', query, { name: hier.name, hierarchy: hb, mesh: mb });
+    } catch (e) {
+      // A file that cannot be read (removed, no permission) must say so, not fail silently.
+      error.textContent = `${hier.name}: ${e instanceof Error ? e.message : String(e)}`;
+      error.hidden = false;
+    }
+  };
+  input.addEventListener('change', () => void open());
   return () => dispose?.();
 }

@@ -68,11 +68,10 @@ export function uploadPage(root: HTMLElement, api: ApiClient): () => void {
   for (const ev of ['dragleave', 'drop']) drop.addEventListener(ev, () => drop.classList.remove('over'));
   drop.addEventListener('drop', (e) => {
     e.preventDefault();
-    choose((e as DragEvent).dataTransfer?.files?.[0] ?? null);
+    choose(e.dataTransfer?.files?.[0] ?? null);
   });
 
-  form.addEventListener('submit', async (e) => {
-    e.preventDefault();
+  const send = async () => {
     error.hidden = true;
     if (!file) return showError('Choose a mesh file first');
     const fmt = meshFormatOf(file.name);
@@ -114,6 +113,10 @@ export function uploadPage(root: HTMLElement, api: ApiClient): () => void {
       const msg = err instanceof ApiError ? err.message : String(err);
       showError(`${file.name}: ${msg}`);
     }
+  };
+  form.addEventListener('submit', (e) => {
+    e.preventDefault();
+    void send();
   });
   return () => stop?.();
 }

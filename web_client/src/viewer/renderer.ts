@@ -31,7 +31,7 @@ function compile(gl: WebGL2RenderingContext, vs: string, fs: string, what: strin
       throw new Error(`${what}: shader compile failed: ${gl.getShaderInfoLog(s) ?? ''}`);
     return s;
   };
-  const program = gl.createProgram()!;
+  const program = gl.createProgram();
   gl.attachShader(program, shader(gl.VERTEX_SHADER, vs));
   gl.attachShader(program, shader(gl.FRAGMENT_SHADER, fs));
   gl.linkProgram(program);
@@ -112,7 +112,7 @@ export class StippleRenderer {
 
   private buffer(target: number, data: ArrayBufferView): WebGLBuffer {
     const gl = this.gl;
-    const b = gl.createBuffer()!;
+    const b = gl.createBuffer();
     gl.bindBuffer(target, b);
     gl.bufferData(target, data as ArrayBufferView<ArrayBuffer>, gl.STATIC_DRAW);
     this.buffers.push(b);
