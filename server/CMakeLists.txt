@@ -5,6 +5,10 @@
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
 add_library(stipple_server_lib
   api.cpp
+  routes_events.cpp
+  routes_files.cpp
+  routes_jobs.cpp
+  routes_ops.cpp
   job_json.cpp
   problem.cpp
   supervisor.cpp

@@ -1,0 +1,92 @@
+// Operations: /healthz (store reachable, workers), /metrics (Prometheus text), and "/" when the
+// web client is not built (otherwise its files are mounted there).
+#include <httplib.h>
+
+#include <sstream>
+
+#include "routes.h"
+#include "supervisor.h"
+
+namespace stipple::server {
+namespace {
+
+namespace fs = std::filesystem;
+using httplib::Request;
+using httplib::Response;
+
+std::string metrics_text(queue::JobStore& store, const WorkerSupervisor* sup) {
+  queue::QueueCounts c = store.counts();
+  std::ostringstream o;
+  o << "# HELP stipple_queue_depth Jobs waiting for a worker.\n"
+    << "# TYPE stipple_queue_depth gauge\n"
+    << "stipple_queue_depth " << c.by_status[int(queue::JobStatus::Queued)] << "\n"
+    << "# HELP stipple_jobs Jobs in the store by state.\n"
+    << "# TYPE stipple_jobs gauge\n";
+  for (int s = 0; s < 5; ++s) {
+    o << "stipple_jobs{state=\"" << queue::to_string(queue::JobStatus(s)) << "\"} "
+      << c.by_status[s] << "\n";
+  }
+  o << "# HELP stipple_job_seconds Run time of the succeeded jobs (last attempt).\n"
+    << "# TYPE stipple_job_seconds summary\n"
+    << "stipple_job_seconds_sum " << c.succeeded_seconds_sum << "\n"
+    << "stipple_job_seconds_count " << c.succeeded_count << "\n";
+  if (sup) {
+    int alive = 0;
+    for (const WorkerInfo& w : sup->workers()) alive += w.pid != 0;
+    o << "# HELP stipple_workers Supervised worker processes alive.\n"
+      << "# TYPE stipple_workers gauge\n"
+      << "stipple_workers " << alive << "\n"
+      << "# HELP stipple_worker_restarts_total Supervised workers restarted after dying.\n"
+      << "# TYPE stipple_worker_restarts_total counter\n"
+      << "stipple_worker_restarts_total " << sup->restarts() << "\n";
+  }
+  return o.str();
+}
+
+void get_healthz(Response& res, queue::JobStore& store, const WorkerSupervisor* supervisor) {
+  nlohmann::json h = {{"status", "ok"}};
+  try {
+    queue::QueueCounts c = store.counts();
+    h["queued"] = c.by_status[int(queue::JobStatus::Queued)];
+    h["running"] = c.by_status[int(queue::JobStatus::Running)];
+  } catch (const std::exception& e) {
+    send_json(res, 503, {{"status", "unavailable"}, {"detail", e.what()}});
+    return;
+  }
+  h["workers"] = nlohmann::json::array();
+  if (supervisor) {
+    for (const WorkerInfo& w : supervisor->workers()) {
+      h["workers"].push_back({{"id", w.id}, {"pid", w.pid}, {"restarts", w.restarts}});
+    }
+  }
+  res.set_header("Cache-Control", "no-store");
+  send_json(res, 200, h);
+}
+
+}  // namespace
+
+void install_ops_routes(httplib::Server& server, queue::JobStore& store, const ApiParams& p,
+                        const WorkerSupervisor* supervisor) {
+  queue::JobStore* st = &store;
+  server.Get("/healthz", guarded([st, supervisor](const Request&, Response& res) {
+               get_healthz(res, *st, supervisor);
+             }));
+  server.Get("/metrics", guarded([st, supervisor](const Request&, Response& res) {
+               res.set_content(metrics_text(*st, supervisor),
+                               "text/plain; version=0.0.4; charset=utf-8");
+             }));
+  std::error_code ec;
+  if (!p.web_dir.empty() && fs::is_directory(p.web_dir, ec)) {
+    server.set_mount_point("/", p.web_dir.string());
+  } else {
+    server.Get("/", [](const Request&, Response& res) {
+      res.set_content(
+          "<!doctype html><title>Stippler</title><p>The web client is not built. Build "
+          "web_client/ (npm run build) or start stipple-server with --web DIR. The API is at "
+          "<a href=\"/v1/jobs\">/v1/jobs</a>.</p>\n",
+          "text/html; charset=utf-8");
+    });
+  }
+}
+
+}  // namespace stipple::server
