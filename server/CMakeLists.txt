@@ -5,6 +5,11 @@
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
 add_library(stipple_server_lib
   api.cpp
+  http/byte_ranges.cpp
+  http/connection_server.cpp
+  http/request_head.cpp
+  http/socket_stream.cpp
+  job_events.cpp
   routes_events.cpp
   routes_files.cpp
   routes_jobs.cpp

@@ -1,14 +1,6 @@
 #include "api.h"
 
 #include <httplib.h>
-#include <netdb.h>
-#include <poll.h>
-#include <sys/socket.h>
-#include <unistd.h>
-
-#include <chrono>
-#include <filesystem>
-#include <memory>
 
 #include "routes.h"
 
@@ -30,74 +22,8 @@ void raise(int status, std::string detail) {
 
 namespace {
 
-namespace fs = std::filesystem;
 using httplib::Request;
 using httplib::Response;
-
-// The socket of a request's connection (httplib does not expose it): the one whose peer is the
-// request's remote address, named the way httplib names it.
-int connection_fd(const Request& req) {
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator("/proc/self/fd", ec)) {
-    int fd = -1;
-    try {
-      fd = std::stoi(e.path().filename().string());
-    } catch (const std::exception&) {
-      continue;
-    }
-    sockaddr_storage addr{};
-    socklen_t len = sizeof addr;
-    if (getpeername(fd, reinterpret_cast<sockaddr*>(&addr), &len) != 0) continue;
-    char host[NI_MAXHOST], port[NI_MAXSERV];
-    if (getnameinfo(reinterpret_cast<sockaddr*>(&addr), len, host, sizeof host, port, sizeof port,
-                    NI_NUMERICHOST | NI_NUMERICSERV) != 0) {
-      continue;
-    }
-    if (req.remote_addr == host && std::to_string(req.remote_port) == port) return fd;
-  }
-  return -1;
-}
-
-// Ends a connection whose request body we refused to read, so that body is never parsed as
-// further requests. Lingering close: send FIN after the answer, discard what the client still
-// sends for a moment (so it can read the answer instead of a reset), then stop reading.
-void linger_close(int fd) {
-  shutdown(fd, SHUT_WR);
-  std::vector<char> buf(1 << 16);
-  auto end = std::chrono::steady_clock::now() + std::chrono::seconds(2);
-  size_t discarded = 0;
-  while (discarded < (64u << 20)) {
-    auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-                    end - std::chrono::steady_clock::now())
-                    .count();
-    pollfd p{fd, POLLIN, 0};
-    if (left <= 0 || poll(&p, 1, int(left)) <= 0) break;
-    ssize_t n = recv(fd, buf.data(), buf.size(), MSG_DONTWAIT);
-    if (n <= 0) break;
-    discarded += size_t(n);
-  }
-  shutdown(fd, SHUT_RD);  // httplib's next read sees the end and closes the socket
-}
-
-}  // namespace
-
-void send_problem_and_close(const Request& req, Response& res, const Problem& p) {
-  auto body = std::make_shared<std::string>(to_json(p).dump());
-  int fd = connection_fd(req);
-  auto once = std::make_shared<bool>(false);
-  res.status = p.status;
-  res.set_content_provider(
-      body->size(), "application/problem+json",
-      [body](size_t offset, size_t length, httplib::DataSink& sink) {
-        return sink.write(body->data() + offset, length);
-      },
-      [fd, once](bool) {
-        if (fd >= 0 && !*once) linger_close(fd);
-        *once = true;
-      });
-}
-
-namespace {
 
 bool bearer_ok(const Request& req, const std::string& token) {
   std::string h = req.get_header_value("Authorization");
@@ -144,9 +70,9 @@ void install_api(httplib::Server& server, queue::JobStore& store, const ApiParam
       return false;
     }
     if (req.method == "POST" && over_limit(req, p.max_upload_bytes)) {
-      // The unread body must never be parsed as further requests: the connection ends.
-      send_problem_and_close(
-          req, res,
+      // The body stays unread, so the connection ends after this (http/connection_server.h).
+      send_problem(
+          res,
           make_problem(413, "Content-Length " + req.get_header_value("Content-Length") +
                                 " is over the limit of " + std::to_string(p.max_upload_bytes) +
                                 " bytes"));

@@ -3,6 +3,7 @@
 // limits, auth, problem+json, SSE, result downloads. No mesh is parsed and no engine runs here.
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 
 #include "queue/job_store.h"
@@ -23,6 +24,8 @@ struct ApiParams {
   int events_poll_ms = 200;                  // how often an SSE stream looks for changes
   // Renders preview.png views with query parameters; null: such requests answer 503.
   ViewRenderer* views = nullptr;
+  // Open client connections, for /metrics (stipple_http_connections); empty: not reported.
+  std::function<int()> open_connections;
 };
 
 // Installs every route, the error handler and the auth/size checks on `server`.

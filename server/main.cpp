@@ -15,7 +15,10 @@
 #include <thread>
 #include <vector>
 
+#include <sys/resource.h>
+
 #include "api.h"
+#include "http/connection_server.h"
 #include "errors/errors.h"
 #include "queue/sqlite_store.h"
 #include "supervisor.h"
@@ -32,10 +35,12 @@ const char* kUsage =
     "                      [--worker-bin PATH] [--memory-mb M] [--cpu-seconds S]\n"
     "                      [--wall-seconds S] [--worker-threads T] [--port-file PATH]\n"
     "                      [--events-poll-ms MS] [--render-bin PATH] [--render-concurrency N]\n"
-    "  --port 0 picks a free port (written to --port-file); STIPPLE_TOKEN sets --token\n";
+    "                      [--max-connections N] [--head-timeout-ms MS] [--idle-timeout-ms MS]\n"
+    "  --port 0 picks a free port (written to --port-file); STIPPLE_TOKEN sets --token\n"
+    "  --host defaults to 127.0.0.1 (this machine only); give 0.0.0.0 to serve the network\n";
 
 struct Flags {
-  std::string host = "0.0.0.0";
+  std::string host = "127.0.0.1";  // never the network unless asked (--host 0.0.0.0)
   int port = 8080;
   fs::path data = "stipple-data";
   int workers = -1;  // -1: number of cores
@@ -52,6 +57,9 @@ struct Flags {
   int events_poll_ms = 200;
   fs::path render_bin;
   int render_concurrency = 2;
+  int max_connections = 4096;
+  int head_timeout_ms = 10000;  // first byte to end of a request head; 408 after
+  int idle_timeout_ms = 5000;   // a kept-alive connection waiting for its next request
 };
 
 int64_t parse_int(const std::string& flag, const std::string& v, int64_t lo, int64_t hi) {
@@ -127,6 +135,12 @@ Flags parse_flags(int argc, char** argv) {
       f.render_bin = v;
     else if (a == "--render-concurrency")
       f.render_concurrency = int(parse_int(a, v, 0, 64));
+    else if (a == "--max-connections")
+      f.max_connections = int(parse_int(a, v, 1, 1 << 20));
+    else if (a == "--head-timeout-ms")
+      f.head_timeout_ms = int(parse_int(a, v, 100, 600000));
+    else if (a == "--idle-timeout-ms")
+      f.idle_timeout_ms = int(parse_int(a, v, 100, 600000));
     else
       throw InvalidInput("unknown flag " + a + "\n" + kUsage);
   }
@@ -174,6 +188,17 @@ fs::path find_web(const Flags& f) {
   return {};
 }
 
+// Every connection holds a descriptor: lift the soft limit towards the hard one so
+// --max-connections clients (and the store, workers and files) fit.
+void raise_open_file_limit(int max_connections) {
+  rlimit r{};
+  if (getrlimit(RLIMIT_NOFILE, &r) != 0) return;
+  rlim_t want = rlim_t(max_connections) + 256;
+  if (r.rlim_cur >= want) return;
+  r.rlim_cur = r.rlim_max == RLIM_INFINITY ? want : std::min(want, r.rlim_max);
+  setrlimit(RLIMIT_NOFILE, &r);
+}
+
 int run(int argc, char** argv) {
   Flags f = parse_flags(argc, argv);
   int cores = int(std::max(1u, std::thread::hardware_concurrency()));
@@ -210,17 +235,19 @@ int run(int argc, char** argv) {
     sup->start();
   }
 
-  httplib::Server http;
-  http.new_task_queue = [] { return new httplib::ThreadPool(64); };
-  http.set_keep_alive_max_count(100);  // httplib's default of 5 makes clients reconnect often
-  http.set_tcp_nodelay(true);  // small JSON answers otherwise wait for the peer's delayed ACK
-  http.set_read_timeout(60, 0);
-  http.set_write_timeout(60, 0);
+  raise_open_file_limit(f.max_connections);
+  server::http::ConnectionParams cp;
+  cp.max_connections = f.max_connections;
+  cp.head_timeout_ms = f.head_timeout_ms;
+  cp.idle_timeout_ms = f.idle_timeout_ms;
+  server::http::ConnectionServer http(cp);
+  http.set_write_timeout(60, 0);  // SO_SNDTIMEO: a client that stops reading costs at most this
   server::ApiParams ap;
   ap.max_upload_bytes = f.max_upload;
   ap.token = f.token;
   ap.web_dir = find_web(f);
   ap.events_poll_ms = f.events_poll_ms;
+  ap.open_connections = [&http] { return http.open_connections(); };
   std::unique_ptr<server::ViewRenderer> views;
   if (fs::path render = find_render(f); !render.empty()) {
     server::ViewRendererParams vp;
@@ -232,13 +259,12 @@ int run(int argc, char** argv) {
   }
   server::install_api(http, store, ap, sup.get());
 
-  int port = f.port;
-  if (port == 0) {
-    port = http.bind_to_any_port(f.host);
-  } else if (!http.bind_to_port(f.host, port)) {
-    port = -1;
+  std::string bind_error;
+  int port = http.bind_exclusive(f.host, f.port, bind_error);
+  if (port < 0) {
+    throw Internal("cannot listen on " + f.host + ":" + std::to_string(f.port) + ": " +
+                   bind_error + (f.port != 0 ? " (is another stipple-server on this port?)" : ""));
   }
-  if (port < 0) throw Internal("cannot listen on " + f.host + ":" + std::to_string(f.port));
   if (!f.port_file.empty()) {
     fs::path tmp = f.port_file;
     tmp += ".tmp";
@@ -261,7 +287,7 @@ int run(int argc, char** argv) {
       stopping = true;
     }
     cv.notify_all();
-    http.stop();
+    http.shutdown_all();
   });
   // Leases also expire while no worker is claiming; keep the job states honest for clients.
   std::thread reaper([&] {

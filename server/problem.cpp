@@ -1,5 +1,7 @@
 #include "problem.h"
 
+#include <cstdio>
+
 #include "errors/errors.h"
 
 namespace stipple::server {
@@ -14,14 +16,17 @@ struct Kind {
 // Fixed type and title per status; the detail says what happened.
 constexpr Kind kKinds[] = {
     {400, "/problems/bad-request", "The request is malformed"},
+    {408, "/problems/request-timeout", "The request did not arrive in time"},
     {401, "/problems/unauthorized", "A valid bearer token is required"},
     {404, "/problems/not-found", "No such resource"},
     {405, "/problems/method-not-allowed", "Method not allowed"},
     {409, "/problems/conflict", "The job is not in a state that allows this"},
     {413, "/problems/payload-too-large", "The upload is larger than this server accepts"},
+    {414, "/problems/uri-too-long", "The request line is too long"},
     {415, "/problems/unsupported-format", "The mesh format is not supported"},
     {416, "/problems/range-not-satisfiable", "The requested range is not satisfiable"},
     {422, "/problems/invalid-mesh", "The mesh is invalid"},
+    {431, "/problems/header-too-large", "The request header fields are too large"},
     {500, "/problems/internal", "Internal server error"},
     {503, "/problems/unavailable", "The service is unavailable"},
 };
@@ -54,7 +59,10 @@ Problem problem_from_exception(const std::exception& e, int invalid_input_status
     }
     return p;
   }
-  return make_problem(500, e.what());
+  // Internal errors name files, folders and libraries of this machine: the log gets them,
+  // the client a fixed line (file names never go into problems).
+  std::fprintf(stderr, "stipple-server: internal error: %s\n", e.what());
+  return make_problem(500, "internal error; the server log has the details");
 }
 
 nlohmann::json to_json(const Problem& p) {

@@ -4,7 +4,8 @@
 //   InvalidInput -> 422 (or 400 where the caller says the input is a request field, e.g. options)
 //   Unsupported  -> 415
 //   HttpProblem  -> its own status (404, 401, 413, ...)
-//   anything else -> 500
+//   anything else -> 500, with a fixed detail (the message, which may name server files, is
+//                    logged to stderr instead)
 #include <stdexcept>
 #include <string>
 

@@ -19,8 +19,6 @@ namespace stipple::server {
 void send_problem(httplib::Response& res, const Problem& p);
 void send_json(httplib::Response& res, int status, const nlohmann::json& j);
 [[noreturn]] void raise(int status, std::string detail);
-// A problem answered without reading the request body; the connection ends after it.
-void send_problem_and_close(const httplib::Request& req, httplib::Response& res, const Problem& p);
 
 // Every route runs inside this: an exception becomes its problem+json answer.
 template <typename F>

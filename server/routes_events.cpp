@@ -1,10 +1,13 @@
-// GET /v1/jobs/{id}/events: a job's changes as Server-Sent Events until it ends.
+// GET /v1/jobs/{id}/events: a job's changes as Server-Sent Events until it ends. Streams wait on
+// the shared JobEvents notifier (one store look per watched job and period, not per stream) and
+// each holds only its own connection's thread (http/connection_server.h).
 #include <httplib.h>
 
 #include <chrono>
 #include <memory>
-#include <thread>
 
+#include "http/connection_server.h"
+#include "job_events.h"
 #include "job_json.h"
 #include "routes.h"
 
@@ -13,55 +16,64 @@ namespace {
 
 using httplib::Request;
 using httplib::Response;
+using Clock = std::chrono::steady_clock;
 
 struct StreamState {
-  std::string last;  // status|stage|fraction of the last event sent
-  int idle_ms = 0;   // since the last write
+  std::optional<queue::JobRecord> first;  // sent before any wait
+  int64_t version = -1;                   // of the last state seen
+  std::string last;                       // status|stage|fraction of the last event sent
+  Clock::time_point last_write = Clock::now();
 };
 
-// One call of the chunked content provider: waits at most ~1 s for a change, so a stopping
-// server is not held up; a comment line every 15 s keeps proxies and dead-peer detection going.
-bool pump_events(queue::JobStore& store, const std::string& id, StreamState& state, int poll,
+// Sends `job` unless it shows nothing new; ends the stream at a terminal state.
+bool send_job(const queue::JobRecord& job, StreamState& state, httplib::DataSink& sink) {
+  state.version = job.version;
+  std::string key = std::string(queue::to_string(job.status)) + "|" + job.stage + "|" +
+                    std::to_string(job.fraction);
+  if (key == state.last) return true;
+  state.last = key;
+  state.last_write = Clock::now();
+  std::string ev = "event: job\nid: " + std::to_string(job.version) +
+                   "\ndata: " + job_to_json(job).dump() + "\n\n";
+  if (!sink.write(ev.data(), ev.size())) return false;
+  if (queue::is_terminal(job.status)) sink.done();
+  return true;
+}
+
+// One call of the chunked content provider: waits at most 1 s, so a stopping server or a gone
+// client is noticed; a comment line every 15 s keeps proxies and dead-peer detection going.
+bool pump_events(JobEvents& events, const std::string& id, StreamState& state,
                  httplib::DataSink& sink) {
-  for (int waited = 0; waited < 1000; waited += poll) {
-    auto job = store.get(id);
-    if (!job) {
-      std::string ev = "event: deleted\ndata: {}\n\n";
-      sink.write(ev.data(), ev.size());
-      sink.done();
-      return true;
-    }
-    std::string key = std::string(queue::to_string(job->status)) + "|" + job->stage + "|" +
-                      std::to_string(job->fraction);
-    if (key != state.last) {
-      state.last = key;
-      state.idle_ms = 0;
-      std::string ev = "event: job\nid: " + std::to_string(job->version) +
-                       "\ndata: " + job_to_json(*job).dump() + "\n\n";
-      if (!sink.write(ev.data(), ev.size())) return false;
-      if (queue::is_terminal(job->status)) sink.done();
-      return true;
-    }
-    if (!sink.is_writable()) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(poll));
-    state.idle_ms += poll;
+  if (state.first) {
+    queue::JobRecord job = std::move(*state.first);
+    state.first.reset();
+    return send_job(job, state, sink);
   }
-  if (state.idle_ms < 15000) return true;
-  state.idle_ms = 0;
+  auto seen = events.wait_change(id, state.version, std::chrono::seconds(1));
+  if (seen && !seen->exists) {
+    static const std::string ev = "event: deleted\ndata: {}\n\n";
+    sink.write(ev.data(), ev.size());
+    sink.done();
+    return true;
+  }
+  if (seen) return send_job(*seen->job, state, sink);
+  if (http::current_peer_closed()) return false;
+  if (Clock::now() - state.last_write < std::chrono::seconds(15)) return true;
+  state.last_write = Clock::now();
   static const std::string ping = ": keep-alive\n\n";
   return sink.write(ping.data(), ping.size());
 }
 
-void get_events(const Request& req, Response& res, queue::JobStore& store, const ApiParams& p) {
+void get_events(const Request& req, Response& res, queue::JobStore& store,
+                const std::shared_ptr<JobEvents>& events) {
   std::string id = req.matches[1];
-  if (!store.get(id)) raise(404, "no job " + id);
-  res.set_header("Cache-Control", "no-store");
   auto state = std::make_shared<StreamState>();
-  queue::JobStore* st = &store;
+  state->first = store.get(id);
+  if (!state->first) raise(404, "no job " + id);
+  res.set_header("Cache-Control", "no-store");
   res.set_chunked_content_provider(
-      "text/event-stream",
-      [st, id, state, poll = std::max(10, p.events_poll_ms)](size_t, httplib::DataSink& sink) {
-        return pump_events(*st, id, *state, poll, sink);
+      "text/event-stream", [events, id, state](size_t, httplib::DataSink& sink) {
+        return pump_events(*events, id, *state, sink);
       });
 }
 
@@ -69,8 +81,13 @@ void get_events(const Request& req, Response& res, queue::JobStore& store, const
 
 void install_event_routes(httplib::Server& server, queue::JobStore& store, const ApiParams& p) {
   queue::JobStore* st = &store;
+  // Lives as long as the route (the server); its thread ends with it.
+  auto events =
+      std::make_shared<JobEvents>(store, std::chrono::milliseconds(std::max(10, p.events_poll_ms)));
   server.Get(R"(/v1/jobs/([0-9a-f]{32})/events)",
-             guarded([st, p](const Request& req, Response& res) { get_events(req, res, *st, p); }));
+             guarded([st, events](const Request& req, Response& res) {
+               get_events(req, res, *st, events);
+             }));
 }
 
 }  // namespace stipple::server

@@ -6,6 +6,8 @@
 #include <sstream>
 
 #include "queue/content_hash.h"
+#include "http/byte_ranges.h"
+#include "http/request_head.h"
 #include "job_json.h"
 #include "routes.h"
 #include "view_renderer.h"
@@ -60,6 +62,76 @@ fs::path result_file(const Request& req, Response& res, queue::JobStore& store, 
   return path;
 }
 
+// Pieces of a 206 answer: literal bytes (multipart framing) or a slice of the file.
+struct Piece {
+  std::string text;           // used when `length` of the file slice is 0
+  uint64_t offset = 0, length = 0;
+};
+
+void serve_pieces(Response& res, const fs::path& path, std::vector<Piece> pieces,
+                  const std::string& type) {
+  uint64_t total = 0;
+  for (const Piece& pc : pieces) total += pc.length ? pc.length : pc.text.size();
+  auto file = std::make_shared<std::ifstream>(path, std::ios::binary);
+  auto parts = std::make_shared<std::vector<Piece>>(std::move(pieces));
+  res.set_content_provider(
+      size_t(total), type, [file, parts](size_t offset, size_t, httplib::DataSink& sink) {
+        uint64_t at = 0;  // find the piece holding `offset`
+        for (const Piece& pc : *parts) {
+          uint64_t n = pc.length ? pc.length : pc.text.size();
+          if (offset >= at + n) {
+            at += n;
+            continue;
+          }
+          uint64_t skip = offset - at;
+          if (!pc.length) return sink.write(pc.text.data() + skip, size_t(n - skip));
+          std::vector<char> buf(size_t(std::min<uint64_t>(n - skip, 1 << 16)));
+          file->seekg(std::streamoff(pc.offset + skip));
+          file->read(buf.data(), std::streamsize(buf.size()));
+          auto got = size_t(file->gcount());
+          return got > 0 && sink.write(buf.data(), got);
+        }
+        return false;
+      });
+}
+
+// 200, 206 (one range, or multipart/byteranges) or 416, decided by http/byte_ranges.h.
+void serve_file(const Request& req, Response& res, const fs::path& path, uint64_t size,
+                const std::string& name, const std::string& etag) {
+  std::string type = result_content_type(name);
+  std::string range = req.get_header_value(http::kRangeField);
+  // If-Range with another validator: the client's partial copy is stale, send it all.
+  if (req.has_header("If-Range") && req.get_header_value("If-Range") != etag) range.clear();
+  http::RangeResult r = http::decide_ranges(range, size);
+  if (r.outcome == http::RangeOutcome::Unsatisfiable) {
+    res.set_header("Content-Range", "bytes */" + std::to_string(size));
+    raise(416, "the range '" + range + "' is outside the " + std::to_string(size) + " bytes of " +
+                   name);
+  }
+  if (r.outcome == http::RangeOutcome::Full) {
+    serve_pieces(res, path, {{"", 0, size}}, type);
+    return;
+  }
+  res.status = 206;
+  if (r.ranges.size() == 1) {
+    const http::ByteRange& b = r.ranges[0];
+    res.set_header("Content-Range", http::content_range(b, size));
+    serve_pieces(res, path, {{"", b.first, b.last - b.first + 1}}, type);
+    return;
+  }
+  const std::string boundary = "stipple-" + queue::random_id();
+  std::vector<Piece> pieces;
+  for (const http::ByteRange& b : r.ranges) {
+    pieces.push_back({"--" + boundary + "\r\nContent-Type: " + type + "\r\nContent-Range: " +
+                          http::content_range(b, size) + "\r\n\r\n",
+                      0, 0});
+    pieces.push_back({"", b.first, b.last - b.first + 1});
+    pieces.push_back({"\r\n", 0, 0});
+  }
+  pieces.push_back({"--" + boundary + "--\r\n", 0, 0});
+  serve_pieces(res, path, std::move(pieces), "multipart/byteranges; boundary=" + boundary);
+}
+
 void get_result_file(const Request& req, Response& res, queue::JobStore& store,
                      const ApiParams& p) {
   std::string id = req.matches[1], name = req.matches[2];
@@ -72,29 +144,12 @@ void get_result_file(const Request& req, Response& res, queue::JobStore& store,
     res.status = 304;
     return;
   }
-  auto file = std::make_shared<std::ifstream>(path, std::ios::binary);
   std::error_code ec;
   uint64_t size = fs::file_size(path, ec);
-  if (!*file || ec) raise(500, "result file " + name + " of job " + id + " is missing");
-  for (const auto& [first, last] : req.ranges) {
-    // httplib slices ranges but does not refuse the ones past the end.
-    bool suffix = first < 0;
-    if ((suffix && last <= 0) || (!suffix && uint64_t(first) >= size)) {
-      res.set_header("Content-Range", "bytes */" + std::to_string(size));
-      raise(416, "range " + std::to_string(first) + "-" +
-                     (last < 0 ? std::string() : std::to_string(last)) + " is outside the " +
-                     std::to_string(size) + " bytes of " + name);
-    }
+  if (ec || !std::ifstream(path, std::ios::binary)) {
+    raise(500, "result file " + name + " of job " + id + " is missing");
   }
-  res.set_content_provider(size_t(size), result_content_type(name),
-                           [file](size_t offset, size_t length, httplib::DataSink& sink) {
-                             std::vector<char> buf(std::min<size_t>(length, 1 << 16));
-                             file->seekg(std::streamoff(offset));
-                             file->read(buf.data(), std::streamsize(buf.size()));
-                             auto got = size_t(file->gcount());
-                             if (got == 0) return false;
-                             return sink.write(buf.data(), got);
-                           });
+  serve_file(req, res, path, size, name, etag);
 }
 
 }  // namespace

@@ -30,7 +30,7 @@ class UploadSink {
   UploadSink(const fs::path& tmp_dir, uint64_t max_bytes)
       : path_(tmp_dir / ("upload-" + queue::random_id())), max_(max_bytes) {
     out_.open(path_, std::ios::binary | std::ios::trunc);
-    if (!out_) throw Internal(path_.string() + ": cannot create upload file");
+    if (!out_) throw Internal("cannot create an upload file in the data folder");
   }
   ~UploadSink() {
     out_.close();
@@ -51,7 +51,7 @@ class UploadSink {
   // Flushes and returns the content hash.
   std::string finish() {
     out_.close();
-    if (!out_) throw Internal(path_.string() + ": cannot write upload file");
+    if (!out_) throw Internal("cannot write an upload file in the data folder");
     return hash_.hex_digest();
   }
   const fs::path& path() const { return path_; }
@@ -87,9 +87,8 @@ JobOptions parse_options(const std::string& text) {
 void submit_upload(const Request& req, Response& res, queue::JobStore& store, UploadSink& sink,
                    const Upload& up, uint64_t max_upload) {
   if (sink.too_large()) {
-    // We stopped reading mid-body: the rest must not be taken for requests.
-    send_problem_and_close(req, res,
-                           make_problem(413, "the mesh is larger than the limit of " +
+    // We stopped reading mid-body; the connection ends after this answer.
+    send_problem(res, make_problem(413, "the mesh is larger than the limit of " +
                                                  std::to_string(max_upload) + " bytes"));
     return;
   }
@@ -124,17 +123,26 @@ void submit_upload(const Request& req, Response& res, queue::JobStore& store, Up
   send_json(res, r.created ? 202 : 200, job_to_json(r.job));
 }
 
-// Reads the body of POST /v1/jobs (multipart with a "mesh" and an "options" field, or the raw
-// mesh with ?options=) into `sink` and `up`. False: the options field was over its limit.
-bool read_upload(const Request& req, const httplib::ContentReader& reader, UploadSink& sink,
-                 Upload& up) {
-  bool options_too_long = false;
+enum class BodyRead { Complete, OptionsTooLong, TwoMeshes, Incomplete };
+
+// Reads the body of POST /v1/jobs (multipart with one "mesh" and an optional "options" field,
+// or the raw mesh with ?options=) into `sink` and `up`. Complete only when the whole declared
+// body arrived: Content-Length reached, or the chunked terminator and, for a form, its closing
+// boundary seen (httplib's reader says so); a client cut off midway gets no job.
+BodyRead read_upload(const Request& req, const httplib::ContentReader& reader, UploadSink& sink,
+                     Upload& up) {
+  BodyRead refused = BodyRead::Complete;
+  bool whole = false;
   if (req.is_multipart_form_data()) {
     std::string part;
-    reader(
+    whole = reader(
         [&](const httplib::MultipartFormData& f) {
           part = f.name;
           if (part == "mesh") {
+            if (up.have_mesh) {
+              refused = BodyRead::TwoMeshes;  // never glued into one input
+              return false;
+            }
             up.have_mesh = true;
             up.filename = f.filename;
             up.content_type = f.content_type;
@@ -145,7 +153,7 @@ bool read_upload(const Request& req, const httplib::ContentReader& reader, Uploa
           if (part == "mesh") return sink.write(data, n);
           if (part == "options") {
             if (up.options_text.size() + n > kMaxOptionsBytes) {
-              options_too_long = true;
+              refused = BodyRead::OptionsTooLong;
               return false;
             }
             up.options_text.append(data, n);
@@ -156,9 +164,10 @@ bool read_upload(const Request& req, const httplib::ContentReader& reader, Uploa
     up.have_mesh = true;
     up.content_type = req.get_header_value("Content-Type");
     up.options_text = req.get_param_value("options");
-    reader([&](const char* data, size_t n) { return sink.write(data, n); });
+    whole = reader([&](const char* data, size_t n) { return sink.write(data, n); });
   }
-  return !options_too_long;
+  if (refused != BodyRead::Complete) return refused;
+  return whole || sink.too_large() ? BodyRead::Complete : BodyRead::Incomplete;
 }
 
 void post_job(const Request& req, Response& res, const httplib::ContentReader& reader,
@@ -166,9 +175,15 @@ void post_job(const Request& req, Response& res, const httplib::ContentReader& r
   try {
     UploadSink sink(store.tmp_dir(), p.max_upload_bytes);
     Upload up;
-    if (!read_upload(req, reader, sink, up)) {
-      send_problem_and_close(req, res, make_problem(400, "the options field is over 64 KiB"));
-      return;
+    switch (read_upload(req, reader, sink, up)) {
+      case BodyRead::OptionsTooLong:
+        raise(400, "the options field is over 64 KiB");
+      case BodyRead::TwoMeshes:
+        raise(400, "the multipart form has more than one 'mesh' field");
+      case BodyRead::Incomplete:
+        raise(400, "the upload ended before the body it declared was complete");
+      case BodyRead::Complete:
+        break;
     }
     submit_upload(req, res, store, sink, up, p.max_upload_bytes);
   } catch (const std::exception& e) {

@@ -2,6 +2,7 @@
 // web client is not built (otherwise its files are mounted there).
 #include <httplib.h>
 
+#include <cstdio>
 #include <sstream>
 
 #include "routes.h"
@@ -14,7 +15,8 @@ namespace fs = std::filesystem;
 using httplib::Request;
 using httplib::Response;
 
-std::string metrics_text(queue::JobStore& store, const WorkerSupervisor* sup) {
+std::string metrics_text(queue::JobStore& store, const WorkerSupervisor* sup,
+                         const ApiParams& p) {
   queue::QueueCounts c = store.counts();
   std::ostringstream o;
   o << "# HELP stipple_queue_depth Jobs waiting for a worker.\n"
@@ -40,6 +42,11 @@ std::string metrics_text(queue::JobStore& store, const WorkerSupervisor* sup) {
       << "# TYPE stipple_worker_restarts_total counter\n"
       << "stipple_worker_restarts_total " << sup->restarts() << "\n";
   }
+  if (p.open_connections) {
+    o << "# HELP stipple_http_connections Client connections open now.\n"
+      << "# TYPE stipple_http_connections gauge\n"
+      << "stipple_http_connections " << p.open_connections() << "\n";
+  }
   return o.str();
 }
 
@@ -50,7 +57,8 @@ void get_healthz(Response& res, queue::JobStore& store, const WorkerSupervisor* 
     h["queued"] = c.by_status[int(queue::JobStatus::Queued)];
     h["running"] = c.by_status[int(queue::JobStatus::Running)];
   } catch (const std::exception& e) {
-    send_json(res, 503, {{"status", "unavailable"}, {"detail", e.what()}});
+    std::fprintf(stderr, "stipple-server: healthz: %s\n", e.what());  // may name files
+    send_json(res, 503, {{"status", "unavailable"}, {"detail", "the job store is unavailable"}});
     return;
   }
   h["workers"] = nlohmann::json::array();
@@ -71,8 +79,8 @@ void install_ops_routes(httplib::Server& server, queue::JobStore& store, const A
   server.Get("/healthz", guarded([st, supervisor](const Request&, Response& res) {
                get_healthz(res, *st, supervisor);
              }));
-  server.Get("/metrics", guarded([st, supervisor](const Request&, Response& res) {
-               res.set_content(metrics_text(*st, supervisor),
+  server.Get("/metrics", guarded([st, supervisor, p](const Request&, Response& res) {
+               res.set_content(metrics_text(*st, supervisor, p),
                                "text/plain; version=0.0.4; charset=utf-8");
              }));
   std::error_code ec;

@@ -20,6 +20,16 @@ TEST(HttpProblem, MapsTypedErrorsToStatuses) {
   EXPECT_EQ(problem_from_exception(HttpProblem(make_problem(404, "no job"))).status, 404);
 }
 
+TEST(HttpProblem, InternalErrorsNeverShowServerPaths) {
+  for (const Problem& p :
+       {problem_from_exception(Internal("/srv/stipple-data/tmp/upload-1: cannot create")),
+        problem_from_exception(std::runtime_error("sqlite: unable to open /srv/stipple.db"))}) {
+    EXPECT_EQ(p.status, 500);
+    EXPECT_EQ(p.detail.find("/srv"), std::string::npos) << p.detail;
+    EXPECT_FALSE(p.detail.empty());
+  }
+}
+
 TEST(HttpProblem, JsonHasTheRfc9457Members) {
   nlohmann::json j = to_json(problem_from_exception(InvalidInput("option 'points' too big"), 400));
   EXPECT_EQ(j["status"], 400);
