@@ -8,6 +8,14 @@ info:
     stipple-worker processes. Every error is application/problem+json (RFC 9457).
     With --token / STIPPLE_TOKEN set, every write (POST, DELETE) needs
     `Authorization: Bearer <token>`.
+
+    Every route, before it is routed: a request head over 16 KiB, 100 fields or 8 KiB per
+    field gets 431 (a request line over 8 KiB: 414); a head not complete within 10 s gets 408;
+    a malformed head, a Content-Length that is not one non-negative integer, both
+    Content-Length and Transfer-Encoding, or a Transfer-Encoding other than chunked gets 400;
+    more open connections than --max-connections get 503. These answers are problem+json and
+    close the connection, as does any answer that leaves part of a request body unread.
+    The server listens on 127.0.0.1 unless started with --host.
 servers:
   - url: http://127.0.0.1:8080
 paths:
@@ -55,11 +63,20 @@ paths:
             Location: {schema: {type: string}}
           content:
             application/json: {schema: {$ref: "#/components/schemas/Job"}}
-        "400": {$ref: "#/components/responses/Problem"}
+        "400":
+          description: |
+            Bad options, a form without or with more than one 'mesh' field, or an upload that
+            ended before its declared end (Content-Length, chunked terminator, closing
+            boundary): no job is created from a partial body.
+          content:
+            application/problem+json: {schema: {$ref: "#/components/schemas/Problem"}}
         "401": {$ref: "#/components/responses/Problem"}
+        "408": {$ref: "#/components/responses/Problem"}
         "413": {$ref: "#/components/responses/Problem"}
+        "414": {$ref: "#/components/responses/Problem"}
         "415": {$ref: "#/components/responses/Problem"}
         "422": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
     get:
       summary: List jobs, newest first
       parameters:
@@ -127,11 +144,21 @@ paths:
             ETag: {schema: {type: string}}
           content:
             application/octet-stream: {schema: {type: string, format: binary}}
-        "206": {description: The requested byte range (Range header).}
+        "206":
+          description: |
+            The requested byte ranges (RFC 9110): clipped to the file, overlapping or adjacent
+            ones coalesced; one range has Content-Range, several are multipart/byteranges.
+            A Range that is invalid, names another unit than bytes, has more than 16 specs, or
+            comes with an If-Range that is not the ETag is ignored (200, the whole file).
         "304": {description: If-None-Match matched the ETag.}
         "404": {$ref: "#/components/responses/Problem"}
         "409": {$ref: "#/components/responses/Problem"}
-        "416": {$ref: "#/components/responses/Problem"}
+        "416":
+          description: "No range overlaps the file; the answer has Content-Range: bytes */<size>."
+          headers:
+            Content-Range: {schema: {type: string}}
+          content:
+            application/problem+json: {schema: {$ref: "#/components/schemas/Problem"}}
   /v1/jobs/{id}/mesh.drc:
     parameters:
       - $ref: "#/components/parameters/JobId"
