@@ -199,42 +199,69 @@ void raise_open_file_limit(int max_connections) {
   setrlimit(RLIMIT_NOFILE, &r);
 }
 
-int run(int argc, char** argv) {
-  Flags f = parse_flags(argc, argv);
-  int cores = int(std::max(1u, std::thread::hardware_concurrency()));
-  if (f.workers < 0) f.workers = cores;
-  queue::SqliteStore store(f.data);
-  // Uploads cut off by a crash stay in tmp/; an hour is far longer than any upload takes.
+// Uploads cut off by a crash stay in tmp/; an hour is far longer than any upload takes.
+void remove_stale_uploads(queue::SqliteStore& store) {
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(store.tmp_dir(), ec)) {
     auto age = fs::file_time_type::clock::now() - e.last_write_time(ec);
     if (!ec && age > std::chrono::hours(1)) fs::remove_all(e.path(), ec);
   }
+}
 
-  // Signals go to one thread (sigwait); every other thread, and so httplib, never sees them.
+std::unique_ptr<server::WorkerSupervisor> start_supervisor(const Flags& f,
+                                                           queue::SqliteStore& store, int cores) {
+  if (f.workers <= 0) return nullptr;
+  server::SupervisorParams sp;
+  sp.worker_binary = find_worker(f);
+  sp.data_dir = f.data;
+  sp.workers = f.workers;
+  int threads = f.worker_threads > 0 ? f.worker_threads : std::max(1, cores / f.workers);
+  sp.worker_args = {"--lease-seconds", std::to_string(f.lease_seconds),
+                    "--memory-mb",     std::to_string(f.memory_mb),
+                    "--cpu-seconds",   std::to_string(f.cpu_seconds),
+                    "--wall-seconds",  std::to_string(f.wall_seconds),
+                    "--threads",       std::to_string(threads)};
+  auto sup = std::make_unique<server::WorkerSupervisor>(sp, store);
+  sup->start();
+  return sup;
+}
+
+// Binds the exclusive listening socket and writes --port-file; throws when the port is taken.
+int bind_port(server::http::ConnectionServer& http, const Flags& f) {
+  std::string error;
+  int port = http.bind_exclusive(f.host, f.port, error);
+  if (port < 0) {
+    throw Internal("cannot listen on " + f.host + ":" + std::to_string(f.port) + ": " + error +
+                   (f.port != 0 ? " (is another stipple-server on this port?)" : ""));
+  }
+  if (!f.port_file.empty()) {
+    fs::path tmp = f.port_file;
+    tmp += ".tmp";
+    std::ofstream(tmp) << port << "\n";
+    fs::rename(tmp, f.port_file);
+  }
+  return port;
+}
+
+// Signals go to one thread (sigwait); every other thread, and so httplib, never sees them.
+sigset_t block_signals() {
   sigset_t sigs;
   sigemptyset(&sigs);
   sigaddset(&sigs, SIGTERM);
   sigaddset(&sigs, SIGINT);
   pthread_sigmask(SIG_BLOCK, &sigs, nullptr);
   signal(SIGPIPE, SIG_IGN);
+  return sigs;
+}
 
-  std::unique_ptr<server::WorkerSupervisor> sup;
-  if (f.workers > 0) {
-    server::SupervisorParams sp;
-    sp.worker_binary = find_worker(f);
-    sp.data_dir = f.data;
-    sp.workers = f.workers;
-    int threads = f.worker_threads > 0 ? f.worker_threads : std::max(1, cores / f.workers);
-    sp.worker_args = {"--lease-seconds", std::to_string(f.lease_seconds),
-                      "--memory-mb",     std::to_string(f.memory_mb),
-                      "--cpu-seconds",   std::to_string(f.cpu_seconds),
-                      "--wall-seconds",  std::to_string(f.wall_seconds),
-                      "--threads",       std::to_string(threads)};
-    sup = std::make_unique<server::WorkerSupervisor>(sp, store);
-    sup->start();
-  }
+int run(int argc, char** argv) {
+  Flags f = parse_flags(argc, argv);
+  int cores = int(std::max(1u, std::thread::hardware_concurrency()));
+  if (f.workers < 0) f.workers = cores;
+  queue::SqliteStore store(f.data);
+  remove_stale_uploads(store);
 
+  sigset_t sigs = block_signals();
   raise_open_file_limit(f.max_connections);
   server::http::ConnectionParams cp;
   cp.max_connections = f.max_connections;
@@ -242,6 +269,9 @@ int run(int argc, char** argv) {
   cp.idle_timeout_ms = f.idle_timeout_ms;
   server::http::ConnectionServer http(cp);
   http.set_write_timeout(60, 0);  // SO_SNDTIMEO: a client that stops reading costs at most this
+  int port = bind_port(http, f);  // before any worker starts: a taken port starts nothing
+  std::unique_ptr<server::WorkerSupervisor> sup = start_supervisor(f, store, cores);
+
   server::ApiParams ap;
   ap.max_upload_bytes = f.max_upload;
   ap.token = f.token;
@@ -258,19 +288,6 @@ int run(int argc, char** argv) {
     ap.views = views.get();
   }
   server::install_api(http, store, ap, sup.get());
-
-  std::string bind_error;
-  int port = http.bind_exclusive(f.host, f.port, bind_error);
-  if (port < 0) {
-    throw Internal("cannot listen on " + f.host + ":" + std::to_string(f.port) + ": " +
-                   bind_error + (f.port != 0 ? " (is another stipple-server on this port?)" : ""));
-  }
-  if (!f.port_file.empty()) {
-    fs::path tmp = f.port_file;
-    tmp += ".tmp";
-    std::ofstream(tmp) << port << "\n";
-    fs::rename(tmp, f.port_file);
-  }
   std::printf("stipple-server: listening on %s:%d, data %s, %d workers, web %s\n", f.host.c_str(),
               port, f.data.c_str(), f.workers,
               ap.web_dir.empty() ? "(not built)" : ap.web_dir.c_str());

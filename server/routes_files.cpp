@@ -45,7 +45,8 @@ fs::path result_file(const Request& req, Response& res, queue::JobStore& store, 
   if (r.is_discarded() || !r.contains("files") || !r["files"].contains(name)) {
     raise(404, "job " + id + " has no " + name);
   }
-  etag = "\"" + r["files"][name].value("sha256", std::string()) + "\"";
+  // ETags appended piecewise: GCC 12 warns falsely (-Wrestrict) on "\"" + s + "\"" here.
+  etag.assign(1, '"').append(r["files"][name].value("sha256", std::string())).push_back('"');
   fs::path path = store.result_dir(id) / name;
   if (name == "preview.png" && !req.params.empty()) {
     // A custom view: rendered by a child `stipple render`, cached by its parameters.
@@ -57,7 +58,7 @@ fs::path result_file(const Request& req, Response& res, queue::JobStore& store, 
       if (e.problem().status == 503) res.set_header("Retry-After", "2");
       throw;
     }
-    etag = "\"" + queue::sha256_file_hex(path) + "\"";
+    etag.assign(1, '"').append(queue::sha256_file_hex(path)).push_back('"');
   }
   return path;
 }
