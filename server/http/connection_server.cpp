@@ -145,7 +145,14 @@ int ConnectionServer::bind_exclusive(const std::string& host, int port, std::str
 }
 
 void ConnectionServer::shutdown_all() {
-  stop();
+  // Not httplib's stop(), which does nothing before listen_after_bind() has started (a signal
+  // right after bind would leave the server running): an invalid socket also stops a listen
+  // that has not begun.
+  socket_t sock = svr_sock_.exchange(INVALID_SOCKET);
+  if (sock != INVALID_SOCKET) {
+    ::shutdown(sock, SHUT_RDWR);
+    ::close(sock);
+  }
   std::lock_guard lock(mu_);
   for (int fd : fds_) ::shutdown(fd, SHUT_RDWR);
 }

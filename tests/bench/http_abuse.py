@@ -35,6 +35,24 @@ def connect(port):
     return s
 
 
+def read_all(s):
+    """Everything the server sends until it closes."""
+    data = b""
+    while True:
+        chunk = s.recv(65536)
+        if not chunk:
+            return data
+        data += chunk
+
+
+def get_closing(port, path):
+    s = connect(port)
+    s.sendall(f"GET {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n".encode())
+    data = read_all(s)
+    s.close()
+    return data
+
+
 def request(port, raw, timeout=30.0):
     """Sends raw bytes on a fresh connection; returns (status, seconds) of the answer."""
     t0 = time.perf_counter()
@@ -81,15 +99,7 @@ def accepted(port, n, deadline_s=120):
     end = time.time() + deadline_s
     while time.time() < end:
         try:
-            s = connect(port)
-            s.sendall(b"GET /metrics HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
-            data = b""
-            while True:
-                chunk = s.recv(65536)
-                if not chunk:
-                    break
-                data += chunk
-            s.close()
+            data = get_closing(port, "/metrics")
         except OSError:
             data = b""
         for line in data.decode(errors="replace").splitlines():
@@ -129,14 +139,7 @@ def scenario_idle_half(port, idle, half):
 
 def scenario_streams(port, streams):
     status, _ = upload(port, 2)
-    s = connect(port)
-    s.sendall(b"GET /v1/jobs?limit=1 HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
-    data = b""
-    while True:
-        chunk = s.recv(65536)
-        if not chunk:
-            break
-        data += chunk
+    data = get_closing(port, "/v1/jobs?limit=1")
     job = data.split(b'"id":"')[1][:32].decode()
     conns = []
     for _ in range(streams):

@@ -1,9 +1,5 @@
 // The HTTP API over real HTTP on 127.0.0.1: the built stipple-server with real stipple-worker
 // processes, real uploads, real results compared byte for byte with `stipple build`.
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
-
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -13,6 +9,7 @@
 #include <set>
 
 #include "mesh_generators.h"
+#include "raw_client.h"
 #include "server_process.h"
 
 namespace stipple::test {
@@ -327,30 +324,14 @@ TEST_F(ServerApiTest, EveryDocumentedRouteIsServed) {
 // Sends the headers of a POST declaring `content_length` bytes, reads the answer, then sends
 // `then` on the same connection; returns all the server said until it closed (or 5 s passed).
 std::string answer_to_oversized_post(int port, uint64_t content_length, const std::string& then) {
-  int fd = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_port = htons(uint16_t(port));
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  if (connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
-    close(fd);
-    return "connect failed";
-  }
-  timeval tv{5, 0};
-  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-  std::string req =
-      "POST /v1/jobs?format=obj HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: "
-      "model/obj\r\nContent-Length: " +
-      std::to_string(content_length) + "\r\n\r\n";
-  send(fd, req.data(), req.size(), MSG_NOSIGNAL);
-  std::string answer;
-  char buf[4096];
-  ssize_t n = recv(fd, buf, sizeof buf, 0);  // the answer to the headers alone
-  if (n > 0) answer.append(buf, size_t(n));
-  if (!then.empty()) send(fd, then.data(), then.size(), MSG_NOSIGNAL);
-  while ((n = recv(fd, buf, sizeof buf, 0)) > 0) answer.append(buf, size_t(n));
-  close(fd);
-  return answer;
+  RawConn conn(port);
+  if (!conn.ok()) return "connect failed";
+  conn.send_all("POST /v1/jobs?format=obj HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: "
+                "model/obj\r\nContent-Length: " +
+                std::to_string(content_length) + "\r\n\r\n");
+  conn.read_response(std::chrono::seconds(5));  // the answer to the headers alone
+  if (!then.empty()) conn.send_all(then);
+  return conn.read_until("", std::chrono::seconds(5));
 }
 
 TEST_F(ServerApiTest, BadUploadsGetClearProblemsAndTheServerKeepsWorking) {
