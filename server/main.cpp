@@ -15,7 +15,10 @@
 #include <thread>
 #include <vector>
 
+#include <sys/resource.h>
+
 #include "api.h"
+#include "http/connection_server.h"
 #include "errors/errors.h"
 #include "queue/sqlite_store.h"
 #include "supervisor.h"
@@ -32,10 +35,12 @@ const char* kUsage =
     "                      [--worker-bin PATH] [--memory-mb M] [--cpu-seconds S]\n"
     "                      [--wall-seconds S] [--worker-threads T] [--port-file PATH]\n"
     "                      [--events-poll-ms MS] [--render-bin PATH] [--render-concurrency N]\n"
-    "  --port 0 picks a free port (written to --port-file); STIPPLE_TOKEN sets --token\n";
+    "                      [--max-connections N] [--head-timeout-ms MS] [--idle-timeout-ms MS]\n"
+    "  --port 0 picks a free port (written to --port-file); STIPPLE_TOKEN sets --token\n"
+    "  --host defaults to 127.0.0.1 (this machine only); give 0.0.0.0 to serve the network\n";
 
 struct Flags {
-  std::string host = "0.0.0.0";
+  std::string host = "127.0.0.1";  // never the network unless asked (--host 0.0.0.0)
   int port = 8080;
   fs::path data = "stipple-data";
   int workers = -1;  // -1: number of cores
@@ -52,6 +57,9 @@ struct Flags {
   int events_poll_ms = 200;
   fs::path render_bin;
   int render_concurrency = 2;
+  int max_connections = 4096;
+  int head_timeout_ms = 10000;  // first byte to end of a request head; 408 after
+  int idle_timeout_ms = 5000;   // a kept-alive connection waiting for its next request
 };
 
 int64_t parse_int(const std::string& flag, const std::string& v, int64_t lo, int64_t hi) {
@@ -127,6 +135,12 @@ Flags parse_flags(int argc, char** argv) {
       f.render_bin = v;
     else if (a == "--render-concurrency")
       f.render_concurrency = int(parse_int(a, v, 0, 64));
+    else if (a == "--max-connections")
+      f.max_connections = int(parse_int(a, v, 1, 1 << 20));
+    else if (a == "--head-timeout-ms")
+      f.head_timeout_ms = int(parse_int(a, v, 100, 600000));
+    else if (a == "--idle-timeout-ms")
+      f.idle_timeout_ms = int(parse_int(a, v, 100, 600000));
     else
       throw InvalidInput("unknown flag " + a + "\n" + kUsage);
   }
@@ -174,53 +188,96 @@ fs::path find_web(const Flags& f) {
   return {};
 }
 
-int run(int argc, char** argv) {
-  Flags f = parse_flags(argc, argv);
-  int cores = int(std::max(1u, std::thread::hardware_concurrency()));
-  if (f.workers < 0) f.workers = cores;
-  queue::SqliteStore store(f.data);
-  // Uploads cut off by a crash stay in tmp/; an hour is far longer than any upload takes.
+// Every connection holds a descriptor: lift the soft limit towards the hard one so
+// --max-connections clients (and the store, workers and files) fit.
+void raise_open_file_limit(int max_connections) {
+  rlimit r{};
+  if (getrlimit(RLIMIT_NOFILE, &r) != 0) return;
+  rlim_t want = rlim_t(max_connections) + 256;
+  if (r.rlim_cur >= want) return;
+  r.rlim_cur = r.rlim_max == RLIM_INFINITY ? want : std::min(want, r.rlim_max);
+  setrlimit(RLIMIT_NOFILE, &r);
+}
+
+// Uploads cut off by a crash stay in tmp/; an hour is far longer than any upload takes.
+void remove_stale_uploads(queue::SqliteStore& store) {
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(store.tmp_dir(), ec)) {
     auto age = fs::file_time_type::clock::now() - e.last_write_time(ec);
     if (!ec && age > std::chrono::hours(1)) fs::remove_all(e.path(), ec);
   }
+}
 
-  // Signals go to one thread (sigwait); every other thread, and so httplib, never sees them.
+std::unique_ptr<server::WorkerSupervisor> start_supervisor(const Flags& f,
+                                                           queue::SqliteStore& store, int cores) {
+  if (f.workers <= 0) return nullptr;
+  server::SupervisorParams sp;
+  sp.worker_binary = find_worker(f);
+  sp.data_dir = f.data;
+  sp.workers = f.workers;
+  int threads = f.worker_threads > 0 ? f.worker_threads : std::max(1, cores / f.workers);
+  sp.worker_args = {"--lease-seconds", std::to_string(f.lease_seconds),
+                    "--memory-mb",     std::to_string(f.memory_mb),
+                    "--cpu-seconds",   std::to_string(f.cpu_seconds),
+                    "--wall-seconds",  std::to_string(f.wall_seconds),
+                    "--threads",       std::to_string(threads)};
+  auto sup = std::make_unique<server::WorkerSupervisor>(sp, store);
+  sup->start();
+  return sup;
+}
+
+// Binds the exclusive listening socket and writes --port-file; throws when the port is taken.
+int bind_port(server::http::ConnectionServer& http, const Flags& f) {
+  std::string error;
+  int port = http.bind_exclusive(f.host, f.port, error);
+  if (port < 0) {
+    throw Internal("cannot listen on " + f.host + ":" + std::to_string(f.port) + ": " + error +
+                   (f.port != 0 ? " (is another stipple-server on this port?)" : ""));
+  }
+  if (!f.port_file.empty()) {
+    fs::path tmp = f.port_file;
+    tmp += ".tmp";
+    std::ofstream(tmp) << port << "\n";
+    fs::rename(tmp, f.port_file);
+  }
+  return port;
+}
+
+// Signals go to one thread (sigwait); every other thread, and so httplib, never sees them.
+sigset_t block_signals() {
   sigset_t sigs;
   sigemptyset(&sigs);
   sigaddset(&sigs, SIGTERM);
   sigaddset(&sigs, SIGINT);
   pthread_sigmask(SIG_BLOCK, &sigs, nullptr);
   signal(SIGPIPE, SIG_IGN);
+  return sigs;
+}
 
-  std::unique_ptr<server::WorkerSupervisor> sup;
-  if (f.workers > 0) {
-    server::SupervisorParams sp;
-    sp.worker_binary = find_worker(f);
-    sp.data_dir = f.data;
-    sp.workers = f.workers;
-    int threads = f.worker_threads > 0 ? f.worker_threads : std::max(1, cores / f.workers);
-    sp.worker_args = {"--lease-seconds", std::to_string(f.lease_seconds),
-                      "--memory-mb",     std::to_string(f.memory_mb),
-                      "--cpu-seconds",   std::to_string(f.cpu_seconds),
-                      "--wall-seconds",  std::to_string(f.wall_seconds),
-                      "--threads",       std::to_string(threads)};
-    sup = std::make_unique<server::WorkerSupervisor>(sp, store);
-    sup->start();
-  }
+int run(int argc, char** argv) {
+  Flags f = parse_flags(argc, argv);
+  int cores = int(std::max(1u, std::thread::hardware_concurrency()));
+  if (f.workers < 0) f.workers = cores;
+  queue::SqliteStore store(f.data);
+  remove_stale_uploads(store);
 
-  httplib::Server http;
-  http.new_task_queue = [] { return new httplib::ThreadPool(64); };
-  http.set_keep_alive_max_count(100);  // httplib's default of 5 makes clients reconnect often
-  http.set_tcp_nodelay(true);  // small JSON answers otherwise wait for the peer's delayed ACK
-  http.set_read_timeout(60, 0);
-  http.set_write_timeout(60, 0);
+  sigset_t sigs = block_signals();
+  raise_open_file_limit(f.max_connections);
+  server::http::ConnectionParams cp;
+  cp.max_connections = f.max_connections;
+  cp.head_timeout_ms = f.head_timeout_ms;
+  cp.idle_timeout_ms = f.idle_timeout_ms;
+  server::http::ConnectionServer http(cp);
+  http.set_write_timeout(60, 0);  // SO_SNDTIMEO: a client that stops reading costs at most this
+  int port = bind_port(http, f);  // before any worker starts: a taken port starts nothing
+  std::unique_ptr<server::WorkerSupervisor> sup = start_supervisor(f, store, cores);
+
   server::ApiParams ap;
   ap.max_upload_bytes = f.max_upload;
   ap.token = f.token;
   ap.web_dir = find_web(f);
   ap.events_poll_ms = f.events_poll_ms;
+  ap.open_connections = [&http] { return http.open_connections(); };
   std::unique_ptr<server::ViewRenderer> views;
   if (fs::path render = find_render(f); !render.empty()) {
     server::ViewRendererParams vp;
@@ -231,20 +288,6 @@ int run(int argc, char** argv) {
     ap.views = views.get();
   }
   server::install_api(http, store, ap, sup.get());
-
-  int port = f.port;
-  if (port == 0) {
-    port = http.bind_to_any_port(f.host);
-  } else if (!http.bind_to_port(f.host, port)) {
-    port = -1;
-  }
-  if (port < 0) throw Internal("cannot listen on " + f.host + ":" + std::to_string(f.port));
-  if (!f.port_file.empty()) {
-    fs::path tmp = f.port_file;
-    tmp += ".tmp";
-    std::ofstream(tmp) << port << "\n";
-    fs::rename(tmp, f.port_file);
-  }
   std::printf("stipple-server: listening on %s:%d, data %s, %d workers, web %s\n", f.host.c_str(),
               port, f.data.c_str(), f.workers,
               ap.web_dir.empty() ? "(not built)" : ap.web_dir.c_str());
@@ -261,7 +304,7 @@ int run(int argc, char** argv) {
       stopping = true;
     }
     cv.notify_all();
-    http.stop();
+    http.shutdown_all();
   });
   // Leases also expire while no worker is claiming; keep the job states honest for clients.
   std::thread reaper([&] {
