@@ -1,6 +1,9 @@
 # The contracts: errors, job options, the hierarchy file format, the queue, the shaders.
+# format/ply_header.cpp is here rather than in stipple_format so the engine's mesh loader, which
+# links only stipple_proto, reads PLY headers with the same code as the hierarchy reader.
 add_library(stipple_proto
   job/job_options.cpp
+  format/ply_header.cpp
 )
 target_include_directories(stipple_proto PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(stipple_proto PUBLIC nlohmann_json::nlohmann_json)

@@ -9,7 +9,11 @@ add_library(stipple_engine
   hierarchy/spatial_hash.cpp
   hierarchy/surface_walk.cpp
   hierarchy/token_relaxation.cpp
+  mesh/mesh_importer.cpp
   mesh/mesh_loader.cpp
+  mesh/mesh_prescan.cpp
+  mesh/off_prescan.cpp
+  mesh/ply_mesh_reader.cpp
   mesh/subdivision.cpp
 )
 target_include_directories(stipple_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -18,68 +18,22 @@
 
 #include "errors/errors.h"
 #include "mesh_generators.h"
+#include "mesh_test_util.h"
 
 namespace stipple {
 namespace {
 
 namespace fs = std::filesystem;
-
-// A fresh folder per test, under gtest's temp dir.
-class MeshLoader : public ::testing::Test {
- protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::path(::testing::TempDir()) /
-           (std::string("stipple_mesh_loader_") + info->name() + "_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  fs::path file(const std::string& name) const { return dir_ / name; }
-  fs::path write(const std::string& name, const std::string& bytes) const {
-    std::ofstream f(file(name), std::ios::binary);
-    f.write(bytes.data(), std::streamsize(bytes.size()));
-    return file(name);
-  }
-
-  fs::path dir_;
-};
-
-std::string read_all(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-}
-
-// Runs the loader expecting InvalidInput; checks the message is one line naming the file.
-std::string invalid_message(const fs::path& p) {
-  try {
-    load_mesh(p);
-  } catch (const InvalidInput& e) {
-    std::string m = e.what();
-    EXPECT_EQ(m.rfind(p.string() + ": ", 0), 0u) << m;
-    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
-    return m;
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "expected InvalidInput, got " << e.what();
-    return {};
-  }
-  ADD_FAILURE() << "expected InvalidInput for " << p;
-  return {};
-}
-
-bool contains(const std::string& s, const std::string& part) {
-  return s.find(part) != std::string::npos;
-}
+using test::append_floats;
+using test::contains;
+using test::invalid_message;
+using test::read_all;
+using MeshLoader = test::MeshFileTest;
 
 std::string ply_header(const char* format, uint64_t vertices, uint64_t faces) {
   return std::string("ply\nformat ") + format + " 1.0\nelement vertex " + std::to_string(vertices) +
          "\nproperty float x\nproperty float y\nproperty float z\nelement face " +
          std::to_string(faces) + "\nproperty list uchar int vertex_indices\nend_header\n";
-}
-
-void append_floats(std::string& s, std::initializer_list<float> v) {
-  for (float x : v) s.append(reinterpret_cast<const char*>(&x), 4);
 }
 
 void append_binary_face(std::string& s, int32_t a, int32_t b, int32_t c) {

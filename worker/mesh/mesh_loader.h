@@ -34,8 +34,9 @@ struct LoadResult {
 // Reads OBJ, PLY (ascii + binary), STL (ascii + binary), OFF (by extension, case-insensitive).
 //
 // What the result guarantees:
-// - every triangle has three distinct corners and non-zero area; polygons are split as a fan from
-//   their first corner (as OpenMesh's triangulate() does) and counted in polygons_triangulated;
+// - every triangle has three distinct corners and non-zero area; polygons of up to 32 corners are
+//   split as a fan from their first corner (as OpenMesh's triangulate() does), larger ones as a
+//   zig-zag strip (time linear in the corner count), and counted in polygons_triangulated;
 // - the triangles form a valid OpenMesh halfedge mesh (manifold with boundary): a triangle that
 //   OpenMesh rejects (complex edge, complex vertex) is kept with its own copies of its corners and
 //   counted in faces_repaired / vertices_duplicated, so no face of the file is lost;
@@ -43,12 +44,16 @@ struct LoadResult {
 //   their order (duplicates for the repair come after the file's vertices);
 // - every coordinate is finite and the bounding box has at least two non-zero extents.
 //
-// Header counts (PLY, OFF, binary STL) are checked against the file size before OpenMesh parses
-// anything, so a file that declares more than it holds fails fast without a large allocation.
+// Every declared count (PLY elements and lists, OFF vertices, faces and each face's corners, binary
+// STL triangles) is checked against the bytes left before a reader trusts it, so a file that
+// declares more than it holds fails fast without a large allocation. PLY is read by our own
+// reader (worker/mesh/ply_mesh_reader.h: face lists named vertex_indices or vertex_index, triangle
+// strips); OBJ, OFF and STL by OpenMesh's, after a prescan (worker/mesh/mesh_prescan.h).
 //
 // Throws Unsupported for another extension, InvalidInput for a file that is missing, unreadable or
 // invalid. Every message is one line: "<path>: <problem>". Thread-safe (OpenMesh's readers are
-// serialised internally).
+// serialised internally). Cost: linear in the file size, except OpenMesh's add_face, which walks
+// the edges of a triangle's corners (a file whose triangles share one corner costs its square).
 LoadResult load_mesh(const std::filesystem::path& path, const LoadParams& params = {});
 
 }  // namespace stipple
