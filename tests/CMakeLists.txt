@@ -37,6 +37,7 @@ stipple_add_unit_test(sqlite_store_test stipple_queue)
 stipple_add_unit_test(http_problem_test stipple_server_lib)
 stipple_add_unit_test(job_runner_test stipple_job_runner)
 stipple_add_unit_test(worker_service_test stipple_worker_service)
+stipple_add_unit_test(ply_header_test stipple_proto)
 stipple_add_unit_test(hierarchy_ply_test stipple_format)
 stipple_add_unit_test(hierarchy_draco_test stipple_format draco::draco)
 # `stipple info` / `stipple export` in-process: their sources, without the rest of the CLI.

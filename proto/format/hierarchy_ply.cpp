@@ -14,6 +14,7 @@
 
 #include "errors/errors.h"
 #include "format/hierarchy_common.h"
+#include "format/ply_header.h"
 
 namespace stipple {
 namespace {
@@ -197,6 +198,41 @@ void parse_info_comment(const std::filesystem::path& path, std::string_view rest
   }
 }
 
+// The header, through the shared PLY header reader, checked against the one layout this format
+// has; the info comments go to `result`. Returns the declared point count.
+uint64_t read_header(const std::filesystem::path& path, std::string_view head,
+                     PlyHierarchyFile& result, bool& has_level_counts, size_t& header_bytes) {
+  PlyHeaderParams params;
+  params.max_header_bytes = kMaxHeaderBytes;
+  params.allow_crlf = false;
+  const PlyHeader h = read_ply_header(head, path.string(), params);
+  header_bytes = h.body_offset;
+  if (h.version != "1.0") fail(path, "malformed PLY format line");
+  if (h.encoding != PlyEncoding::BinaryLittleEndian)
+    fail(path, "PLY format is not supported for hierarchies (need binary_little_endian)");
+  if (h.elements.size() != 1 || h.elements[0].name != "vertex")
+    fail(path, "PLY must have exactly one element, 'vertex'");
+  const PlyElement& el = h.elements[0];
+  for (size_t i = 0; i < kPropertyCount; ++i) {
+    const PropertySpec& spec = kProperties[i];
+    if (i >= el.properties.size()) fail(path, "PLY vertex lacks properties");
+    const PlyProperty& p = el.properties[i];
+    if (p.is_list || p.name != spec.name)
+      fail(path, std::string("PLY property ") + std::to_string(i + 1) + " must be '" +
+                     spec.name + "'");
+    if (p.type != (spec.is_float ? PlyType::Float32 : PlyType::Int32))
+      fail(path, std::string("PLY property '") + spec.name + "' must be " +
+                     (spec.is_float ? "float" : "int"));
+  }
+  if (el.properties.size() > kPropertyCount) fail(path, "PLY vertex has extra properties");
+  constexpr std::string_view kPrefix = "stipple ";
+  for (const std::string& c : h.comments)
+    if (std::string_view(c).starts_with(kPrefix))
+      parse_info_comment(path, std::string_view(c).substr(kPrefix.size()), result.info,
+                         has_level_counts);
+  return el.count;
+}
+
 PlyHierarchyFile read_file(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) fail(path, "cannot open file");
@@ -204,75 +240,14 @@ PlyHierarchyFile read_file(const std::filesystem::path& path) {
   const auto file_size = std::filesystem::file_size(path, ec);
   if (ec) fail(path, "cannot read file size");
 
-  // Header: text lines up to "end_header\n".
+  // Header: text lines up to "end_header\n", within the first kMaxHeaderBytes.
+  std::string head(size_t(std::min<uint64_t>(file_size, kMaxHeaderBytes)), '\0');
+  if (!in.read(head.data(), std::streamsize(head.size()))) fail(path, "cannot read file");
   PlyHierarchyFile result;
   bool has_level_counts = false;
-  std::string line;
   size_t header_bytes = 0;
-  size_t line_no = 0;
-  bool have_format = false, have_element = false, done = false;
-  uint64_t count = 0;
-  size_t property_index = 0;
-  while (!done) {
-    if (!std::getline(in, line)) fail(path, "truncated PLY header (no end_header)");
-    header_bytes += line.size() + 1;
-    if (header_bytes > kMaxHeaderBytes) fail(path, "PLY header too long");
-    if (!line.empty() && line.back() == '\r') fail(path, "PLY header has CRLF line ends");
-    ++line_no;
-    const auto words = split_words(line);
-    if (line_no == 1) {
-      if (line != "ply") fail(path, "not a PLY file (missing 'ply' magic)");
-      continue;
-    }
-    if (words.empty()) fail(path, "empty line in PLY header");
-    const std::string_view kw = words[0];
-    if (kw == "comment") {
-      constexpr std::string_view kPrefix = "comment stipple ";
-      if (std::string_view(line).starts_with(kPrefix)) {
-        parse_info_comment(path, std::string_view(line).substr(kPrefix.size()), result.info,
-                           has_level_counts);
-      }
-    } else if (kw == "obj_info") {
-      // ignored
-    } else if (kw == "format") {
-      if (words.size() != 3 || words[2] != "1.0") fail(path, "malformed PLY format line");
-      if (words[1] != "binary_little_endian") {
-        fail(path, "PLY format '" + std::string(words[1]) +
-                       "' is not supported for hierarchies (need binary_little_endian)");
-      }
-      have_format = true;
-    } else if (kw == "element") {
-      if (have_element) fail(path, "PLY has more than one element (need only 'vertex')");
-      if (words.size() != 3 || words[1] != "vertex") {
-        fail(path, "PLY element must be 'vertex'");
-      }
-      if (!parse_number(words[2], count)) fail(path, "malformed vertex count");
-      have_element = true;
-    } else if (kw == "property") {
-      if (!have_element) fail(path, "PLY property before element");
-      if (property_index >= kPropertyCount) fail(path, "PLY vertex has extra properties");
-      const PropertySpec& spec = kProperties[property_index];
-      if (words.size() != 3 || words[2] != spec.name) {
-        fail(path, std::string("PLY property ") + std::to_string(property_index + 1) +
-                       " must be '" + spec.name + "'");
-      }
-      const bool ok = spec.is_float ? (words[1] == "float" || words[1] == "float32")
-                                    : (words[1] == "int" || words[1] == "int32");
-      if (!ok) {
-        fail(path, std::string("PLY property '") + spec.name + "' must be " +
-                       (spec.is_float ? "float" : "int"));
-      }
-      ++property_index;
-    } else if (kw == "end_header") {
-      if (words.size() != 1) fail(path, "malformed end_header");
-      done = true;
-    } else {
-      fail(path, "unknown PLY header line '" + std::string(kw) + "'");
-    }
-  }
-  if (!have_format) fail(path, "PLY header has no format line");
-  if (!have_element) fail(path, "PLY header has no vertex element");
-  if (property_index != kPropertyCount) fail(path, "PLY vertex lacks properties");
+  const uint64_t count = read_header(path, head, result, has_level_counts, header_bytes);
+  in.seekg(std::streamoff(header_bytes));
 
   // Check the declared count against the bytes really present before allocating anything.
   const uint64_t body = file_size >= header_bytes ? file_size - header_bytes : 0;

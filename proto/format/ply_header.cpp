@@ -1,8 +1,10 @@
 #include "format/ply_header.h"
 
+#include <bit>
 #include <charconv>
 #include <cstring>
 #include <system_error>
+#include <utility>
 
 #include "errors/errors.h"
 
@@ -201,6 +203,44 @@ size_t ply_type_size(PlyType t) {
       return 4;
     case PlyType::Float64:
       return 8;
+  }
+  return 0;
+}
+
+namespace {
+
+template <typename T>
+T load(const char* p, bool swap) {
+  unsigned char b[sizeof(T)];
+  std::memcpy(b, p, sizeof(T));
+  if (swap)
+    for (size_t i = 0; i < sizeof(T) / 2; ++i) std::swap(b[i], b[sizeof(T) - 1 - i]);
+  T v;
+  std::memcpy(&v, b, sizeof(T));
+  return v;
+}
+
+}  // namespace
+
+double ply_binary_value(PlyType t, const char* p, bool big_endian) {
+  const bool swap = big_endian != (std::endian::native == std::endian::big);
+  switch (t) {
+    case PlyType::Int8:
+      return load<int8_t>(p, false);
+    case PlyType::Uint8:
+      return load<uint8_t>(p, false);
+    case PlyType::Int16:
+      return load<int16_t>(p, swap);
+    case PlyType::Uint16:
+      return load<uint16_t>(p, swap);
+    case PlyType::Int32:
+      return load<int32_t>(p, swap);
+    case PlyType::Uint32:
+      return load<uint32_t>(p, swap);
+    case PlyType::Float32:
+      return load<float>(p, swap);
+    case PlyType::Float64:
+      return load<double>(p, swap);
   }
   return 0;
 }

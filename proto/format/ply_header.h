@@ -16,6 +16,8 @@ enum class PlyType : uint8_t { Int8, Uint8, Int16, Uint16, Int32, Uint32, Float3
 
 // Bytes of one binary value of `t` (1, 2, 4 or 8).
 size_t ply_type_size(PlyType t);
+// The binary value of type `t` at `p` (ply_type_size(t) bytes, in the file's byte order).
+double ply_binary_value(PlyType t, const char* p, bool big_endian);
 // True for the integer types (list counts and indices must be one of them).
 bool ply_type_is_integer(PlyType t);
 

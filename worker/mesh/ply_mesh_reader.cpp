@@ -1,6 +1,5 @@
 #include "mesh/ply_mesh_reader.h"
 
-#include <bit>
 #include <charconv>
 #include <cmath>
 #include <cstring>
@@ -18,25 +17,15 @@ namespace {
 
 namespace fs = std::filesystem;
 
-template <typename T>
-T load(const char* p, bool swap) {
-  unsigned char b[sizeof(T)];
-  std::memcpy(b, p, sizeof(T));
-  if (swap)
-    for (size_t i = 0; i < sizeof(T) / 2; ++i) std::swap(b[i], b[sizeof(T) - 1 - i]);
-  T v;
-  std::memcpy(&v, b, sizeof(T));
-  return v;
-}
-
 // The values of a PLY body, ascii tokens or binary fields, with every read bounds-checked.
 class PlyBody {
  public:
   PlyBody(const fs::path& path, std::string_view d, size_t pos, PlyEncoding enc)
-      : path_(path), d_(d), pos_(pos), ascii_(enc == PlyEncoding::Ascii) {
-    const bool big = enc == PlyEncoding::BinaryBigEndian;
-    swap_ = big != (std::endian::native == std::endian::big);
-  }
+      : path_(path),
+        d_(d),
+        pos_(pos),
+        ascii_(enc == PlyEncoding::Ascii),
+        big_(enc == PlyEncoding::BinaryBigEndian) {}
 
   // Where the next values belong, for messages: record `index` (0-based) of element `name`.
   void at(const std::string& name, uint64_t index) {
@@ -124,34 +113,16 @@ class PlyBody {
   double binary_value(PlyType t) {
     const size_t n = ply_type_size(t);
     if (left() < n) fail("is cut off (the file ends inside it)");
-    const char* p = d_.data() + pos_;
+    const double v = ply_binary_value(t, d_.data() + pos_, big_);
     pos_ += n;
-    switch (t) {
-      case PlyType::Int8:
-        return load<int8_t>(p, false);
-      case PlyType::Uint8:
-        return load<uint8_t>(p, false);
-      case PlyType::Int16:
-        return load<int16_t>(p, swap_);
-      case PlyType::Uint16:
-        return load<uint16_t>(p, swap_);
-      case PlyType::Int32:
-        return load<int32_t>(p, swap_);
-      case PlyType::Uint32:
-        return load<uint32_t>(p, swap_);
-      case PlyType::Float32:
-        return load<float>(p, swap_);
-      case PlyType::Float64:
-        return load<double>(p, swap_);
-    }
-    return 0;
+    return v;
   }
 
   const fs::path& path_;
   std::string_view d_;
   size_t pos_;
   bool ascii_;
-  bool swap_ = false;
+  bool big_;
   const std::string* element_ = nullptr;
   uint64_t record_ = 0;
 };
