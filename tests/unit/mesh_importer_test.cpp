@@ -38,7 +38,8 @@ std::string circle_off(int n) {
     s += num(std::cos(a)) + " " + num(std::sin(a)) + " 0\n";
   }
   s += std::to_string(n);
-  for (int i = 0; i < n; ++i) s.append(" ").append(std::to_string(i));  // GCC 12: -Wrestrict on " " + s
+  // append, not `" " + std::to_string(i)`: GCC 12 warns falsely (-Wrestrict) on the latter.
+  for (int i = 0; i < n; ++i) s.append(" ").append(std::to_string(i));
   return s + "\n";
 }
 

@@ -71,7 +71,8 @@ class PlyWriter {
 constexpr PlyEncoding kEncodings[] = {PlyEncoding::Ascii, PlyEncoding::BinaryLittleEndian,
                                       PlyEncoding::BinaryBigEndian};
 
-// A grid of (cols + 1) x (rows + 1) vertices in the plane z = 0; vertex (i, j) is i * (cols + 1) + j.
+// A grid of (cols + 1) x (rows + 1) vertices in the plane z = 0; vertex (i, j) is
+// i * (cols + 1) + j.
 constexpr int kRows = 3, kCols = 4;
 int vid(int i, int j) { return i * (kCols + 1) + j; }
 

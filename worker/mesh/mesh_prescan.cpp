@@ -22,18 +22,20 @@ bool is_space(char c) {
   return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v';
 }
 
+bool next_word(std::string_view s, size_t& i, std::string_view& word) {
+  while (i < s.size() && is_space(s[i])) ++i;
+  if (i >= s.size()) return false;
+  const size_t start = i;
+  while (i < s.size() && !is_space(s[i])) ++i;
+  word = s.substr(start, i - start);
+  return true;
+}
+
 // Splits `s` into whitespace-separated tokens, at most `max` of them (the rest is ignored).
 int tokenize(std::string_view s, std::string_view* out, int max) {
   int n = 0;
   size_t i = 0;
-  while (n < max) {
-    while (i < s.size() && is_space(s[i])) ++i;
-    if (i >= s.size()) break;
-    size_t j = i;
-    while (j < s.size() && !is_space(s[j])) ++j;
-    out[n++] = s.substr(i, j - i);
-    i = j;
-  }
+  while (n < max && next_word(s, i, out[n])) ++n;
   return n;
 }
 
@@ -98,18 +100,15 @@ Expected prescan_obj(const fs::path& path, std::string_view d) {
       corners.clear();
       std::string_view rest = line.substr(i + 1);
       size_t j = 0;
-      while (j < rest.size()) {
-        while (j < rest.size() && is_space(rest[j])) ++j;
-        if (j >= rest.size()) break;
-        size_t k = j;
-        while (k < rest.size() && !is_space(rest[k])) ++k;
+      std::string_view word;
+      while (next_word(rest, j, word)) {
         // The vertex index before any '/'; an unreadable one counts as distinct from all others
         // (OpenMesh then reports the face, and so do we).
         int64_t v = 0;
-        const bool ok = std::from_chars(rest.data() + j, rest.data() + k, v).ec == std::errc();
+        const auto r = std::from_chars(word.data(), word.data() + word.size(), v);
+        const bool ok = r.ec == std::errc();
         if (!ok) v = std::numeric_limits<int64_t>::min() + int64_t(corners.size());
         corners.push_back(ok && v < 0 ? e.vertices + 1 + v : v);
-        j = k;
       }
       std::sort(corners.begin(), corners.end());
       const size_t distinct = size_t(std::unique(corners.begin(), corners.end()) - corners.begin());

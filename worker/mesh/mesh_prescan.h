@@ -26,6 +26,8 @@ Expected prescan_stl(const std::filesystem::path& path, std::string_view data, b
 // Shared text helpers of the prescans.
 [[noreturn]] void fail(const std::filesystem::path& path, const std::string& problem);
 bool is_space(char c);
+// The next whitespace-separated word of `s` from `i` (advanced past it); false at the end.
+bool next_word(std::string_view s, size_t& i, std::string_view& word);
 // Splits `s` into whitespace-separated tokens, at most `max` of them (the rest is ignored).
 int tokenize(std::string_view s, std::string_view* out, int max);
 // Next line of `d` from `pos` (without the line break); advances `pos` past the break.

@@ -25,17 +25,11 @@ void check_ascii_numbers(const fs::path& path, std::string_view d, size_t pos, i
     ++line_no;
     line = line.substr(0, std::min(line.size(), line.find('#')));
     size_t i = 0;
-    while (i < line.size()) {
-      while (i < line.size() && is_space(line[i])) ++i;
-      if (i >= line.size()) break;
-      size_t j = i;
-      while (j < line.size() && !is_space(line[j])) ++j;
-      if (!finite_float_token(line.substr(i, j - i)))
-        fail(path, "line " + std::to_string(line_no) + ": '" +
-                       std::string(line.substr(i, std::min<size_t>(j - i, 20))) +
+    std::string_view word;
+    while (next_word(line, i, word))
+      if (!finite_float_token(word))
+        fail(path, "line " + std::to_string(line_no) + ": '" + std::string(word.substr(0, 20)) +
                        "' is not a finite number");
-      i = j;
-    }
   }
 }
 
