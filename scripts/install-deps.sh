@@ -10,6 +10,7 @@ pkgs=(build-essential cmake ninja-build pkg-config git
       libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev libssl-dev zlib1g-dev
       libosmesa6-dev libpng-dev
       libgtest-dev libgmock-dev libbenchmark-dev
+      clang-14 libclang-rt-14-dev
       curl)
 # Node.js: keep a preinstalled one (it ships npm); otherwise Debian's.
 command -v npm >/dev/null 2>&1 || pkgs+=(nodejs npm)

@@ -108,3 +108,9 @@ function(stipple_add_integration_test name)
 endfunction()
 stipple_add_integration_test(server_api_test)
 stipple_add_integration_test(server_resilience_test)
+
+# libFuzzer targets (tests/fuzz/run builds them with clang into build-fuzz/).
+option(STIPPLE_BUILD_FUZZERS "Build the libFuzzer targets of tests/fuzz (clang only)" OFF)
+if(STIPPLE_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()

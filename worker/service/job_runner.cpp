@@ -45,8 +45,10 @@ void send_line(int fd, const nlohmann::json& j) { write_all(fd, j.dump() + "\n")
 
 [[noreturn]] void child_main(int fd, const ChildJob& job, const JobLimits& limits) {
   prctl(PR_SET_PDEATHSIG, SIGKILL);  // a job never outlives its worker
+#ifndef __SANITIZE_ADDRESS__
   rlimit as{rlim_t(limits.memory_mb) << 20, rlim_t(limits.memory_mb) << 20};
   setrlimit(RLIMIT_AS, &as);
+#endif  // AddressSanitizer's terabytes of shadow address space would fail every allocation
   // Soft limit: SIGXCPU; the hard limit a little later makes sure with SIGKILL.
   rlimit cpu{rlim_t(limits.cpu_seconds), rlim_t(limits.cpu_seconds + 5)};
   setrlimit(RLIMIT_CPU, &cpu);
