@@ -70,6 +70,11 @@ add_custom_command(
 )
 add_library(stipple_preview
   preview/gl_api.cpp
+  preview/camera.cpp
+  preview/edges.cpp
+  preview/png_io.cpp
+  preview/point_chunks.cpp
+  preview/renderer_gl.cpp
   preview/stipple_renderer.cpp
   preview/previews.cpp
   ${STIPPLE_SHADER_HEADER}

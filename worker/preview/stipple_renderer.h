@@ -14,6 +14,7 @@
 
 #include "format/hierarchy.h"
 #include "format/triangle_mesh.h"
+#include "preview/camera.h"
 
 namespace stipple::preview {
 
@@ -29,16 +30,6 @@ struct Light {
   // stays put on the picture when the camera orbits. Need not be unit length.
   std::array<float, 3> direction{-0.5f, 0.6f, 0.62f};
   float intensity = 1.0f;
-};
-
-// The camera: orbits the bounding sphere's centre and looks at it, y up.
-struct ViewParams {
-  int width = 512;  // pixels, [1, 8192]
-  int height = 512;
-  double azimuth_deg = 0;    // around +y; 0 looks from +z towards -z
-  double elevation_deg = 0;  // above the xz plane, (-90, 90)
-  double distance = 3.0;     // eye distance from the centre in bounding-sphere radii, > 0
-  double fov_deg = 40.0;     // vertical field of view
 };
 
 // The look of the drawing (the uniforms of proto/shaders/README.md; defaults documented there).
@@ -67,27 +58,6 @@ struct StippleResult {
   int chunks_total = 0;
   double seconds = 0;  // wall time of the draw and read-back
 };
-
-// A camera as matrices (column-major, GL convention), for hosts and tests that need to project.
-struct Camera {
-  std::array<float, 16> view{};
-  std::array<float, 16> projection{};
-  std::array<float, 3> eye{};
-  double near_plane = 0, far_plane = 0;
-  int width = 0, height = 0;
-  // Pixel position (x right, y DOWN from the top row, pixel centres at +0.5) and clip w of a point.
-  std::array<double, 3> project(const std::array<float, 3>& p) const;
-};
-
-// The bounding sphere the camera orbits: centre of the bounding box, radius to the farthest point.
-struct BoundingSphere {
-  std::array<float, 3> centre{};
-  float radius = 1.0f;
-};
-
-BoundingSphere bounding_sphere(const PointHierarchy& points, const TriangleMesh* mesh);
-// Throws InvalidInput for a view out of range.
-Camera make_camera(const ViewParams& view, const BoundingSphere& sphere);
 
 // q = (N_0 / N_T)^(1/T) over the cumulative level counts, clamped to [2, 8]; 4 for one level.
 float fade_from_level_counts(const std::vector<int64_t>& level_counts);
