@@ -51,6 +51,18 @@ stipple_add_unit_test(preview_test stipple_preview stipple_pipeline stipple_base
 # preview_test also runs `stipple render` in-process.
 target_sources(preview_test PRIVATE ${PROJECT_SOURCE_DIR}/worker/cli/render_command.cpp
                ${PROJECT_SOURCE_DIR}/worker/cli/arg_parser.cpp)
+# Print output (issue 17): SVG/PDF against the PNG through the external rasterisers, posters.
+add_library(stipple_ink_grid support/ink_grid.cpp)
+target_include_directories(stipple_ink_grid PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+find_package(PNG REQUIRED)
+target_link_libraries(stipple_ink_grid PRIVATE PNG::PNG)
+stipple_target_defaults(stipple_ink_grid)
+add_executable(stipple_ink_compare support/ink_compare_main.cpp)
+target_link_libraries(stipple_ink_compare PRIVATE stipple_ink_grid)
+stipple_target_defaults(stipple_ink_compare)
+stipple_add_unit_test(print_test stipple_preview stipple_pipeline stipple_ink_grid)
+target_sources(print_test PRIVATE ${PROJECT_SOURCE_DIR}/worker/cli/render_command.cpp
+               ${PROJECT_SOURCE_DIR}/worker/cli/arg_parser.cpp)
 
 # The pipeline in-process, and the `stipple` binary as users run it.
 stipple_add_unit_test(pipeline_test stipple_pipeline)

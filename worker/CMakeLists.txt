@@ -52,6 +52,7 @@ target_link_libraries(stipple PRIVATE stipple_baseline)
 # Offscreen stipple rendering (OSMesa) with the shared shaders of proto/shaders, PNG previews.
 # The shaders are embedded at build time, so the installed binary needs no source tree.
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo cairo-pdf)
 find_package(PNG REQUIRED)
 set(STIPPLE_SHADER_SOURCES
   ${PROJECT_SOURCE_DIR}/proto/shaders/stipple.vert
@@ -76,6 +77,8 @@ add_library(stipple_preview
   preview/point_chunks.cpp
   preview/renderer_gl.cpp
   preview/stipple_renderer.cpp
+  preview/stipple_shapes.cpp
+  preview/vector_output.cpp
   preview/previews.cpp
   ${STIPPLE_SHADER_HEADER}
 )
@@ -83,7 +86,7 @@ target_include_directories(stipple_preview
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
   PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(stipple_preview PUBLIC stipple_proto
-                      PRIVATE stipple_format PkgConfig::OSMESA PNG::PNG)
+                      PRIVATE stipple_format PkgConfig::OSMESA PkgConfig::CAIRO PNG::PNG)
 stipple_target_defaults(stipple_preview)
 # `stipple render`.
 target_sources(stipple PRIVATE cli/render_command.cpp)

@@ -29,7 +29,7 @@ uniform int u_cull_back;                // 1: drop points whose normal faces awa
 
 out vec2 v_offset;   // fragment offset from the stipple centre, pixels
 out float v_radius;  // drawn stipple radius, pixels (>= 0.5)
-out float v_ink;     // ink scale (< 1 only for stipples smaller than a pixel)
+out float v_ink;     // ink scale: the antialiased dot carries exactly the ink of radius R
 
 const float kHexCell = 0.8660254;  // sqrt(3)/2: cell area of a hexagonal packing of spacing 1
 const float kMinForeshortening = 0.1;
@@ -93,7 +93,10 @@ void main() {
 
   float radius = 0.5 * u_max_size * sqrt(g);
   float drawn = max(radius, kMinDrawRadius);
-  v_ink = (radius * radius) / (drawn * drawn);  // keeps the ink of sub-pixel stipples continuous
+  // The antialiased dot, alpha clamp(drawn + 0.5 - d, 0, 1), integrates to pi (drawn^2 + 1/12):
+  // scaled to pi radius^2, so the ink is the model's at every pixel size (a poster and its small
+  // version match) and sub-pixel stipples fade continuously.
+  v_ink = (radius * radius) / (drawn * drawn + 1.0 / 12.0);
   v_radius = drawn;
   float half_px = drawn + 1.0;                  // one pixel of antialiasing margin
   v_offset = a_corner * half_px;

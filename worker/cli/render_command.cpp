@@ -1,5 +1,8 @@
-// `stipple render DIR -o OUT.png [view and style options]`: any view of a build directory as a
-// stipple drawing (the server's on-demand preview spawns this).
+// `stipple render DIR -o OUT.png|OUT.svg|OUT.pdf [view and style options]`: any view of a build
+// directory as a stipple drawing, raster (tiled beyond the GL limit, streamed row by row) or
+// vector (the server's on-demand views spawn this).
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -14,14 +17,16 @@
 #include "errors/errors.h"
 #include "preview/previews.h"
 #include "preview/stipple_renderer.h"
+#include "preview/vector_output.h"
 
 namespace stipple::cli {
 namespace {
 
 constexpr const char* kRenderUsage =
-    "usage: stipple render DIR -o OUT.png [--width W] [--height H] [--azimuth DEG]\n"
+    "usage: stipple render DIR -o OUT.png|OUT.svg|OUT.pdf [--format png|svg|pdf] [--width W]\n"
+    "         [--height H] [--dpi DPI] [--azimuth DEG]\n"
     "         [--elevation DEG] [--distance RADII] [--fov DEG] [--light X,Y,Z[,I][;X,Y,Z[,I]...]]\n"
-    "         [--gamma G] [--max-size PX] [--saturation S] [--silhouettes] [--edges]\n"
+    "         [--gamma G] [--max-size PX|Npx|Nmm] [--saturation S] [--silhouettes] [--edges]\n"
     "         [--edge-angle DEG] [--transparent] [--stipple-color RRGGBB] [--paper-color RRGGBB]\n"
     "         [--stats]\n"
     "       stipple render DIR --previews [--stats]   (re)writes DIR/preview.png and "
@@ -73,13 +78,107 @@ std::array<float, 3> parse_color(const std::string& text, const std::string& opt
   return c;
 }
 
+enum class OutputFormat { kPng, kSvg, kPdf };
+
+OutputFormat output_format(const std::string& out, const std::optional<std::string>& forced) {
+  std::string f = forced ? *forced : std::filesystem::path(out).extension().string();
+  if (!f.empty() && f[0] == '.') f = f.substr(1);
+  std::transform(f.begin(), f.end(), f.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (f == "png") return OutputFormat::kPng;
+  if (f == "svg") return OutputFormat::kSvg;
+  if (f == "pdf") return OutputFormat::kPdf;
+  throw InvalidInput(out + ": the output format must be png, svg or pdf (by extension or --format)");
+}
+
+// "--max-size 3", "3px" or "0.3mm" (with --dpi) -> pixels.
+double parse_size_px(const std::string& text, double dpi) {
+  std::string number = text;
+  double scale = 1.0;
+  if (text.size() > 2 && text.compare(text.size() - 2, 2, "mm") == 0) {
+    number = text.substr(0, text.size() - 2);
+    scale = dpi / 25.4;
+  } else if (text.size() > 2 && text.compare(text.size() - 2, 2, "px") == 0) {
+    number = text.substr(0, text.size() - 2);
+  }
+  const std::vector<double> v = split_numbers(number, "--max-size");
+  if (v.size() != 1 || !(v[0] * scale >= 0.1 && v[0] * scale <= 256.0))
+    throw InvalidInput("option --max-size: '" + text + "' must be 0.1 to 256 px (N, Npx or Nmm)");
+  return v[0] * scale;
+}
+
+preview::ViewParams parse_view(const ArgParser& p) {
+  preview::ViewParams view;
+  view.width = int(p.get_int("--width", 1024, 1, preview::kMaxViewSize));
+  view.height = int(p.get_int("--height", view.width, 1, preview::kMaxViewSize));
+  view.azimuth_deg = p.get_double("--azimuth", 0, -1e6, 1e6);
+  view.elevation_deg = p.get_double("--elevation", 0, -89.9, 89.9);
+  view.distance = p.get_double("--distance", 3.0, 1e-3, 1e6);
+  view.fov_deg = p.get_double("--fov", 40.0, 1.0, 170.0);
+  return view;
+}
+
+preview::StippleParams parse_style(const ArgParser& p, double dpi) {
+  preview::StippleParams style;
+  if (auto l = p.get("--light")) style.lights = parse_lights(*l);
+  style.gamma = float(p.get_double("--gamma", 1.0, 1e-3, 100.0));
+  if (auto m = p.get("--max-size")) style.max_size_px = float(parse_size_px(*m, dpi));
+  style.saturation = float(p.get_double("--saturation", 0.6, 0.0, 1.0));
+  style.silhouettes = p.has("--silhouettes");
+  style.sharp_edges = p.has("--edges");
+  style.edge_angle_deg = float(p.get_double("--edge-angle", 40.0, 0.0, 179.0));
+  style.depth_pass = !p.has("--transparent");
+  if (auto c = p.get("--stipple-color")) style.stipple_color = parse_color(*c, "--stipple-color");
+  if (auto c = p.get("--paper-color")) style.paper_color = parse_color(*c, "--paper-color");
+  return style;
+}
+
+// Writes the picture; returns the --stats fields of the format.
+nlohmann::json write_output(preview::StippleRenderer& renderer, const preview::ViewParams& view,
+                            const preview::StippleParams& style, OutputFormat format,
+                            const std::string& out, double dpi) {
+  nlohmann::json j;
+  if (format != OutputFormat::kPng) {
+    const preview::StippleShapes s = renderer.shapes(view, style);
+    preview::VectorParams vp;
+    vp.dpi = dpi;
+    vp.stipple_color = style.stipple_color;
+    vp.paper_color = style.paper_color;
+    preview::write_vector(
+        s, vp,
+        format == OutputFormat::kSvg ? preview::VectorFormat::kSvg : preview::VectorFormat::kPdf,
+        out);
+    j["stipples"] = s.stipples.size();  // circles written
+    j["stipples_sized"] = s.sized;
+    j["stipples_drawn"] = s.drawn;  // with a fragment passing the depth test: what the PNG shows
+    j["edge_pieces"] = s.edges.size();
+    j["render_seconds"] = s.seconds;
+    return j;
+  }
+  preview::StippleResult r;
+  if (view.width <= renderer.max_tile_size() && view.height <= renderer.max_tile_size()) {
+    r = renderer.render(view, style);
+    preview::write_png(r.image, out);
+  } else {  // a poster: tiles, streamed to the file strip by strip
+    preview::PngRowWriter png(out, view.width, view.height, dpi);
+    r = renderer.render_strips(view, style,
+                               [&](const preview::Image& strip, int) { png.write_rows(strip); });
+    png.finish();
+  }
+  j["points_submitted"] = r.points_submitted;
+  j["chunks_drawn"] = r.chunks_drawn;
+  j["chunks_total"] = r.chunks_total;
+  j["render_seconds"] = r.seconds;
+  return j;
+}
+
 }  // namespace
 
 int run_render(const Args& args) {
   ArgParser p(
       args,
       {"-o", "--width", "--height", "--azimuth", "--elevation", "--distance", "--fov", "--light",
-       "--gamma", "--max-size", "--saturation", "--edge-angle", "--stipple-color", "--paper-color"},
+       "--gamma", "--max-size", "--saturation", "--edge-angle", "--stipple-color", "--paper-color",
+       "--format", "--dpi"},
       {"--silhouettes", "--edges", "--transparent", "--stats", "--previews", "--help"});
   if (p.has("--help")) {
     std::fputs(kRenderUsage, stdout);
@@ -99,7 +198,7 @@ int run_render(const Args& args) {
     return 0;
   }
   const auto out = p.get("-o");
-  if (!out) throw InvalidInput("missing -o OUT.png");
+  if (!out) throw InvalidInput("missing -o OUT.png|OUT.svg|OUT.pdf");
   {
     std::error_code ec;
     const auto parent = std::filesystem::absolute(*out, ec).parent_path();
@@ -107,40 +206,20 @@ int run_render(const Args& args) {
       throw InvalidInput(*out + ": the output folder does not exist");
   }
 
-  preview::ViewParams view;
-  view.width = int(p.get_int("--width", 1024, 1, 8192));
-  view.height = int(p.get_int("--height", view.width, 1, 8192));
-  view.azimuth_deg = p.get_double("--azimuth", 0, -1e6, 1e6);
-  view.elevation_deg = p.get_double("--elevation", 0, -89.9, 89.9);
-  view.distance = p.get_double("--distance", 3.0, 1e-3, 1e6);
-  view.fov_deg = p.get_double("--fov", 40.0, 1.0, 170.0);
-
-  preview::StippleParams style;
-  if (auto l = p.get("--light")) style.lights = parse_lights(*l);
-  style.gamma = float(p.get_double("--gamma", 1.0, 1e-3, 100.0));
-  style.max_size_px = float(p.get_double("--max-size", 3.0, 0.1, 256.0));
-  style.saturation = float(p.get_double("--saturation", 0.6, 0.0, 1.0));
-  style.silhouettes = p.has("--silhouettes");
-  style.sharp_edges = p.has("--edges");
-  style.edge_angle_deg = float(p.get_double("--edge-angle", 40.0, 0.0, 179.0));
-  style.depth_pass = !p.has("--transparent");
-  if (auto c = p.get("--stipple-color")) style.stipple_color = parse_color(*c, "--stipple-color");
-  if (auto c = p.get("--paper-color")) style.paper_color = parse_color(*c, "--paper-color");
+  const double dpi = p.get_double("--dpi", 96.0, 10.0, 4800.0);
+  const OutputFormat format = output_format(*out, p.get("--format"));
+  const preview::ViewParams view = parse_view(p);
+  const preview::StippleParams style = parse_style(p, dpi);
 
   const preview::BuildDirContent content = preview::load_build_dir(p.positional()[0]);
   preview::StippleRenderer renderer(content.points, content.mesh ? &*content.mesh : nullptr);
-  const preview::StippleResult r = renderer.render(view, style);
-  preview::write_png(r.image, *out);
+  nlohmann::json j = write_output(renderer, view, style, format, *out, dpi);
   if (p.has("--stats")) {
-    nlohmann::json j = {{"output", *out},
-                        {"width", view.width},
-                        {"height", view.height},
-                        {"points", content.points.size()},
-                        {"points_submitted", r.points_submitted},
-                        {"chunks_drawn", r.chunks_drawn},
-                        {"chunks_total", r.chunks_total},
-                        {"render_seconds", r.seconds},
-                        {"has_mesh", content.mesh.has_value()}};
+    j["output"] = *out;
+    j["width"] = view.width;
+    j["height"] = view.height;
+    j["points"] = content.points.size();
+    j["has_mesh"] = content.mesh.has_value();
     std::printf("%s\n", j.dump().c_str());
   }
   return 0;

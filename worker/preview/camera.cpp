@@ -52,9 +52,9 @@ using namespace detail;
 namespace {
 
 void check_params(const ViewParams& v) {
-  if (v.width < 1 || v.width > 8192 || v.height < 1 || v.height > 8192)
+  if (v.width < 1 || v.width > kMaxViewSize || v.height < 1 || v.height > kMaxViewSize)
     throw InvalidInput("view size " + std::to_string(v.width) + "x" + std::to_string(v.height) +
-                       " is out of range [1, 8192]");
+                       " is out of range [1, " + std::to_string(kMaxViewSize) + "]");
   if (!(std::abs(v.elevation_deg) < 90.0))
     throw InvalidInput("elevation must be in (-90, 90) degrees");
   if (!(v.distance > 0.0) || !std::isfinite(v.distance))
@@ -138,6 +138,26 @@ Camera make_camera(const ViewParams& view, const BoundingSphere& sphere) {
   p[10] = float((fa + n) / (n - fa));
   p[11] = -1;
   p[14] = float(2 * fa * n / (n - fa));
+  return cam;
+}
+
+Camera tile_camera(const Camera& full, int x0, int y0, int w, int h) {
+  // Clip x' = sx x + tx w, y' = sy y + ty w: pixel x0 maps to -1 and x0 + w to +1 (y likewise,
+  // flipped: GL's rows run bottom up).
+  const double W = full.width, H = full.height;
+  const double sx = W / w, tx = (W - 2.0 * x0 - w) / w;
+  const double sy = H / h, ty = (2.0 * y0 + h - H) / h;
+  M4 t{};
+  t[0] = float(sx);
+  t[5] = float(sy);
+  t[10] = 1;
+  t[15] = 1;
+  t[12] = float(tx);
+  t[13] = float(ty);
+  Camera cam = full;
+  cam.projection = multiply(t, full.projection);
+  cam.width = w;
+  cam.height = h;
   return cam;
 }
 

@@ -7,9 +7,12 @@
 
 namespace stipple::preview {
 
+// Largest picture side in pixels; pictures larger than the GL limit are drawn in tiles.
+inline constexpr int kMaxViewSize = 16384;
+
 // The camera: orbits the bounding sphere's centre and looks at it, y up.
 struct ViewParams {
-  int width = 512;  // pixels, [1, 8192]
+  int width = 512;  // pixels, [1, kMaxViewSize]
   int height = 512;
   double azimuth_deg = 0;    // around +y; 0 looks from +z towards -z
   double elevation_deg = 0;  // above the xz plane, (-90, 90)
@@ -37,5 +40,11 @@ struct BoundingSphere {
 BoundingSphere bounding_sphere(const PointHierarchy& points, const TriangleMesh* mesh);
 // Throws InvalidInput for a view out of range.
 Camera make_camera(const ViewParams& view, const BoundingSphere& sphere);
+
+// The camera that draws only the pixel rectangle [x0, x0 + w) x [y0, y0 + h) (y down from the top
+// row) of `full` into a w x h framebuffer: the projection is scaled and shifted in clip space, so
+// the shaders, given the tile's viewport, draw every stipple at the size it has in the full view
+// (they read only projection[1][1] x viewport height, which the tile keeps).
+Camera tile_camera(const Camera& full, int x0, int y0, int w, int h);
 
 }  // namespace stipple::preview

@@ -1,5 +1,6 @@
 #include "preview/gl_api.h"
 
+#include <algorithm>
 #include <string>
 
 #include "errors/errors.h"
@@ -73,6 +74,16 @@ void Context::make_current(int width, int height) {
   }
 }
 
+int Context::max_size() const {
+  GLint dims[2] = {0, 0};
+  api_.GetIntegerv(GL_MAX_VIEWPORT_DIMS, dims);
+  GLint renderbuffer = 0;
+  api_.GetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &renderbuffer);
+  int m = std::min(dims[0], dims[1]);
+  if (renderbuffer > 0) m = std::min(m, int(renderbuffer));
+  return m > 0 ? m : 1024;
+}
+
 std::string Context::renderer_name() const {
   const GLubyte* s = api_.GetString(GL_RENDERER);
   const GLubyte* v = api_.GetString(GL_VERSION);
@@ -81,12 +92,17 @@ std::string Context::renderer_name() const {
 }
 
 GLuint build_program(const Api& gl, const char* vertex_source, const char* fragment_source,
-                     const char* name, const char* preamble) {
+                     const char* name, const char* preamble, const ProgramOptions& options) {
   GLuint vs = compile(gl, GL_VERTEX_SHADER, vertex_source, name, preamble);
   GLuint fs = compile(gl, GL_FRAGMENT_SHADER, fragment_source, name, preamble);
   GLuint program = gl.CreateProgram();
   gl.AttachShader(program, vs);
   gl.AttachShader(program, fs);
+  for (const auto& [attribute, location] : options.attribute_locations)
+    if (location >= 0) gl.BindAttribLocation(program, static_cast<GLuint>(location), attribute);
+  if (!options.feedback_varyings.empty())
+    gl.TransformFeedbackVaryings(program, static_cast<GLsizei>(options.feedback_varyings.size()),
+                                 options.feedback_varyings.data(), GL_INTERLEAVED_ATTRIBS);
   gl.LinkProgram(program);
   gl.DeleteShader(vs);
   gl.DeleteShader(fs);

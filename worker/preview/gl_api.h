@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace stipple::preview::gl {
@@ -27,7 +28,14 @@ namespace stipple::preview::gl {
                               X(DeleteVertexArrays) X(BindVertexArray) X(EnableVertexAttribArray) \
                                   X(DisableVertexAttribArray) X(VertexAttribPointer)              \
                                       X(VertexAttribDivisor) X(VertexAttrib3f) X(DrawArrays)      \
-                                          X(DrawArraysInstanced) X(DrawElements)
+                                          X(DrawArraysInstanced) X(DrawElements)       \
+                                              X(ReadPixels) X(GetIntegerv)                        \
+                                                  X(TransformFeedbackVaryings)                    \
+                                                      X(BeginTransformFeedback)                   \
+                                                          X(EndTransformFeedback)                 \
+                                                              X(BindBufferBase)                   \
+                                                                  X(GetBufferSubData)             \
+                                                                      X(BindAttribLocation)
 
 struct Api {
 #define STIPPLE_GL_MEMBER(name) decltype(&::gl##name) name = nullptr;
@@ -51,6 +59,9 @@ class Context {
   int width() const { return width_; }
   int height() const { return height_; }
   std::string renderer_name() const;
+  // The largest framebuffer side GL takes (GL_MAX_VIEWPORT_DIMS, GL_MAX_RENDERBUFFER_SIZE); needs
+  // the context current.
+  int max_size() const;
 
  private:
   OSMesaContext ctx_ = nullptr;
@@ -62,9 +73,17 @@ class Context {
 // The desktop preamble the worker prepends to the shared shader sources.
 inline constexpr const char* kDesktopPreamble = "#version 330 core\n";
 
+// Link-time options of a program: vertex outputs captured by transform feedback (interleaved, in
+// this order) and attribute locations fixed before linking.
+struct ProgramOptions {
+  std::vector<const char*> feedback_varyings;
+  std::vector<std::pair<const char*, GLint>> attribute_locations;
+};
+
 // Compiles and links a program from the shared shader sources with `preamble` prepended.
 // Throws Internal with the compiler log on failure.
 GLuint build_program(const Api& gl, const char* vertex_source, const char* fragment_source,
-                     const char* name, const char* preamble = kDesktopPreamble);
+                     const char* name, const char* preamble = kDesktopPreamble,
+                     const ProgramOptions& options = {});
 
 }  // namespace stipple::preview::gl

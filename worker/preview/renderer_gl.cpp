@@ -78,6 +78,7 @@ StippleRenderer::StippleRenderer(const PointHierarchy& points, const TriangleMes
   im.stipple_program =
       gl::build_program(gl, shaders::kStippleVert, shaders::kStippleFrag, "stipple");
   im.mesh_program = gl::build_program(gl, shaders::kMeshVert, shaders::kMeshFrag, "mesh");
+  im.max_tile = std::min(kMaxTile, im.ctx.max_size());
   im.upload_points(chunked.data);
   if (mesh && !mesh->triangles.empty()) im.upload_mesh(*mesh);
   gl.BindVertexArray(0);
@@ -181,6 +182,7 @@ StippleRenderer::~StippleRenderer() {
   gl.DeleteVertexArrays(3, vaos);
   gl.DeleteProgram(im.stipple_program);
   gl.DeleteProgram(im.mesh_program);
+  if (im.feedback_program) gl.DeleteProgram(im.feedback_program);
 }
 
 const BoundingSphere& StippleRenderer::sphere() const { return impl_->sphere; }

@@ -11,6 +11,14 @@
 
 namespace stipple::preview {
 
+namespace detail {
+// Throws InvalidInput for a style out of range.
+void check_params(const StippleParams& p);
+}  // namespace detail
+
+// Tiles are at most this many pixels a side (4096^2 RGBA + depth is 128 MB), whatever GL allows.
+inline constexpr int kMaxTile = 4096;
+
 struct StippleRenderer::Impl {
   gl::Context ctx;
   BoundingSphere sphere;
@@ -27,6 +35,8 @@ struct StippleRenderer::Impl {
   GLuint stipple_vao = 0, mesh_vao = 0, edge_vao = 0;
   int64_t edge_index_count = 0;
   float edge_angle_uploaded = -1.0f;
+  int max_tile = 1024;       // largest frame side: GL limits, at most kMaxTile
+  GLuint feedback_program = 0;  // the stipple program capturing its outputs (shapes())
 
   GLint loc(GLuint program, const char* name) const {
     return ctx.api().GetUniformLocation(program, name);
@@ -38,7 +48,14 @@ struct StippleRenderer::Impl {
   void draw_mesh(const Camera& cam, std::array<float, 3> color, bool shaded,
                  const std::vector<Light>& lights);
   void upload_edges(float angle_deg);
-  void set_stipple_uniforms(const Camera& cam, const StippleParams& params, double q) const;
+  void set_stipple_uniforms(GLuint program, const Camera& cam, const StippleParams& params,
+                            double q) const;
+  void point_pointers(GLuint program, int64_t offset) const;
+  void begin_depth_frame(const Camera& cam, const StippleParams& params);
+  Image render_frame(const Camera& cam, const StippleParams& params, StippleResult& result);
+  std::vector<float> depth_map(const Camera& full, const StippleParams& params, int tile);
+  std::vector<float> capture(const Camera& cam, const StippleParams& params,
+                             const std::vector<detail::PrefixDraw>& draws, double q);
   void draw_stipples(const Camera& cam, const StippleParams& params, StippleResult& result);
   void draw_edges(const Camera& cam, const StippleParams& params);
 };

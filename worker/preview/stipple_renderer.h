@@ -8,6 +8,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -67,6 +68,35 @@ std::vector<int64_t> level_counts_of(const PointHierarchy& points);
 // plus boundary and non-manifold edges. Sorted, deterministic.
 std::vector<std::array<uint32_t, 2>> sharp_edges(const TriangleMesh& mesh, double angle_deg);
 
+// One stipple as the PNG render draws it: centre in pixels (x right, y down from the top row) and
+// radius R in pixels, whose disc pi R^2 is the ink the GL dot puts down (README of proto/shaders,
+// step 9), as stipple.vert computes them (captured from the shader by transform feedback, not
+// recomputed). Below half a pixel GL draws a fainter dot of radius 0.5 with the same ink.
+struct Stipple {
+  float x = 0, y = 0;
+  float radius = 0;
+};
+
+// A visible piece of a sharp or boundary edge, pixels (y down).
+struct EdgeSegment {
+  float x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+};
+
+// What render() draws, as shapes, for vector output.
+struct StippleShapes {
+  int width = 0, height = 0;
+  std::vector<Stipple> stipples;  // visible stipples, in draw order
+  std::vector<EdgeSegment> edges;
+  int64_t sized = 0;  // stipples the shader gave a size > 0 on the page (before the depth test)
+  // Of those, the stipples with at least one fragment passing the depth test: what the PNG shows.
+  int64_t drawn = 0;
+  double seconds = 0;
+};
+
+// Receives a picture drawn in horizontal strips, top strip first: `strip` is the full width and
+// `strip.height` rows starting at row y0.
+using StripSink = std::function<void(const Image& strip, int y0)>;
+
 class StippleRenderer {
  public:
   // Uploads the points (split into spatial chunks, each in hierarchy order) and the mesh. `mesh`
@@ -81,8 +111,18 @@ class StippleRenderer {
   const BoundingSphere& sphere() const;
   Camera camera(const ViewParams& view) const { return make_camera(view, sphere()); }
 
-  // The stipple drawing. Throws InvalidInput for parameters out of range.
+  // The stipple drawing. Views larger than max_tile_size() are drawn in tiles (the same picture).
+  // Throws InvalidInput for parameters out of range.
   StippleResult render(const ViewParams& view, const StippleParams& params = {});
+  // The same picture handed over in strips of at most `tile` rows (0 = max_tile_size()), so a
+  // poster never needs to be held whole; result.image stays empty.
+  StippleResult render_strips(const ViewParams& view, const StippleParams& params,
+                              const StripSink& sink, int tile = 0);
+  // The stipples and edge pieces of render(view, params): the stipples the shader sizes > 0 whose
+  // centre passes the depth test of the same depth pass (tiled like render()).
+  StippleShapes shapes(const ViewParams& view, const StippleParams& params = {}, int tile = 0);
+  // The largest side of one GL frame here (GL limits, at most 4096 to bound memory).
+  int max_tile_size() const;
   // The mesh, Lambert shaded in grey (the thumbnail); needs a mesh, else the points as dots.
   Image render_shaded(const ViewParams& view, const StippleParams& params = {});
 
@@ -99,6 +139,22 @@ void compile_shared_shaders(const std::string& preamble);
 
 // Writes an RGB PNG (alpha dropped). Throws Internal when the file cannot be written.
 void write_png(const Image& image, const std::filesystem::path& path);
+
+// An RGB PNG written row by row (for posters): rows go to "<path>.tmp", renamed by finish().
+// Throws Internal when the file cannot be written.
+class PngRowWriter {
+ public:
+  PngRowWriter(const std::filesystem::path& path, int width, int height, double dpi = 0);
+  ~PngRowWriter();  // removes the temporary file unless finish() ran
+  PngRowWriter(const PngRowWriter&) = delete;
+  PngRowWriter& operator=(const PngRowWriter&) = delete;
+  void write_rows(const Image& strip);  // strip.width == width; RGBA rows, top first
+  void finish();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 // Images side by side, top-aligned, padded with `background`.
 Image side_by_side(const std::vector<Image>& images, std::array<uint8_t, 3> background);
 

@@ -224,7 +224,7 @@ export class StippleRenderer {
       gl.uniform3fv(this.mesh.uniforms.get('u_color') ?? null, paper);
       gl.uniform1i(this.mesh.uniforms.get('u_shaded') ?? null, 0);
       gl.enable(gl.POLYGON_OFFSET_FILL);
-      gl.polygonOffset(1, 1);
+      gl.polygonOffset(s.maxSize / 3, 1); // proto/shaders/README.md: the push grows with D
       gl.bindVertexArray(this.meshVao);
       gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, this.meshIndexBuffer);
       gl.drawElements(gl.TRIANGLES, this.meshTriangles * 3, gl.UNSIGNED_INT, 0);
