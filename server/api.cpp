@@ -498,7 +498,7 @@ void install_api(httplib::Server& server, queue::JobStore& store, const ApiParam
              }));
 
   server.Get(
-      R"(/v1/jobs/([0-9a-f]{32})/(hierarchy\.drc|mesh\.drc|hierarchy\.ply|stats\.json|preview\.png|thumbnail\.png))",
+      R"(/v1/jobs/([0-9a-f]{32})/(hierarchy\.drc|mesh\.drc|hierarchy\.ply|stats\.json|preview\.png|thumbnail\.png|view\.svg|view\.pdf))",
       guarded([st, p](const Request& req, Response& res) {
         std::string id = req.matches[1], name = req.matches[2];
         auto job = st->get(id);
@@ -508,17 +508,21 @@ void install_api(httplib::Server& server, queue::JobStore& store, const ApiParam
                          "; its files exist once it succeeded");
         }
         nlohmann::json r = nlohmann::json::parse(job->result_json, nullptr, false);
-        if (r.is_discarded() || !r.contains("files") || !r["files"].contains(name)) {
+        const bool vector_view = name.starts_with("view.");  // view.svg, view.pdf: always rendered
+        if (!vector_view &&
+            (r.is_discarded() || !r.contains("files") || !r["files"].contains(name))) {
           raise(404, "job " + id + " has no " + name);
         }
-        std::string etag = "\"" + r["files"][name].value("sha256", std::string()) + "\"";
+        std::string etag =
+            vector_view ? "" : "\"" + r["files"][name].value("sha256", std::string()) + "\"";
         fs::path path = st->result_dir(id) / name;
-        if (name == "preview.png" && !req.params.empty()) {
+        if ((name == "preview.png" && !req.params.empty()) || vector_view) {
           // A custom view: rendered by a child `stipple render`, cached by its parameters.
           ViewOptions view = parse_view_query(req.params);
           try {
             if (!p.views) raise(503, "on-demand preview views are off on this server");
-            path = p.views->render(id, st->result_dir(id), view);
+            path = p.views->render(id, st->result_dir(id), view, view_format_of(name),
+                                   req.remote_addr);
           } catch (const HttpProblem& e) {
             if (e.problem().status == 503) res.set_header("Retry-After", "2");
             throw;

@@ -61,6 +61,8 @@ bool is_result_file(const std::string& name) {
 std::string result_content_type(const std::string& name) {
   if (name.ends_with(".json")) return "application/json";
   if (name.ends_with(".png")) return "image/png";
+  if (name.ends_with(".svg")) return "image/svg+xml";
+  if (name.ends_with(".pdf")) return "application/pdf";
   if (name.ends_with(".ply")) return "application/octet-stream";
   return "application/octet-stream";  // Draco has no registered type
 }

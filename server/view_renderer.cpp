@@ -143,17 +143,118 @@ ViewOptions parse_view_query(const std::multimap<std::string, std::string>& quer
   return out;
 }
 
-ViewRenderer::ViewRenderer(ViewRendererParams params) : params_(std::move(params)) {}
+const char* view_extension(ViewFormat f) {
+  switch (f) {
+    case ViewFormat::kSvg:
+      return "svg";
+    case ViewFormat::kPdf:
+      return "pdf";
+    case ViewFormat::kPng:
+      break;
+  }
+  return "png";
+}
+
+ViewFormat view_format_of(const std::string& file_name) {
+  if (file_name.ends_with(".svg")) return ViewFormat::kSvg;
+  if (file_name.ends_with(".pdf")) return ViewFormat::kPdf;
+  return ViewFormat::kPng;
+}
+
+ViewRenderer::ViewRenderer(ViewRendererParams params) : params_(std::move(params)) {
+  load_existing();
+}
+
+// Views cached by an earlier run count against the bounds too (oldest first by mtime).
+void ViewRenderer::load_existing() {
+  std::error_code ec;
+  std::vector<std::pair<fs::file_time_type, Entry>> found;
+  for (const auto& job : fs::directory_iterator(params_.cache_dir, ec)) {
+    std::error_code jec;
+    for (const auto& f : fs::directory_iterator(job.path(), jec)) {
+      const std::string name = f.path().filename().string();
+      if (!name.starts_with("view-") || name.ends_with(".err") || name.ends_with(".tmp")) continue;
+      std::error_code fec;
+      const auto bytes = int64_t(f.file_size(fec));
+      const auto when = f.last_write_time(fec);
+      if (!fec) found.push_back({when, {f.path(), job.path().filename().string(), bytes}});
+    }
+  }
+  std::sort(found.begin(), found.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::lock_guard<std::mutex> lock(mu_);
+  for (auto& [when, e] : found) remember(e.job + "/" + e.path.filename().string(), e);
+}
+
+void ViewRenderer::remember(const std::string& key, Entry e) {
+  if (auto it = cache_.find(key); it != cache_.end()) {
+    bytes_ -= it->second.first.bytes;
+    lru_.erase(it->second.second);
+    cache_.erase(it);
+  }
+  lru_.push_front(key);
+  bytes_ += e.bytes;
+  cache_.emplace(key, std::make_pair(std::move(e), lru_.begin()));
+  // Evict the least recently used, never the view just made.
+  while (lru_.size() > 1 && (int64_t(lru_.size()) > params_.max_cache_entries ||
+                             bytes_ > params_.max_cache_bytes)) {
+    auto victim = cache_.find(lru_.back());
+    std::error_code ec;
+    fs::remove(victim->second.first.path, ec);
+    bytes_ -= victim->second.first.bytes;
+    cache_.erase(victim);
+    lru_.pop_back();
+  }
+}
+
+void ViewRenderer::charge(const std::string& client, Clock::time_point now) {
+  const auto window = std::chrono::minutes(1);
+  auto expire = [&](std::deque<Clock::time_point>& q) {
+    while (!q.empty() && now - q.front() >= window) q.pop_front();
+  };
+  expire(all_renders_);
+  auto& mine = client_renders_[client];
+  expire(mine);
+  auto retry_in = [&](const std::deque<Clock::time_point>& q) {
+    return std::to_string(
+        std::chrono::duration_cast<std::chrono::seconds>(q.front() + window - now).count() + 1);
+  };
+  if (int(mine.size()) >= params_.renders_per_client_per_minute)
+    fail(503, "this client had " + std::to_string(mine.size()) +
+                  " new views rendered in the last minute; cached views are still served, new "
+                  "ones again in " + retry_in(mine) + " s");
+  if (int(all_renders_.size()) >= params_.renders_per_minute)
+    fail(503, "the server rendered " + std::to_string(all_renders_.size()) +
+                  " new views in the last minute; new ones again in " + retry_in(all_renders_) +
+                  " s");
+  mine.push_back(now);
+  all_renders_.push_back(now);
+  // Forget idle clients, so the table stays as small as the set of recent clients.
+  if (client_renders_.size() > 4096)
+    for (auto it = client_renders_.begin(); it != client_renders_.end();) {
+      expire(it->second);
+      it = it->second.empty() ? client_renders_.erase(it) : std::next(it);
+    }
+}
 
 fs::path ViewRenderer::render(const std::string& job_id, const fs::path& result_dir,
-                              const ViewOptions& view) {
+                              const ViewOptions& view, ViewFormat format,
+                              const std::string& client) {
   std::string canonical;
   for (const auto& [k, v] : view) canonical += k + "=" + v + "\n";
   const fs::path dir = params_.cache_dir / job_id;
-  const fs::path png = dir / ("view-" + queue::sha256_hex(canonical).substr(0, 32) + ".png");
+  const std::string file =
+      "view-" + queue::sha256_hex(canonical).substr(0, 32) + "." + view_extension(format);
+  const fs::path out = dir / file;
+  const std::string key = job_id + "/" + file;
   std::error_code ec;
-  if (fs::exists(png, ec)) return png;
-
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (auto it = cache_.find(key); it != cache_.end() && fs::exists(out, ec)) {
+      lru_.splice(lru_.begin(), lru_, it->second.second);  // most recently used
+      return out;
+    }
+  }
   // Count ourselves in first, so that two racing requests cannot both pass the bound.
   if (running_.fetch_add(1) >= params_.max_concurrent) {
     running_.fetch_sub(1);
@@ -164,11 +265,15 @@ fs::path ViewRenderer::render(const std::string& job_id, const fs::path& result_
     std::atomic<int>& n;
     ~Release() { n.fetch_sub(1); }
   } release{running_};
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    charge(client, Clock::now());
+  }
 
   fs::create_directories(dir, ec);
   if (ec) fail(500, "cannot create the preview cache");
   std::vector<std::string> args = {params_.render_binary.string(), "render", result_dir.string(),
-                                   "-o", png.string()};
+                                   "-o", out.string()};
   for (const auto& [k, v] : view) {
     args.push_back(k);
     if (!v.empty()) args.push_back(v);
@@ -182,18 +287,42 @@ fs::path ViewRenderer::render(const std::string& job_id, const fs::path& result_
     fail(500,
          "the preview render took longer than " + std::to_string(params_.timeout_seconds) + " s");
   }
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || !fs::exists(png, ec)) {
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || !fs::exists(out, ec)) {
     // The render command names the problem; the paths in it are ours, so keep only its message.
     size_t colon = detail.rfind(": ");
     fail(500, "the preview render failed" +
                   (colon == std::string::npos ? std::string() : detail.substr(colon)));
   }
-  return png;
+  const auto bytes = int64_t(fs::file_size(out, ec));
+  std::lock_guard<std::mutex> lock(mu_);
+  remember(key, {out, job_id, ec ? 0 : bytes});
+  return out;
 }
 
 void ViewRenderer::forget(const std::string& job_id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  for (auto it = lru_.begin(); it != lru_.end();) {
+    auto entry = cache_.find(*it);
+    if (entry->second.first.job != job_id) {
+      ++it;
+      continue;
+    }
+    bytes_ -= entry->second.first.bytes;
+    cache_.erase(entry);
+    it = lru_.erase(it);
+  }
   std::error_code ec;
   fs::remove_all(params_.cache_dir / job_id, ec);
+}
+
+int ViewRenderer::cached_views() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return int(cache_.size());
+}
+
+int64_t ViewRenderer::cached_bytes() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return bytes_;
 }
 
 }  // namespace stipple::server

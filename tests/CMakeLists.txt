@@ -63,6 +63,10 @@ stipple_target_defaults(stipple_ink_compare)
 stipple_add_unit_test(print_test stipple_preview stipple_pipeline stipple_ink_grid)
 target_sources(print_test PRIVATE ${PROJECT_SOURCE_DIR}/worker/cli/render_command.cpp
                ${PROJECT_SOURCE_DIR}/worker/cli/arg_parser.cpp)
+# The server's on-demand views with the real `stipple` binary: cache and render bounds.
+stipple_add_unit_test(view_renderer_test stipple_server_lib)
+target_compile_definitions(view_renderer_test PRIVATE STIPPLE_CLI_BIN="$<TARGET_FILE:stipple>")
+add_dependencies(view_renderer_test stipple)
 
 # The pipeline in-process, and the `stipple` binary as users run it.
 stipple_add_unit_test(pipeline_test stipple_pipeline)
@@ -117,3 +121,4 @@ function(stipple_add_integration_test name)
 endfunction()
 stipple_add_integration_test(server_api_test)
 stipple_add_integration_test(server_resilience_test)
+stipple_add_integration_test(view_export_test)  # print (issue 17)
