@@ -161,8 +161,11 @@ paths:
         process (never in the server), cached by its canonical parameters (so the same view in
         another spelling is the same file and ETag). At most `--render-concurrency` renders run
         at once (default 2); beyond that the answer is 503 with Retry-After. Unknown or
-        out-of-range parameters answer 400.
-      parameters:
+        out-of-range parameters answer 400. Views are cached over all jobs in at most 256 files
+        and 256 MiB (least recently used evicted); one client (remote address) may cause at most
+        20 new renders a minute and all clients together 120; beyond, 503 with Retry-After
+        (cached views are still served).
+      parameters: &view_parameters
         - {name: width, in: query, schema: {type: integer, minimum: 16, maximum: 2048, default: 1024}}
         - {name: height, in: query, schema: {type: integer, minimum: 16, maximum: 2048}, description: default = width}
         - {name: azimuth, in: query, schema: {type: number, minimum: -360, maximum: 360, default: 0}, description: degrees}
@@ -183,6 +186,61 @@ paths:
         "500": {$ref: "#/components/responses/Problem"}
         "503":
           description: The renderer is saturated; retry after the Retry-After seconds.
+          headers:
+            Retry-After: {schema: {type: integer}}
+          content:
+            application/problem+json: {schema: {$ref: "#/components/schemas/Problem"}}
+  /v1/jobs/{id}/view.svg:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      summary: Any view as a vector drawing (SVG)
+      description: |
+        The stipples the PNG of the same view draws (same parameters as `preview.png`), each a
+        `<circle>` of its drawn size in the stipple colour, visible sharp edges (with `edges`) as
+        one stroked `<path>`, the paper as a background `<rect>`; viewBox in pixels of `width` ×
+        `height`, page size in mm at 96 dpi. Rendered by a child `stipple render`, cached and
+        bounded like the `preview.png` views.
+      parameters: *view_parameters
+      responses:
+        "200":
+          description: The drawing
+          headers:
+            ETag: {schema: {type: string}}
+          content:
+            image/svg+xml: {schema: {type: string}}
+        "304": {description: Not modified (If-None-Match)}
+        "400": {$ref: "#/components/responses/Problem"}
+        "404": {$ref: "#/components/responses/Problem"}
+        "409": {$ref: "#/components/responses/Problem"}
+        "500": {$ref: "#/components/responses/Problem"}
+        "503":
+          description: The renderer is saturated or the render budget is spent; retry after Retry-After.
+          headers:
+            Retry-After: {schema: {type: integer}}
+          content:
+            application/problem+json: {schema: {$ref: "#/components/schemas/Problem"}}
+  /v1/jobs/{id}/view.pdf:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      summary: Any view as a vector drawing (PDF, one page)
+      description: As `view.svg`, written by cairo's PDF surface; page size in points at 96 dpi.
+      parameters: *view_parameters
+      responses:
+        "200":
+          description: The drawing
+          headers:
+            ETag: {schema: {type: string}}
+          content:
+            application/pdf: {schema: {type: string, format: binary}}
+        "304": {description: Not modified (If-None-Match)}
+        "400": {$ref: "#/components/responses/Problem"}
+        "404": {$ref: "#/components/responses/Problem"}
+        "409": {$ref: "#/components/responses/Problem"}
+        "500": {$ref: "#/components/responses/Problem"}
+        "503":
+          description: The renderer is saturated or the render budget is spent; retry after Retry-After.
           headers:
             Retry-After: {schema: {type: integer}}
           content:

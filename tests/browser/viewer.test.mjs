@@ -294,6 +294,38 @@ describe('web client against a real stipple-server', () => {
     await page.close();
   });
 
+  it('exports the current view as a valid SVG of circles and as a PDF (server routes)', async () => {
+    const page = await newPage();
+    await page.goto(`${base}/#/jobs/${jobId}?az=40&el=20&dist=3`);
+    await viewerReady(page);
+    const asked = [];
+    page.on('request', (r) => r.url().includes('/view.') && asked.push(new URL(r.url()).searchParams));
+    const [download] = await Promise.all([page.waitForEvent('download', { timeout: 60000 }), page.getByRole('button', { name: 'Export SVG' }).click()]);
+    assert.match(download.suggestedFilename(), /^stipple-[0-9a-f]+\.svg$/);
+    const svg = readFileSync(await download.path(), 'utf8');
+    writeFileSync(join(artifacts, 'export-view.svg'), svg);
+    // Valid: the browser's own XML parser reads it as SVG; circles, in the canvas's aspect.
+    const check = await page.evaluate((text) => {
+      const doc = new DOMParser().parseFromString(text, 'image/svg+xml');
+      const root = doc.documentElement;
+      const vb = (root.getAttribute('viewBox') ?? '').split(' ').map(Number);
+      const s = window.stippler.stats();
+      return { error: doc.querySelector('parsererror')?.textContent ?? null, tag: root.tagName, circles: doc.querySelectorAll('circle').length, aspect: vb[2] / vb[3], canvasAspect: s.width / s.height };
+    }, svg);
+    measurements.exportSvg = { bytes: svg.length, circles: check.circles };
+    assert.equal(check.error, null);
+    assert.equal(check.tag, 'svg');
+    assert.ok(check.circles > 1000, `${check.circles} circles`);
+    assert.ok(Math.abs(check.aspect - check.canvasAspect) < 0.02, `aspect ${check.aspect} vs ${check.canvasAspect}`);
+    // The view is the viewer's: the server was asked for this camera.
+    assert.ok(Math.abs(Number(asked[0].get('azimuth')) - 40) < 0.5, asked[0].toString());
+    assert.ok(Math.abs(Number(asked[0].get('elevation')) - 20) < 0.5, asked[0].toString());
+    const [pdf] = await Promise.all([page.waitForEvent('download', { timeout: 60000 }), page.getByRole('button', { name: 'Export PDF' }).click()]);
+    assert.equal(readFileSync(await pdf.path()).subarray(0, 5).toString('latin1'), '%PDF-');
+    assert.deepEqual(page.errors, []);
+    await page.close();
+  });
+
   it('sharp edges draw the cube edges over the stipples', async () => {
     const form = new FormData();
     form.append('mesh', new Blob([cubeObj()]), 'cube.obj');

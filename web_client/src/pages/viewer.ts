@@ -1,5 +1,5 @@
 // The viewer page (#/jobs/{id}?view): orbit/pan/zoom with mouse, wheel, touch and keyboard; the
-// stipple drawing with its controls; points-drawn / fps readout; PNG export. The view state lives
+// stipple drawing with its controls; points-drawn / fps readout; export (PNG, SVG, PDF). The view state lives
 // in the URL (replaceState) so the address is a shareable link to this exact picture.
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
@@ -7,6 +7,7 @@ import { ApiClient, ApiError, isTerminal, jobErrorMessage, overallProgress, type
 import { decodeHierarchyInWorker, decodeMeshInWorker } from '../draco/client';
 import type { DecodedHierarchy, DecodedMesh } from '../draco/decode';
 import { parseCamera, parseViewerSettings, serializeViewState, type CameraState, type ViewerSettings } from '../options';
+import { exportMenu } from '../viewer/export_menu';
 import { StippleRenderer, type FrameStats } from '../viewer/renderer';
 import { h } from './dom';
 
@@ -32,6 +33,14 @@ declare global {
 }
 
 const FOV = 35;
+
+// The largest distance from c of the points and mesh vertices (flat xyz arrays).
+function farthestFrom(c: THREE.Vector3, ...arrays: (ArrayLike<number> | null)[]): number {
+  let r2 = 0;
+  for (const a of arrays)
+    for (let i = 0; a && i + 2 < a.length; i += 3) r2 = Math.max(r2, (a[i] - c.x) ** 2 + (a[i + 1] - c.y) ** 2 + (a[i + 2] - c.z) ** 2);
+  return r2 > 0 ? Math.sqrt(r2) : 1;
+}
 
 // Files to show without a server: the output folder of `stipple build` (hierarchy.drc, and
 // mesh.drc for the depth pass and edges).
@@ -60,6 +69,8 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
   const camera = new THREE.PerspectiveCamera(FOV, 1, 0.01, 100);
   const target = new THREE.Vector3();
   let sceneRadius = 1;
+  const boxCentre = new THREE.Vector3(); // the centre and farthest-point radius the server's camera uses
+  let farthestRadius = 1;
   let controls: OrbitControls | null = null;
   let dirty = true;
   let lastStats: FrameStats = { points: 0, ranges: 0, total: 0 };
@@ -232,19 +243,19 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
     saveUrl();
   });
   syncers.push(() => (layer.value = settings.layer));
-  const exportBtn = h('button', { type: 'button', class: 'primary', text: 'Export PNG' });
-  exportBtn.addEventListener('click', () => {
-    draw();
-    canvas.toBlob((blob) => {
-      if (!blob) return;
-      const a = h('a', { href: URL.createObjectURL(blob), download: `stipple-${id}.png` });
-      document.body.append(a);
-      a.click();
-      setTimeout(() => {
-        URL.revokeObjectURL(a.href);
-        a.remove();
-      }, 1000);
-    }, 'image/png');
+  const exporter = exportMenu({
+    id,
+    canvas,
+    draw: () => void draw(),
+    viewUrl: api && !local ? (file, q) => api.url(`/v1/jobs/${encodeURIComponent(id)}/${file}?${q}`) : null,
+    camera: () => {
+      // The server orbits the bounding sphere's centre; its radius is to the farthest point.
+      const off = camera.position.clone().sub(boxCentre);
+      const dist = Math.max(off.length(), 1e-12);
+      return { azimuth: (Math.atan2(off.x, off.z) * 180) / Math.PI, elevation: (Math.asin(Math.max(-1, Math.min(1, off.y / dist))) * 180) / Math.PI, distance: dist / farthestRadius, fov: FOV };
+    },
+    settings: () => settings,
+    onError: fail,
   });
   const resetBtn = h('button', { type: 'button', text: 'Reset view' });
   resetBtn.addEventListener('click', () => {
@@ -257,7 +268,8 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
     h('fieldset', {}, h('legend', { text: 'Light' }), range('lightAzimuth', 'Direction (left–right)', -180, 180, 1, deg), range('lightElevation', 'Height', -90, 90, 1, deg), range('darkness', 'Darkness', 0.2, 5, 0.05, (v) => v.toFixed(2))),
     h('fieldset', {}, h('legend', { text: 'Stipples' }), range('maxSize', 'Maximum stipple size', 0.5, 16, 0.25, (v) => `${v.toFixed(2)} px`), range('saturation', 'Saturation cap', 0, 1, 0.01, (v) => `${Math.round(v * 100)}%`), color('stippleColor', 'Stipple colour'), color('paperColor', 'Paper colour')),
     h('fieldset', {}, h('legend', { text: 'Detail' }), check('silhouettes', 'Silhouettes'), check('edges', 'Sharp edges'), range('edgeAngle', 'Edge angle', 5, 120, 1, deg), field('Layer style', layer)),
-    h('div', { class: 'actions' }, exportBtn, resetBtn),
+    exporter,
+    h('div', { class: 'actions' }, resetBtn),
   );
   panel.addEventListener('submit', (e) => e.preventDefault());
 
@@ -297,6 +309,8 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
     }
     target.copy(min).add(max).multiplyScalar(0.5);
     sceneRadius = Math.max(max.distanceTo(min) / 2, 1e-6);
+    boxCentre.copy(target);
+    farthestRadius = farthestFrom(boxCentre, hier.position, mesh?.position ?? null);
     controls = new OrbitControls(camera, canvas);
     controls.target.copy(target);
     controls.enableDamping = false;
