@@ -42,18 +42,21 @@ fs::path result_file(const Request& req, Response& res, queue::JobStore& store, 
                    "; its files exist once it succeeded");
   }
   nlohmann::json r = nlohmann::json::parse(job->result_json, nullptr, false);
-  if (r.is_discarded() || !r.contains("files") || !r["files"].contains(name)) {
+  const bool vector_view = name.starts_with("view.");  // view.svg, view.pdf: always rendered
+  if (!vector_view && (r.is_discarded() || !r.contains("files") || !r["files"].contains(name))) {
     raise(404, "job " + id + " has no " + name);
   }
   // ETags appended piecewise: GCC 12 warns falsely (-Wrestrict) on "\"" + s + "\"" here.
-  etag.assign(1, '"').append(r["files"][name].value("sha256", std::string())).push_back('"');
+  if (!vector_view) {
+    etag.assign(1, '"').append(r["files"][name].value("sha256", std::string())).push_back('"');
+  }
   fs::path path = store.result_dir(id) / name;
-  if (name == "preview.png" && !req.params.empty()) {
+  if ((name == "preview.png" && !req.params.empty()) || vector_view) {
     // A custom view: rendered by a child `stipple render`, cached by its parameters.
     ViewOptions view = parse_view_query(req.params);
     try {
       if (!p.views) raise(503, "on-demand preview views are off on this server");
-      path = p.views->render(id, store.result_dir(id), view);
+      path = p.views->render(id, store.result_dir(id), view, view_format_of(name), req.remote_addr);
     } catch (const HttpProblem& e) {
       if (e.problem().status == 503) res.set_header("Retry-After", "2");
       throw;
@@ -158,7 +161,7 @@ void get_result_file(const Request& req, Response& res, queue::JobStore& store,
 void install_file_routes(httplib::Server& server, queue::JobStore& store, const ApiParams& p) {
   queue::JobStore* st = &store;
   server.Get(
-      R"(/v1/jobs/([0-9a-f]{32})/(hierarchy\.drc|mesh\.drc|hierarchy\.ply|stats\.json|preview\.png|thumbnail\.png))",
+      R"(/v1/jobs/([0-9a-f]{32})/(hierarchy\.drc|mesh\.drc|hierarchy\.ply|stats\.json|preview\.png|thumbnail\.png|view\.svg|view\.pdf))",
       guarded([st, p](const Request& req, Response& res) { get_result_file(req, res, *st, p); }));
 }
 

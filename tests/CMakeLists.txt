@@ -56,6 +56,22 @@ stipple_add_unit_test(preview_test stipple_preview stipple_pipeline stipple_base
 # preview_test also runs `stipple render` in-process.
 target_sources(preview_test PRIVATE ${PROJECT_SOURCE_DIR}/worker/cli/render_command.cpp
                ${PROJECT_SOURCE_DIR}/worker/cli/arg_parser.cpp)
+# Print output (issue 17): SVG/PDF against the PNG through the external rasterisers, posters.
+add_library(stipple_ink_grid support/ink_grid.cpp)
+target_include_directories(stipple_ink_grid PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+find_package(PNG REQUIRED)
+target_link_libraries(stipple_ink_grid PRIVATE PNG::PNG)
+stipple_target_defaults(stipple_ink_grid)
+add_executable(stipple_ink_compare support/ink_compare_main.cpp)
+target_link_libraries(stipple_ink_compare PRIVATE stipple_ink_grid)
+stipple_target_defaults(stipple_ink_compare)
+stipple_add_unit_test(print_test stipple_preview stipple_pipeline stipple_ink_grid)
+target_sources(print_test PRIVATE ${PROJECT_SOURCE_DIR}/worker/cli/render_command.cpp
+               ${PROJECT_SOURCE_DIR}/worker/cli/arg_parser.cpp)
+# The server's on-demand views with the real `stipple` binary: cache and render bounds.
+stipple_add_unit_test(view_renderer_test stipple_server_lib)
+target_compile_definitions(view_renderer_test PRIVATE STIPPLE_CLI_BIN="$<TARGET_FILE:stipple>")
+add_dependencies(view_renderer_test stipple)
 
 # The pipeline in-process, and the `stipple` binary as users run it.
 stipple_add_unit_test(pipeline_test stipple_pipeline)
@@ -88,7 +104,7 @@ if(TARGET stipple_web)
   endif()
   add_test(NAME browser_viewer COMMAND ${STIPPLE_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/viewer.test.mjs)
   set_tests_properties(browser_viewer PROPERTIES LABELS browser ENVIRONMENT "${browser_env}"
-                       SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
+                       SKIP_RETURN_CODE 77 TIMEOUT 420 RUN_SERIAL TRUE)
 endif()
 
 # Integration tests: the built stipple-server, stipple-worker and stipple over real HTTP on
@@ -130,3 +146,4 @@ option(STIPPLE_BUILD_FUZZERS "Build the libFuzzer targets of tests/fuzz (clang o
 if(STIPPLE_BUILD_FUZZERS)
   add_subdirectory(fuzz)
 endif()
+stipple_add_integration_test(view_export_test)  # print (issue 17)

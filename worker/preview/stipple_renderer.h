@@ -8,12 +8,14 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "format/hierarchy.h"
 #include "format/triangle_mesh.h"
+#include "preview/camera.h"
 
 namespace stipple::preview {
 
@@ -29,16 +31,6 @@ struct Light {
   // stays put on the picture when the camera orbits. Need not be unit length.
   std::array<float, 3> direction{-0.5f, 0.6f, 0.62f};
   float intensity = 1.0f;
-};
-
-// The camera: orbits the bounding sphere's centre and looks at it, y up.
-struct ViewParams {
-  int width = 512;  // pixels, [1, 8192]
-  int height = 512;
-  double azimuth_deg = 0;    // around +y; 0 looks from +z towards -z
-  double elevation_deg = 0;  // above the xz plane, (-90, 90)
-  double distance = 3.0;     // eye distance from the centre in bounding-sphere radii, > 0
-  double fov_deg = 40.0;     // vertical field of view
 };
 
 // The look of the drawing (the uniforms of proto/shaders/README.md; defaults documented there).
@@ -68,27 +60,6 @@ struct StippleResult {
   double seconds = 0;  // wall time of the draw and read-back
 };
 
-// A camera as matrices (column-major, GL convention), for hosts and tests that need to project.
-struct Camera {
-  std::array<float, 16> view{};
-  std::array<float, 16> projection{};
-  std::array<float, 3> eye{};
-  double near_plane = 0, far_plane = 0;
-  int width = 0, height = 0;
-  // Pixel position (x right, y DOWN from the top row, pixel centres at +0.5) and clip w of a point.
-  std::array<double, 3> project(const std::array<float, 3>& p) const;
-};
-
-// The bounding sphere the camera orbits: centre of the bounding box, radius to the farthest point.
-struct BoundingSphere {
-  std::array<float, 3> centre{};
-  float radius = 1.0f;
-};
-
-BoundingSphere bounding_sphere(const PointHierarchy& points, const TriangleMesh* mesh);
-// Throws InvalidInput for a view out of range.
-Camera make_camera(const ViewParams& view, const BoundingSphere& sphere);
-
 // q = (N_0 / N_T)^(1/T) over the cumulative level counts, clamped to [2, 8]; 4 for one level.
 float fade_from_level_counts(const std::vector<int64_t>& level_counts);
 std::vector<int64_t> level_counts_of(const PointHierarchy& points);
@@ -96,6 +67,35 @@ std::vector<int64_t> level_counts_of(const PointHierarchy& points);
 // The sharp edges of a mesh: vertex index pairs of edges whose dihedral angle exceeds angle_deg,
 // plus boundary and non-manifold edges. Sorted, deterministic.
 std::vector<std::array<uint32_t, 2>> sharp_edges(const TriangleMesh& mesh, double angle_deg);
+
+// One stipple as the PNG render draws it: centre in pixels (x right, y down from the top row) and
+// radius R in pixels, whose disc pi R^2 is the ink the GL dot puts down (README of proto/shaders,
+// step 9), as stipple.vert computes them (captured from the shader by transform feedback, not
+// recomputed). Below half a pixel GL draws a fainter dot of radius 0.5 with the same ink.
+struct Stipple {
+  float x = 0, y = 0;
+  float radius = 0;
+};
+
+// A visible piece of a sharp or boundary edge, pixels (y down).
+struct EdgeSegment {
+  float x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+};
+
+// What render() draws, as shapes, for vector output.
+struct StippleShapes {
+  int width = 0, height = 0;
+  std::vector<Stipple> stipples;  // visible stipples, in draw order
+  std::vector<EdgeSegment> edges;
+  int64_t sized = 0;  // stipples the shader gave a size > 0 on the page (before the depth test)
+  // Of those, the stipples with at least one fragment passing the depth test: what the PNG shows.
+  int64_t drawn = 0;
+  double seconds = 0;
+};
+
+// Receives a picture drawn in horizontal strips, top strip first: `strip` is the full width and
+// `strip.height` rows starting at row y0.
+using StripSink = std::function<void(const Image& strip, int y0)>;
 
 class StippleRenderer {
  public:
@@ -111,8 +111,18 @@ class StippleRenderer {
   const BoundingSphere& sphere() const;
   Camera camera(const ViewParams& view) const { return make_camera(view, sphere()); }
 
-  // The stipple drawing. Throws InvalidInput for parameters out of range.
+  // The stipple drawing. Views larger than max_tile_size() are drawn in tiles (the same picture).
+  // Throws InvalidInput for parameters out of range.
   StippleResult render(const ViewParams& view, const StippleParams& params = {});
+  // The same picture handed over in strips of at most `tile` rows (0 = max_tile_size()), so a
+  // poster never needs to be held whole; result.image stays empty.
+  StippleResult render_strips(const ViewParams& view, const StippleParams& params,
+                              const StripSink& sink, int tile = 0);
+  // The stipples and edge pieces of render(view, params): the stipples the shader sizes > 0 whose
+  // centre passes the depth test of the same depth pass (tiled like render()).
+  StippleShapes shapes(const ViewParams& view, const StippleParams& params = {}, int tile = 0);
+  // The largest side of one GL frame here (GL limits, at most 4096 to bound memory).
+  int max_tile_size() const;
   // The mesh, Lambert shaded in grey (the thumbnail); needs a mesh, else the points as dots.
   Image render_shaded(const ViewParams& view, const StippleParams& params = {});
 
@@ -129,6 +139,22 @@ void compile_shared_shaders(const std::string& preamble);
 
 // Writes an RGB PNG (alpha dropped). Throws Internal when the file cannot be written.
 void write_png(const Image& image, const std::filesystem::path& path);
+
+// An RGB PNG written row by row (for posters): rows go to "<path>.tmp", renamed by finish().
+// Throws Internal when the file cannot be written.
+class PngRowWriter {
+ public:
+  PngRowWriter(const std::filesystem::path& path, int width, int height, double dpi = 0);
+  ~PngRowWriter();  // removes the temporary file unless finish() ran
+  PngRowWriter(const PngRowWriter&) = delete;
+  PngRowWriter& operator=(const PngRowWriter&) = delete;
+  void write_rows(const Image& strip);  // strip.width == width; RGBA rows, top first
+  void finish();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 // Images side by side, top-aligned, padded with `background`.
 Image side_by_side(const std::vector<Image>& images, std::array<uint8_t, 3> background);
 
