@@ -5,6 +5,10 @@ add_library(stipple_engine
   hierarchy/parallel.cpp
   hierarchy/patch_fusion.cpp
   hierarchy/point_hierarchy.cpp
+  hierarchy/point_mapping.cpp
+  hierarchy/point_placement.cpp
+  hierarchy/point_radii.cpp
+  hierarchy/polish.cpp
   hierarchy/spacing.cpp
   hierarchy/spatial_hash.cpp
   hierarchy/surface_walk.cpp

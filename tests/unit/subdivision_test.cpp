@@ -155,17 +155,24 @@ TEST(Subdivision, SmallestAngleStaysAboveHalfTheInputs) {
   EXPECT_GE(min_angle_deg(r.mesh), 30.0 - 1e-6);
 }
 
-TEST(Subdivision, LongEdgesAreSplitBelowTheEdgeLimit) {
-  // Long thin triangles: a 10 x 0.1 strip.
+TEST(Subdivision, LongThinTrianglesAreSplitAlongTheirLongEdge) {
+  // Long thin triangles: a 10 x 0.1 strip. Bisecting the longest edge shortens it first: meeting
+  // the area limit (1/40 of each input face) halves the 10-long edges several times.
   TriangleMesh strip;
   strip.positions = {{0, 0, 0}, {10, 0, 0}, {10, 0.1f, 0}, {0, 0.1f, 0}};
   strip.triangles = {{0, 1, 2}, {0, 2, 3}};
   SubdivisionParams p;
-  p.max_edge_length = 0.25;
+  p.max_face_area = 0.0125;
   SubdivisionResult r = subdivide(strip, p);
+  double longest = 0;
   for (const auto& t : r.mesh.triangles)
     for (int k = 0; k < 3; ++k)
-      EXPECT_LE(distance(r.mesh.positions[t[k]], r.mesh.positions[t[(k + 1) % 3]]), 0.25);
+      longest = std::max(longest, distance(r.mesh.positions[t[k]], r.mesh.positions[t[(k + 1) % 3]]));
+  EXPECT_LE(longest, 2.0);
+  for (const auto& t : r.mesh.triangles) {
+    const Vec3 &a = r.mesh.positions[t[0]], &b = r.mesh.positions[t[1]], &c = r.mesh.positions[t[2]];
+    EXPECT_LE(0.5 * norm(cross(b - a, c - a)), p.max_face_area * (1 + 1e-9));
+  }
   EXPECT_NEAR(total_area(r.mesh), 1.0, 1e-6);
 }
 
@@ -173,7 +180,6 @@ TEST(Subdivision, MeshFinerThanTheTargetIsUntouched) {
   TriangleMesh sphere = test::make_icosphere(3);
   SubdivisionParams p;
   p.max_face_area = 1.0;
-  p.max_edge_length = 1.0;
   SubdivisionResult r = subdivide(sphere, p);
   SurfaceMesh same = make_surface_mesh(sphere);
   EXPECT_EQ(r.rounds, 0);
@@ -226,7 +232,6 @@ TEST(Subdivision, IsDeterministic) {
   TriangleMesh torus = test::make_torus(1.0, 0.3, 10, 6);
   SubdivisionParams p;
   p.max_face_area = 0.002;
-  p.max_edge_length = 0.08;
   SubdivisionResult a = subdivide(torus, p);
   SubdivisionResult b = subdivide(torus, p);
   EXPECT_EQ(a.rounds, b.rounds);
@@ -249,10 +254,6 @@ TEST(Subdivision, RefusesRunawayFaceCount) {
     EXPECT_NE(std::string(e.what()).find("needs more than 50000000 faces"), std::string::npos)
         << e.what();
   }
-  // An edge limit that small needs far more faces too (refused up front, from the area).
-  SubdivisionParams q;
-  q.max_edge_length = 1e-5;
-  EXPECT_THROW(subdivide(ico, q), InvalidInput);
 }
 
 TEST(Subdivision, RejectsBadLimitsAndIndices) {

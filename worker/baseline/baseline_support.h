@@ -10,6 +10,7 @@
 
 #include "format/triangle_mesh.h"
 #include "geometry/vec3.h"
+#include "hierarchy/spacing.h"
 
 namespace stipple::baseline {
 
@@ -30,10 +31,7 @@ inline std::vector<int32_t> halving_levels(size_t n, size_t min_top = 10) {
   return level;
 }
 
-// Spacing of n points on a hexagonal lattice covering area A: d_hex = sqrt(2A / (sqrt(3) n)).
-inline double hex_spacing(double area, double n) {
-  return n > 0 ? std::sqrt(2.0 * area / (std::sqrt(3.0) * n)) : 0.0;
-}
+using stipple::hex_spacing;  // d_hex (hierarchy/spacing.h)
 
 inline Vec3 corner(const TriangleMesh& m, uint32_t face, int c) {
   const auto& p = m.positions[m.triangles[face][c]];

@@ -86,57 +86,38 @@ PatchLevel base_level(const SurfaceMesh& mesh, uint64_t seed, std::vector<Box>& 
   return L;
 }
 
-// Fuses `cur` into a new level; returns false (and leaves `cur` untouched) if nothing fused.
-bool fuse_level(PatchLevel& cur, std::vector<Box>& box, const PatchHierarchyParams& p,
-                uint64_t level_index, PatchLevel& next) {
-  const size_t n = cur.size();
-  // The paper's search tree ordered by area: with fused patches leaving and new patches going to
-  // the next level only, a sorted array visited in order is the same thing (ties by index).
-  std::vector<uint64_t> key(n);
-  for (size_t i = 0; i < n; ++i) key[i] = double_key(cur.area[i]);
-  const std::vector<uint32_t> order = radix_order(key);
-  constexpr uint32_t kFree = UINT32_MAX;
-  std::vector<uint32_t> parent(n, kFree);
-  std::vector<uint32_t> child_offset{0}, child;
-  child.reserve(n);
-  std::vector<Box> next_box;
-  std::vector<uint32_t> group, cand;
-  for (uint32_t seed_patch : order) {
-    if (parent[seed_patch] != kFree) continue;
-    const uint32_t id = uint32_t(child_offset.size() - 1);
-    group.assign(1, seed_patch);
-    parent[seed_patch] = id;
-    Box b = box[seed_patch];
-    for (int f = 0; f < p.fuse_count; ++f) {
-      uint32_t best = kFree;
-      float best_span = 0;
-      const size_t sources = p.grow_group ? group.size() : 1;
-      for (size_t g = 0; g < sources; ++g) {
-        const uint32_t q = group[g];
-        for (uint32_t e = cur.neighbour_offset[q]; e < cur.neighbour_offset[q + 1]; ++e) {
-          const uint32_t c = cur.neighbour[e];
-          if (parent[c] != kFree) continue;
-          const float s = span_with(b, box[c]);
-          if (best == kFree || s < best_span || (s == best_span && c < best)) {
-            best = c;
-            best_span = s;
-          }
-        }
-      }
-      if (best == kFree) break;
-      parent[best] = id;
-      group.push_back(best);
-      b.add(box[best]);
-    }
-    std::sort(group.begin(), group.end());
-    child.insert(child.end(), group.begin(), group.end());
-    child_offset.push_back(uint32_t(child.size()));
-    next_box.push_back(b);
-  }
-  const size_t m = child_offset.size() - 1;
-  if (m >= n || double(m) * std::max(1.0, p.min_shrink) > double(n)) return false;
+constexpr uint32_t kFree = UINT32_MAX;
 
-  next = PatchLevel{};
+// The free neighbour of the group (of its seed alone unless grow_group) whose box fused with `b`
+// spans least; ties by index. kFree if none.
+uint32_t best_partner(const PatchLevel& cur, const std::vector<Box>& box,
+                      const std::vector<uint32_t>& parent, const std::vector<uint32_t>& group,
+                      const Box& b, bool grow_group) {
+  uint32_t best = kFree;
+  float best_span = 0;
+  const size_t sources = grow_group ? group.size() : 1;
+  for (size_t g = 0; g < sources; ++g) {
+    const uint32_t q = group[g];
+    for (uint32_t e = cur.neighbour_offset[q]; e < cur.neighbour_offset[q + 1]; ++e) {
+      const uint32_t c = cur.neighbour[e];
+      if (parent[c] != kFree) continue;
+      const float s = span_with(b, box[c]);
+      if (best == kFree || s < best_span || (s == best_span && c < best)) {
+        best = c;
+        best_span = s;
+      }
+    }
+  }
+  return best;
+}
+
+// The fused level from its child lists: areas, centres (a random child's centre, itself a random
+// descendant's) and adjacency (patches with adjacent children).
+PatchLevel fused_level(const PatchLevel& cur, const std::vector<uint32_t>& parent,
+                       std::vector<uint32_t> child_offset, std::vector<uint32_t> child,
+                       const PatchHierarchyParams& p, uint64_t level_index) {
+  const size_t m = child_offset.size() - 1;
+  PatchLevel next;
   next.area.resize(m);
   next.centre.resize(m);
   next.centre_triangle.resize(m);
@@ -146,7 +127,6 @@ bool fuse_level(PatchLevel& cur, std::vector<Box>& box, const PatchHierarchyPara
     double a = 0;
     for (uint32_t e = child_offset[i]; e < child_offset[i + 1]; ++e) a += cur.area[child[e]];
     next.area[i] = a;
-    // A random descendant's centre: a random child's centre (which is itself one of its own).
     const uint32_t c = child[child_offset[i] + rng.below(child_offset[i + 1] - child_offset[i])];
     next.centre[i] = cur.centre[c];
     next.centre_triangle[i] = cur.centre_triangle[c];
@@ -170,6 +150,44 @@ bool fuse_level(PatchLevel& cur, std::vector<Box>& box, const PatchHierarchyPara
   }
   next.child_offset = std::move(child_offset);
   next.child = std::move(child);
+  return next;
+}
+
+// Fuses `cur` into a new level; returns false (and leaves `cur` untouched) if nothing fused.
+bool fuse_level(PatchLevel& cur, std::vector<Box>& box, const PatchHierarchyParams& p,
+                uint64_t level_index, PatchLevel& next) {
+  const size_t n = cur.size();
+  // The paper's search tree ordered by area: with fused patches leaving and new patches going to
+  // the next level only, a sorted array visited in order is the same thing (ties by index).
+  std::vector<uint64_t> key(n);
+  for (size_t i = 0; i < n; ++i) key[i] = double_key(cur.area[i]);
+  const std::vector<uint32_t> order = radix_order(key);
+  std::vector<uint32_t> parent(n, kFree);
+  std::vector<uint32_t> child_offset{0}, child;
+  child.reserve(n);
+  std::vector<Box> next_box;
+  std::vector<uint32_t> group;
+  for (uint32_t seed_patch : order) {
+    if (parent[seed_patch] != kFree) continue;
+    const uint32_t id = uint32_t(child_offset.size() - 1);
+    group.assign(1, seed_patch);
+    parent[seed_patch] = id;
+    Box b = box[seed_patch];
+    for (int f = 0; f < p.fuse_count; ++f) {
+      const uint32_t best = best_partner(cur, box, parent, group, b, p.grow_group);
+      if (best == kFree) break;
+      parent[best] = id;
+      group.push_back(best);
+      b.add(box[best]);
+    }
+    std::sort(group.begin(), group.end());
+    child.insert(child.end(), group.begin(), group.end());
+    child_offset.push_back(uint32_t(child.size()));
+    next_box.push_back(b);
+  }
+  const size_t m = child_offset.size() - 1;
+  if (m >= n || double(m) * std::max(1.0, p.min_shrink) > double(n)) return false;
+  next = fused_level(cur, parent, std::move(child_offset), std::move(child), p, level_index);
   cur.parent = std::move(parent);
   box = std::move(next_box);
   return true;

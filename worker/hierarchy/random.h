@@ -57,6 +57,4 @@ class Rng {
   uint64_t s_[4];
 };
 
-inline double uniform_from_bits(uint64_t bits) { return double(bits >> 11) * 0x1.0p-53; }
-
 }  // namespace stipple

@@ -32,7 +32,7 @@ SpacingReport measure_spacing(const std::vector<std::array<float, 3>>& positions
   ThreadPool pool(threads);
   std::vector<double> dist_at(n_all);
   // Queries along a space-filling curve keep the grid buckets they touch in cache.
-  double total_area_cell = std::sqrt(2.0 * surface_area / (std::sqrt(3.0) * double(n_all)));
+  const double total_area_cell = hex_spacing(surface_area, double(n_all));
   const std::vector<uint32_t> curve = spatial_order(pts, 2 * total_area_cell);
   std::vector<double> dist;
   size_t end = 0;
@@ -43,7 +43,7 @@ SpacingReport measure_spacing(const std::vector<std::array<float, 3>>& positions
     s.level = L;
     s.points = int64_t(end);
     if (end >= 2) {
-      const double dh = std::sqrt(2.0 * surface_area / (std::sqrt(3.0) * double(end)));
+      const double dh = hex_spacing(surface_area, double(end));
       grid.build(pts.data(), end, 2 * dh);
       dist.resize(end);
       // Each chunk of the curve writes its own slots and its own partial sum; the partial sums

@@ -2,10 +2,17 @@
 // The spacing measure of a point hierarchy, per level prefix: what stats.json, the tests and the
 // benchmarks report.
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
 namespace stipple {
+
+// d_hex: the spacing of n points on a hexagonal lattice covering area A, sqrt(2A / (sqrt(3) n));
+// 0 when n <= 0. Every spacing ratio and every radius scaled "in units of d_hex" uses this one.
+inline double hex_spacing(double area, double n) {
+  return n > 0 ? std::sqrt(2.0 * area / (std::sqrt(3.0) * n)) : 0.0;
+}
 
 // For the prefix of all points with level >= `level`: n = points, A = surface area,
 // d_hex = sqrt(2A / (sqrt(3) n)) (the spacing of a hexagonal lattice of that density);

@@ -19,6 +19,21 @@ struct TokenRelaxationParams {
   double significant = 0.01;  // ... of at least this fraction of the initial energy
 };
 
+// Where the token rule runs (our policy; docs/ALGORITHM.md, "Where it runs"): the rule needs free
+// nodes to move to, and the paper's graph n levels down.
+struct RelaxationParams {
+  double min_room = 4.0;     // levels with fewer free graph nodes per new token skip the rule
+  bool every_level = false;  // relax every level regardless (the paper as written)
+};
+
+// True when a level of `tokens` new tokens at patch level h, whose graph (descend_levels below)
+// has `free_nodes` nodes without a fixed point, runs the token rule.
+inline bool relaxation_applies(const RelaxationParams& p, int patch_level, int descend_levels,
+                               double free_nodes, int64_t tokens) {
+  return p.every_level ||
+         (patch_level - descend_levels >= 0 && free_nodes >= p.min_room * double(tokens));
+}
+
 struct TokenRelaxationResult {
   std::vector<uint32_t> token_node;  // final node of each token on the graph level
   std::vector<double> energy;        // total energy, [0] before the first iteration; size

@@ -77,8 +77,7 @@ struct Work {
 };
 
 struct Limits {
-  double area = 0;     // 0 = off
-  double edge_sq = 0;  // squared edge length, 0 = off
+  double area = 0;  // 0 = off
 };
 
 // Index (0..2) of the longest edge of the triangle with corners p (edge k joins corners k and
@@ -108,10 +107,6 @@ bool exceeds(const std::vector<Vec3>& pos, const Face& f, const Limits& lim) {
   const Vec3& a = pos[f.v[0]];
   const Vec3& b = pos[f.v[1]];
   const Vec3& c = pos[f.v[2]];
-  if (lim.edge_sq > 0) {
-    const int k = f.longest;
-    if (sqnorm(pos[f.v[(k + 1) % 3]] - pos[f.v[k]]) > lim.edge_sq) return true;
-  }
   return lim.area > 0 && 0.25 * sqnorm(cross(b - a, c - a)) > lim.area * lim.area;
 }
 
@@ -266,8 +261,6 @@ SubdivisionResult subdivide(const TriangleMesh& input, const SubdivisionParams& 
   auto valid_limit = [](double x) { return std::isfinite(x) && x >= 0; };
   if (!valid_limit(params.max_face_area))
     throw InvalidInput("subdivision: max_face_area must be a finite number >= 0");
-  if (!valid_limit(params.max_edge_length))
-    throw InvalidInput("subdivision: max_edge_length must be a finite number >= 0");
   const size_t nv = input.positions.size();
   for (size_t t = 0; t < input.triangles.size(); ++t)
     for (uint32_t v : input.triangles[t])
@@ -277,7 +270,7 @@ SubdivisionResult subdivide(const TriangleMesh& input, const SubdivisionParams& 
 
   SubdivisionResult result;
   result.faces_in = int64_t(input.triangles.size());
-  Limits lim{params.max_face_area, params.max_edge_length * params.max_edge_length};
+  Limits lim{params.max_face_area};
 
   Work w;
   w.pos.reserve(nv);
@@ -301,12 +294,10 @@ SubdivisionResult subdivide(const TriangleMesh& input, const SubdivisionParams& 
     result.faces_out = result.faces_in;
     return result;
   }
-  // Lower bounds on the output count, to refuse before the work: each output face holds at most
-  // max_face_area, and a triangle with no edge over L has at most the equilateral area
-  // sqrt(3)/4 L^2.
+  // A lower bound on the output count, to refuse before the work: each output face holds at most
+  // max_face_area.
   double needed = 0;
   if (lim.area > 0) needed = area / lim.area;
-  if (lim.edge_sq > 0) needed = std::max(needed, area / (0.25 * std::sqrt(3.0) * lim.edge_sq));
   if (needed > double(kMaxSubdivisionFaces)) too_many(int64_t(std::min(needed, 9e18)));
 
   w.uv.assign(n, {{{0.0, 0.0}, {1.0, 0.0}, {0.0, 1.0}}});

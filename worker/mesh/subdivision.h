@@ -11,9 +11,6 @@ namespace stipple {
 struct SubdivisionParams {
   // Split every working triangle whose area exceeds this; 0 = no subdivision.
   double max_face_area = 0.0;
-  // Also split triangles whose longest edge exceeds this (0 = off); keeps faces roughly the same
-  // scale on meshes with long thin triangles.
-  double max_edge_length = 0.0;
 };
 
 struct SubdivisionResult {
@@ -22,7 +19,7 @@ struct SubdivisionResult {
   int rounds = 0;
 };
 
-// Refines `input` until no triangle is larger than the limits.
+// Refines `input` until no triangle is larger than max_face_area.
 //
 // Each round marks the longest edge of every triangle over a limit, closes the marking so that
 // every triangle with a marked edge also has its longest edge marked (this keeps the mesh

@@ -1,0 +1,139 @@
+#include "hierarchy/polish.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "hierarchy/random.h"
+#include "hierarchy/spatial_hash.h"
+
+namespace stipple {
+namespace {
+
+constexpr int64_t kChunk = 2048;
+constexpr int kRebuildEvery = 4;
+constexpr uint32_t kFixedBit = 0x80000000u;
+
+Vec3 random_unit(uint64_t bits) {
+  Rng r(bits);
+  for (;;) {
+    Vec3 v{2 * r.uniform() - 1, 2 * r.uniform() - 1, 2 * r.uniform() - 1};
+    const double n2 = sqnorm(v);
+    if (n2 > 1e-4 && n2 <= 1) return v / std::sqrt(n2);
+  }
+}
+
+// Verlet lists, one CSR block per chunk of points (offsets relative to the chunk): the force loop
+// uses the same chunks, so no global list is assembled. Fixed neighbours carry kFixedBit.
+struct NeighbourLists {
+  std::vector<std::vector<uint32_t>> list, offset;
+};
+
+void build_lists(const std::vector<Vec3>& pos, const SpatialHash& fixed_grid, double RL,
+                 NeighbourLists& nl, ThreadPool& pool) {
+  SpatialHash grid;
+  grid.build(pos, 2 * RL);  // cells of 2 RL: a query touches at most 8 cells
+  pool.parallel_for(int64_t(pos.size()), kChunk, [&](int64_t b, int64_t e, int64_t c) {
+    auto& l = nl.list[size_t(c)];
+    auto& off = nl.offset[size_t(c)];
+    l.clear();
+    off.assign(1, 0);
+    for (int64_t i = b; i < e; ++i) {
+      grid.for_each_within(pos[size_t(i)], RL, [&](uint32_t j, double) {
+        if (j != uint32_t(i)) l.push_back(j);
+      });
+      fixed_grid.for_each_within(pos[size_t(i)], RL,
+                                 [&](uint32_t j, double) { l.push_back(j | kFixedBit); });
+      off.push_back(uint32_t(l.size()));
+    }
+  });
+}
+
+// The summed push on point i from its listed neighbours closer than R.
+Vec3 push_on(size_t i, const uint32_t* list, uint32_t begin, uint32_t end,
+             const std::vector<Vec3>& pos, const std::vector<Vec3>& fixed, double R,
+             uint64_t seed) {
+  const Vec3 q = pos[i];
+  Vec3 d;
+  for (uint32_t k = begin; k < end; ++k) {
+    const uint32_t e2 = list[k];
+    const bool is_fixed = e2 & kFixedBit;
+    const uint32_t j = e2 & ~kFixedBit;
+    const Vec3 from = is_fixed ? fixed[j] : pos[j];
+    const double d2 = sqnorm(q - from);
+    if (d2 >= R * R) continue;
+    // Two movable points share the overlap; a fixed one leaves it all to the movable one.
+    const double share = is_fixed ? 1.0 : 0.5;
+    if (d2 <= 1e-24 * R * R) {  // coincident: a fixed pseudo-random direction per pair
+      const uint64_t key =
+          is_fixed ? (uint64_t(j) << 32 | uint64_t(i)) ^ 0x5555
+                   : (uint64_t(std::min<uint64_t>(j, i)) << 32 | std::max<uint64_t>(j, i));
+      const double sign = is_fixed || uint64_t(i) < j ? 1.0 : -1.0;
+      d += random_unit(hash64(seed, key)) * (share * R * sign);
+      continue;
+    }
+    const double r = std::sqrt(d2);
+    d += (q - from) * (share * (R - r) / r);
+  }
+  return d;
+}
+
+// `iterations` synchronous steps of radius R. Neighbours come from Verlet lists (radius R + skin,
+// rebuilt every few iterations): a pair must approach by more than the skin between rebuilds to
+// be missed.
+void repel(const SurfaceWalker& walker, std::vector<SurfaceLocation>& loc,
+           const std::vector<Vec3>& fixed, const SpatialHash& fixed_grid, double R,
+           int iterations, double step, uint64_t seed, ThreadPool& pool) {
+  const size_t n = loc.size();
+  if (n == 0 || iterations <= 0) return;
+  const double RL = R + 0.5 * R, cap = 0.5 * R;
+  std::vector<Vec3> pos(n), next(n);
+  for (size_t i = 0; i < n; ++i) pos[i] = walker.position(loc[i]);
+  const int64_t chunks = ThreadPool::num_chunks(int64_t(n), kChunk);
+  NeighbourLists nl{std::vector<std::vector<uint32_t>>(size_t(chunks)),
+                    std::vector<std::vector<uint32_t>>(size_t(chunks))};
+  for (int it = 0; it < iterations; ++it) {
+    if (it % kRebuildEvery == 0) build_lists(pos, fixed_grid, RL, nl, pool);
+    pool.parallel_for(int64_t(n), kChunk, [&](int64_t b, int64_t e, int64_t c) {
+      const auto& list = nl.list[size_t(c)];
+      const auto& off = nl.offset[size_t(c)];
+      for (int64_t i = b; i < e; ++i) {
+        if (i + 16 < e) walker.prefetch(loc[size_t(i) + 16].tri);
+        if (i + 8 < e) walker.prefetch_around(loc[size_t(i) + 8].tri);
+        Vec3 d = push_on(size_t(i), list.data(), off[size_t(i - b)], off[size_t(i - b) + 1], pos,
+                         fixed, R, seed);
+        d *= step;
+        const double len = norm(d);
+        if (len > cap) d *= cap / len;
+        if (len > 0) loc[size_t(i)] = walker.move(loc[size_t(i)], d);
+        next[size_t(i)] = walker.position(loc[size_t(i)]);
+      }
+    });
+    pos.swap(next);
+  }
+}
+
+}  // namespace
+
+PolishResult polish_points(const SurfaceWalker& walker, std::vector<SurfaceLocation>& loc,
+                           const std::vector<Vec3>& fixed, const PolishRequest& rq,
+                           const PolishParams& p, ThreadPool& pool) {
+  PolishResult result;
+  if (p.iterations <= 0) return result;
+  // Coarse levels are small: more iterations (their cost is negligible), the first half wide.
+  const int iters =
+      rq.iteration_factor * (rq.coarse ? p.coarse_factor * p.iterations : p.iterations);
+  const int wide = int((rq.coarse ? p.wide_fraction : p.fine_wide_fraction) * iters);
+  SpatialHash fixed_grid;
+  if (wide > 0) {
+    const double Rw = p.wide_radius * rq.d_hex;
+    fixed_grid.build(fixed, 3 * Rw);  // lists reach 1.5 R
+    repel(walker, loc, fixed, fixed_grid, Rw, wide, p.step, rq.seed, pool);
+  }
+  const double Rp = p.radius * rq.d_hex;
+  fixed_grid.build(fixed, 3 * Rp);
+  repel(walker, loc, fixed, fixed_grid, Rp, iters - wide, p.step, rq.seed, pool);
+  result.iterations = std::max(0, iters);
+  return result;
+}
+
+}  // namespace stipple
