@@ -1,5 +1,6 @@
-// `stipple measure POINTS.ply --mesh MESH [--json]`: the spacing of every level prefix of any PLY
-// point set, in file order. Points with a `level` property use it (it must be non-increasing in
+// `stipple measure POINTS.ply --mesh MESH [--json]`: the spacing and coverage (largest hole,
+// boundary band density; hierarchy/coverage.h) of every level prefix of any PLY point set, in
+// file order. Points with a `level` property use it (it must be non-increasing in
 // file order, as in our hierarchy files); points without one are measured at the halving prefixes
 // n, n/2, n/4, ... so peers' outputs give tables of the same shape.
 #include <cstdio>
@@ -11,6 +12,7 @@
 #include "cli/arg_parser.h"
 #include "cli/commands.h"
 #include "errors/errors.h"
+#include "hierarchy/coverage.h"
 #include "hierarchy/spacing.h"
 #include "mesh/mesh_loader.h"
 
@@ -38,6 +40,7 @@ int run_measure(const Args& args) {
   const LoadResult mesh = load_mesh(*mesh_path);
   const double area = mesh.stats.surface_area;
   const SpacingReport report = measure_spacing(cloud.position, cloud.level, area);
+  const CoverageReport cover = measure_coverage(cloud.position, cloud.level, mesh.mesh);
 
   if (parser.has("--json")) {
     nlohmann::json j;
@@ -46,23 +49,39 @@ int run_measure(const Args& args) {
     j["points"] = cloud.position.size();
     j["surface_area"] = area;
     j["levels"] = levels_from_file ? "file" : "halving";
+    j["boundary_edges"] = cover.boundary_edges;
     j["prefixes"] = nlohmann::json::array();
-    for (const PrefixSpacing& s : report.prefixes)
+    for (size_t i = 0; i < report.prefixes.size(); ++i) {
+      const PrefixSpacing& s = report.prefixes[i];
+      const PrefixCoverage& c = cover.prefixes[i];
       j["prefixes"].push_back({{"level", s.level},
                                {"points", s.points},
                                {"rho", s.rho},
                                {"p1", s.p1},
                                {"mean", s.mean},
-                               {"cv", s.cv}});
+                               {"cv", s.cv},
+                               {"hole", c.hole},
+                               {"band_density", c.band_density >= 0 ? nlohmann::json(c.band_density)
+                                                                    : nlohmann::json(nullptr)},
+                               {"band_points", c.band_points}});
+    }
     std::printf("%s\n", j.dump(2).c_str());
   } else {
     std::printf("%s: %zu points, surface area %.6g, %s\n", points_path.c_str(),
                 cloud.position.size(), area,
                 levels_from_file ? "levels from the file" : "halving prefixes of the file order");
-    std::printf("%6s %10s %8s %8s %8s %8s\n", "level", "points", "rho", "p1", "mean", "cv");
-    for (const PrefixSpacing& s : report.prefixes)
-      std::printf("%6d %10lld %8.3f %8.3f %8.3f %8.3f\n", s.level, static_cast<long long>(s.points),
-                  s.rho, s.p1, s.mean, s.cv);
+    std::printf("%6s %10s %8s %8s %8s %8s %8s %8s\n", "level", "points", "rho", "p1", "mean", "cv",
+                "hole", "band");
+    for (size_t i = 0; i < report.prefixes.size(); ++i) {
+      const PrefixSpacing& s = report.prefixes[i];
+      const PrefixCoverage& c = cover.prefixes[i];
+      std::printf("%6d %10lld %8.3f %8.3f %8.3f %8.3f %8.3f", s.level,
+                  static_cast<long long>(s.points), s.rho, s.p1, s.mean, s.cv, c.hole);
+      if (c.band_density >= 0)
+        std::printf(" %8.3f\n", c.band_density);
+      else
+        std::printf(" %8s\n", "-");
+    }
   }
   std::fflush(stdout);
   return 0;
