@@ -262,6 +262,7 @@ components:
         threads: {type: integer, minimum: 0, maximum: 256, default: 0}
         method: {type: string, enum: [graph, simplification], default: graph}
         lossless: {type: boolean, default: false}
+        relaxation: {type: string, enum: [ours, paper], default: ours, description: "graph method only; paper = the paper as written (docs/ALGORITHM.md)"}
     Job:
       type: object
       properties:

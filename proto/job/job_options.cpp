@@ -36,7 +36,7 @@ T integer_field(const nlohmann::json& j, const char* name, T lo, T hi, T fallbac
 
 JobOptions job_options_from_json(const nlohmann::json& j) {
   if (!j.is_object()) throw InvalidInput("options must be a JSON object");
-  static const char* known[] = {"points", "seed", "threads", "method", "lossless"};
+  static const char* known[] = {"points", "seed", "threads", "method", "lossless", "relaxation"};
   for (auto it = j.begin(); it != j.end(); ++it) {
     bool ok = false;
     for (const char* k : known) ok = ok || it.key() == k;
@@ -57,15 +57,22 @@ JobOptions job_options_from_json(const nlohmann::json& j) {
     if (!it->is_boolean()) throw InvalidInput("option 'lossless' must be true or false");
     o.lossless = it->get<bool>();
   }
+  if (auto it = j.find("relaxation"); it != j.end()) {
+    if (!it->is_string() || (*it != "ours" && *it != "paper"))
+      throw InvalidInput("option 'relaxation' must be \"ours\" or \"paper\"");
+    o.relaxation = it->get<std::string>();
+  }
   return o;
 }
 
 nlohmann::json to_json(const JobOptions& o) {
-  return {{"points", o.points},
-          {"seed", o.seed},
-          {"threads", o.threads},
-          {"method", o.method},
-          {"lossless", o.lossless}};
+  nlohmann::json j = {{"points", o.points},
+                      {"seed", o.seed},
+                      {"threads", o.threads},
+                      {"method", o.method},
+                      {"lossless", o.lossless}};
+  if (o.relaxation != "ours") j["relaxation"] = o.relaxation;
+  return j;
 }
 
 }  // namespace stipple

@@ -19,6 +19,10 @@ struct JobOptions {
   std::string method = "graph";
   // Store float32 values exactly in the Draco files instead of quantizing.
   bool lossless = false;
+  // Method "graph" only: "ours" (the engine's departures, docs/ALGORITHM.md) or "paper" (the
+  // paper as written: token rule on every level, 64 working faces per point, no polish). Written
+  // by to_json only when not "ours", so existing jobs and outputs keep their bytes.
+  std::string relaxation = "ours";
 };
 
 // Throws InvalidInput when a field is of the wrong type, out of range, or unknown.

@@ -138,6 +138,116 @@ TriangleMesh make_cube(int n) {
   return m;
 }
 
+void append(TriangleMesh& a, const TriangleMesh& b) {
+  const uint32_t base = uint32_t(a.positions.size());
+  a.positions.insert(a.positions.end(), b.positions.begin(), b.positions.end());
+  for (const T& t : b.triangles) a.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
+}
+
+TriangleMesh make_open_hemisphere(int nlat, int nlon) {
+  const double pi = 3.14159265358979323846;
+  TriangleMesh m;
+  m.positions.push_back({0, 0, 1});
+  for (int i = 1; i <= nlat; ++i)
+    for (int k = 0; k < nlon; ++k) {
+      const double th = 0.5 * pi * i / nlat, ph = 2 * pi * (k + 0.5 * (i % 2)) / nlon;
+      m.positions.push_back({float(std::sin(th) * std::cos(ph)), float(std::sin(th) * std::sin(ph)),
+                             float(std::cos(th))});
+    }
+  auto id = [&](int i, int k) { return uint32_t(1 + (i - 1) * nlon + (k + nlon) % nlon); };
+  for (int k = 0; k < nlon; ++k) m.triangles.push_back({0, id(1, k), id(1, k + 1)});
+  for (int i = 1; i < nlat; ++i)
+    for (int k = 0; k < nlon; ++k) {
+      m.triangles.push_back({id(i, k), id(i + 1, k), id(i + 1, k + 1)});
+      m.triangles.push_back({id(i, k), id(i + 1, k + 1), id(i, k + 1)});
+    }
+  return m;
+}
+
+TriangleMesh make_open_cylinder(double r, double h, int nu, int nv) {
+  const double pi = 3.14159265358979323846;
+  TriangleMesh m;
+  for (int j = 0; j <= nv; ++j)
+    for (int i = 0; i < nu; ++i) {
+      const double u = 2 * pi * i / nu;
+      m.positions.push_back(
+          {float(r * std::cos(u)), float(r * std::sin(u)), float(h * j / nv)});
+    }
+  auto id = [&](int i, int j) { return uint32_t(j * nu + (i + nu) % nu); };
+  for (int j = 0; j < nv; ++j)
+    for (int i = 0; i < nu; ++i) {
+      m.triangles.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
+      m.triangles.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+    }
+  return m;
+}
+
+TriangleMesh make_box(std::array<float, 3> lo, std::array<float, 3> hi, int n) {
+  TriangleMesh m = make_cube(n);
+  for (auto& p : m.positions)
+    for (int a = 0; a < 3; ++a) p[a] = lo[a] + (p[a] + 1) * 0.5f * (hi[a] - lo[a]);
+  return m;
+}
+
+TriangleMesh make_body_with_sunk_spheres() {
+  TriangleMesh m = make_icosphere(4);
+  const TriangleMesh small = make_icosphere(2);
+  const double golden = 3.14159265358979323846 * (3 - std::sqrt(5.0));
+  for (int k = 0; k < 20; ++k) {  // Fibonacci points: evenly spread centres
+    const double z = 1 - (k + 0.5) * 2 / 20, rho = std::sqrt(1 - z * z), ph = golden * k;
+    TriangleMesh s = small;
+    for (auto& p : s.positions)
+      p = {float(rho * std::cos(ph) + 0.15 * p[0]), float(rho * std::sin(ph) + 0.15 * p[1]),
+           float(z + 0.15 * p[2])};
+    append(m, s);
+  }
+  return m;
+}
+
+TriangleMesh make_touching_boxes() {
+  TriangleMesh m = make_box({-1, -1, -1}, {1, 1, 1}, 8);
+  append(m, make_box({1, -0.5f, -0.5f}, {2, 0.5f, 0.5f}, 4));
+  return m;
+}
+
+TriangleMesh make_thin_plate() { return make_box({-1, -1, -0.01f}, {1, 1, 0.01f}, 16); }
+
+TriangleMesh make_torus_knot(double tube, int nu, int nv) {
+  const double pi = 3.14159265358979323846;
+  auto curve = [](double t) {
+    const double r = 2 + std::cos(3 * t);
+    return std::array<double, 3>{r * std::cos(2 * t), r * std::sin(2 * t), std::sin(3 * t)};
+  };
+  TriangleMesh m;
+  const double e = 1e-4;
+  for (int i = 0; i < nu; ++i) {
+    const double t = 2 * pi * i / nu;
+    const auto c = curve(t), a = curve(t - e), b = curve(t + e);
+    double T[3], N[3], B[3];
+    for (int k = 0; k < 3; ++k) T[k] = b[k] - a[k], N[k] = a[k] + b[k] - 2 * c[k];
+    const double tl = std::sqrt(T[0] * T[0] + T[1] * T[1] + T[2] * T[2]);
+    for (double& x : T) x /= tl;
+    const double nt = N[0] * T[0] + N[1] * T[1] + N[2] * T[2];
+    for (int k = 0; k < 3; ++k) N[k] -= nt * T[k];
+    const double nl = std::sqrt(N[0] * N[0] + N[1] * N[1] + N[2] * N[2]);
+    for (double& x : N) x /= nl;
+    B[0] = T[1] * N[2] - T[2] * N[1], B[1] = T[2] * N[0] - T[0] * N[2],
+    B[2] = T[0] * N[1] - T[1] * N[0];
+    for (int j = 0; j < nv; ++j) {
+      const double v = 2 * pi * j / nv, cn = tube * std::cos(v), sn = tube * std::sin(v);
+      m.positions.push_back({float(c[0] + cn * N[0] + sn * B[0]), float(c[1] + cn * N[1] + sn * B[1]),
+                             float(c[2] + cn * N[2] + sn * B[2])});
+    }
+  }
+  auto id = [&](int i, int j) { return uint32_t(((i + nu) % nu) * nv + (j + nv) % nv); };
+  for (int i = 0; i < nu; ++i)
+    for (int j = 0; j < nv; ++j) {
+      m.triangles.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
+      m.triangles.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+    }
+  return m;
+}
+
 double surface_area(const TriangleMesh& m) {
   double a = 0;
   for (const T& t : m.triangles) {

@@ -27,6 +27,17 @@ TEST(JobOptions, RoundTripsThroughJson) {
   EXPECT_TRUE(back.lossless);
 }
 
+TEST(JobOptions, RelaxationIsOursOrPaperAndWrittenOnlyWhenNotDefault) {
+  EXPECT_EQ(job_options_from_json(nlohmann::json::object()).relaxation, "ours");
+  EXPECT_EQ(job_options_from_json({{"relaxation", "paper"}}).relaxation, "paper");
+  EXPECT_THROW(job_options_from_json({{"relaxation", "fast"}}), InvalidInput);
+  EXPECT_THROW(job_options_from_json({{"relaxation", 1}}), InvalidInput);
+  JobOptions o;
+  EXPECT_FALSE(to_json(o).contains("relaxation"));
+  o.relaxation = "paper";
+  EXPECT_EQ(job_options_from_json(to_json(o)).relaxation, "paper");
+}
+
 TEST(JobOptions, RejectsUnknownField) {
   EXPECT_THROW(job_options_from_json({{"pointz", 10}}), InvalidInput);
 }

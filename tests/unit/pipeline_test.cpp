@@ -152,6 +152,28 @@ TEST_F(PipelineTest, SimplificationMethodWritesTheSameFiles) {
   }
 }
 
+// The paper as written: 64 working faces per point, the token rule on every level (each level
+// reports its energies), no polish - so the prefixes are far less even than ours.
+TEST_F(PipelineTest, PaperRelaxationRelaxesEveryLevelOnAFinerGraph) {
+  fs::path mesh = dir_ / "sphere.obj";
+  test::write_obj(test::make_icosphere(3), mesh);
+  JobOptions o;
+  o.points = 2000;
+  const PipelineResult ours = run_pipeline({mesh, dir_ / "ours"}, o);
+  o.relaxation = "paper";
+  const PipelineResult paper = run_pipeline({mesh, dir_ / "paper"}, o);
+  EXPECT_GE(paper.stats["subdivision"]["faces_out"].get<int64_t>(), 64 * 2000);
+  EXPECT_LT(ours.stats["subdivision"]["faces_out"].get<int64_t>(), 4 * 2000);
+  for (const auto& l : paper.stats["levels"]) EXPECT_FALSE(l["energy"].empty()) << l.dump();
+  EXPECT_EQ(paper.stats["options"]["relaxation"], "paper");
+  EXPECT_FALSE(ours.stats["options"].contains("relaxation"));  // default: the bytes of old jobs
+  const auto finest = [](const PipelineResult& r) {
+    return r.stats["spacing"].back()["p1"].get<double>();
+  };
+  EXPECT_LT(finest(paper), 0.5);
+  EXPECT_GT(finest(ours), 0.65);
+}
+
 TEST_F(PipelineTest, BadMeshThrowsInvalidInputAndWritesNothing) {
   fs::path mesh = dir_ / "bad.obj";
   std::ofstream(mesh) << "v 0 0 0\nv 1 0 nan\nv 0 1 0\nf 1 2 3\n";

@@ -1,4 +1,5 @@
-// `stipple build MESH -o DIR [--points N] [--seed S] [--threads T] [--method M] [--lossless]`
+// `stipple build MESH -o DIR [--points N] [--seed S] [--threads T] [--method M]
+//  [--relaxation ours|paper] [--lossless]`
 #include <unistd.h>
 
 #include <chrono>
@@ -43,11 +44,12 @@ class TerminalProgress {
 }  // namespace
 
 int run_build(const Args& args) {
-  ArgParser p(args, {"-o", "--output", "--points", "--seed", "--threads", "--method"},
+  ArgParser p(args,
+              {"-o", "--output", "--points", "--seed", "--threads", "--method", "--relaxation"},
               {"--lossless"});
   if (p.positional().size() != 1) {
     throw InvalidInput("usage: stipple build MESH -o DIR [--points N] [--seed S] [--threads T] "
-                       "[--method graph|simplification] [--lossless]");
+                       "[--method graph|simplification] [--relaxation ours|paper] [--lossless]");
   }
   auto out = p.get("-o") ? p.get("-o") : p.get("--output");
   if (!out) throw InvalidInput("stipple build: missing -o DIR");
@@ -57,6 +59,7 @@ int run_build(const Args& args) {
   if (p.get("--seed")) j["seed"] = p.get_uint("--seed", 0);
   if (p.get("--threads")) j["threads"] = p.get_int("--threads", 0, INT64_MIN, INT64_MAX);
   if (auto m = p.get("--method")) j["method"] = *m;
+  if (auto r = p.get("--relaxation")) j["relaxation"] = *r;
   if (p.has("--lossless")) j["lossless"] = true;
   JobOptions options = job_options_from_json(j);
 

@@ -46,9 +46,6 @@ struct PhaseClock {
 };
 
 constexpr uint64_t kPurposePlace = 11, kPurposeOrder = 12, kPurposeJitter = 13, kPurposeSpread = 14;
-// Working faces per requested point (see target_face_area and docs/ALGORITHM.md).
-constexpr double kFacesPerPoint = 1.0;
-
 void validate(const SurfaceMesh& mesh, const PatchHierarchy& patches, const TriangleMesh& input,
               const PointHierarchyParams& p) {
   if (p.target_points < 1) throw InvalidInput("points must be at least 1");
@@ -109,6 +106,7 @@ struct LevelContext {
   const PatchHierarchy& patches;
   const SurfaceWalker& walker;
   const FixedPoints& fixed;
+  const BoundaryWalls* walls;
   ThreadPool& pool;
   int j = 0, h = 0, g = 0;  // point level, its patch level, its graph level
   int64_t prefix = 0, new_count = 0;
@@ -183,6 +181,7 @@ Attempt run_attempt(const LevelContext& c, int attempt, PhaseClock& clock) {
   rq.coarse = c.new_count * 16 <= c.p.target_points;
   rq.iteration_factor = c.tiny ? c.p.tiny.polish_factor : 1;
   rq.seed = c.seed_for(kPurposeJitter, attempt);
+  rq.walls = c.walls;
   polish_points(c.walker, a.loc, c.fixed.pos, rq, c.p.polish, c.pool);
   clock.lap(3);
   return a;
@@ -222,9 +221,10 @@ Attempt build_level(const LevelContext& c, PhaseClock& clock) {
 }
 
 LevelContext level_context(const PointHierarchyParams& p, const PatchHierarchy& patches,
-                           const SurfaceWalker& walker, const FixedPoints& fixed, ThreadPool& pool,
+                           const SurfaceWalker& walker, const FixedPoints& fixed,
+                           const BoundaryWalls* walls, ThreadPool& pool,
                            const LevelPlan& plan, int j, double area) {
-  LevelContext c{p, patches, walker, fixed, pool, 0, 0, 0, 0, 0, 0, 0, false, {}};
+  LevelContext c{p, patches, walker, fixed, walls, pool, 0, 0, 0, 0, 0, 0, 0, false, {}};
   c.j = j;
   c.h = plan.k + j;
   c.g = graph_level_for(c.h, p.placement);
@@ -253,10 +253,18 @@ void fix_level(const LevelContext& c, const std::vector<SurfaceLocation>& loc, F
 
 }  // namespace
 
-double target_face_area(double surface_area, int64_t target_points) {
+double target_face_area(double surface_area, int64_t target_points, double faces_per_point) {
   if (!(surface_area > 0)) throw InvalidInput("mesh has zero surface area");
   if (target_points < 1) throw InvalidInput("points must be at least 1");
-  return surface_area / (kFacesPerPoint * double(target_points));
+  if (!(faces_per_point > 0)) throw InvalidInput("faces per point must be positive");
+  return surface_area / (faces_per_point * double(target_points));
+}
+
+PointHierarchyParams paper_point_hierarchy_params(PointHierarchyParams p) {
+  p.relaxation.every_level = true;
+  p.polish.iterations = 0;
+  p.tiny.attempts = 1;
+  return p;
 }
 
 PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchHierarchy& patches,
@@ -271,6 +279,7 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
   ThreadPool pool(p.threads);
   const SurfaceWalker walker(mesh, &patches.edge_neighbour);
   const LevelPlan plan = plan_levels(patches, p.target_points);
+  const BoundaryWalls walls(mesh, patches.edge_neighbour);
   const int J = int(plan.prefix.size()) - 1;
   FixedPoints fixed;
   fixed.loc.reserve(size_t(p.target_points));
@@ -280,7 +289,8 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
   result.levels.resize(size_t(J + 1));
   for (int j = J; j >= 0; --j) {
     clock.lap(0);
-    const LevelContext c = level_context(p, patches, walker, fixed, pool, plan, j, area);
+    const LevelContext c = level_context(p, patches, walker, fixed,
+                                         p.polish.walls ? &walls : nullptr, pool, plan, j, area);
     Attempt built = build_level(c, clock);
     clock.lap(3);
     fix_level(c, built.loc, fixed);

@@ -62,7 +62,14 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
                                            const std::function<void(double)>& progress = {});
 
 // The subdivision policy: the largest working face area for a target point count (passed to
-// subdivide() as max_face_area). Throws InvalidInput if surface_area <= 0 or target_points < 1.
-double target_face_area(double surface_area, int64_t target_points);
+// subdivide() as max_face_area): one working face per point, or faces_per_point (> 0) of them.
+// Throws InvalidInput if surface_area <= 0, target_points < 1 or faces_per_point <= 0.
+double target_face_area(double surface_area, int64_t target_points, double faces_per_point = 1.0);
+
+// The paper as written (`--relaxation paper`): the token rule on every level, no polish, one
+// build per level, and enough working faces for n = 3 levels of nodes below the finest point
+// level (kPaperFacesPerPoint = 4^3: the paper's fusion factor of 4, three levels down).
+inline constexpr double kPaperFacesPerPoint = 64.0;
+PointHierarchyParams paper_point_hierarchy_params(PointHierarchyParams p);
 
 }  // namespace stipple

@@ -12,6 +12,9 @@ namespace {
 constexpr int64_t kChunk = 2048;
 constexpr int kRebuildEvery = 4;
 constexpr uint32_t kFixedBit = 0x80000000u;
+// Strength of the mirror push (1 = like a fixed point at the mirror image). Measured in
+// docs/ALGORITHM.md ("Boundaries").
+constexpr double kWallShare = 0.5;
 
 Vec3 random_unit(uint64_t bits) {
   Rng r(bits);
@@ -82,7 +85,9 @@ Vec3 push_on(size_t i, const uint32_t* list, uint32_t begin, uint32_t end,
 // be missed.
 void repel(const SurfaceWalker& walker, std::vector<SurfaceLocation>& loc,
            const std::vector<Vec3>& fixed, const SpatialHash& fixed_grid, double R,
-           int iterations, double step, uint64_t seed, ThreadPool& pool) {
+           int iterations, double step, uint64_t seed, const BoundaryWalls* walls,
+           double wall_radius, ThreadPool& pool) {
+  if (walls && walls->empty()) walls = nullptr;
   const size_t n = loc.size();
   if (n == 0 || iterations <= 0) return;
   const double RL = R + 0.5 * R, cap = 0.5 * R;
@@ -101,6 +106,7 @@ void repel(const SurfaceWalker& walker, std::vector<SurfaceLocation>& loc,
         if (i + 8 < e) walker.prefetch_around(loc[size_t(i) + 8].tri);
         Vec3 d = push_on(size_t(i), list.data(), off[size_t(i - b)], off[size_t(i - b) + 1], pos,
                          fixed, R, seed);
+        if (walls) d += walls->push(pos[size_t(i)], wall_radius);
         d *= step;
         const double len = norm(d);
         if (len > cap) d *= cap / len;
@@ -114,6 +120,43 @@ void repel(const SurfaceWalker& walker, std::vector<SurfaceLocation>& loc,
 
 }  // namespace
 
+BoundaryWalls::BoundaryWalls(const SurfaceMesh& mesh, const std::vector<uint32_t>& edge_nb) {
+  std::vector<Vec3> mid;
+  for (size_t t = 0; t < mesh.triangles.size(); ++t)
+    for (int i = 0; i < 3; ++i) {
+      if (edge_nb[3 * t + size_t(i)] != kNoTriangle) continue;
+      const auto& tr = mesh.triangles[t];
+      const Vec3 a = mesh.positions[tr[size_t((i + 1) % 3)]], b = mesh.positions[tr[size_t((i + 2) % 3)]];
+      const Vec3 c = mesh.positions[tr[size_t(i)]], e = b - a;
+      const double l2 = sqnorm(e);
+      if (!(l2 > 0)) continue;
+      const Vec3 in = normalized((c - a) - e * (dot(c - a, e) / l2));
+      if (sqnorm(in) == 0) continue;
+      seg_.push_back({a, b, in});
+      mid.push_back((a + b) * 0.5);
+      half_length_ = std::max(half_length_, 0.5 * std::sqrt(l2));
+    }
+  if (!seg_.empty()) mid_.build(mid, std::max(4 * half_length_, 1e-12));
+}
+
+Vec3 BoundaryWalls::push(const Vec3& q, double R) const {
+  if (seg_.empty()) return {};
+  double best = 0.25 * R * R;  // squared: walls within R/2 only
+  const Wall* near = nullptr;
+  mid_.for_each_within(q, 0.5 * R + half_length_, [&](uint32_t k, double) {
+    const Wall& w = seg_[k];
+    const Vec3 e = w.b - w.a;
+    const double t = std::clamp(dot(q - w.a, e) / sqnorm(e), 0.0, 1.0);
+    const double d2 = sqnorm(q - (w.a + e * t));
+    if (d2 < best || (d2 == best && near && &w < near)) {
+      best = d2;
+      near = &w;
+    }
+  });
+  if (!near) return {};
+  return near->inward * (kWallShare * (R - 2 * std::sqrt(best)));
+}
+
 PolishResult polish_points(const SurfaceWalker& walker, std::vector<SurfaceLocation>& loc,
                            const std::vector<Vec3>& fixed, const PolishRequest& rq,
                            const PolishParams& p, ThreadPool& pool) {
@@ -124,14 +167,17 @@ PolishResult polish_points(const SurfaceWalker& walker, std::vector<SurfaceLocat
       rq.iteration_factor * (rq.coarse ? p.coarse_factor * p.iterations : p.iterations);
   const int wide = int((rq.coarse ? p.wide_fraction : p.fine_wide_fraction) * iters);
   SpatialHash fixed_grid;
+  // Walls act at the radius of each phase (measured: the local radius in the wide phase as well
+  // gave hemisphere min p1 0.638 instead of 0.729; docs/ALGORITHM.md).
+  const double Rp = p.radius * rq.d_hex;
   if (wide > 0) {
     const double Rw = p.wide_radius * rq.d_hex;
     fixed_grid.build(fixed, 3 * Rw);  // lists reach 1.5 R
-    repel(walker, loc, fixed, fixed_grid, Rw, wide, p.step, rq.seed, pool);
+    repel(walker, loc, fixed, fixed_grid, Rw, wide, p.step, rq.seed, rq.walls, Rw, pool);
   }
-  const double Rp = p.radius * rq.d_hex;
   fixed_grid.build(fixed, 3 * Rp);
-  repel(walker, loc, fixed, fixed_grid, Rp, iters - wide, p.step, rq.seed, pool);
+  repel(walker, loc, fixed, fixed_grid, Rp, iters - wide, p.step, rq.seed, rq.walls, Rp,
+        pool);
   result.iterations = std::max(0, iters);
   return result;
 }

@@ -7,7 +7,9 @@
 
 #include "geometry/vec3.h"
 #include "hierarchy/parallel.h"
+#include "hierarchy/spatial_hash.h"
 #include "hierarchy/surface_walk.h"
+#include "mesh/surface_mesh.h"
 
 namespace stipple {
 
@@ -19,6 +21,28 @@ struct PolishParams {
   double wide_fraction = 0.5;        // share of wide iterations on coarse levels
   double fine_wide_fraction = 0.25;  // ... on the other levels
   int coarse_factor = 4;  // iteration multiplier for levels of at most 1/16 of the points
+  bool walls = true;      // open boundaries repel like mirrors (BoundaryWalls)
+};
+
+// The open boundary of the working mesh as reflecting walls: a point at distance delta < R/2 from
+// a boundary edge is pushed inwards by its mirror image (distance 2 delta) like by a fixed point,
+// so points keep about R/2 off the edge instead of piling on it (issue 14; docs/ALGORITHM.md).
+class BoundaryWalls {
+ public:
+  // edge_nb: edge_neighbours(mesh) (kNoTriangle marks a boundary or non-manifold edge).
+  BoundaryWalls(const SurfaceMesh& mesh, const std::vector<uint32_t>& edge_nb);
+  bool empty() const { return seg_.empty(); }
+  // The mirror push on a point at q for interaction radius R (zero far from every wall): from the
+  // nearest wall within R/2, (R - 2 delta) along its inward normal.
+  Vec3 push(const Vec3& q, double R) const;
+
+ private:
+  struct Wall {
+    Vec3 a, b, inward;  // end points; unit normal in the triangle's plane, pointing inside
+  };
+  std::vector<Wall> seg_;
+  double half_length_ = 0;  // of the longest wall
+  SpatialHash mid_;         // wall midpoints
 };
 
 // One level's polish.
@@ -27,6 +51,7 @@ struct PolishRequest {
   bool coarse = false;    // the level holds at most 1/16 of all points
   int iteration_factor = 1;  // extra multiplier (tiny levels)
   uint64_t seed = 0;         // directions for coincident pairs
+  const BoundaryWalls* walls = nullptr;  // reflecting walls (null or empty: none)
 };
 
 struct PolishResult {

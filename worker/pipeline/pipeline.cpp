@@ -72,6 +72,49 @@ nlohmann::json output_options(const JobOptions& o) {
   return j;
 }
 
+// Method "graph": subdivision, patch hierarchy (section 3), point hierarchy (section 4); with
+// relaxation "paper" the paper as written (paper_point_hierarchy_params).
+PointHierarchy run_graph_method(const LoadResult& loaded, const JobOptions& options,
+                                StageClock& clock, nlohmann::json& stats) {
+  const bool paper = options.relaxation == "paper";
+  clock.begin("subdivide");
+  SubdivisionParams sp;
+  sp.max_face_area = target_face_area(loaded.stats.surface_area, options.points,
+                                      paper ? kPaperFacesPerPoint : 1.0);
+  SubdivisionResult sub = subdivide(loaded.mesh, sp);
+  stats["subdivision"] = {{"faces_in", sub.faces_in},
+                          {"faces_out", sub.faces_out},
+                          {"rounds", sub.rounds},
+                          {"max_face_area", sp.max_face_area}};
+
+  clock.begin("patch_hierarchy");
+  PatchHierarchyParams pp;
+  pp.seed = options.seed;
+  PatchHierarchy patches = build_patch_hierarchy(sub.mesh, pp);
+  nlohmann::json patch_counts = nlohmann::json::array();
+  for (const PatchLevel& l : patches.levels) patch_counts.push_back(l.area.size());
+  stats["patch_levels"] = patch_counts;
+
+  clock.begin("relaxation");
+  PointHierarchyParams hp;
+  hp.target_points = options.points;
+  hp.seed = options.seed;
+  hp.threads = options.threads;
+  if (paper) hp = paper_point_hierarchy_params(hp);
+  PointHierarchyResult built = build_point_hierarchy(sub.mesh, patches, loaded.mesh, hp,
+                                                     [&](double f) { clock.report(f); });
+  nlohmann::json levels = nlohmann::json::array();
+  for (const LevelStats& l : built.levels) {
+    levels.push_back({{"level", l.level},
+                      {"points", l.points},
+                      {"graph_level", l.graph_level},
+                      {"iterations", l.iterations},
+                      {"energy", l.energy}});
+  }
+  stats["levels"] = levels;
+  return std::move(built.points);
+}
+
 }  // namespace
 
 PipelineResult run_pipeline(const PipelineInput& input, const JobOptions& options,
@@ -86,40 +129,7 @@ PipelineResult run_pipeline(const PipelineInput& input, const JobOptions& option
 
   PointHierarchy points;
   if (options.method == "graph") {
-    clock.begin("subdivide");
-    SubdivisionParams sp;
-    sp.max_face_area = target_face_area(loaded.stats.surface_area, options.points);
-    SubdivisionResult sub = subdivide(loaded.mesh, sp);
-    stats["subdivision"] = {{"faces_in", sub.faces_in},
-                            {"faces_out", sub.faces_out},
-                            {"rounds", sub.rounds},
-                            {"max_face_area", sp.max_face_area}};
-
-    clock.begin("patch_hierarchy");
-    PatchHierarchyParams pp;
-    pp.seed = options.seed;
-    PatchHierarchy patches = build_patch_hierarchy(sub.mesh, pp);
-    nlohmann::json patch_counts = nlohmann::json::array();
-    for (const PatchLevel& l : patches.levels) patch_counts.push_back(l.area.size());
-    stats["patch_levels"] = patch_counts;
-
-    clock.begin("relaxation");
-    PointHierarchyParams hp;
-    hp.target_points = options.points;
-    hp.seed = options.seed;
-    hp.threads = options.threads;
-    PointHierarchyResult built = build_point_hierarchy(
-        sub.mesh, patches, loaded.mesh, hp, [&](double f) { clock.report(f); });
-    nlohmann::json levels = nlohmann::json::array();
-    for (const LevelStats& l : built.levels) {
-      levels.push_back({{"level", l.level},
-                        {"points", l.points},
-                        {"graph_level", l.graph_level},
-                        {"iterations", l.iterations},
-                        {"energy", l.energy}});
-    }
-    stats["levels"] = levels;
-    points = std::move(built.points);
+    points = run_graph_method(loaded, options, clock, stats);
   } else if (options.method == "simplification") {
     clock.begin("simplification");
     SimplificationParams sp;

@@ -1,0 +1,85 @@
+// The engine on hard surfaces (issue 14): open boundaries, touching and interpenetrating parts, a
+// thin plate, a knot. Every prefix of at least 20 points must be evenly spaced (p1 >= 0.65,
+// CV <= 0.10), and the band within 0.1 d_hex of a boundary no denser than 1.3x the interior.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "hierarchy/coverage.h"
+#include "hierarchy/patch_fusion.h"
+#include "hierarchy/point_hierarchy.h"
+#include "hierarchy/spacing.h"
+#include "mesh/subdivision.h"
+#include "mesh_generators.h"
+
+namespace stipple {
+namespace {
+
+struct Measured {
+  SpacingReport spacing;
+  CoverageReport coverage;
+};
+
+Measured build_and_measure(const TriangleMesh& input, int64_t points) {
+  SubdivisionParams sp;
+  sp.max_face_area = target_face_area(test::surface_area(input), points);
+  const SubdivisionResult sub = subdivide(input, sp);
+  const PatchHierarchy patches = build_patch_hierarchy(sub.mesh, {.seed = 1});
+  PointHierarchyParams hp;
+  hp.target_points = points;
+  const PointHierarchyResult r = build_point_hierarchy(sub.mesh, patches, input, hp);
+  CoverageParams cp;
+  cp.probes_per_point = 16;
+  return {measure_spacing(r.points.position, r.points.level, test::surface_area(input)),
+          measure_coverage(r.points.position, r.points.level, input, cp)};
+}
+
+void expect_even(const char* name, const Measured& m) {
+  for (size_t i = 0; i < m.spacing.prefixes.size(); ++i) {
+    const PrefixSpacing& s = m.spacing.prefixes[i];
+    const PrefixCoverage& c = m.coverage.prefixes[i];
+    std::printf("%-24s n %6lld  p1 %.3f  cv %.3f  hole %.3f  band %.3f (%lld)\n", name,
+                static_cast<long long>(s.points), s.p1, s.cv, c.hole, c.band_density,
+                static_cast<long long>(c.band_points));
+    if (s.points < 20) continue;
+    EXPECT_GE(s.p1, 0.65) << name << " n " << s.points;
+    EXPECT_LE(s.cv, 0.10) << name << " n " << s.points;
+    if (c.band_density >= 0) {
+      EXPECT_LE(c.band_density, 1.3) << name << " n " << s.points;
+    }
+  }
+}
+
+constexpr int64_t kPoints = 20000;
+
+// Boundaries: reflecting walls in the polish keep points ~R/2 off the edge (before them the band
+// was 5.7-11x as dense as the interior and CV reached 0.11).
+TEST(HardSurfaces, OpenHemisphereHasEvenPrefixesAndNoCrowdedRim) {
+  expect_even("open hemisphere", build_and_measure(test::make_open_hemisphere(48, 128), kPoints));
+}
+
+TEST(HardSurfaces, OpenCylinderHasEvenPrefixesAndNoCrowdedRims) {
+  expect_even("open cylinder", build_and_measure(test::make_open_cylinder(0.5, 2.0, 96, 64), kPoints));
+}
+
+// Not reached yet (issue 14; docs/ALGORITHM.md "Hard surfaces" has the figures): parts lying on
+// one another and sheets thinner than the spacing put points close in 3D that the tangential
+// polish cannot separate. Disabled, not weakened: run with --gtest_also_run_disabled_tests.
+TEST(HardSurfaces, DISABLED_BodyWithSunkSpheresHasEvenPrefixes) {
+  expect_even("body with sunk spheres", build_and_measure(test::make_body_with_sunk_spheres(), kPoints));
+}
+
+TEST(HardSurfaces, DISABLED_TouchingBoxesHaveEvenPrefixes) {
+  expect_even("touching boxes", build_and_measure(test::make_touching_boxes(), kPoints));
+}
+
+TEST(HardSurfaces, DISABLED_ThinPlateHasEvenPrefixes) {
+  expect_even("thin plate", build_and_measure(test::make_thin_plate(), kPoints));
+}
+
+TEST(HardSurfaces, DISABLED_TorusKnotHasEvenPrefixes) {
+  expect_even("torus knot", build_and_measure(test::make_torus_knot(0.3, 384, 24), kPoints));
+}
+
+}  // namespace
+}  // namespace stipple
