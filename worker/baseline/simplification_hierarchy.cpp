@@ -122,10 +122,7 @@ double median(std::vector<double>& x) {
   return x[mid];
 }
 
-}  // namespace
-
-SimplificationResult build_simplification_hierarchy(const TriangleMesh& input,
-                                                    const SimplificationParams& p) {
+void validate(const TriangleMesh& input, const SimplificationParams& p) {
   if (p.target_points < 1) throw InvalidInput("simplification: target_points must be >= 1");
   if (!(p.jitter >= 0.0 && p.jitter < 1.0))
     throw InvalidInput("simplification: jitter must be in [0, 1)");
@@ -134,54 +131,42 @@ SimplificationResult build_simplification_hierarchy(const TriangleMesh& input,
     for (uint32_t v : tri)
       if (v >= input.positions.size())
         throw InvalidInput("simplification: triangle index " + std::to_string(v) + " out of range");
+}
 
-  // Working mesh without zero-area triangles: they would give the jitter nowhere to go.
+// Working mesh without zero-area triangles: they would give the jitter nowhere to go.
+SurfaceMesh nondegenerate_working_mesh(const TriangleMesh& input) {
   SurfaceMesh work = make_surface_mesh(input);
-  {
-    SurfaceMesh kept;
-    kept.positions = std::move(work.positions);
-    for (size_t t = 0; t < work.triangles.size(); ++t) {
-      const Vec3 a = kept.positions[work.triangles[t][0]];
-      const Vec3 e1 = kept.positions[work.triangles[t][1]] - a;
-      const Vec3 e2 = kept.positions[work.triangles[t][2]] - a;
-      if (sqnorm(cross(e1, e2)) <= 0.0) continue;
-      kept.triangles.push_back(work.triangles[t]);
-      kept.input_face.push_back(work.input_face[t]);
-      kept.corner_uv.push_back(work.corner_uv[t]);
-    }
-    work = std::move(kept);
+  SurfaceMesh kept;
+  kept.positions = std::move(work.positions);
+  for (size_t t = 0; t < work.triangles.size(); ++t) {
+    const Vec3 a = kept.positions[work.triangles[t][0]];
+    const Vec3 e1 = kept.positions[work.triangles[t][1]] - a;
+    const Vec3 e2 = kept.positions[work.triangles[t][2]] - a;
+    if (sqnorm(cross(e1, e2)) <= 0.0) continue;
+    kept.triangles.push_back(work.triangles[t]);
+    kept.input_face.push_back(work.input_face[t]);
+    kept.corner_uv.push_back(work.corner_uv[t]);
   }
-  if (work.triangles.empty())
+  if (kept.triangles.empty())
     throw InvalidInput("simplification: every triangle of the mesh is degenerate");
+  return kept;
+}
 
-  SimplificationResult result;
-  std::vector<uint32_t> degree;
-  size_t referenced = count_referenced(work, degree);
-  // Each round multiplies the faces by four; the cap only guards against absurd targets.
-  constexpr size_t kMaxTriangles = size_t(1) << 27;
-  while (referenced < size_t(p.target_points) && 4 * work.triangles.size() <= kMaxTriangles) {
-    work = split_1_to_4(work);
-    ++result.subdivision_rounds;
-    referenced = count_referenced(work, degree);
-  }
-  result.working_vertices = int64_t(referenced);
-
-  // Incident triangles per vertex (CSR), for the jitter's choice of face.
+// Jitter: move each vertex along one random incident triangle (t, its corner c, the other two
+// corners b and d) to v + jitter (s (b - v) + w (d - v)) with (s, w) uniform on the unit
+// triangle. The point stays in t, so its input face and barycentrics follow from t's corner uvs.
+std::vector<SurfacePoint> jitter_vertices(const SurfaceMesh& work,
+                                          const std::vector<uint32_t>& degree,
+                                          const SimplificationParams& p) {
+  // Incident triangles per vertex (CSR), for the choice of face.
   const size_t nv = work.positions.size();
   std::vector<uint32_t> inc_offset(nv + 1, 0), inc(3 * work.triangles.size());
   for (size_t v = 0; v < nv; ++v) inc_offset[v + 1] = inc_offset[v] + degree[v];
-  {
-    std::vector<uint32_t> fill(inc_offset.begin(), inc_offset.end() - 1);
-    for (size_t t = 0; t < work.triangles.size(); ++t)
-      for (uint32_t v : work.triangles[t]) inc[fill[v]++] = uint32_t(t);
-  }
-
-  // Jitter: move each vertex along one random incident triangle (t, its corner c, the other two
-  // corners b and d) to v + jitter (s (b - v) + w (d - v)) with (s, w) uniform on the unit
-  // triangle. The point stays in t, so its input face and barycentrics follow from t's corner uvs.
+  std::vector<uint32_t> fill(inc_offset.begin(), inc_offset.end() - 1);
+  for (size_t t = 0; t < work.triangles.size(); ++t)
+    for (uint32_t v : work.triangles[t]) inc[fill[v]++] = uint32_t(t);
   Rng rng(p.seed);
   std::vector<SurfacePoint> where(nv);
-  std::vector<Vec3> jittered(nv);
   for (size_t v = 0; v < nv; ++v) {
     if (degree[v] == 0) continue;
     const uint32_t t = inc[inc_offset[v] + rng.below(degree[v])];
@@ -202,30 +187,38 @@ SimplificationResult build_simplification_hierarchy(const TriangleMesh& input,
     sp.u = std::clamp(wc * uc[0] + wb * ub[0] + wd * ud[0], 0.0, 1.0);
     sp.v = std::clamp(wc * uc[1] + wb * ub[1] + wd * ud[1], 0.0, 1.0 - sp.u);
     where[v] = sp;
-    jittered[v] = baseline::point_on_face(input, sp.face, sp.u, sp.v);
   }
+  return where;
+}
 
-  // The OpenMesh mesh of the referenced, jittered vertices.
-  OmMesh mesh;
-  std::vector<uint32_t> om_to_work;
+// The OpenMesh mesh of the referenced, jittered vertices; om_to_work maps its vertices back.
+// Faces OpenMesh refuses (complex edges) are left out of the simplification; their vertices stay
+// in the point set (as survivors when no other face holds them).
+void build_om_mesh(const TriangleMesh& input, const SurfaceMesh& work,
+                   const std::vector<uint32_t>& degree, const std::vector<SurfacePoint>& where,
+                   size_t referenced, OmMesh& mesh, std::vector<uint32_t>& om_to_work) {
+  const size_t nv = work.positions.size();
   std::vector<OmMesh::VertexHandle> work_to_om(nv);
   om_to_work.reserve(referenced);
   mesh.reserve(referenced, 3 * work.triangles.size() / 2 + 3, work.triangles.size());
   for (size_t v = 0; v < nv; ++v) {
     if (degree[v] == 0) continue;
-    const Vec3& q = jittered[v];
+    const Vec3 q = baseline::point_on_face(input, where[v].face, where[v].u, where[v].v);
     work_to_om[v] = mesh.add_vertex(OmMesh::Point(float(q.x), float(q.y), float(q.z)));
     om_to_work.push_back(uint32_t(v));
   }
-  // Faces OpenMesh refuses (complex edges) are left out of the simplification; their vertices
-  // stay in the point set (as survivors when no other face holds them).
   const bool log_was_enabled = ::omerr().is_enabled();
   ::omerr().disable();
   for (const auto& tri : work.triangles) {
     mesh.add_face(work_to_om[tri[0]], work_to_om[tri[1]], work_to_om[tri[2]]);
   }
   if (log_was_enabled) ::omerr().enable();
+}
 
+// Decimates to kSurvivors vertices; order = survivors (vertex order), then the reverse removal
+// order, with each point's raw radius (mean edge length at removal).
+int64_t decimate_order(OmMesh& mesh, std::vector<uint32_t>& order,
+                       std::vector<double>& raw_radius) {
   using Decimater = OpenMesh::Decimater::DecimaterT<OmMesh>;
   Decimater decimater(mesh);
   OpenMesh::Decimater::ModQuadricT<OmMesh>::Handle quadric;
@@ -235,12 +228,8 @@ SimplificationResult build_simplification_hierarchy(const TriangleMesh& input,
   decimater.module(quadric).unset_max_err();
   if (!decimater.initialize()) throw Internal("simplification: the decimater did not initialise");
   constexpr size_t kSurvivors = 10;
-  result.collapses = int64_t(decimater.decimate_to(kSurvivors));
+  const int64_t collapses = int64_t(decimater.decimate_to(kSurvivors));
   const auto& rec = decimater.module(recorder);
-
-  // Reverse removal order, survivors first (in vertex order).
-  std::vector<uint32_t> order;  // OpenMesh vertex indices
-  std::vector<double> raw_radius;
   order.reserve(mesh.n_vertices());
   raw_radius.reserve(mesh.n_vertices());
   for (auto vh : mesh.vertices()) {
@@ -252,29 +241,61 @@ SimplificationResult build_simplification_hierarchy(const TriangleMesh& input,
     order.push_back(rec.removed[i]);
     raw_radius.push_back(rec.edge_length[i]);
   }
+  return collapses;
+}
+
+// One radius per level: the median edge length at removal of its points, never larger than the
+// level above, so radii are non-increasing and every level prefix is a radius prefix.
+std::vector<float> level_radii(const std::vector<int32_t>& level, const std::vector<double>& raw,
+                               size_t n, double surface_area) {
+  std::vector<float> level_radius(n > 0 ? size_t(level[0]) + 1 : 0, 0.0f);
+  double previous = 0;
+  size_t i = 0;
+  for (int l = n > 0 ? level[0] : -1; l >= 0; --l) {
+    std::vector<double> lengths;
+    const size_t begin = i;
+    for (; i < n && level[i] == l; ++i)
+      if (raw[i] > 0) lengths.push_back(raw[i]);
+    double r = median(lengths);
+    if (r <= 0) r = baseline::hex_spacing(surface_area, double(i));
+    if (begin > 0) r = std::min(r, previous);
+    previous = r;
+    level_radius[size_t(l)] = float(r);
+  }
+  return level_radius;
+}
+
+}  // namespace
+
+SimplificationResult build_simplification_hierarchy(const TriangleMesh& input,
+                                                    const SimplificationParams& p) {
+  validate(input, p);
+  SurfaceMesh work = nondegenerate_working_mesh(input);
+  SimplificationResult result;
+  std::vector<uint32_t> degree;
+  size_t referenced = count_referenced(work, degree);
+  // Each round multiplies the faces by four; the cap only guards against absurd targets.
+  constexpr size_t kMaxTriangles = size_t(1) << 27;
+  while (referenced < size_t(p.target_points) && 4 * work.triangles.size() <= kMaxTriangles) {
+    work = split_1_to_4(work);
+    ++result.subdivision_rounds;
+    referenced = count_referenced(work, degree);
+  }
+  result.working_vertices = int64_t(referenced);
+  const std::vector<SurfacePoint> where = jitter_vertices(work, degree, p);
+
+  OmMesh mesh;
+  std::vector<uint32_t> om_to_work;
+  build_om_mesh(input, work, degree, where, referenced, mesh, om_to_work);
+  std::vector<uint32_t> order;  // OpenMesh vertex indices
+  std::vector<double> raw_radius;
+  result.collapses = decimate_order(mesh, order, raw_radius);
   const size_t n = std::min(order.size(), size_t(p.target_points));
 
-  // One radius per level: the median edge length at removal of its points, never larger than the
-  // level above, so radii are non-increasing and every level prefix is a radius prefix.
   const std::vector<int32_t> level = baseline::halving_levels(n);
   double surface_area = 0;
   for (size_t t = 0; t < work.triangles.size(); ++t) surface_area += triangle_area(work, t);
-  std::vector<float> level_radius(n > 0 ? size_t(level[0]) + 1 : 0, 0.0f);
-  {
-    double previous = 0;
-    size_t i = 0;
-    for (int l = n > 0 ? level[0] : -1; l >= 0; --l) {
-      std::vector<double> lengths;
-      const size_t begin = i;
-      for (; i < n && level[i] == l; ++i)
-        if (raw_radius[i] > 0) lengths.push_back(raw_radius[i]);
-      double r = median(lengths);
-      if (r <= 0) r = baseline::hex_spacing(surface_area, double(i));
-      if (begin > 0) r = std::min(r, previous);
-      previous = r;
-      level_radius[size_t(l)] = float(r);
-    }
-  }
+  const std::vector<float> level_radius = level_radii(level, raw_radius, n, surface_area);
 
   PointHierarchy& h = result.points;
   h.resize(n);
