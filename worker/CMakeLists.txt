@@ -2,9 +2,14 @@
 # Hot loops run on flat arrays; OpenMesh is used for input only.
 add_library(stipple_engine
   mesh/surface_mesh.cpp
+  hierarchy/coverage.cpp
   hierarchy/parallel.cpp
   hierarchy/patch_fusion.cpp
   hierarchy/point_hierarchy.cpp
+  hierarchy/point_mapping.cpp
+  hierarchy/point_placement.cpp
+  hierarchy/point_radii.cpp
+  hierarchy/polish.cpp
   hierarchy/spacing.cpp
   hierarchy/spatial_hash.cpp
   hierarchy/surface_walk.cpp
