@@ -20,6 +20,9 @@ stipple_target_defaults(stipple_format)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto GLOBAL)
 add_library(stipple_queue
   queue/content_hash.cpp
+  queue/data_dir.cpp
+  queue/job_rules.cpp
+  queue/sqlite_db.cpp
   queue/sqlite_store.cpp
 )
 target_include_directories(stipple_queue PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -215,7 +215,7 @@ paths:
                         id: {type: string}
                         pid: {type: integer, description: 0 while being restarted}
                         restarts: {type: integer}
-        "503": {description: The job store cannot be read.}
+        "503": {description: "The job store cannot be read or written now (read-only database, full disk, I/O error)."}
   /metrics:
     get:
       summary: Prometheus metrics

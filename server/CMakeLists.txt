@@ -5,6 +5,7 @@
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
 add_library(stipple_server_lib
   api.cpp
+  data_checks.cpp
   job_json.cpp
   problem.cpp
   supervisor.cpp

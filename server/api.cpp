@@ -560,6 +560,7 @@ void install_api(httplib::Server& server, queue::JobStore& store, const ApiParam
   server.Get("/healthz", guarded([st, supervisor](const Request&, Response& res) {
                nlohmann::json h = {{"status", "ok"}};
                try {
+                 st->check_writable();  // a read-only or full store is not healthy
                  queue::QueueCounts c = st->counts();
                  h["queued"] = c.by_status[int(queue::JobStatus::Queued)];
                  h["running"] = c.by_status[int(queue::JobStatus::Running)];

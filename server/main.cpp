@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "api.h"
+#include "data_checks.h"
 #include "errors/errors.h"
 #include "queue/sqlite_store.h"
 #include "supervisor.h"
@@ -32,6 +33,7 @@ const char* kUsage =
     "                      [--worker-bin PATH] [--memory-mb M] [--cpu-seconds S]\n"
     "                      [--wall-seconds S] [--worker-threads T] [--port-file PATH]\n"
     "                      [--events-poll-ms MS] [--render-bin PATH] [--render-concurrency N]\n"
+    "                      [--quarantine-orphans]\n"
     "  --port 0 picks a free port (written to --port-file); STIPPLE_TOKEN sets --token\n";
 
 struct Flags {
@@ -52,6 +54,7 @@ struct Flags {
   int events_poll_ms = 200;
   fs::path render_bin;
   int render_concurrency = 2;
+  bool quarantine_orphans = false;  // move job folders the store does not know aside
 };
 
 int64_t parse_int(const std::string& flag, const std::string& v, int64_t lo, int64_t hi) {
@@ -90,6 +93,10 @@ Flags parse_flags(int argc, char** argv) {
     if (a == "--help" || a == "-h") {
       std::fputs(kUsage, stdout);
       std::exit(0);
+    }
+    if (a == "--quarantine-orphans") {
+      f.quarantine_orphans = true;
+      continue;
     }
     if (i + 1 >= argc) throw InvalidInput("flag " + a + " needs a value\n" + kUsage);
     std::string v = argv[++i];
@@ -179,6 +186,7 @@ int run(int argc, char** argv) {
   int cores = int(std::max(1u, std::thread::hardware_concurrency()));
   if (f.workers < 0) f.workers = cores;
   queue::SqliteStore store(f.data);
+  server::refuse_orphan_jobs(store, f.data, f.quarantine_orphans);
   // Uploads cut off by a crash stay in tmp/; an hour is far longer than any upload takes.
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(store.tmp_dir(), ec)) {

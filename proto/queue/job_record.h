@@ -31,6 +31,7 @@ struct JobRecord {
   int64_t started_ms = 0;    // start of the current (or last) attempt
   int64_t finished_ms = 0;
   int attempts = 0;       // number of claims so far; the fence of every worker write
+  int failures = 0;       // attempts charged to the job (its child crashed); see AttemptEnd
   std::string worker_id;  // the worker holding the lease while running
   int64_t lease_expires_ms = 0;
   std::string result_json;  // when succeeded: {"points","levels","files":{name:{size,sha256}}}

@@ -1,5 +1,7 @@
 #pragma once
-// The durable job queue: one interface, implemented on SQLite (sqlite_store.h). It is shaped so a
+// The durable job queue: one interface, implemented on SQLite (sqlite_store.h).
+// Interface history: fail() takes an AttemptEnd (was bool retry); check_writable() added;
+// JobRecord::failures added (attempts charged to the job, apart from interruptions). It is shaped so a
 // PostgreSQL backend maps each call onto one statement or one short transaction:
 //   claim()     -> UPDATE jobs SET status='running', attempts=attempts+1, ... WHERE id =
 //                  (SELECT id FROM jobs WHERE status='queued' ORDER BY seq LIMIT 1
@@ -38,6 +40,32 @@ struct QueueCounts {
 
 enum class RemoveOutcome { NotFound, Canceled, Deleted };
 
+// How an attempt ended without a result, and so whether it is charged to the job. Only the job's
+// own faults use up its attempts; the machinery's (a worker or server killed, a lease lost, a
+// full or read-only disk) are retried under a separate bound, so infrastructure crashes cannot
+// fail a good job.
+enum class AttemptEnd {
+  Failed,       // the job's deterministic fault (bad input, a limit, our bug): failed at once
+  Crashed,      // its child process crashed: queued again, charged; failed after max_failures
+  Interrupted,  // not the job's fault: queued again, not charged; failed after max_interruptions
+};
+
+// The bounds every store applies (see AttemptEnd).
+struct RetryPolicy {
+  int max_failures = 3;        // charged attempts (crashes) before the job fails
+  int max_interruptions = 10;  // uncharged interruptions before the job fails
+};
+
+// The state a running job moves to when an attempt ends without a result: `requeue`, or failed
+// with `problem_json`. `attempts` and `failures` are the job's counters before this end.
+struct AttemptVerdict {
+  bool requeue = false;
+  int failures = 0;          // the job's new failures count
+  std::string problem_json;  // error_json to store (the given problem, or why it gave up)
+};
+AttemptVerdict judge_attempt_end(const RetryPolicy& policy, int attempts, int failures,
+                                 AttemptEnd end, const std::string& problem_json);
+
 class JobStore {
  public:
   virtual ~JobStore() = default;
@@ -66,18 +94,23 @@ class JobStore {
   // Publishes staging_dir(id, attempt) as result_dir(id) and marks the job succeeded, fenced on
   // (id, attempt). False (nothing published) when the attempt no longer holds the job.
   virtual bool complete(const std::string& id, int attempt, const std::string& result_json) = 0;
-  // Ends the attempt with a problem. retry = true requeues the job if attempts remain (a crash),
-  // otherwise it fails for good (bad input, our deterministic fault). Fenced like complete().
+  // Ends the attempt with a problem, judged by judge_attempt_end (queued again or failed).
+  // Removes every attempt-<n> folder of the job. Fenced like complete().
   virtual bool fail(const std::string& id, int attempt, const std::string& problem_json,
-                    bool retry) = 0;
-  // Gives back the job of this attempt without blaming it (worker shutting down): queued again,
-  // unless its attempts are used up. Fenced like complete().
+                    AttemptEnd end) = 0;
+  // Gives back the job of this attempt without blaming it (worker shutting down): an
+  // AttemptEnd::Interrupted. Fenced like complete().
   virtual bool release(const std::string& id, int attempt) = 0;
-  // A worker is known dead: its running jobs are queued again at once (or fail after
-  // max_attempts). Returns how many jobs were touched.
+  // A worker is known dead: its running jobs are queued again at once (Interrupted). Returns how
+  // many jobs were touched.
   virtual int release_worker(const std::string& worker_id) = 0;
-  // Requeues (or fails) running jobs whose lease expired. Returns how many.
+  // Requeues (Interrupted) running jobs whose lease expired. Returns how many.
   virtual int requeue_expired() = 0;
+
+  // Proves the store can take a write now: a durable write to its database and a small file
+  // written and synced in tmp_dir(). Throws Internal naming what failed (read-only database or
+  // folder, full disk, I/O error). /healthz and an idle worker call it.
+  virtual void check_writable() = 0;
 
   // Queued or running: canceled (a running worker notices at its next heartbeat).
   // Finished: the job, its idempotency keys and its files are deleted.

@@ -3,6 +3,8 @@
 #include <sqlite3.h>
 
 #include <chrono>
+#include <climits>
+#include <variant>
 #include <string>
 #include <system_error>
 
@@ -10,13 +12,22 @@
 
 #include "errors/errors.h"
 #include "queue/content_hash.h"
+#include "queue/data_dir.h"
+#include "queue/sqlite_db.h"
 
 namespace stipple::queue {
 namespace {
 
 namespace fs = std::filesystem;
+using sqlite::exec;
+using sqlite::Stmt;
+using sqlite::WriteTxn;
 
-constexpr const char* kSchema = R"sql(
+// Schema versions in order (PRAGMA user_version = how many are applied). Version 1 is the
+// schema of the first release, written IF NOT EXISTS so databases from before versioning
+// (user_version 0, tables present) pass through it unchanged.
+const std::vector<const char*> kMigrations = {
+    R"sql(
 CREATE TABLE IF NOT EXISTS jobs(
   seq INTEGER PRIMARY KEY AUTOINCREMENT,
   id TEXT NOT NULL UNIQUE,
@@ -40,71 +51,18 @@ CREATE INDEX IF NOT EXISTS jobs_by_content ON jobs(content_key);
 CREATE TABLE IF NOT EXISTS idempotency(
   key TEXT PRIMARY KEY,
   job_id TEXT NOT NULL);
-)sql";
+)sql",
+    // 2: attempts charged to the job apart from interruptions; the health probe's row.
+    R"sql(
+ALTER TABLE jobs ADD COLUMN failures INTEGER NOT NULL DEFAULT 0;
+CREATE TABLE write_probe(k INTEGER PRIMARY KEY, at_ms INTEGER NOT NULL);
+)sql",
+};
 
 constexpr const char* kColumns =
     "id, status, input_format, options_json, content_key, stage, fraction, created_ms, "
     "started_ms, finished_ms, attempts, worker_id, lease_expires_ms, result_json, error_json, "
-    "version";
-
-[[noreturn]] void fail_db(sqlite3* db, const std::string& what) {
-  throw Internal("job store: " + what + ": " + sqlite3_errmsg(db));
-}
-
-void exec(sqlite3* db, const char* sql) {
-  char* err = nullptr;
-  if (sqlite3_exec(db, sql, nullptr, nullptr, &err) != SQLITE_OK) {
-    std::string msg = err ? err : "unknown error";
-    sqlite3_free(err);
-    throw Internal(std::string("job store: ") + msg + " (in: " + sql + ")");
-  }
-}
-
-// A prepared statement with positional binding; finalized on scope exit.
-class Stmt {
- public:
-  Stmt(sqlite3* db, const std::string& sql) : db_(db) {
-    if (sqlite3_prepare_v2(db, sql.c_str(), -1, &st_, nullptr) != SQLITE_OK) {
-      fail_db(db, "prepare '" + sql + "'");
-    }
-  }
-  ~Stmt() { sqlite3_finalize(st_); }
-  Stmt(const Stmt&) = delete;
-  Stmt& operator=(const Stmt&) = delete;
-
-  Stmt& bind(const std::string& v) {
-    sqlite3_bind_text(st_, ++n_, v.data(), int(v.size()), SQLITE_TRANSIENT);
-    return *this;
-  }
-  Stmt& bind(const char* v) { return bind(std::string(v)); }
-  Stmt& bind(int64_t v) {
-    sqlite3_bind_int64(st_, ++n_, v);
-    return *this;
-  }
-  Stmt& bind(int v) { return bind(int64_t(v)); }
-  Stmt& bind(double v) {
-    sqlite3_bind_double(st_, ++n_, v);
-    return *this;
-  }
-  // True while there is a row.
-  bool step() {
-    int rc = sqlite3_step(st_);
-    if (rc == SQLITE_ROW) return true;
-    if (rc == SQLITE_DONE) return false;
-    fail_db(db_, "step");
-  }
-  int64_t i64(int col) const { return sqlite3_column_int64(st_, col); }
-  double f64(int col) const { return sqlite3_column_double(st_, col); }
-  std::string text(int col) const {
-    auto* p = reinterpret_cast<const char*>(sqlite3_column_text(st_, col));
-    return p ? std::string(p, size_t(sqlite3_column_bytes(st_, col))) : std::string();
-  }
-
- private:
-  sqlite3* db_;
-  sqlite3_stmt* st_ = nullptr;
-  int n_ = 0;
-};
+    "version, failures";
 
 JobRecord read_job(const Stmt& s) {
   JobRecord j;
@@ -124,6 +82,7 @@ JobRecord read_job(const Stmt& s) {
   j.result_json = s.text(13);
   j.error_json = s.text(14);
   j.version = s.i64(15);
+  j.failures = int(s.i64(16));
   return j;
 }
 
@@ -134,38 +93,6 @@ std::optional<JobRecord> select_job(sqlite3* db, const std::string& id) {
   return read_job(s);
 }
 
-// BEGIN IMMEDIATE takes the write lock up front, so two claimers never both read the same
-// queued row; rolled back unless commit() is called.
-class WriteTxn {
- public:
-  explicit WriteTxn(sqlite3* db, bool durable) : db_(db) {
-    // FULL: a state change survives power loss once acknowledged. Progress can be lost.
-    exec(db_, durable ? "PRAGMA synchronous=FULL" : "PRAGMA synchronous=NORMAL");
-    exec(db_, "BEGIN IMMEDIATE");
-  }
-  ~WriteTxn() {
-    if (!done_) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
-  }
-  void commit() {
-    exec(db_, "COMMIT");
-    done_ = true;
-  }
-
- private:
-  sqlite3* db_;
-  bool done_ = false;
-};
-
-std::string lost_problem(int attempts, int max_attempts, const std::string& why) {
-  nlohmann::json p = {{"type", "/problems/attempts-exhausted"},
-                      {"title", "The job failed after repeated worker losses"},
-                      {"status", 500},
-                      {"detail", "attempt " + std::to_string(attempts) + " of " +
-                                     std::to_string(max_attempts) + " " + why + "; giving up"},
-                      {"fault", "internal"}};
-  return p.dump();
-}
-
 void remove_quietly(const fs::path& p) {
   std::error_code ec;
   fs::remove_all(p, ec);
@@ -174,11 +101,8 @@ void remove_quietly(const fs::path& p) {
 }  // namespace
 
 SqliteStore::SqliteStore(const fs::path& data_dir, SqliteStoreParams params)
-    : dir_(data_dir), params_(std::move(params)) {
-  std::error_code ec;
-  fs::create_directories(dir_ / "tmp", ec);
-  if (!ec) fs::create_directories(dir_ / "jobs", ec);
-  if (ec) throw Internal(dir_.string() + ": cannot create data directory: " + ec.message());
+    : dir_(data_dir), layout_{data_dir}, params_(std::move(params)) {
+  layout_.create();
   fs::path db_path = dir_ / "stipple.db";
   if (sqlite3_open_v2(db_path.c_str(), &db_,
                       SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX,
@@ -191,9 +115,7 @@ SqliteStore::SqliteStore(const fs::path& data_dir, SqliteStoreParams params)
   sqlite3_busy_timeout(db_, params_.busy_timeout_ms);
   exec(db_, "PRAGMA journal_mode=WAL");
   exec(db_, "PRAGMA foreign_keys=ON");
-  WriteTxn t(db_, true);
-  exec(db_, kSchema);
-  t.commit();
+  sqlite::migrate(db_, kMigrations);
 }
 
 SqliteStore::~SqliteStore() { sqlite3_close(db_); }
@@ -204,29 +126,16 @@ int64_t SqliteStore::now() const {
   return duration_cast<milliseconds>(system_clock::now().time_since_epoch()).count();
 }
 
-fs::path SqliteStore::tmp_dir() const { return dir_ / "tmp"; }
-
-fs::path SqliteStore::input_path(const JobRecord& job) const {
-  if (!is_valid_id(job.id)) throw Internal("job store: invalid job id");
-  return dir_ / "jobs" / job.id / ("input." + job.input_format);
-}
-
-fs::path SqliteStore::result_dir(const std::string& id) const {
-  if (!is_valid_id(id)) throw Internal("job store: invalid job id");
-  return dir_ / "jobs" / id / "result";
-}
-
+fs::path SqliteStore::tmp_dir() const { return layout_.tmp(); }
+fs::path SqliteStore::input_path(const JobRecord& job) const { return layout_.input(job); }
+fs::path SqliteStore::result_dir(const std::string& id) const { return layout_.result(id); }
 fs::path SqliteStore::staging_dir(const std::string& id, int attempt) const {
-  if (!is_valid_id(id)) throw Internal("job store: invalid job id");
-  return dir_ / "jobs" / id / ("attempt-" + std::to_string(attempt));
+  return layout_.staging(id, attempt);
 }
 
 SubmitResult SqliteStore::submit(const NewJob& nj) {
   std::lock_guard lock(mu_);
-  if (nj.input_format != "obj" && nj.input_format != "ply" && nj.input_format != "stl" &&
-      nj.input_format != "off") {
-    throw Internal("job store: unexpected input format '" + nj.input_format + "'");
-  }
+  check_input_format(nj.input_format);
   WriteTxn t(db_, true);
   auto existing = [&](const std::string& id) -> std::optional<SubmitResult> {
     auto job = select_job(db_, id);
@@ -259,23 +168,8 @@ SubmitResult SqliteStore::submit(const NewJob& nj) {
       if (auto r = existing(id)) return *r;
     }
   }
-  JobRecord job;
-  job.id = random_id();
-  job.status = JobStatus::Queued;
-  job.input_format = nj.input_format;
-  job.options_json = nj.options_json;
-  job.content_key = nj.content_key;
-  job.stage = "queued";
-  job.created_ms = now();
-  job.version = 1;
-  fs::path input = input_path(job);
-  std::error_code ec;
-  fs::create_directories(input.parent_path(), ec);
-  if (!ec) fs::rename(nj.staged_input, input, ec);
-  if (ec) {
-    remove_quietly(input.parent_path());
-    throw Internal(input.string() + ": cannot move the upload into place: " + ec.message());
-  }
+  JobRecord job = new_job_record(nj, now());
+  layout_.place_upload(job, nj.staged_input);
   try {
     Stmt s(db_,
            "INSERT INTO jobs(id, status, input_format, options_json, content_key, stage, "
@@ -288,7 +182,7 @@ SubmitResult SqliteStore::submit(const NewJob& nj) {
     }
     t.commit();
   } catch (...) {
-    remove_quietly(input.parent_path());
+    remove_quietly(layout_.job_dir(job.id));
     throw;
   }
   return SubmitResult{job, true};
@@ -313,42 +207,59 @@ std::vector<JobRecord> SqliteStore::list(int limit, const std::string& after_id)
   return out;
 }
 
-int SqliteStore::requeue_expired_locked() {
-  int64_t t = now();
-  int touched = 0;
-  Stmt s(db_, "SELECT id, attempts FROM jobs WHERE status = 'running' AND lease_expires_ms < ?");
-  s.bind(t);
-  std::vector<std::pair<std::string, int>> expired;
-  while (s.step()) expired.emplace_back(s.text(0), int(s.i64(1)));
-  for (const auto& [id, attempts] : expired) {
-    requeue_or_fail_locked(id, attempts, t, "lost its worker (lease expired)");
-    ++touched;
-  }
-  return touched;
+std::vector<std::pair<std::string, int>> SqliteStore::requeue_expired_locked() {
+  return end_running_locked("lease_expires_ms < ?", now());
 }
 
-void SqliteStore::requeue_or_fail_locked(const std::string& id, int attempts, int64_t now_ms,
-                                         const char* why) {
-  if (attempts >= params_.max_attempts) {
-    Stmt u(db_,
-           "UPDATE jobs SET status = 'failed', finished_ms = ?, error_json = ?, worker_id = '', "
-           "stage = 'failed', version = version + 1 WHERE id = ?");
-    u.bind(now_ms).bind(lost_problem(attempts, params_.max_attempts, why));
-    u.bind(id).step();
-  } else {
+std::vector<std::pair<std::string, int>> SqliteStore::end_running_locked(const char* where,
+                                                                         const Arg& arg) {
+  const int64_t t = now();
+  std::vector<std::pair<std::string, int>> ended;
+  {
+    Stmt s(db_, std::string("SELECT id, attempts FROM jobs WHERE status = 'running' AND ") + where);
+    std::visit([&](const auto& v) { s.bind(v); }, arg);
+    while (s.step()) ended.emplace_back(s.text(0), int(s.i64(1)));
+  }
+  for (const auto& e : ended) end_attempt_locked(e.first, AttemptEnd::Interrupted, "", t);
+  return ended;
+}
+
+void SqliteStore::end_attempt_locked(const std::string& id, AttemptEnd end,
+                                     const std::string& problem_json, int64_t now_ms) {
+  int attempts = 0, failures = 0;
+  {
+    Stmt s(db_, "SELECT attempts, failures FROM jobs WHERE id = ?");
+    s.bind(id);
+    if (!s.step()) return;
+    attempts = int(s.i64(0));
+    failures = int(s.i64(1));
+  }
+  AttemptVerdict v = judge_attempt_end(params_.retry, attempts, failures, end, problem_json);
+  if (v.requeue) {
+    // The last problem stays visible while the job waits for its next attempt.
     Stmt u(db_,
            "UPDATE jobs SET status = 'queued', worker_id = '', stage = 'queued', fraction = 0, "
+           "failures = ?, error_json = CASE WHEN ? = '' THEN error_json ELSE ? END, "
            "version = version + 1 WHERE id = ?");
-    u.bind(id).step();
+    u.bind(v.failures).bind(v.problem_json).bind(v.problem_json).bind(id).step();
+  } else {
+    Stmt u(db_,
+           "UPDATE jobs SET status = 'failed', finished_ms = ?, error_json = ?, worker_id = '', "
+           "stage = 'failed', failures = ?, version = version + 1 WHERE id = ?");
+    u.bind(now_ms).bind(v.problem_json).bind(v.failures).bind(id).step();
   }
 }
 
 int SqliteStore::requeue_expired() {
   std::lock_guard lock(mu_);
-  WriteTxn t(db_, true);
-  int n = requeue_expired_locked();
-  t.commit();
-  return n;
+  std::vector<std::pair<std::string, int>> expired;
+  {
+    WriteTxn t(db_, true);
+    expired = requeue_expired_locked();
+    t.commit();
+  }
+  for (const auto& [id, attempt] : expired) remove_attempt_dirs(layout_.job_dir(id), attempt);
+  return int(expired.size());
 }
 
 std::optional<JobRecord> SqliteStore::claim(const std::string& worker_id, int64_t lease_ms) {
@@ -383,7 +294,7 @@ bool SqliteStore::heartbeat(const std::string& id, int attempt, int64_t lease_ms
          "UPDATE jobs SET lease_expires_ms = ?, stage = ?, fraction = ?, version = version + 1 "
          "WHERE id = ? AND attempts = ? AND status = 'running'");
   u.bind(now() + lease_ms).bind(stage).bind(fraction).bind(id).bind(attempt).step();
-  bool ok = sqlite3_changes(db_) == 1;
+  bool ok = sqlite::changes(db_) == 1;
   t.commit();
   return ok;
 }
@@ -391,95 +302,64 @@ bool SqliteStore::heartbeat(const std::string& id, int attempt, int64_t lease_ms
 bool SqliteStore::complete(const std::string& id, int attempt, const std::string& result_json) {
   std::lock_guard lock(mu_);
   WriteTxn t(db_, true);
-  {
-    Stmt s(db_, "SELECT 1 FROM jobs WHERE id = ? AND attempts = ? AND status = 'running'");
-    s.bind(id).bind(attempt);
-    if (!s.step()) return false;
-  }
+  if (!holds_locked(id, attempt)) return false;
   // Publish under the write lock: no other attempt can pass the fence meanwhile.
-  fs::path staged = staging_dir(id, attempt), result = result_dir(id);
-  std::error_code ec;
-  fs::remove_all(result, ec);
-  fs::rename(staged, result, ec);
-  if (ec) throw Internal(result.string() + ": cannot publish the result: " + ec.message());
+  layout_.publish(id, attempt);
   Stmt u(db_,
          "UPDATE jobs SET status = 'succeeded', finished_ms = ?, result_json = ?, stage = 'done', "
          "fraction = 1, worker_id = '', version = version + 1 WHERE id = ?");
   u.bind(now()).bind(result_json).bind(id).step();
   t.commit();
   // Output of attempts that lost their lease is of no use any more.
-  for (const auto& e : fs::directory_iterator(dir_ / "jobs" / id, ec)) {
-    if (e.path().filename().string().starts_with("attempt-")) remove_quietly(e.path());
-  }
+  remove_attempt_dirs(layout_.job_dir(id), INT_MAX);
   return true;
 }
 
 bool SqliteStore::fail(const std::string& id, int attempt, const std::string& problem_json,
-                       bool retry) {
+                       AttemptEnd end) {
   std::lock_guard lock(mu_);
-  WriteTxn t(db_, true);
-  int attempts = 0;
   {
-    Stmt s(db_, "SELECT attempts FROM jobs WHERE id = ? AND attempts = ? AND status = 'running'");
-    s.bind(id).bind(attempt);
-    if (!s.step()) return false;
-    attempts = int(s.i64(0));
+    WriteTxn t(db_, true);
+    if (!holds_locked(id, attempt)) return false;
+    end_attempt_locked(id, end, problem_json, now());
+    t.commit();
   }
-  if (retry && attempts < params_.max_attempts) {
-    Stmt u(db_,
-           "UPDATE jobs SET status = 'queued', worker_id = '', stage = 'queued', fraction = 0, "
-           "error_json = ?, version = version + 1 WHERE id = ?");
-    u.bind(problem_json).bind(id).step();
-  } else {
-    Stmt u(db_,
-           "UPDATE jobs SET status = 'failed', finished_ms = ?, error_json = ?, worker_id = '', "
-           "stage = 'failed', version = version + 1 WHERE id = ?");
-    u.bind(now()).bind(problem_json).bind(id).step();
-  }
-  t.commit();
-  remove_quietly(staging_dir(id, attempt));
+  remove_attempt_dirs(layout_.job_dir(id), attempt);
   return true;
 }
 
 bool SqliteStore::release(const std::string& id, int attempt) {
-  std::lock_guard lock(mu_);
-  WriteTxn t(db_, true);
-  Stmt s(db_, "SELECT attempts FROM jobs WHERE id = ? AND attempts = ? AND status = 'running'");
+  return fail(id, attempt, "", AttemptEnd::Interrupted);
+}
+
+bool SqliteStore::holds_locked(const std::string& id, int attempt) {
+  Stmt s(db_, "SELECT 1 FROM jobs WHERE id = ? AND attempts = ? AND status = 'running'");
   s.bind(id).bind(attempt);
-  if (!s.step()) return false;
-  int attempts = int(s.i64(0));
-  if (attempts >= params_.max_attempts) {
-    Stmt u(db_,
-           "UPDATE jobs SET status = 'failed', finished_ms = ?, error_json = ?, worker_id = '', "
-           "stage = 'failed', version = version + 1 WHERE id = ?");
-    u.bind(now()).bind(lost_problem(attempts, params_.max_attempts, "was interrupted")).bind(id);
-    u.step();
-  } else {
-    Stmt u(db_,
-           "UPDATE jobs SET status = 'queued', worker_id = '', stage = 'queued', fraction = 0, "
-           "version = version + 1 WHERE id = ?");
-    u.bind(id).step();
-  }
-  t.commit();
-  remove_quietly(staging_dir(id, attempt));
-  return true;
+  return s.step();
 }
 
 int SqliteStore::release_worker(const std::string& worker_id) {
   if (worker_id.empty()) return 0;
   std::lock_guard lock(mu_);
-  WriteTxn t(db_, true);
-  Stmt s(db_, "SELECT id, attempts FROM jobs WHERE status = 'running' AND worker_id = ?");
-  s.bind(worker_id);
   std::vector<std::pair<std::string, int>> jobs;
-  while (s.step()) jobs.emplace_back(s.text(0), int(s.i64(1)));
-  const int64_t t_ms = now();
-  for (const auto& [id, attempts] : jobs) {
-    requeue_or_fail_locked(id, attempts, t_ms, "lost its worker (died)");
+  {
+    WriteTxn t(db_, true);
+    jobs = end_running_locked("worker_id = ?", worker_id);
+    t.commit();
   }
-  t.commit();
-  for (const auto& [id, attempts] : jobs) remove_quietly(staging_dir(id, attempts));
+  for (const auto& [id, attempt] : jobs) remove_attempt_dirs(layout_.job_dir(id), attempt);
   return int(jobs.size());
+}
+
+void SqliteStore::check_writable() {
+  {
+    std::lock_guard lock(mu_);
+    WriteTxn t(db_, true);
+    Stmt u(db_, "INSERT OR REPLACE INTO write_probe(k, at_ms) VALUES(1, ?)");
+    u.bind(now()).step();
+    t.commit();
+  }
+  probe_writable_dir(tmp_dir());
 }
 
 RemoveOutcome SqliteStore::cancel_or_delete(const std::string& id) {
@@ -501,7 +381,7 @@ RemoveOutcome SqliteStore::cancel_or_delete(const std::string& id) {
   Stmt k(db_, "DELETE FROM idempotency WHERE job_id = ?");
   k.bind(id).step();
   t.commit();
-  remove_quietly(dir_ / "jobs" / id);
+  remove_quietly(layout_.job_dir(id));
   return RemoveOutcome::Deleted;
 }
 
@@ -520,31 +400,6 @@ QueueCounts SqliteStore::counts() {
     c.succeeded_count = s.i64(1);
   }
   return c;
-}
-
-std::string_view to_string(JobStatus s) {
-  switch (s) {
-    case JobStatus::Queued:
-      return "queued";
-    case JobStatus::Running:
-      return "running";
-    case JobStatus::Succeeded:
-      return "succeeded";
-    case JobStatus::Failed:
-      return "failed";
-    case JobStatus::Canceled:
-      return "canceled";
-  }
-  return "unknown";
-}
-
-JobStatus job_status_from_string(std::string_view s) {
-  if (s == "queued") return JobStatus::Queued;
-  if (s == "running") return JobStatus::Running;
-  if (s == "succeeded") return JobStatus::Succeeded;
-  if (s == "failed") return JobStatus::Failed;
-  if (s == "canceled") return JobStatus::Canceled;
-  throw Internal("job store: unknown job status '" + std::string(s) + "'");
 }
 
 }  // namespace stipple::queue

@@ -1,6 +1,7 @@
 #pragma once
 // The job queue on one SQLite database in the data directory (WAL, BEGIN IMMEDIATE for every
-// write transaction, synchronous=FULL for state changes, NORMAL for progress heartbeats).
+// write transaction, synchronous=FULL for state changes, NORMAL for progress heartbeats;
+// versioned schema migrations, PRAGMA user_version, applied at open).
 // Several processes (the server, its workers, workers started on their own) open the same
 // directory; each JobStore object is safe to share between the threads of one process.
 //
@@ -15,7 +16,12 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <string>
+#include <utility>
+#include <variant>
+#include <vector>
 
+#include "queue/data_dir.h"
 #include "queue/job_store.h"
 
 struct sqlite3;
@@ -23,8 +29,8 @@ struct sqlite3;
 namespace stipple::queue {
 
 struct SqliteStoreParams {
-  // A job whose lease expired this many times (or whose worker died this many times) fails.
-  int max_attempts = 3;
+  // Charged crashes and uncharged interruptions a job survives (job_store.h, AttemptEnd).
+  RetryPolicy retry;
   // How long a writer waits for another process's write transaction before giving up.
   int busy_timeout_ms = 10000;
   // Clock in Unix milliseconds; tests replace it to expire leases without sleeping.
@@ -53,20 +59,29 @@ class SqliteStore final : public JobStore {
                  double fraction) override;
   bool complete(const std::string& id, int attempt, const std::string& result_json) override;
   bool fail(const std::string& id, int attempt, const std::string& problem_json,
-            bool retry) override;
+            AttemptEnd end) override;
   bool release(const std::string& id, int attempt) override;
   int release_worker(const std::string& worker_id) override;
   int requeue_expired() override;
   RemoveOutcome cancel_or_delete(const std::string& id) override;
   QueueCounts counts() override;
+  void check_writable() override;
 
  private:
   int64_t now() const;
-  int requeue_expired_locked();
-  // A running job whose worker is gone: queued again, or failed after its last attempt.
-  void requeue_or_fail_locked(const std::string& id, int attempts, int64_t now_ms, const char* why);
+  using Arg = std::variant<int64_t, std::string>;
+  // Requeues (or fails) running jobs whose lease expired; returns their (id, attempt).
+  std::vector<std::pair<std::string, int>> requeue_expired_locked();
+  // Interrupts the running jobs matching `where` (one '?' bound to `arg`); their (id, attempt).
+  std::vector<std::pair<std::string, int>> end_running_locked(const char* where, const Arg& arg);
+  // Ends the running attempt of a job as judge_attempt_end says: queued again or failed.
+  void end_attempt_locked(const std::string& id, AttemptEnd end, const std::string& problem_json,
+                          int64_t now_ms);
+  // True when `attempt` still holds the running job (the fence of every worker write).
+  bool holds_locked(const std::string& id, int attempt);
 
   std::filesystem::path dir_;
+  DataLayout layout_;
   SqliteStoreParams params_;
   std::mutex mu_;  // one connection per store; SQLite transactions are per connection
   sqlite3* db_ = nullptr;

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "mesh_generators.h"
+#include "scoped_mount.h"
 #include "server_process.h"
 
 namespace stipple::test {
@@ -190,6 +191,104 @@ TEST_F(ServerResilienceTest, FortyUploadsFromEightClientsAllSucceedExactlyOnce) 
     EXPECT_EQ(count(log, "job " + id + " attempt 1 succeeded"), 1u) << id;
   }
   EXPECT_EQ(count(log, " succeeded in "), ids.size());
+}
+
+TEST_F(ServerResilienceTest, ThreeServerKillsDuringOneJobDoNotFailIt) {
+  // Regression: each server death used up an attempt ("attempt 3 of 3 was interrupted").
+  ServerProcess s(dir_ / "data", {"--workers", "1", "--lease-seconds", "2"});
+  std::string id;
+  {
+    auto cli = s.client();
+    auto r = upload(cli, sphere_, "sphere.obj", R"({"points":60000})");
+    ASSERT_TRUE(r);
+    id = parse_json(r)["id"];
+  }
+  for (int kill = 0; kill < 3; ++kill) {
+    auto cli = s.client();
+    ASSERT_TRUE(wait_until(
+        [&] {
+          auto j = parse_json(cli.Get(("/v1/jobs/" + id).c_str()));
+          return j.value("status", "") == "running" && j["progress"]["stage"] != "claimed";
+        },
+        std::chrono::seconds(30)))
+        << "kill " << kill;
+    s.kill_hard();
+    s.start();
+  }
+  nlohmann::json job = wait_for_job(s, id, std::chrono::seconds(90));
+  EXPECT_EQ(job["status"], "succeeded") << job.dump();
+  EXPECT_EQ(job["attempts"], 4);
+}
+
+TEST_F(ServerResilienceTest, RefusesADataFolderWhoseDatabaseWasDeleted) {
+  std::string id;
+  {
+    ServerProcess s(dir_ / "data", {"--workers", "0"});
+    auto cli = s.client();
+    auto r = upload(cli, ico_, "ico.obj", R"({"points":2000})");
+    ASSERT_TRUE(r);
+    id = parse_json(r)["id"];
+  }
+  for (const char* f : {"stipple.db", "stipple.db-wal", "stipple.db-shm"}) {
+    fs::remove(dir_ / "data" / f);
+  }
+  // Regression: the server started empty and healthy, the old job folders orphaned.
+  std::vector<std::string> args = {STIPPLE_SERVER_BIN, "--host", "127.0.0.1", "--port", "0",
+                                   "--data", (dir_ / "data").string(), "--workers", "0"};
+  pid_t pid = spawn_logged(args, dir_ / "refused.log");
+  int status = -1;
+  bool exited = wait_until([&] { return waitpid(pid, &status, WNOHANG) == pid; },
+                           std::chrono::seconds(15));
+  if (!exited) {
+    kill(pid, SIGKILL);
+    waitpid(pid, &status, 0);
+  }
+  ASSERT_TRUE(exited) << "the server started on a folder of orphaned jobs";
+  EXPECT_EQ(WIFEXITED(status) ? WEXITSTATUS(status) : -1, 2);
+  std::string why = read_file(dir_ / "refused.log");
+  EXPECT_NE(why.find("1 job folders its job store does not know"), std::string::npos) << why;
+  EXPECT_NE(why.find("--quarantine-orphans"), std::string::npos) << why;
+  EXPECT_TRUE(fs::exists(dir_ / "data" / "jobs" / id));
+  // The recovery flag moves them aside and starts.
+  ServerProcess s(dir_ / "data", {"--workers", "0", "--quarantine-orphans"});
+  EXPECT_TRUE(fs::exists(dir_ / "data" / "orphaned" / id));
+  EXPECT_FALSE(fs::exists(dir_ / "data" / "jobs" / id));
+}
+
+TEST_F(ServerResilienceTest, HealthzIsUnhealthyWhileTheDiskIsFull) {
+  ScopedTmpfs disk(dir_ / "disk", 8 << 20);
+  if (!disk.available()) GTEST_SKIP() << "cannot mount a tmpfs here (needs CAP_SYS_ADMIN)";
+  ServerProcess s(disk.dir() / "data", {"--workers", "0"});
+  auto cli = s.client();
+  disk.fill();
+  // Regression: /healthz said "ok" while every upload failed.
+  auto r = cli.Get("/healthz");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 503) << r->body;
+  disk.unfill();
+  r = cli.Get("/healthz");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200) << r->body;
+}
+
+TEST_F(ServerResilienceTest, HealthzIsUnhealthyWhileTheDatabaseIsReadOnly) {
+  ServerProcess s(dir_ / "data", {"--workers", "0"});
+  auto cli = s.client();
+  std::vector<fs::path> frozen;
+  for (const char* name : {"stipple.db", "stipple.db-wal"}) {
+    if (set_immutable(dir_ / "data" / name, true)) frozen.push_back(dir_ / "data" / name);
+  }
+  if (frozen.size() != 2) {
+    for (const auto& p : frozen) set_immutable(p, false);
+    GTEST_SKIP() << "cannot set the immutable attribute here";
+  }
+  auto r = cli.Get("/healthz");
+  for (const auto& p : frozen) set_immutable(p, false);
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 503) << r->body;
+  r = cli.Get("/healthz");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200) << r->body;
 }
 
 }  // namespace

@@ -10,6 +10,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <sqlite3.h>
+
+#include "errors/errors.h"
 #include "queue/content_hash.h"
 
 namespace stipple::queue {
@@ -96,7 +99,7 @@ TEST_F(SqliteStoreTest, FailedJobIsNotReusedForTheSameContent) {
   SubmitResult a = store.submit(staged(store, "mesh", "k1"));
   auto c = store.claim("w", 1000);
   ASSERT_TRUE(c);
-  ASSERT_TRUE(store.fail(a.job.id, c->attempts, R"({"detail":"bad"})", false));
+  ASSERT_TRUE(store.fail(a.job.id, c->attempts, R"({"detail":"bad"})", AttemptEnd::Failed));
   SubmitResult b = store.submit(staged(store, "mesh", "k1"));
   EXPECT_TRUE(b.created);
   EXPECT_NE(a.job.id, b.job.id);
@@ -179,13 +182,16 @@ TEST_F(SqliteStoreTest, ExpiredLeaseIsQueuedAgainAndOldAttemptIsFenced) {
   EXPECT_FALSE(store.complete(a.job.id, second->attempts, "{}"));
 }
 
-TEST_F(SqliteStoreTest, JobFailsWithReasonAfterThreeLostLeases) {
-  SqliteStore store(dir_, params());
+TEST_F(SqliteStoreTest, LostLeasesAreNotChargedAndFailOnlyAfterTheirOwnBound) {
+  SqliteStoreParams p = params();
+  p.retry.max_interruptions = 5;
+  SqliteStore store(dir_, p);
   SubmitResult a = store.submit(staged(store, "a"));
-  for (int i = 0; i < 3; ++i) {
+  for (int i = 0; i < 5; ++i) {
     auto c = store.claim("w", 1000);
-    ASSERT_TRUE(c) << "attempt " << i + 1;
+    ASSERT_TRUE(c) << "attempt " << i + 1 << ": lost leases do not use up the job's attempts";
     EXPECT_EQ(c->attempts, i + 1);
+    EXPECT_EQ(c->failures, 0);
     clock_ += 2000;
   }
   EXPECT_EQ(store.requeue_expired(), 1);
@@ -193,8 +199,60 @@ TEST_F(SqliteStoreTest, JobFailsWithReasonAfterThreeLostLeases) {
   EXPECT_EQ(job->status, JobStatus::Failed);
   auto problem = nlohmann::json::parse(job->error_json);
   EXPECT_EQ(problem["fault"], "internal");
-  EXPECT_NE(problem["detail"].get<std::string>().find("attempt 3 of 3"), std::string::npos);
+  EXPECT_NE(problem["detail"].get<std::string>().find("interrupted 5 times"), std::string::npos);
   EXPECT_FALSE(store.claim("w", 1000));
+}
+
+TEST_F(SqliteStoreTest, ServerStopsDoNotUseUpTheJobsAttempts) {
+  // Regression: the third release (server shutting down its workers) failed the job with
+  // "attempt 3 of 3 was interrupted".
+  SqliteStore store(dir_, params());
+  SubmitResult a = store.submit(staged(store, "a"));
+  for (int i = 0; i < 4; ++i) {
+    auto c = store.claim("w", 60000);
+    ASSERT_TRUE(c) << "claim " << i + 1;
+    ASSERT_TRUE(store.release(a.job.id, c->attempts));
+    EXPECT_EQ(store.get(a.job.id)->status, JobStatus::Queued);
+  }
+  auto c = store.claim("w", 60000);
+  ASSERT_TRUE(c);
+  ASSERT_EQ(store.release_worker("w"), 1);
+  EXPECT_EQ(store.get(a.job.id)->status, JobStatus::Queued) << "a killed worker is not charged";
+  EXPECT_EQ(store.get(a.job.id)->failures, 0);
+}
+
+TEST_F(SqliteStoreTest, CrashesAreChargedAndInterruptionsBetweenThemAreNot) {
+  SqliteStore store(dir_, params());
+  SubmitResult a = store.submit(staged(store, "a"));
+  for (int crash = 1; crash <= 3; ++crash) {
+    auto c = store.claim("w", 60000);
+    ASSERT_TRUE(c);
+    ASSERT_TRUE(store.release(a.job.id, c->attempts));
+    c = store.claim("w", 60000);
+    ASSERT_TRUE(c);
+    ASSERT_TRUE(store.fail(a.job.id, c->attempts, R"({"detail":"crash"})", AttemptEnd::Crashed));
+    auto job = store.get(a.job.id);
+    EXPECT_EQ(job->failures, crash);
+    EXPECT_EQ(job->status, crash < 3 ? JobStatus::Queued : JobStatus::Failed);
+  }
+  EXPECT_EQ(store.get(a.job.id)->error_json, R"({"detail":"crash"})");
+}
+
+TEST_F(SqliteStoreTest, ExpiredAttemptsFolderIsRemovedButALaterAttemptsIsKept) {
+  SqliteStore store(dir_, params());
+  SubmitResult a = store.submit(staged(store, "a"));
+  auto first = store.claim("w1", 1000);
+  fs::create_directories(store.staging_dir(a.job.id, first->attempts));
+  clock_ += 2000;
+  EXPECT_EQ(store.requeue_expired(), 1);
+  EXPECT_FALSE(fs::exists(store.staging_dir(a.job.id, first->attempts)))
+      << "regression: the attempt-1 folder of a killed worker stayed behind";
+  auto second = store.claim("w2", 60000);
+  fs::create_directories(store.staging_dir(a.job.id, second->attempts));
+  fs::create_directories(store.staging_dir(a.job.id, second->attempts + 1));  // a later claim's
+  ASSERT_EQ(store.release_worker("w2"), 1);
+  EXPECT_FALSE(fs::exists(store.staging_dir(a.job.id, second->attempts)));
+  EXPECT_TRUE(fs::exists(store.staging_dir(a.job.id, second->attempts + 1)));
 }
 
 TEST_F(SqliteStoreTest, HeartbeatKeepsTheLeaseAlive) {
@@ -218,8 +276,9 @@ TEST_F(SqliteStoreTest, RetryableFailureRequeuesUntilAttemptsRunOut) {
   for (int i = 1; i <= 3; ++i) {
     auto c = store.claim("w", 1000);
     ASSERT_TRUE(c);
-    ASSERT_TRUE(store.fail(a.job.id, c->attempts, R"({"detail":"crash"})", true));
+    ASSERT_TRUE(store.fail(a.job.id, c->attempts, R"({"detail":"crash"})", AttemptEnd::Crashed));
     EXPECT_EQ(store.get(a.job.id)->status, i < 3 ? JobStatus::Queued : JobStatus::Failed);
+    EXPECT_EQ(store.get(a.job.id)->failures, i);
   }
 }
 
@@ -227,7 +286,7 @@ TEST_F(SqliteStoreTest, InputFaultFailsAtOnce) {
   SqliteStore store(dir_, params());
   SubmitResult a = store.submit(staged(store, "a"));
   auto c = store.claim("w", 1000);
-  ASSERT_TRUE(store.fail(a.job.id, c->attempts, R"({"fault":"input"})", false));
+  ASSERT_TRUE(store.fail(a.job.id, c->attempts, R"({"fault":"input"})", AttemptEnd::Failed));
   auto job = store.get(a.job.id);
   EXPECT_EQ(job->status, JobStatus::Failed);
   EXPECT_EQ(job->error_json, R"({"fault":"input"})");
@@ -306,6 +365,43 @@ TEST_F(SqliteStoreTest, CountsSumJobSecondsOfSucceededJobs) {
   QueueCounts n = store.counts();
   EXPECT_EQ(n.succeeded_count, 1);
   EXPECT_DOUBLE_EQ(n.succeeded_seconds_sum, 2.5);
+}
+
+TEST_F(SqliteStoreTest, DatabaseFromBeforeVersioningIsMigratedInPlace) {
+  {
+    // The first release's schema, user_version 0, one job in it.
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open((dir_ / "stipple.db").c_str(), &db), SQLITE_OK);
+    const char* v1 =
+        "CREATE TABLE jobs(seq INTEGER PRIMARY KEY AUTOINCREMENT, id TEXT NOT NULL UNIQUE, "
+        "status TEXT NOT NULL, input_format TEXT NOT NULL, options_json TEXT NOT NULL, "
+        "content_key TEXT NOT NULL, stage TEXT NOT NULL DEFAULT 'queued', fraction REAL NOT NULL "
+        "DEFAULT 0, created_ms INTEGER NOT NULL, started_ms INTEGER NOT NULL DEFAULT 0, "
+        "finished_ms INTEGER NOT NULL DEFAULT 0, attempts INTEGER NOT NULL DEFAULT 0, worker_id "
+        "TEXT NOT NULL DEFAULT '', lease_expires_ms INTEGER NOT NULL DEFAULT 0, result_json TEXT "
+        "NOT NULL DEFAULT '', error_json TEXT NOT NULL DEFAULT '', version INTEGER NOT NULL "
+        "DEFAULT 0);"
+        "CREATE TABLE idempotency(key TEXT PRIMARY KEY, job_id TEXT NOT NULL);"
+        "INSERT INTO jobs(id, status, input_format, options_json, content_key, created_ms, "
+        "attempts) VALUES('0123456789abcdef0123456789abcdef', 'queued', 'obj', '{}', 'k', 5, 2);";
+    ASSERT_EQ(sqlite3_exec(db, v1, nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_close(db);
+  }
+  SqliteStore store(dir_, params());
+  auto job = store.get("0123456789abcdef0123456789abcdef");
+  ASSERT_TRUE(job);
+  EXPECT_EQ(job->attempts, 2);
+  EXPECT_EQ(job->failures, 0);
+  EXPECT_NO_THROW(store.check_writable());
+}
+
+TEST_F(SqliteStoreTest, DatabaseFromANewerProgramIsRefused) {
+  { SqliteStore store(dir_, params()); }
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open((dir_ / "stipple.db").c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db, "PRAGMA user_version = 99", nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(db);
+  EXPECT_THROW(SqliteStore(dir_, params()), Internal);
 }
 
 }  // namespace

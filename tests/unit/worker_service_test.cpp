@@ -8,6 +8,7 @@
 #include "mesh_generators.h"
 #include "queue/content_hash.h"
 #include "queue/sqlite_store.h"
+#include "scoped_mount.h"
 
 namespace stipple::worker {
 namespace {
@@ -93,6 +94,22 @@ TEST_F(WorkerServiceTest, CanceledJobIsNotCompleted) {
   process_job(*store_, job, params_, nullptr);
   EXPECT_EQ(store_->get(job.id)->status, queue::JobStatus::Canceled);
   EXPECT_FALSE(fs::exists(store_->result_dir(job.id)));
+}
+
+TEST_F(WorkerServiceTest, FullDiskIsRetriedWithoutChargingTheJob) {
+  // Regression: a job whose output hit ENOSPC failed for good.
+  queue::JobRecord job = submit_and_claim(icosahedron_obj());
+  test::ScopedTmpfs disk(store_->staging_dir(job.id, job.attempts), 256 << 10);
+  if (!disk.available()) GTEST_SKIP() << "cannot mount a tmpfs here (needs CAP_SYS_ADMIN)";
+  disk.fill();
+  // Pinned: process_job empties its output folder first, and must not free the space.
+  if (!test::set_immutable(disk.dir() / "filler", true)) GTEST_SKIP() << "no chattr +i here";
+  RunOutcome outcome = process_job(*store_, job, params_, nullptr);
+  test::set_immutable(disk.dir() / "filler", false);
+  EXPECT_EQ(outcome, RunOutcome::InternalFault);
+  auto after = store_->get(job.id);
+  EXPECT_EQ(after->status, queue::JobStatus::Queued) << after->error_json;
+  EXPECT_EQ(after->failures, 0);
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include "pipeline/pipeline.h"
 #include "preview/previews.h"
 #include "queue/content_hash.h"
+#include "queue/data_dir.h"
 
 namespace stipple::worker {
 namespace {
@@ -30,6 +31,20 @@ std::string problem(int status, const char* type, const char* title, const std::
 
 void log_line(const WorkerParams& p, const std::string& msg) {
   std::fprintf(stderr, "stipple-worker %s: %s\n", p.id.c_str(), msg.c_str());
+}
+
+// After an internal fault: when the store or the job's folder refuses writes now (full disk,
+// read-only file system, permissions, I/O error), the fault was the machine's, not the job's.
+bool writes_refused(queue::JobStore& store, const fs::path& out, const WorkerParams& p) {
+  try {
+    store.check_writable();
+    std::error_code ec;
+    queue::probe_writable_dir(fs::is_directory(out, ec) ? out : out.parent_path());
+    return false;
+  } catch (const std::exception& e) {
+    log_line(p, std::string("writes refused: ") + e.what());
+    return true;
+  }
 }
 
 }  // namespace
@@ -108,14 +123,7 @@ RunOutcome process_job(queue::JobStore& store, const queue::JobRecord& job,
   switch (rep.outcome) {
     case RunOutcome::Succeeded: {
       nlohmann::json result;
-      try {
-        result = describe_result(out, rep.result, seconds);
-      } catch (const std::exception& e) {
-        store.fail(job.id, job.attempts,
-                   problem(500, "/problems/internal", "Internal error", e.what(), false), false);
-        log_line(params, where + " failed: " + e.what());
-        return RunOutcome::InternalFault;
-      }
+      result = describe_result(out, rep.result, seconds);  // throws: run_worker judges it
       if (store.complete(job.id, job.attempts, result.dump())) {
         log_line(params, where + " succeeded in " + std::to_string(seconds) + " s");
       } else {
@@ -129,28 +137,36 @@ RunOutcome process_job(queue::JobStore& store, const queue::JobRecord& job,
         store.fail(job.id, job.attempts,
                    problem(415, "/problems/unsupported-format", "The mesh format is not supported",
                            rep.message, true),
-                   false);
+                   queue::AttemptEnd::Failed);
       } else {
         store.fail(job.id, job.attempts,
                    problem(422, "/problems/invalid-mesh", "The mesh is invalid", rep.message, true),
-                   false);
+                   queue::AttemptEnd::Failed);
       }
       break;
     case RunOutcome::LimitExceeded:
       store.fail(job.id, job.attempts,
                  problem(422, "/problems/limit-exceeded",
                          "The job needs more than this service's limits allow", rep.message, true),
-                 false);
+                 queue::AttemptEnd::Failed);
       break;
-    case RunOutcome::InternalFault:
+    case RunOutcome::InternalFault: {
+      // A write refused by a full or read-only disk is retried without charging the job.
+      bool transient = writes_refused(store, out, params);
       store.fail(job.id, job.attempts,
-                 problem(500, "/problems/internal", "Internal error", rep.message, false), false);
+                 problem(500, "/problems/internal", "Internal error", rep.message, false),
+                 transient ? queue::AttemptEnd::Interrupted : queue::AttemptEnd::Failed);
+      if (transient) {
+        log_line(params, where + " interrupted: " + rep.message);
+        return rep.outcome;
+      }
       break;
+    }
     case RunOutcome::Crashed:
       // Perhaps the machine, perhaps us: try again, up to the attempt limit.
       store.fail(job.id, job.attempts,
                  problem(500, "/problems/internal", "The job process crashed", rep.message, false),
-                 true);
+                 queue::AttemptEnd::Crashed);
       break;
     case RunOutcome::Stopped:
       // Canceled or lease lost: the job is not ours any more. Shutting down: give it back.
@@ -165,28 +181,36 @@ RunOutcome process_job(queue::JobStore& store, const queue::JobRecord& job,
 
 int run_worker(queue::JobStore& store, const WorkerParams& params, const std::atomic<bool>& stop) {
   int done = 0;
+  bool disk_suspect = false;  // the last job met refused writes: claim again once they work
   while (!stop.load()) {
     std::optional<queue::JobRecord> job;
     try {
+      if (disk_suspect) store.check_writable();
+      disk_suspect = false;
       job = store.claim(params.id, params.lease_ms);
     } catch (const std::exception& e) {
-      log_line(params, std::string("claim failed: ") + e.what());
+      log_line(params, std::string(disk_suspect ? "waiting for writes: " : "claim failed: ") +
+                           e.what());
     }
     if (!job) {
       if (params.exit_when_idle) break;
       // poll() with no descriptors: a plain sleep that a signal interrupts.
-      ::poll(nullptr, 0, int(params.poll_ms));
+      ::poll(nullptr, 0, int(disk_suspect ? 4 * params.poll_ms : params.poll_ms));
       continue;
     }
     log_line(params, "claimed job " + job->id + " attempt " + std::to_string(job->attempts));
     try {
-      process_job(store, *job, params, &stop);
+      // After an internal fault, claim again only once writes work (see writes_refused).
+      disk_suspect = process_job(store, *job, params, &stop) == RunOutcome::InternalFault;
     } catch (const std::exception& e) {
-      // Our fault before or after the child ran; the lease expiry requeues it if we die here.
+      // Our fault before or after the child ran (or the disk's); a lease expiry requeues the job
+      // if we die here.
       log_line(params, "job " + job->id + ": " + e.what());
+      disk_suspect = writes_refused(store, store.staging_dir(job->id, job->attempts), params);
       try {
         store.fail(job->id, job->attempts,
-                   problem(500, "/problems/internal", "Internal error", e.what(), false), true);
+                   problem(500, "/problems/internal", "Internal error", e.what(), false),
+                   disk_suspect ? queue::AttemptEnd::Interrupted : queue::AttemptEnd::Crashed);
       } catch (const std::exception&) {
       }
     }

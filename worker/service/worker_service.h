@@ -25,7 +25,9 @@ struct WorkerParams {
   bool exit_when_idle = false;  // stop once the queue is empty (batch use, tests)
 };
 
-// What a worker does with one claimed job. `run` performs the job in the child; the default
+// What a worker does with one claimed job. An internal fault while the store or the job folder
+// refuses writes (full disk, read-only, I/O error) is an interruption, retried without charging
+// the job; a crashed child is charged (queue::AttemptEnd). `run` performs the job in the child; the default
 // (used by stipple-worker) is the pipeline (make_pipeline_job). Returns the outcome.
 RunOutcome process_job(queue::JobStore& store, const queue::JobRecord& job,
                        const WorkerParams& params, const std::atomic<bool>* stop);

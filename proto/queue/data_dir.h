@@ -1,0 +1,57 @@
+#pragma once
+// Checks of a store's data directory that do not depend on the database engine.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "queue/job_store.h"
+
+namespace stipple::queue {
+
+// The files of a store under its data directory (both stores use this layout):
+//   tmp/                   uploads being received
+//   jobs/<id>/input.<fmt>  the upload, renamed into place
+//   jobs/<id>/attempt-<n>/ output of attempt n while it runs
+//   jobs/<id>/result/      the published output of the successful attempt
+// Every path built from an id checks it (Internal on an invalid id).
+struct DataLayout {
+  std::filesystem::path root;
+  std::filesystem::path tmp() const { return root / "tmp"; }
+  std::filesystem::path jobs() const { return root / "jobs"; }
+  std::filesystem::path job_dir(const std::string& id) const;
+  std::filesystem::path input(const JobRecord& job) const;
+  std::filesystem::path result(const std::string& id) const { return job_dir(id) / "result"; }
+  std::filesystem::path staging(const std::string& id, int attempt) const;
+  // Creates root, tmp/ and jobs/. Throws Internal when it cannot.
+  void create() const;
+  // Moves a staged upload to input(job). Throws Internal (nothing left behind) when it cannot.
+  void place_upload(const JobRecord& job, const std::filesystem::path& staged) const;
+  // Replaces result(id) by staging(id, attempt). Throws Internal when it cannot.
+  void publish(const std::string& id, int attempt) const;
+};
+
+// A fresh queued job for `nj` (random id, created at now_ms, version 1). Throws Internal on an
+// input format the stores do not accept.
+JobRecord new_job_record(const NewJob& nj, int64_t now_ms);
+
+// Throws Internal unless `format` is one the stores accept ("obj", "ply", "stl", "off").
+void check_input_format(const std::string& format);
+
+// Writes, syncs and removes a small file in `dir`. Throws Internal naming the folder and the
+// system's reason (read-only file system, no space left, permission denied, I/O error).
+void probe_writable_dir(const std::filesystem::path& dir);
+
+// The folders under `jobs_dir` whose names are job ids the store does not know: left by a
+// database that was deleted or replaced while the jobs stayed. Other names are ignored.
+std::vector<std::string> find_orphan_jobs(JobStore& store, const std::filesystem::path& jobs_dir);
+
+// Moves the orphan folders to `quarantine_dir`/<id> (created when missing); returns how many.
+int quarantine_orphan_jobs(const std::vector<std::string>& ids,
+                           const std::filesystem::path& jobs_dir,
+                           const std::filesystem::path& quarantine_dir);
+
+// Removes the attempt-<n> folders of a job's folder with n <= up_to: output of attempts that
+// ended. Later attempts may be running already (the job was requeued and claimed again).
+void remove_attempt_dirs(const std::filesystem::path& job_dir, int up_to);
+
+}  // namespace stipple::queue
