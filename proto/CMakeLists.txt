@@ -16,15 +16,13 @@ target_include_directories(stipple_format PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(stipple_format PUBLIC stipple_proto PRIVATE draco::draco)
 stipple_target_defaults(stipple_format)
 
-# The durable job queue (SQLite); the protocol between stipple-server and stipple-worker.
+# The contract of the durable job queue (JobStore, records, the attempt rules), the protocol
+# between stipple-server and stipple-worker; its implementations are in stores/.
 find_package(OpenSSL REQUIRED COMPONENTS Crypto GLOBAL)
 add_library(stipple_queue
   queue/content_hash.cpp
-  queue/data_dir.cpp
   queue/job_rules.cpp
-  queue/sqlite_db.cpp
-  queue/sqlite_store.cpp
 )
 target_include_directories(stipple_queue PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(stipple_queue PUBLIC stipple_proto PRIVATE SQLite::SQLite3 OpenSSL::Crypto)
+target_link_libraries(stipple_queue PUBLIC stipple_proto PRIVATE OpenSSL::Crypto)
 stipple_target_defaults(stipple_queue)

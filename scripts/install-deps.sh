@@ -8,6 +8,7 @@ SUDO=""
 pkgs=(build-essential cmake ninja-build pkg-config git
       libopenmesh-dev libdraco-dev draco
       libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev libssl-dev zlib1g-dev
+      libpq-dev postgresql-15
       libosmesa6-dev libpng-dev
       libgtest-dev libgmock-dev libbenchmark-dev
       curl)

@@ -13,7 +13,7 @@ add_library(stipple_server_lib
   view_renderer.cpp
 )
 target_include_directories(stipple_server_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(stipple_server_lib PUBLIC stipple_queue stipple_proto Threads::Threads
+target_link_libraries(stipple_server_lib PUBLIC stipple_stores stipple_proto Threads::Threads
                       PRIVATE PkgConfig::HTTPLIB)
 stipple_target_defaults(stipple_server_lib)
 

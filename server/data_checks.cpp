@@ -4,7 +4,7 @@
 #include <string>
 
 #include "errors/errors.h"
-#include "queue/data_dir.h"
+#include "common/data_dir.h"
 
 namespace stipple::server {
 

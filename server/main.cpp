@@ -18,7 +18,7 @@
 #include "api.h"
 #include "data_checks.h"
 #include "errors/errors.h"
-#include "queue/sqlite_store.h"
+#include "open_store.h"
 #include "supervisor.h"
 #include "view_renderer.h"
 
@@ -33,7 +33,8 @@ const char* kUsage =
     "                      [--worker-bin PATH] [--memory-mb M] [--cpu-seconds S]\n"
     "                      [--wall-seconds S] [--worker-threads T] [--port-file PATH]\n"
     "                      [--events-poll-ms MS] [--render-bin PATH] [--render-concurrency N]\n"
-    "                      [--quarantine-orphans]\n"
+    "                      [--quarantine-orphans] [--store sqlite|postgresql://...]\n"
+    "                      [--migrate-only]\n"
     "  --port 0 picks a free port (written to --port-file); STIPPLE_TOKEN sets --token\n";
 
 struct Flags {
@@ -55,6 +56,8 @@ struct Flags {
   fs::path render_bin;
   int render_concurrency = 2;
   bool quarantine_orphans = false;  // move job folders the store does not know aside
+  std::string store;                // --store: "" (SQLite in --data) or a postgresql:// URL
+  bool migrate_only = false;        // apply the store's schema migrations and exit
 };
 
 int64_t parse_int(const std::string& flag, const std::string& v, int64_t lo, int64_t hi) {
@@ -94,8 +97,8 @@ Flags parse_flags(int argc, char** argv) {
       std::fputs(kUsage, stdout);
       std::exit(0);
     }
-    if (a == "--quarantine-orphans") {
-      f.quarantine_orphans = true;
+    if (a == "--quarantine-orphans" || a == "--migrate-only") {
+      (a == "--migrate-only" ? f.migrate_only : f.quarantine_orphans) = true;
       continue;
     }
     if (i + 1 >= argc) throw InvalidInput("flag " + a + " needs a value\n" + kUsage);
@@ -112,6 +115,8 @@ Flags parse_flags(int argc, char** argv) {
       f.web = v;
     else if (a == "--max-upload")
       f.max_upload = parse_size(a, v);
+    else if (a == "--store")
+      f.store = v;
     else if (a == "--token")
       f.token = v;
     else if (a == "--lease-seconds")
@@ -185,7 +190,9 @@ int run(int argc, char** argv) {
   Flags f = parse_flags(argc, argv);
   int cores = int(std::max(1u, std::thread::hardware_concurrency()));
   if (f.workers < 0) f.workers = cores;
-  queue::SqliteStore store(f.data);
+  std::unique_ptr<queue::JobStore> opened = queue::open_store(f.store, f.data);  // migrates
+  if (f.migrate_only) return 0;
+  queue::JobStore& store = *opened;
   server::refuse_orphan_jobs(store, f.data, f.quarantine_orphans);
   // Uploads cut off by a crash stay in tmp/; an hour is far longer than any upload takes.
   std::error_code ec;
@@ -214,6 +221,7 @@ int run(int argc, char** argv) {
                       "--cpu-seconds",   std::to_string(f.cpu_seconds),
                       "--wall-seconds",  std::to_string(f.wall_seconds),
                       "--threads",       std::to_string(threads)};
+    if (!f.store.empty()) sp.worker_args.insert(sp.worker_args.end(), {"--store", f.store});
     sup = std::make_unique<server::WorkerSupervisor>(sp, store);
     sup->start();
   }

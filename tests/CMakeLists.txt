@@ -8,6 +8,21 @@ target_include_directories(stipple_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DI
 target_link_libraries(stipple_test_support PUBLIC stipple_proto)
 stipple_target_defaults(stipple_test_support)
 
+# A real PostgreSQL for the store tests (tests/support/pg_test_server.h): one server per ctest
+# run, started and stopped by the pg_server fixture; its URL in ${STIPPLE_PG_TEST_DIR}/url.
+add_library(stipple_pg_test_support support/pg_test_server.cpp)
+target_include_directories(stipple_pg_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(stipple_pg_test_support PUBLIC PostgreSQL::PostgreSQL)
+stipple_target_defaults(stipple_pg_test_support)
+add_executable(pg_test_server support/pg_test_server_main.cpp)
+target_link_libraries(pg_test_server PRIVATE stipple_pg_test_support)
+stipple_target_defaults(pg_test_server)
+set(STIPPLE_PG_TEST_DIR "${CMAKE_BINARY_DIR}/pg-test")
+add_test(NAME pg_server_start COMMAND pg_test_server start ${STIPPLE_PG_TEST_DIR})
+add_test(NAME pg_server_stop COMMAND pg_test_server stop ${STIPPLE_PG_TEST_DIR})
+set_tests_properties(pg_server_start PROPERTIES FIXTURES_SETUP pg_server LABELS "unit;integration")
+set_tests_properties(pg_server_stop PROPERTIES FIXTURES_CLEANUP pg_server LABELS "unit;integration")
+
 # Where the optional public test meshes live; tests skip when the folder is absent.
 set(STIPPLE_SHARED_MESHES "${PROJECT_SOURCE_DIR}/../shared/meshes" CACHE PATH
     "Folder of the optional public test meshes")
@@ -31,9 +46,15 @@ stipple_add_unit_test(patch_fusion_test stipple_engine)
 stipple_add_unit_test(token_relaxation_test stipple_engine)
 stipple_add_unit_test(point_hierarchy_test stipple_engine)
 stipple_add_unit_test(spacing_test stipple_engine)
-stipple_add_unit_test(sqlite_store_test stipple_queue)
+stipple_add_unit_test(sqlite_store_test stipple_stores)
+add_executable(job_store_test unit/job_store_test.cpp)
+target_link_libraries(job_store_test PRIVATE stipple_stores stipple_pg_test_support
+                      GTest::gtest_main)
+stipple_target_defaults(job_store_test)
+gtest_discover_tests(job_store_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit
+                     FIXTURES_REQUIRED pg_server ENVIRONMENT STIPPLE_TEST_PG_DIR=${STIPPLE_PG_TEST_DIR})
 target_link_libraries(sqlite_store_test PRIVATE SQLite::SQLite3)
-stipple_add_unit_test(data_dir_test stipple_queue)
+stipple_add_unit_test(data_dir_test stipple_stores)
 stipple_add_unit_test(http_problem_test stipple_server_lib)
 stipple_add_unit_test(job_runner_test stipple_job_runner)
 stipple_add_unit_test(worker_service_test stipple_worker_service)

@@ -96,7 +96,7 @@ stipple_target_defaults(stipple_job_runner)
 add_library(stipple_worker_service
   service/worker_service.cpp
 )
-target_link_libraries(stipple_worker_service PUBLIC stipple_job_runner stipple_queue
+target_link_libraries(stipple_worker_service PUBLIC stipple_job_runner stipple_stores
                       stipple_pipeline PRIVATE stipple_preview)
 stipple_target_defaults(stipple_worker_service)
 

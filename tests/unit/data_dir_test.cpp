@@ -1,6 +1,6 @@
 // The store's data-folder checks against real faults: a full tmpfs (ENOSPC), an immutable
 // database (writes refused even for root), a database deleted under its job folders.
-#include "queue/data_dir.h"
+#include "common/data_dir.h"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 
 #include "errors/errors.h"
 #include "queue/content_hash.h"
-#include "queue/sqlite_store.h"
+#include "sqlite/sqlite_store.h"
 #include "scoped_mount.h"
 
 namespace stipple::queue {

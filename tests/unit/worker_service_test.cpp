@@ -7,7 +7,7 @@
 
 #include "mesh_generators.h"
 #include "queue/content_hash.h"
-#include "queue/sqlite_store.h"
+#include "sqlite/sqlite_store.h"
 #include "scoped_mount.h"
 
 namespace stipple::worker {

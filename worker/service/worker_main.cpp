@@ -1,4 +1,5 @@
-// stipple-worker: claims jobs from the queue in --data DIR and runs them. Started by
+// stipple-worker: claims jobs from the queue (SQLite in --data DIR, or --store postgresql://...)
+// and runs them, files in --data DIR. Started by
 // stipple-server (--workers N) or on its own against the same directory.
 #include <signal.h>
 #include <unistd.h>
@@ -6,10 +7,11 @@
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <string>
 
 #include "errors/errors.h"
-#include "queue/sqlite_store.h"
+#include "open_store.h"
 #include "service/worker_service.h"
 
 namespace {
@@ -19,7 +21,8 @@ std::atomic<bool> g_stop{false};
 void on_signal(int) { g_stop.store(true); }
 
 const char* kUsage =
-    "usage: stipple-worker --data DIR [--id ID] [--lease-seconds S] [--heartbeat-ms MS]\n"
+    "usage: stipple-worker --data DIR [--store sqlite|postgresql://...] [--id ID]\n"
+    "                      [--lease-seconds S] [--heartbeat-ms MS]\n"
     "                      [--poll-ms MS] [--memory-mb M] [--cpu-seconds S] [--wall-seconds S]\n"
     "                      [--threads T] [--exit-when-idle] [--supervised]\n";
 
@@ -44,6 +47,7 @@ int main(int argc, char** argv) {
   using namespace stipple;
   try {
     worker::WorkerParams p;
+    std::string store_url;  // "" : SQLite in --data
     for (int i = 1; i < argc; ++i) {
       std::string a = argv[i];
       if (a == "--help" || a == "-h") {
@@ -59,6 +63,8 @@ int main(int argc, char** argv) {
       std::string v = argv[++i];
       if (a == "--data")
         p.data_dir = v;
+      else if (a == "--store")
+        store_url = v;
       else if (a == "--id")
         p.id = v;
       else if (a == "--lease-seconds")
@@ -92,7 +98,8 @@ int main(int argc, char** argv) {
     sigaction(SIGINT, &sa, nullptr);
     signal(SIGPIPE, SIG_IGN);
 
-    queue::SqliteStore store(p.data_dir);
+    std::unique_ptr<queue::JobStore> opened = queue::open_store(store_url, p.data_dir);
+    queue::JobStore& store = *opened;
     std::fprintf(stderr, "stipple-worker %s: ready on %s\n", p.id.c_str(), p.data_dir.c_str());
     worker::run_worker(store, p, g_stop);
     return 0;

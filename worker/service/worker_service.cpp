@@ -11,7 +11,7 @@
 #include "pipeline/pipeline.h"
 #include "preview/previews.h"
 #include "queue/content_hash.h"
-#include "queue/data_dir.h"
+#include "common/data_dir.h"
 
 namespace stipple::worker {
 namespace {

@@ -1,4 +1,4 @@
-#include "queue/data_dir.h"
+#include "common/data_dir.h"
 
 #include <fcntl.h>
 #include <unistd.h>

@@ -1,4 +1,4 @@
-#include "queue/sqlite_store.h"
+#include "sqlite/sqlite_store.h"
 
 #include <sqlite3.h>
 
@@ -12,8 +12,8 @@
 
 #include "errors/errors.h"
 #include "queue/content_hash.h"
-#include "queue/data_dir.h"
-#include "queue/sqlite_db.h"
+#include "common/data_dir.h"
+#include "sqlite/sqlite_db.h"
 
 namespace stipple::queue {
 namespace {

@@ -21,7 +21,7 @@
 #include <variant>
 #include <vector>
 
-#include "queue/data_dir.h"
+#include "common/data_dir.h"
 #include "queue/job_store.h"
 
 struct sqlite3;

@@ -1,4 +1,4 @@
-#include "queue/sqlite_db.h"
+#include "sqlite/sqlite_db.h"
 
 #include <sqlite3.h>
 

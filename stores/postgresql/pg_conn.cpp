@@ -1,0 +1,140 @@
+#include "postgresql/pg_conn.h"
+
+#include <libpq-fe.h>
+
+#include <cstdio>
+#include <cstdlib>
+
+#include "errors/errors.h"
+
+namespace stipple::queue::pg {
+namespace {
+
+// The advisory lock key of schema migrations ("stipple" in ASCII, truncated).
+constexpr const char* kMigrationLock = "SELECT pg_advisory_lock(7587317403)";
+constexpr const char* kMigrationUnlock = "SELECT pg_advisory_unlock(7587317403)";
+
+std::string message_of(pg_conn* c) {
+  std::string m = c ? PQerrorMessage(c) : "out of memory";
+  while (!m.empty() && (m.back() == '\n' || m.back() == ' ')) m.pop_back();
+  for (char& ch : m) ch = ch == '\n' ? ' ' : ch;
+  return m;
+}
+
+}  // namespace
+
+void Result::Free::operator()(pg_result* r) const { PQclear(r); }
+int Result::rows() const { return PQntuples(r_.get()); }
+std::string Result::text(int row, int col) const {
+  return std::string(PQgetvalue(r_.get(), row, col), size_t(PQgetlength(r_.get(), row, col)));
+}
+int64_t Result::i64(int row, int col) const {
+  return std::strtoll(PQgetvalue(r_.get(), row, col), nullptr, 10);
+}
+double Result::f64(int row, int col) const {
+  return std::strtod(PQgetvalue(r_.get(), row, col), nullptr);
+}
+int64_t Result::affected() const { return std::strtoll(PQcmdTuples(r_.get()), nullptr, 10); }
+
+Param::Param(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  text = buf;
+}
+
+Connection::Connection(const std::string& url) : url_(url) {
+  c_ = PQconnectdb(url_.c_str());
+  if (PQstatus(c_) != CONNECTION_OK) {
+    std::string m = message_of(c_);
+    PQfinish(c_);
+    c_ = nullptr;
+    throw Internal("job store: cannot connect to PostgreSQL: " + m);
+  }
+  // NOTICEs ("relation already exists, skipping") are not for our users' logs.
+  PQsetNoticeProcessor(c_, [](void*, const char*) {}, nullptr);
+}
+
+Connection::~Connection() { PQfinish(c_); }
+
+void Connection::reconnect() {
+  PQreset(c_);
+  if (PQstatus(c_) != CONNECTION_OK) {
+    throw Internal("job store: PostgreSQL connection lost: " + message_of(c_));
+  }
+}
+
+Result Connection::run(const std::string& sql, const std::vector<Param>& params) {
+  std::vector<const char*> values;
+  values.reserve(params.size());
+  for (const auto& p : params) values.push_back(p.text.c_str());
+  // Without parameters the simple protocol, which also runs several statements (migrations).
+  pg_result* raw = values.empty() ? PQexec(c_, sql.c_str())
+                                  : PQexecParams(c_, sql.c_str(), int(values.size()), nullptr,
+                                                 values.data(), nullptr, nullptr, 0);
+  ExecStatusType st = raw ? PQresultStatus(raw) : PGRES_FATAL_ERROR;
+  if (st != PGRES_COMMAND_OK && st != PGRES_TUPLES_OK) {
+    std::string m = raw && *PQresultErrorMessage(raw) ? PQresultErrorMessage(raw) : message_of(c_);
+    PQclear(raw);
+    while (!m.empty() && (m.back() == '\n' || m.back() == ' ')) m.pop_back();
+    throw Internal("job store: " + m);
+  }
+  return Result(raw);
+}
+
+Result Connection::exec(const std::string& sql, const std::vector<Param>& params) {
+  if (depth_ == 0 && PQstatus(c_) != CONNECTION_OK) reconnect();
+  try {
+    return run(sql, params);
+  } catch (const Internal&) {
+    // A server restart shows as a bad connection on the next statement: retry once outside a
+    // transaction; inside one the whole transaction is lost and the caller's exception says so.
+    if (depth_ != 0 || PQstatus(c_) == CONNECTION_OK) throw;
+  }
+  reconnect();
+  return run(sql, params);
+}
+
+Txn::Txn(Connection& c) : c_(c) {
+  c_.exec("BEGIN");
+  c_.depth_ = 1;
+}
+
+Txn::~Txn() {
+  if (!done_) {
+    c_.depth_ = 0;
+    if (PQstatus(c_.c_) == CONNECTION_OK) PQclear(PQexec(c_.c_, "ROLLBACK"));
+  }
+}
+
+void Txn::commit() {
+  c_.exec("COMMIT");
+  c_.depth_ = 0;
+  done_ = true;
+}
+
+void migrate(Connection& c, const std::vector<const char*>& migrations) {
+  c.exec(kMigrationLock);
+  try {
+    c.exec("CREATE TABLE IF NOT EXISTS schema_migrations(version INT PRIMARY KEY, "
+           "applied_ms BIGINT NOT NULL)");
+    int64_t have = c.exec("SELECT COALESCE(MAX(version), 0) FROM schema_migrations").i64(0, 0);
+    if (have > int64_t(migrations.size())) {
+      throw Internal("job store: the database has schema version " + std::to_string(have) +
+                     ", newer than this program's " + std::to_string(migrations.size()));
+    }
+    for (size_t v = size_t(have); v < migrations.size(); ++v) {
+      Txn t(c);
+      c.exec(migrations[v]);
+      c.exec("INSERT INTO schema_migrations(version, applied_ms) VALUES($1, "
+             "(EXTRACT(EPOCH FROM now()) * 1000)::BIGINT)",
+             {int64_t(v + 1)});
+      t.commit();
+    }
+  } catch (...) {
+    c.exec(kMigrationUnlock);
+    throw;
+  }
+  c.exec(kMigrationUnlock);
+}
+
+}  // namespace stipple::queue::pg

@@ -1,0 +1,86 @@
+#pragma once
+// Thin RAII helpers over libpq for the PostgreSQL job store: one connection with reconnect,
+// parameterised statements (text format), transactions, versioned migrations under an advisory
+// lock. Every failure throws Internal with PostgreSQL's message (never the connection URL, which
+// may hold a password).
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+struct pg_conn;
+struct pg_result;
+
+namespace stipple::queue::pg {
+
+// A query result; rows and columns by index, values as text.
+class Result {
+ public:
+  explicit Result(pg_result* r) : r_(r) {}
+  int rows() const;
+  std::string text(int row, int col) const;
+  int64_t i64(int row, int col) const;
+  double f64(int row, int col) const;
+  int64_t affected() const;  // rows changed by an INSERT/UPDATE/DELETE
+
+ private:
+  struct Free {
+    void operator()(pg_result* r) const;
+  };
+  std::unique_ptr<pg_result, Free> r_;
+};
+
+// A statement parameter: text, or an integer/real formatted as text.
+struct Param {
+  Param(std::string v) : text(std::move(v)) {}
+  Param(const char* v) : text(v) {}
+  Param(int64_t v) : text(std::to_string(v)) {}
+  Param(int v) : text(std::to_string(v)) {}
+  Param(double v);
+  std::string text;
+};
+
+class Connection {
+ public:
+  // Connects (libpq URL or keyword string). Throws Internal when the server cannot be reached.
+  explicit Connection(const std::string& url);
+  ~Connection();
+  Connection(const Connection&) = delete;
+  Connection& operator=(const Connection&) = delete;
+
+  // Runs one statement. Outside a transaction a lost connection is re-established and the
+  // statement retried once (every statement outside a transaction is safe to repeat or is a
+  // fenced update whose second run changes nothing).
+  Result exec(const std::string& sql, const std::vector<Param>& params = {});
+  bool in_transaction() const { return depth_ > 0; }
+
+ private:
+  friend class Txn;
+  Result run(const std::string& sql, const std::vector<Param>& params);
+  void reconnect();
+  std::string url_;
+  pg_conn* c_ = nullptr;
+  int depth_ = 0;
+};
+
+// BEGIN ... COMMIT; rolled back unless commit() is called. The first statement reconnects when
+// the connection was lost since the last transaction.
+class Txn {
+ public:
+  explicit Txn(Connection& c);
+  ~Txn();
+  Txn(const Txn&) = delete;
+  Txn& operator=(const Txn&) = delete;
+  void commit();
+
+ private:
+  Connection& c_;
+  bool done_ = false;
+};
+
+// Applies migrations[v..] (schema_migrations holds the applied versions 1..v), each in its own
+// transaction, all under a session advisory lock so servers starting together apply each once.
+// Throws Internal when the database is newer than this program.
+void migrate(Connection& c, const std::vector<const char*>& migrations);
+
+}  // namespace stipple::queue::pg

@@ -1,0 +1,345 @@
+#include "postgresql/pg_store.h"
+
+#include <chrono>
+#include <climits>
+#include <system_error>
+
+#include "errors/errors.h"
+#include "postgresql/pg_conn.h"
+#include "queue/content_hash.h"
+
+namespace stipple::queue {
+namespace {
+
+namespace fs = std::filesystem;
+using pg::Param;
+using pg::Result;
+using pg::Txn;
+
+// Schema versions in order (schema_migrations records the applied ones).
+const std::vector<const char*> kMigrations = {
+    R"sql(
+CREATE TABLE jobs(
+  seq BIGSERIAL PRIMARY KEY,
+  id TEXT NOT NULL UNIQUE,
+  status TEXT NOT NULL,
+  input_format TEXT NOT NULL,
+  options_json TEXT NOT NULL,
+  content_key TEXT NOT NULL,
+  stage TEXT NOT NULL DEFAULT 'queued',
+  fraction DOUBLE PRECISION NOT NULL DEFAULT 0,
+  created_ms BIGINT NOT NULL,
+  started_ms BIGINT NOT NULL DEFAULT 0,
+  finished_ms BIGINT NOT NULL DEFAULT 0,
+  attempts INT NOT NULL DEFAULT 0,
+  failures INT NOT NULL DEFAULT 0,
+  worker_id TEXT NOT NULL DEFAULT '',
+  lease_expires_ms BIGINT NOT NULL DEFAULT 0,
+  result_json TEXT NOT NULL DEFAULT '',
+  error_json TEXT NOT NULL DEFAULT '',
+  version BIGINT NOT NULL DEFAULT 0);
+CREATE INDEX jobs_queued ON jobs(seq) WHERE status = 'queued';
+CREATE INDEX jobs_running ON jobs(lease_expires_ms) WHERE status = 'running';
+CREATE INDEX jobs_by_content ON jobs(content_key);
+CREATE TABLE idempotency(key TEXT PRIMARY KEY, job_id TEXT NOT NULL);
+CREATE INDEX idempotency_by_job ON idempotency(job_id);
+CREATE TABLE write_probe(k INT PRIMARY KEY, at_ms BIGINT NOT NULL);
+)sql",
+};
+
+constexpr const char* kColumns =
+    "id, status, input_format, options_json, content_key, stage, fraction, created_ms, "
+    "started_ms, finished_ms, attempts, worker_id, lease_expires_ms, result_json, error_json, "
+    "version, failures";
+
+JobRecord read_job(const Result& r, int row) {
+  JobRecord j;
+  j.id = r.text(row, 0);
+  j.status = job_status_from_string(r.text(row, 1));
+  j.input_format = r.text(row, 2);
+  j.options_json = r.text(row, 3);
+  j.content_key = r.text(row, 4);
+  j.stage = r.text(row, 5);
+  j.fraction = r.f64(row, 6);
+  j.created_ms = r.i64(row, 7);
+  j.started_ms = r.i64(row, 8);
+  j.finished_ms = r.i64(row, 9);
+  j.attempts = int(r.i64(row, 10));
+  j.worker_id = r.text(row, 11);
+  j.lease_expires_ms = r.i64(row, 12);
+  j.result_json = r.text(row, 13);
+  j.error_json = r.text(row, 14);
+  j.version = r.i64(row, 15);
+  j.failures = int(r.i64(row, 16));
+  return j;
+}
+
+std::optional<JobRecord> select_job(pg::Connection& db, const std::string& id) {
+  Result r = db.exec(std::string("SELECT ") + kColumns + " FROM jobs WHERE id = $1", {id});
+  if (r.rows() == 0) return std::nullopt;
+  return read_job(r, 0);
+}
+
+void remove_quietly(const fs::path& p) {
+  std::error_code ec;
+  fs::remove_all(p, ec);
+}
+
+}  // namespace
+
+PgStore::PgStore(const std::string& url, const fs::path& data_dir, PgStoreParams params)
+    : layout_{data_dir}, params_(std::move(params)) {
+  layout_.create();
+  db_ = std::make_unique<pg::Connection>(url);
+  pg::migrate(*db_, kMigrations);
+}
+
+PgStore::~PgStore() = default;
+
+int64_t PgStore::now() const {
+  if (params_.now_ms) return params_.now_ms();
+  using namespace std::chrono;
+  return duration_cast<milliseconds>(system_clock::now().time_since_epoch()).count();
+}
+
+fs::path PgStore::tmp_dir() const { return layout_.tmp(); }
+fs::path PgStore::input_path(const JobRecord& job) const { return layout_.input(job); }
+fs::path PgStore::result_dir(const std::string& id) const { return layout_.result(id); }
+fs::path PgStore::staging_dir(const std::string& id, int attempt) const {
+  return layout_.staging(id, attempt);
+}
+
+std::optional<JobRecord> PgStore::existing_job(const NewJob& nj) {
+  std::string id;
+  if (!nj.idempotency_key.empty()) {
+    Result r = db_->exec("SELECT job_id FROM idempotency WHERE key = $1", {nj.idempotency_key});
+    if (r.rows() > 0) id = r.text(0, 0);
+  }
+  std::optional<JobRecord> job = id.empty() ? std::nullopt : select_job(*db_, id);
+  if (!job && !nj.content_key.empty()) {
+    Result r = db_->exec(std::string("SELECT ") + kColumns +
+                             " FROM jobs WHERE content_key = $1 AND status IN "
+                             "('queued', 'running', 'succeeded') ORDER BY seq DESC LIMIT 1",
+                         {nj.content_key});
+    if (r.rows() > 0) job = read_job(r, 0);
+  }
+  return job;
+}
+
+SubmitResult PgStore::submit(const NewJob& nj) {
+  std::lock_guard lock(mu_);
+  check_input_format(nj.input_format);
+  Txn t(*db_);
+  // Submits of the same keys from any server are serialised, so one job results.
+  db_->exec("SELECT pg_advisory_xact_lock(hashtext($1)), pg_advisory_xact_lock(hashtext($2))",
+            {"c:" + nj.content_key, "i:" + nj.idempotency_key});
+  if (auto job = existing_job(nj)) {
+    if (!nj.idempotency_key.empty()) {
+      db_->exec("INSERT INTO idempotency(key, job_id) VALUES($1, $2) ON CONFLICT DO NOTHING",
+                {nj.idempotency_key, job->id});
+    }
+    t.commit();
+    remove_quietly(nj.staged_input);
+    return SubmitResult{*job, false};
+  }
+  JobRecord job = new_job_record(nj, now());
+  layout_.place_upload(job, nj.staged_input);
+  try {
+    db_->exec("INSERT INTO jobs(id, status, input_format, options_json, content_key, stage, "
+              "created_ms, version) VALUES($1, 'queued', $2, $3, $4, 'queued', $5, 1)",
+              {job.id, job.input_format, job.options_json, job.content_key, job.created_ms});
+    if (!nj.idempotency_key.empty()) {
+      db_->exec("INSERT INTO idempotency(key, job_id) VALUES($1, $2) ON CONFLICT (key) DO "
+                "UPDATE SET job_id = EXCLUDED.job_id",
+                {nj.idempotency_key, job.id});
+    }
+    t.commit();
+  } catch (...) {
+    remove_quietly(layout_.job_dir(job.id));
+    throw;
+  }
+  return SubmitResult{job, true};
+}
+
+std::optional<JobRecord> PgStore::get(const std::string& id) {
+  std::lock_guard lock(mu_);
+  return select_job(*db_, id);
+}
+
+std::vector<JobRecord> PgStore::list(int limit, const std::string& after_id) {
+  std::lock_guard lock(mu_);
+  std::vector<JobRecord> out;
+  if (limit <= 0) return out;
+  std::string sql = std::string("SELECT ") + kColumns + " FROM jobs ";
+  std::vector<Param> args;
+  if (!after_id.empty()) {
+    sql += "WHERE seq < (SELECT seq FROM jobs WHERE id = $1) ORDER BY seq DESC LIMIT $2";
+    args = {after_id, limit};
+  } else {
+    sql += "ORDER BY seq DESC LIMIT $1";
+    args = {limit};
+  }
+  Result r = db_->exec(sql, args);
+  for (int i = 0; i < r.rows(); ++i) out.push_back(read_job(r, i));
+  return out;
+}
+
+void PgStore::end_attempt_locked(const std::string& id, int attempts, int failures,
+                                 AttemptEnd end, const std::string& problem_json) {
+  AttemptVerdict v = judge_attempt_end(params_.retry, attempts, failures, end, problem_json);
+  if (v.requeue) {
+    // The last problem stays visible while the job waits for its next attempt.
+    db_->exec("UPDATE jobs SET status = 'queued', worker_id = '', stage = 'queued', fraction = 0, "
+              "failures = $1, error_json = CASE WHEN $2 = '' THEN error_json ELSE $2 END, "
+              "version = version + 1 WHERE id = $3",
+              {v.failures, v.problem_json, id});
+  } else {
+    db_->exec("UPDATE jobs SET status = 'failed', finished_ms = $1, error_json = $2, "
+              "worker_id = '', stage = 'failed', failures = $3, version = version + 1 "
+              "WHERE id = $4",
+              {now(), v.problem_json, v.failures, id});
+  }
+}
+
+std::vector<std::pair<std::string, int>> PgStore::interrupt_running(const std::string& where,
+                                                                    const std::string& arg) {
+  std::vector<std::pair<std::string, int>> ended;
+  {
+    Txn t(*db_);
+    // SKIP LOCKED: rows another server is ending right now are its to end.
+    Result r = db_->exec("SELECT id, attempts, failures FROM jobs WHERE status = 'running' AND " +
+                             where + " FOR UPDATE SKIP LOCKED",
+                         {arg});
+    for (int i = 0; i < r.rows(); ++i) {
+      end_attempt_locked(r.text(i, 0), int(r.i64(i, 1)), int(r.i64(i, 2)),
+                         AttemptEnd::Interrupted, "");
+      ended.emplace_back(r.text(i, 0), int(r.i64(i, 1)));
+    }
+    t.commit();
+  }
+  for (const auto& [id, attempt] : ended) remove_attempt_dirs(layout_.job_dir(id), attempt);
+  return ended;
+}
+
+int PgStore::requeue_expired() {
+  std::lock_guard lock(mu_);
+  return int(interrupt_running("lease_expires_ms < $1::BIGINT", std::to_string(now())).size());
+}
+
+int PgStore::release_worker(const std::string& worker_id) {
+  if (worker_id.empty()) return 0;
+  std::lock_guard lock(mu_);
+  return int(interrupt_running("worker_id = $1", worker_id).size());
+}
+
+std::optional<JobRecord> PgStore::claim(const std::string& worker_id, int64_t lease_ms) {
+  std::lock_guard lock(mu_);
+  interrupt_running("lease_expires_ms < $1::BIGINT", std::to_string(now()));
+  int64_t t0 = now();
+  Result r = db_->exec(
+      std::string("UPDATE jobs SET status = 'running', attempts = attempts + 1, worker_id = $1, "
+                  "lease_expires_ms = $2, started_ms = $3, stage = 'claimed', fraction = 0, "
+                  "version = version + 1 WHERE id = (SELECT id FROM jobs WHERE status = 'queued' "
+                  "ORDER BY seq LIMIT 1 FOR UPDATE SKIP LOCKED) RETURNING ") +
+          kColumns,
+      {worker_id, t0 + lease_ms, t0});
+  if (r.rows() == 0) return std::nullopt;
+  return read_job(r, 0);
+}
+
+bool PgStore::heartbeat(const std::string& id, int attempt, int64_t lease_ms,
+                        const std::string& stage, double fraction) {
+  std::lock_guard lock(mu_);
+  Result r = db_->exec(
+      "UPDATE jobs SET lease_expires_ms = $1, stage = $2, fraction = $3, version = version + 1 "
+      "WHERE id = $4 AND attempts = $5 AND status = 'running'",
+      {now() + lease_ms, stage, fraction, id, attempt});
+  return r.affected() == 1;
+}
+
+bool PgStore::complete(const std::string& id, int attempt, const std::string& result_json) {
+  std::lock_guard lock(mu_);
+  {
+    Txn t(*db_);
+    Result r = db_->exec(
+        "SELECT 1 FROM jobs WHERE id = $1 AND attempts = $2 AND status = 'running' FOR UPDATE",
+        {id, attempt});
+    if (r.rows() == 0) return false;
+    // Published under the row lock: no other attempt passes the fence meanwhile.
+    layout_.publish(id, attempt);
+    db_->exec("UPDATE jobs SET status = 'succeeded', finished_ms = $1, result_json = $2, "
+              "stage = 'done', fraction = 1, worker_id = '', version = version + 1 WHERE id = $3",
+              {now(), result_json, id});
+    t.commit();
+  }
+  remove_attempt_dirs(layout_.job_dir(id), INT_MAX);
+  return true;
+}
+
+bool PgStore::fail(const std::string& id, int attempt, const std::string& problem_json,
+                   AttemptEnd end) {
+  std::lock_guard lock(mu_);
+  {
+    Txn t(*db_);
+    Result r = db_->exec(
+        "SELECT attempts, failures FROM jobs WHERE id = $1 AND attempts = $2 AND "
+        "status = 'running' FOR UPDATE",
+        {id, attempt});
+    if (r.rows() == 0) return false;
+    end_attempt_locked(id, int(r.i64(0, 0)), int(r.i64(0, 1)), end, problem_json);
+    t.commit();
+  }
+  remove_attempt_dirs(layout_.job_dir(id), attempt);
+  return true;
+}
+
+bool PgStore::release(const std::string& id, int attempt) {
+  return fail(id, attempt, "", AttemptEnd::Interrupted);
+}
+
+RemoveOutcome PgStore::cancel_or_delete(const std::string& id) {
+  if (!is_valid_id(id)) return RemoveOutcome::NotFound;
+  std::lock_guard lock(mu_);
+  Txn t(*db_);
+  Result r = db_->exec("SELECT status FROM jobs WHERE id = $1 FOR UPDATE", {id});
+  if (r.rows() == 0) return RemoveOutcome::NotFound;
+  if (!is_terminal(job_status_from_string(r.text(0, 0)))) {
+    db_->exec("UPDATE jobs SET status = 'canceled', finished_ms = $1, worker_id = '', "
+              "stage = 'canceled', version = version + 1 WHERE id = $2",
+              {now(), id});
+    t.commit();
+    return RemoveOutcome::Canceled;
+  }
+  db_->exec("DELETE FROM jobs WHERE id = $1", {id});
+  db_->exec("DELETE FROM idempotency WHERE job_id = $1", {id});
+  t.commit();
+  remove_quietly(layout_.job_dir(id));
+  return RemoveOutcome::Deleted;
+}
+
+QueueCounts PgStore::counts() {
+  std::lock_guard lock(mu_);
+  QueueCounts c;
+  Result r = db_->exec("SELECT status, COUNT(*) FROM jobs GROUP BY status");
+  for (int i = 0; i < r.rows(); ++i) {
+    c.by_status[int(job_status_from_string(r.text(i, 0)))] = r.i64(i, 1);
+  }
+  Result s = db_->exec(
+      "SELECT COALESCE(SUM(finished_ms - started_ms), 0), COUNT(*) FROM jobs "
+      "WHERE status = 'succeeded'");
+  c.succeeded_seconds_sum = double(s.i64(0, 0)) / 1000.0;
+  c.succeeded_count = s.i64(0, 1);
+  return c;
+}
+
+void PgStore::check_writable() {
+  {
+    std::lock_guard lock(mu_);
+    db_->exec("INSERT INTO write_probe(k, at_ms) VALUES(1, $1) ON CONFLICT (k) DO UPDATE SET "
+              "at_ms = EXCLUDED.at_ms",
+              {now()});
+  }
+  probe_writable_dir(tmp_dir());
+}
+
+}  // namespace stipple::queue

@@ -1,0 +1,82 @@
+#pragma once
+// The job queue on PostgreSQL (--store postgresql://...), for many API servers and workers on
+// many hosts. Each call is one statement or one short transaction:
+//   claim()     UPDATE ... WHERE id = (SELECT id ... WHERE status='queued' ORDER BY seq LIMIT 1
+//               FOR UPDATE SKIP LOCKED) RETURNING ...
+//   heartbeat() UPDATE ... WHERE id=$1 AND attempts=$2 AND status='running'
+//   complete(), fail() fenced the same way, under the job row's lock (SELECT ... FOR UPDATE).
+// The schema is versioned (schema_migrations) and migrated at open under an advisory lock.
+// Uploads and results stay files in the data directory, in the SQLite store's layout
+// (sqlite/sqlite_store.h); each object is safe to share between the threads of one process.
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "common/data_dir.h"
+#include "queue/job_store.h"
+
+namespace stipple::queue::pg {
+class Connection;
+}
+
+namespace stipple::queue {
+
+struct PgStoreParams {
+  RetryPolicy retry;
+  // Clock in Unix milliseconds; tests replace it to expire leases without sleeping.
+  std::function<int64_t()> now_ms;
+};
+
+class PgStore final : public JobStore {
+ public:
+  // Connects to `url` (libpq syntax), applies pending migrations, creates data_dir. Throws
+  // Internal when the server cannot be reached or the schema is newer than this program.
+  PgStore(const std::string& url, const std::filesystem::path& data_dir, PgStoreParams params = {});
+  ~PgStore() override;
+  PgStore(const PgStore&) = delete;
+  PgStore& operator=(const PgStore&) = delete;
+
+  std::filesystem::path tmp_dir() const override;
+  std::filesystem::path input_path(const JobRecord& job) const override;
+  std::filesystem::path result_dir(const std::string& id) const override;
+  std::filesystem::path staging_dir(const std::string& id, int attempt) const override;
+
+  SubmitResult submit(const NewJob& job) override;
+  std::optional<JobRecord> get(const std::string& id) override;
+  std::vector<JobRecord> list(int limit, const std::string& after_id) override;
+  std::optional<JobRecord> claim(const std::string& worker_id, int64_t lease_ms) override;
+  bool heartbeat(const std::string& id, int attempt, int64_t lease_ms, const std::string& stage,
+                 double fraction) override;
+  bool complete(const std::string& id, int attempt, const std::string& result_json) override;
+  bool fail(const std::string& id, int attempt, const std::string& problem_json,
+            AttemptEnd end) override;
+  bool release(const std::string& id, int attempt) override;
+  int release_worker(const std::string& worker_id) override;
+  int requeue_expired() override;
+  RemoveOutcome cancel_or_delete(const std::string& id) override;
+  QueueCounts counts() override;
+  void check_writable() override;
+
+ private:
+  int64_t now() const;
+  // Ends attempt `attempt` of a job whose row this transaction has locked (judge_attempt_end).
+  void end_attempt_locked(const std::string& id, int attempts, int failures, AttemptEnd end,
+                          const std::string& problem_json);
+  // Interrupts running jobs matching `where` ($1 bound to `arg`); their (id, attempt).
+  std::vector<std::pair<std::string, int>> interrupt_running(const std::string& where,
+                                                             const std::string& arg);
+  // The job an idempotency key or content key names (inside submit's transaction).
+  std::optional<JobRecord> existing_job(const NewJob& nj);
+
+  DataLayout layout_;
+  PgStoreParams params_;
+  std::mutex mu_;  // one connection per store; a transaction is per connection
+  std::unique_ptr<pg::Connection> db_;
+};
+
+}  // namespace stipple::queue
