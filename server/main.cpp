@@ -19,8 +19,9 @@
 
 #include "api.h"
 #include "http/connection_server.h"
+#include "data_checks.h"
 #include "errors/errors.h"
-#include "queue/sqlite_store.h"
+#include "open_store.h"
 #include "supervisor.h"
 #include "view_renderer.h"
 
@@ -36,6 +37,8 @@ const char* kUsage =
     "                      [--wall-seconds S] [--worker-threads T] [--port-file PATH]\n"
     "                      [--events-poll-ms MS] [--render-bin PATH] [--render-concurrency N]\n"
     "                      [--max-connections N] [--head-timeout-ms MS] [--idle-timeout-ms MS]\n"
+    "                      [--quarantine-orphans] [--store sqlite|postgresql://...]\n"
+    "                      [--migrate-only]\n"
     "  --port 0 picks a free port (written to --port-file); STIPPLE_TOKEN sets --token\n"
     "  --host defaults to 127.0.0.1 (this machine only); give 0.0.0.0 to serve the network\n";
 
@@ -60,6 +63,9 @@ struct Flags {
   int max_connections = 4096;
   int head_timeout_ms = 10000;  // first byte to end of a request head; 408 after
   int idle_timeout_ms = 5000;   // a kept-alive connection waiting for its next request
+  bool quarantine_orphans = false;  // move job folders the store does not know aside
+  std::string store;                // --store: "" (SQLite in --data) or a postgresql:// URL
+  bool migrate_only = false;        // apply the store's schema migrations and exit
 };
 
 int64_t parse_int(const std::string& flag, const std::string& v, int64_t lo, int64_t hi) {
@@ -99,6 +105,10 @@ Flags parse_flags(int argc, char** argv) {
       std::fputs(kUsage, stdout);
       std::exit(0);
     }
+    if (a == "--quarantine-orphans" || a == "--migrate-only") {
+      (a == "--migrate-only" ? f.migrate_only : f.quarantine_orphans) = true;
+      continue;
+    }
     if (i + 1 >= argc) throw InvalidInput("flag " + a + " needs a value\n" + kUsage);
     std::string v = argv[++i];
     if (a == "--port")
@@ -113,6 +123,8 @@ Flags parse_flags(int argc, char** argv) {
       f.web = v;
     else if (a == "--max-upload")
       f.max_upload = parse_size(a, v);
+    else if (a == "--store")
+      f.store = v;
     else if (a == "--token")
       f.token = v;
     else if (a == "--lease-seconds")
@@ -200,7 +212,7 @@ void raise_open_file_limit(int max_connections) {
 }
 
 // Uploads cut off by a crash stay in tmp/; an hour is far longer than any upload takes.
-void remove_stale_uploads(queue::SqliteStore& store) {
+void remove_stale_uploads(queue::JobStore& store) {
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(store.tmp_dir(), ec)) {
     auto age = fs::file_time_type::clock::now() - e.last_write_time(ec);
@@ -209,7 +221,7 @@ void remove_stale_uploads(queue::SqliteStore& store) {
 }
 
 std::unique_ptr<server::WorkerSupervisor> start_supervisor(const Flags& f,
-                                                           queue::SqliteStore& store, int cores) {
+                                                           queue::JobStore& store, int cores) {
   if (f.workers <= 0) return nullptr;
   server::SupervisorParams sp;
   sp.worker_binary = find_worker(f);
@@ -221,6 +233,7 @@ std::unique_ptr<server::WorkerSupervisor> start_supervisor(const Flags& f,
                     "--cpu-seconds",   std::to_string(f.cpu_seconds),
                     "--wall-seconds",  std::to_string(f.wall_seconds),
                     "--threads",       std::to_string(threads)};
+  if (!f.store.empty()) sp.worker_args.insert(sp.worker_args.end(), {"--store", f.store});
   auto sup = std::make_unique<server::WorkerSupervisor>(sp, store);
   sup->start();
   return sup;
@@ -258,7 +271,10 @@ int run(int argc, char** argv) {
   Flags f = parse_flags(argc, argv);
   int cores = int(std::max(1u, std::thread::hardware_concurrency()));
   if (f.workers < 0) f.workers = cores;
-  queue::SqliteStore store(f.data);
+  std::unique_ptr<queue::JobStore> opened = queue::open_store(f.store, f.data);  // migrates
+  if (f.migrate_only) return 0;
+  queue::JobStore& store = *opened;
+  server::refuse_orphan_jobs(store, f.data, f.quarantine_orphans);
   remove_stale_uploads(store);
 
   sigset_t sigs = block_signals();

@@ -53,6 +53,7 @@ std::string metrics_text(queue::JobStore& store, const WorkerSupervisor* sup,
 void get_healthz(Response& res, queue::JobStore& store, const WorkerSupervisor* supervisor) {
   nlohmann::json h = {{"status", "ok"}};
   try {
+    store.check_writable();  // a read-only or full store is not healthy
     queue::QueueCounts c = store.counts();
     h["queued"] = c.by_status[int(queue::JobStatus::Queued)];
     h["running"] = c.by_status[int(queue::JobStatus::Running)];
