@@ -9,6 +9,7 @@ pkgs=(build-essential cmake ninja-build pkg-config git
       libopenmesh-dev libdraco-dev draco
       libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev libssl-dev zlib1g-dev
       libosmesa6-dev libpng-dev
+      libtinygltf-dev
       libgtest-dev libgmock-dev libbenchmark-dev
       curl)
 # Node.js: keep a preinstalled one (it ships npm); otherwise Debian's.

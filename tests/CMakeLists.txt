@@ -7,6 +7,8 @@ add_library(stipple_test_support
 target_include_directories(stipple_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(stipple_test_support PUBLIC stipple_proto)
 stipple_target_defaults(stipple_test_support)
+# The glTF writer and the scenes of the scene tests (tests/support/gltf_*).
+target_sources(stipple_test_support PRIVATE support/gltf_writer.cpp support/gltf_test_scenes.cpp)
 
 # Where the optional public test meshes live; tests skip when the folder is absent.
 set(STIPPLE_SHARED_MESHES "${PROJECT_SOURCE_DIR}/../shared/meshes" CACHE PATH
@@ -31,6 +33,13 @@ stipple_add_unit_test(patch_fusion_test stipple_engine)
 stipple_add_unit_test(token_relaxation_test stipple_engine)
 stipple_add_unit_test(point_hierarchy_test stipple_engine)
 stipple_add_unit_test(spacing_test stipple_engine)
+# Scenes: the glTF reader (its validator check runs node with web_client's gltf-validator) and the
+# CPU reference of scene evaluation.
+stipple_add_unit_test(gltf_reader_test stipple_scene)
+target_compile_definitions(gltf_reader_test PRIVATE
+  STIPPLE_VALIDATE_GLTF="${CMAKE_CURRENT_SOURCE_DIR}/support/validate_gltf.mjs"
+  STIPPLE_NODE_BIN="$<IF:$<BOOL:${STIPPLE_NODE}>,${STIPPLE_NODE},>"
+  STIPPLE_WEB_CLIENT="${PROJECT_SOURCE_DIR}/web_client")
 stipple_add_unit_test(sqlite_store_test stipple_queue)
 stipple_add_unit_test(http_problem_test stipple_server_lib)
 stipple_add_unit_test(job_runner_test stipple_job_runner)

@@ -1,0 +1,169 @@
+// The glTF container as untrusted bytes: GLB chunks, JSON size and nesting, buffer URIs and image
+// buffer views are checked here before tinygltf parses anything, and tinygltf's own file access is
+// replaced by callbacks that open nothing.
+#include <algorithm>
+#include <cstring>
+
+#include <nlohmann/json.hpp>
+
+#include "scene/gltf_internal.h"
+
+namespace stipple::gltf_detail {
+namespace {
+
+constexpr uint32_t kGlbMagic = 0x46546C67;  // "glTF"
+constexpr uint32_t kChunkJson = 0x4E4F534A;
+constexpr uint32_t kChunkBin = 0x004E4942;
+
+uint32_t read_u32(const uint8_t* p) {
+  uint32_t v;
+  std::memcpy(&v, p, 4);
+  return v;  // GLB is little-endian, as is every machine we build for
+}
+
+// A URI as it may appear in a one-line message: printable, at most 120 characters.
+std::string printable(std::string_view s) {
+  std::string out;
+  for (char c : s.substr(0, 120)) out += (c >= 0x20 && c < 0x7f) ? c : '?';
+  if (s.size() > 120) out += "...";
+  return out;
+}
+
+// Byte scan for the deepest nesting of [ and { outside strings; nlohmann's parser would build the
+// whole tree first, and tinygltf walks it recursively.
+void check_depth(std::string_view json, int max_depth, std::string_view name) {
+  int depth = 0;
+  bool in_string = false, escaped = false;
+  for (char c : json) {
+    if (in_string) {
+      if (escaped) escaped = false;
+      else if (c == '\\') escaped = true;
+      else if (c == '"') in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > max_depth)
+        fail(name, "JSON nested deeper than " + std::to_string(max_depth) + " levels");
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+}
+
+struct GlbChunks {
+  std::string_view json;
+  uint64_t bin_size = 0;
+};
+
+GlbChunks split_glb(std::span<const uint8_t> b, std::string_view name) {
+  if (b.size() < 20) fail(name, "GLB shorter than its 20-byte header");
+  if (read_u32(&b[4]) != 2) fail(name, "GLB version " + std::to_string(read_u32(&b[4])) + ", not 2");
+  const uint64_t length = read_u32(&b[8]);
+  if (length != b.size())
+    fail(name, "GLB header length " + std::to_string(length) + " differs from the file size " +
+                   std::to_string(b.size()));
+  const uint64_t json_length = read_u32(&b[12]);
+  if (read_u32(&b[16]) != kChunkJson) fail(name, "GLB first chunk is not JSON");
+  if (json_length == 0 || json_length > length - 20 || json_length % 4 != 0)
+    fail(name, "GLB JSON chunk length " + std::to_string(json_length) +
+                   " does not fit the file of " + std::to_string(length) + " bytes");
+  GlbChunks chunks;
+  chunks.json = {reinterpret_cast<const char*>(&b[20]), size_t(json_length)};
+  const uint64_t bin_at = 20 + json_length;
+  if (bin_at == length) return chunks;
+  if (length - bin_at < 8) fail(name, "GLB has a truncated second chunk header");
+  const uint64_t bin_length = read_u32(&b[bin_at]);
+  if (read_u32(&b[bin_at + 4]) != kChunkBin) fail(name, "GLB second chunk is not BIN");
+  if (bin_length > length - bin_at - 8 || bin_length % 4 != 0)
+    fail(name, "GLB BIN chunk length " + std::to_string(bin_length) + " does not fit the file of " +
+                   std::to_string(length) + " bytes");
+  chunks.bin_size = bin_length;
+  return chunks;
+}
+
+uint64_t uint_member(const nlohmann::json& o, const char* key) {
+  auto it = o.find(key);
+  return (it != o.end() && it->is_number_unsigned()) ? it->get<uint64_t>() : 0;
+}
+
+// Refuses buffers that name anything but a data: URI, and image buffer views outside their buffer
+// (tinygltf hands those to the image callback unchecked).
+void check_references(const nlohmann::json& doc, std::string_view name, SceneReadStats& stats) {
+  const auto buffers = doc.value("buffers", nlohmann::json::array());
+  for (size_t i = 0; i < buffers.size(); ++i) {
+    if (!buffers[i].is_object()) fail(name, "buffer " + std::to_string(i) + " is not an object");
+    auto uri = buffers[i].find("uri");
+    if (uri == buffers[i].end()) continue;
+    const std::string s = uri->is_string() ? uri->get<std::string>() : std::string("?");
+    if (s.rfind("data:", 0) != 0)
+      fail(name, "buffer " + std::to_string(i) + " names the external URI '" + printable(s) +
+                     "'; only data: URIs and the GLB BIN chunk are read");
+  }
+  const auto views = doc.value("bufferViews", nlohmann::json::array());
+  const auto images = doc.value("images", nlohmann::json::array());
+  stats.images_ignored = int64_t(images.size());
+  for (size_t i = 0; i < images.size(); ++i) {
+    if (!images[i].is_object() || !images[i].contains("bufferView")) continue;
+    const uint64_t v = uint_member(images[i], "bufferView");
+    const bool ok = v < views.size() && views[v].is_object() &&
+                    uint_member(views[v], "buffer") < buffers.size() &&
+                    uint_member(views[v], "byteOffset") <=
+                        uint_member(buffers[uint_member(views[v], "buffer")], "byteLength");
+    if (!ok) fail(name, "image " + std::to_string(i) + " has a buffer view outside its buffer");
+  }
+}
+
+// File system callbacks that open nothing: every URI tinygltf would read is refused, images are
+// accepted unread. check_references() has already refused external buffers with a clear message.
+bool no_file_exists(const std::string&, void*) { return false; }
+std::string same_path(const std::string& path, void*) { return path; }
+bool no_read(std::vector<unsigned char>*, std::string* err, const std::string&, void*) {
+  if (err) *err = "external files are never read";
+  return false;
+}
+bool no_write(std::string*, const std::string&, const std::vector<unsigned char>&, void*) {
+  return false;
+}
+bool ignore_image(tinygltf::Image*, const int, std::string*, std::string*, int, int,
+                  const unsigned char*, int, void*) {
+  return true;
+}
+
+std::string first_line(const std::string& s) {
+  return printable(s.substr(0, s.find('\n')));
+}
+
+}  // namespace
+
+tinygltf::Model load_model(std::span<const uint8_t> bytes, std::string_view name,
+                           const GltfReadParams& params, SceneReadStats& stats) {
+  if (bytes.size() > std::numeric_limits<uint32_t>::max())
+    fail(name, "larger than the 4 GiB a glTF can address");
+  const bool binary = bytes.size() >= 4 && read_u32(bytes.data()) == kGlbMagic;
+  GlbChunks chunks;
+  if (binary) chunks = split_glb(bytes, name);
+  else chunks.json = {reinterpret_cast<const char*>(bytes.data()), bytes.size()};
+  if (chunks.json.size() > params.max_json_bytes)
+    fail(name, "JSON of " + std::to_string(chunks.json.size()) + " bytes exceeds the limit of " +
+                   std::to_string(params.max_json_bytes));
+  check_depth(chunks.json, params.max_json_depth, name);
+  nlohmann::json doc = nlohmann::json::parse(chunks.json, nullptr, /*allow_exceptions=*/false);
+  if (doc.is_discarded() || !doc.is_object()) fail(name, "not a glTF JSON object");
+  check_references(doc, name, stats);
+  doc = nlohmann::json();  // tinygltf parses its own copy; free ours first
+
+  tinygltf::TinyGLTF loader;
+  loader.SetFsCallbacks({&no_file_exists, &same_path, &no_read, &no_write, nullptr});
+  loader.SetImageLoader(&ignore_image, nullptr);
+  tinygltf::Model model;
+  std::string err, warn;
+  const bool ok =
+      binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(),
+                                           unsigned(bytes.size()), "")
+             : loader.LoadASCIIFromString(&model, &err, &warn, chunks.json.data(),
+                                          unsigned(chunks.json.size()), "");
+  if (!ok) fail(name, "invalid glTF: " + first_line(err.empty() ? warn : err));
+  return model;
+}
+
+}  // namespace stipple::gltf_detail

@@ -1,0 +1,51 @@
+#pragma once
+// Internals of the glTF reader shared by its source files (not part of the engine's interface).
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+#include <unordered_set>
+#include <vector>
+
+#include <tiny_gltf.h>
+
+#include "errors/errors.h"
+#include "scene/gltf_reader.h"
+
+namespace stipple::gltf_detail {
+
+// Every refusal of the reader: InvalidInput "<name>: <problem>".
+[[noreturn]] inline void fail(std::string_view name, const std::string& problem) {
+  throw InvalidInput(std::string(name) + ": " + problem);
+}
+
+// Checks the container (GLB chunks, JSON size and depth, buffer URIs, image buffer views) and
+// parses it with tinygltf, whose file system and image callbacks refuse or ignore everything.
+tinygltf::Model load_model(std::span<const uint8_t> bytes, std::string_view name,
+                           const GltfReadParams& params, SceneReadStats& stats);
+
+// What a use of an accessor accepts.
+struct AccessorUse {
+  const char* what;            // for messages, e.g. "POSITION"
+  int components;              // 1 (SCALAR), 3 (VEC3), 4 (VEC4 or quaternion), 16 (MAT4)
+  std::vector<int> component_types;  // TINYGLTF_COMPONENT_TYPE_*
+};
+
+// Reads accessor `index` as floats (count * components, normalized integers dequantized as glTF
+// specifies) after checking it against its buffer view and buffer.
+std::vector<float> read_floats(const tinygltf::Model& model, int index, const AccessorUse& use,
+                               std::string_view name);
+// Reads an accessor of unsigned integers (indices, joints) as uint32.
+std::vector<uint32_t> read_uints(const tinygltf::Model& model, int index, const AccessorUse& use,
+                                 std::string_view name);
+// The element count of accessor `index` (checked to exist).
+size_t accessor_count(const tinygltf::Model& model, int index, const char* what,
+                      std::string_view name);
+
+// Animations into scene.clips / channels / key arrays; call after objects are read.
+void read_animations(const tinygltf::Model& model, std::string_view name, Scene& scene);
+
+// `base` if unused, else base_2, base_3, ...; records the result in `used`.
+std::string unique_name(const std::string& base, std::unordered_set<std::string>& used);
+
+}  // namespace stipple::gltf_detail
