@@ -41,6 +41,7 @@ target_compile_definitions(gltf_reader_test PRIVATE
   STIPPLE_NODE_BIN="$<IF:$<BOOL:${STIPPLE_NODE}>,${STIPPLE_NODE},>"
   STIPPLE_WEB_CLIENT="${PROJECT_SOURCE_DIR}/web_client")
 stipple_add_unit_test(scene_eval_test stipple_scene)
+stipple_add_unit_test(obj_groups_test stipple_scene)
 stipple_add_unit_test(sqlite_store_test stipple_queue)
 stipple_add_unit_test(http_problem_test stipple_server_lib)
 stipple_add_unit_test(job_runner_test stipple_job_runner)

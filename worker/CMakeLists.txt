@@ -16,8 +16,9 @@ target_include_directories(stipple_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(stipple_engine PUBLIC stipple_proto Threads::Threads PRIVATE OpenMeshCore)
 stipple_target_defaults(stipple_engine)
 
-# Scenes: glTF 2.0 (tinygltf, Debian's shared build) and OBJ groups into a flat Scene, and the
-# CPU reference of its evaluation (skinning, morph targets, animation).
+# Scenes: glTF 2.0 (tinygltf, Debian's shared build) and OBJ groups (through the engine's
+# load_mesh) into a flat Scene, and the CPU reference of its evaluation (skinning, morph targets,
+# animation).
 find_package(TinyGLTF REQUIRED)
 add_library(stipple_scene
   scene/gltf_container.cpp
@@ -25,9 +26,10 @@ add_library(stipple_scene
   scene/gltf_reader.cpp
   scene/gltf_animation.cpp
   scene/scene_eval.cpp
+  scene/obj_groups.cpp
 )
 target_include_directories(stipple_scene PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(stipple_scene PUBLIC stipple_proto
+target_link_libraries(stipple_scene PUBLIC stipple_proto stipple_engine
                       PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
 stipple_target_defaults(stipple_scene)
 
