@@ -42,6 +42,10 @@ target_compile_definitions(gltf_reader_test PRIVATE
   STIPPLE_WEB_CLIENT="${PROJECT_SOURCE_DIR}/web_client")
 stipple_add_unit_test(scene_eval_test stipple_scene)
 stipple_add_unit_test(obj_groups_test stipple_scene)
+# `stipple build scene.glb` in-process and through the binary.
+stipple_add_unit_test(scene_build_test stipple_scene_build stipple_format)
+target_compile_definitions(scene_build_test PRIVATE STIPPLE_CLI_BIN="$<TARGET_FILE:stipple>")
+add_dependencies(scene_build_test stipple)
 stipple_add_unit_test(sqlite_store_test stipple_queue)
 stipple_add_unit_test(http_problem_test stipple_server_lib)
 stipple_add_unit_test(job_runner_test stipple_job_runner)

@@ -27,6 +27,7 @@ add_library(stipple_scene
   scene/gltf_animation.cpp
   scene/scene_eval.cpp
   scene/obj_groups.cpp
+  scene/triangle_match.cpp
 )
 target_include_directories(stipple_scene PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(stipple_scene PUBLIC stipple_proto stipple_engine
@@ -41,13 +42,18 @@ add_library(stipple_pipeline
 target_link_libraries(stipple_pipeline PUBLIC stipple_engine stipple_format stipple_baseline)
 stipple_target_defaults(stipple_pipeline)
 
+# `stipple build scene.glb`: one hierarchy per scene object through the pipeline above.
+add_library(stipple_scene_build scene/scene_build.cpp)
+target_link_libraries(stipple_scene_build PUBLIC stipple_scene stipple_pipeline PRIVATE stipple_format)
+stipple_target_defaults(stipple_scene_build)
+
 # The `stipple` command line tool.
 add_executable(stipple
   cli/main.cpp
   cli/arg_parser.cpp
   cli/build_command.cpp
 )
-target_link_libraries(stipple PRIVATE stipple_pipeline)
+target_link_libraries(stipple PRIVATE stipple_pipeline stipple_scene_build)
 stipple_target_defaults(stipple)
 # `stipple info` and `stipple export`: the hierarchy files (stipple_format).
 target_sources(stipple PRIVATE cli/info_command.cpp cli/export_command.cpp)

@@ -10,6 +10,7 @@
 #include "cli/commands.h"
 #include "errors/errors.h"
 #include "pipeline/pipeline.h"
+#include "scene/scene_build.h"
 
 namespace stipple::cli {
 namespace {
@@ -61,6 +62,13 @@ int run_build(const Args& args) {
   JobOptions options = job_options_from_json(j);
 
   TerminalProgress progress;
+  if (is_scene_file(p.positional()[0])) {  // glTF: one hierarchy per object (scene_build.h)
+    SceneBuildResult r = build_scene(p.positional()[0], *out, options, {},
+                                     [&](std::string_view s, double f) { progress(s, f); });
+    std::printf("%lld points in %zu objects written to %s\n", static_cast<long long>(r.points),
+                r.index["objects"].size(), out->c_str());
+    return 0;
+  }
   PipelineResult r = run_pipeline({p.positional()[0], *out}, options,
                                   [&](std::string_view s, double f) { progress(s, f); });
   std::printf("%lld points in %d levels written to %s\n", static_cast<long long>(r.points),

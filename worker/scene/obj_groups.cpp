@@ -11,6 +11,7 @@
 
 #include "errors/errors.h"
 #include "scene/scene_eval.h"
+#include "scene/triangle_match.h"
 
 namespace stipple {
 namespace {
@@ -87,18 +88,6 @@ ObjScan scan_obj(const std::filesystem::path& path) {
   return scan;
 }
 
-// Whether triangle t of the loaded mesh has fan f's corner positions, in one of its rotations.
-bool same_triangle(const TriangleMesh& m, const std::array<uint32_t, 3>& t, const ObjScan& scan,
-                   const FanTriangle& f) {
-  for (int r = 0; r < 3; ++r) {
-    bool same = true;
-    for (int k = 0; k < 3 && same; ++k)
-      same = m.positions[t[size_t(k)]] == scan.vertices[f.corner[size_t((k + r) % 3)]];
-    if (same) return true;
-  }
-  return false;
-}
-
 constexpr uint32_t kNone = std::numeric_limits<uint32_t>::max();
 
 // One static object (and its identity node) from the loaded triangles of one group. `local` maps
@@ -152,15 +141,13 @@ SceneReadResult read_obj_groups(const std::filesystem::path& path, const LoadPar
   const LoadResult loaded = load_mesh(path, params);  // validates before we trust the scan
   const TriangleMesh& m = loaded.mesh;
   const ObjScan scan = scan_obj(path);
-  // Walk both in file order: every loaded triangle is the next fan triangle with its corners.
+  std::vector<TriangleCorners> corners(scan.fans.size());
+  for (size_t f = 0; f < scan.fans.size(); ++f)
+    for (size_t k = 0; k < 3; ++k) corners[f][k] = scan.vertices[scan.fans[f].corner[k]];
+  const std::vector<uint32_t> origin = match_loaded_triangles(m, corners);
   std::vector<std::vector<std::pair<uint32_t, const FanTriangle*>>> by_group(scan.groups.size());
-  size_t f = 0;
-  for (size_t t = 0; t < m.triangles.size(); ++t, ++f) {
-    while (f < scan.fans.size() && !same_triangle(m, m.triangles[t], scan, scan.fans[f])) ++f;
-    if (f == scan.fans.size())
-      throw Internal(path.string() + ": triangle " + std::to_string(t) + " matches no OBJ face");
-    by_group[scan.fans[f].group].push_back({uint32_t(t), &scan.fans[f]});
-  }
+  for (size_t t = 0; t < m.triangles.size(); ++t)
+    by_group[scan.fans[origin[t]].group].push_back({uint32_t(t), &scan.fans[origin[t]]});
   SceneReadResult r;
   r.stats.degenerate_dropped = loaded.stats.degenerate_dropped;
   std::vector<uint32_t> local(m.positions.size(), kNone);

@@ -1,0 +1,129 @@
+// `stipple build scene.glb`: one hierarchy per object on the rest pose, points shared by area,
+// every point on its object's rest triangle; hostile files exit 2 and write nothing.
+#include "scene/scene_build.h"
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+
+#include "format/hierarchy_ply.h"
+#include "gltf_test_scenes.h"
+#include "scene/gltf_reader.h"
+#include "scene/scene_eval.h"
+
+namespace stipple {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path dir = fs::path(testing::TempDir()) / ("scene_build_" + std::to_string(getpid()) + "_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+double bbox_diagonal(const ScenePose& pose) {
+  std::array<double, 3> lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+  for (const auto& p : pose.positions)
+    for (size_t e = 0; e < 3; ++e) lo[e] = std::min(lo[e], p[e]), hi[e] = std::max(hi[e], p[e]);
+  return std::hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
+}
+
+TEST(SceneBuild, OneHierarchyPerObjectSharedByAreaWithPointsOnTheirFaces) {
+  const fs::path dir = temp_dir("static");
+  test::write_bytes(dir / "three.glb", test::make_static_three().to_glb());
+  JobOptions options;
+  options.points = 3000;
+  options.threads = 2;
+  const SceneBuildResult r = build_scene(dir / "three.glb", dir / "out", options);
+  const Scene s = read_gltf(dir / "three.glb").scene;
+  const ScenePose rest = evaluate_scene(s);
+  const double tol = 1e-5 * bbox_diagonal(rest);
+  const nlohmann::json& objects = r.index["objects"];
+  ASSERT_EQ(objects.size(), 3u);
+  EXPECT_EQ(objects[2]["name"], "ball");
+  EXPECT_EQ(r.index["input"]["line_primitives_skipped"], 1);
+  double total_area = 0;
+  for (double a : s.rest_area) total_area += a;
+  int64_t total = 0;
+  for (size_t k = 0; k < 3; ++k) {
+    const PointHierarchy h = read_hierarchy_ply(dir / "out" / objects[k]["directory"].get<std::string>() / "hierarchy.ply");
+    EXPECT_EQ(int64_t(h.size()), objects[k]["points"].get<int64_t>());
+    total += int64_t(h.size());
+    // Shared by area: the requested count is the object's share of 3000.
+    const double share = objects[k]["surface_area"].get<double>() / total_area;
+    EXPECT_NEAR(objects[k]["points_requested"].get<double>(), 3000 * share, 1.0);
+    // Every point on its face: mesh.drc face -> scene triangle -> rest corners.
+    const auto& tri_of_face = objects[k]["faces"]["triangle"];
+    const size_t t0 = s.objects.triangle_begin[k];
+    for (size_t i = 0; i < h.size(); ++i) {
+      const auto& t = s.triangles[t0 + tri_of_face[size_t(h.face[i])].get<size_t>()];
+      const double u = h.uv[i][0], v = h.uv[i][1];
+      for (size_t e = 0; e < 3; ++e) {
+        const double p = (1 - u - v) * rest.positions[t[0]][e] + u * rest.positions[t[1]][e] +
+                         v * rest.positions[t[2]][e];
+        ASSERT_NEAR(h.position[i][e], p, tol) << "object " << k << " point " << i;
+      }
+    }
+  }
+  EXPECT_EQ(total, r.points);
+  EXPECT_NEAR(double(total), 3000.0, 300.0);
+  EXPECT_TRUE(fs::exists(dir / "out" / "scene.json"));
+  for (const auto& e : fs::directory_iterator(dir / "out" / "objects"))
+    EXPECT_TRUE(e.is_directory()) << e.path() << " left behind";
+  fs::remove_all(dir);
+}
+
+TEST(SceneBuild, SameInputAndSeedGiveTheSameBytes) {
+  const fs::path dir = temp_dir("determinism");
+  test::write_bytes(dir / "heart.glb", test::make_heartbeat().to_glb());
+  JobOptions options;
+  options.points = 1500;
+  options.threads = 1;
+  build_scene(dir / "heart.glb", dir / "a", options);
+  options.threads = 2;
+  build_scene(dir / "heart.glb", dir / "b", options);
+  auto bytes = [](const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), {});
+  };
+  for (const char* f : {"objects/0/hierarchy.drc", "objects/1/hierarchy.drc"})
+    EXPECT_EQ(bytes(dir / "a" / f), bytes(dir / "b" / f)) << f;
+  fs::remove_all(dir);
+}
+
+int run_cli(const std::string& args, const fs::path& err) {
+  const std::string cmd = "'" STIPPLE_CLI_BIN "' " + args + " 2> '" + err.string() + "' > /dev/null";
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+TEST(SceneBuild, CliBuildsAGlbAndRefusesAHostileOneWithStatusTwo) {
+  const fs::path dir = temp_dir("cli");
+  test::write_bytes(dir / "keyed.glb", test::make_keyed_triangle().to_glb());
+  EXPECT_EQ(run_cli("build '" + (dir / "keyed.glb").string() + "' -o '" + (dir / "ok").string() +
+                        "' --points 200",
+                    dir / "err.txt"),
+            0);
+  EXPECT_TRUE(fs::exists(dir / "ok" / "scene.json"));
+  test::GltfDoc hostile = test::make_bending_cylinder();
+  hostile.json["skins"][0]["joints"] = {2, 99};
+  test::write_bytes(dir / "hostile.glb", hostile.to_glb());
+  EXPECT_EQ(run_cli("build '" + (dir / "hostile.glb").string() + "' -o '" + (dir / "bad").string() + "'",
+                    dir / "err.txt"),
+            2);
+  std::ifstream err(dir / "err.txt");
+  const std::string text((std::istreambuf_iterator<char>(err)), {});
+  EXPECT_NE(text.find("hostile.glb: skin 0 names joint node 99"), std::string::npos) << text;
+  EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 1) << text;
+  EXPECT_FALSE(fs::exists(dir / "bad"));
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace stipple

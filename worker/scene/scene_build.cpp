@@ -1,0 +1,143 @@
+#include "scene/scene_build.h"
+
+#include <cmath>
+#include <fstream>
+#include <numeric>
+
+#include "errors/errors.h"
+#include "format/hierarchy_draco.h"
+#include "mesh/mesh_loader.h"
+#include "scene/gltf_reader.h"
+#include "scene/scene_eval.h"
+#include "scene/triangle_match.h"
+
+namespace stipple {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The rest triangles of object k, each with its own corners (float, as a file would store them).
+std::vector<TriangleCorners> rest_corners(const Scene& s, const ScenePose& rest, size_t k) {
+  std::vector<TriangleCorners> out(s.objects.triangle_count[k]);
+  const size_t t0 = s.objects.triangle_begin[k];
+  for (size_t t = 0; t < out.size(); ++t)
+    for (size_t c = 0; c < 3; ++c) {
+      const auto& p = rest.positions[s.triangles[t0 + t][c]];
+      out[t][c] = {float(p[0]), float(p[1]), float(p[2])};
+    }
+  return out;
+}
+
+// Binary PLY of object k's rest mesh: the pipeline's input. Float positions round-trip exactly.
+void write_rest_ply(const Scene& s, const ScenePose& rest, size_t k, const fs::path& path) {
+  const uint32_t v0 = s.objects.vertex_begin[k], nv = s.objects.vertex_count[k];
+  const uint32_t t0 = s.objects.triangle_begin[k], nt = s.objects.triangle_count[k];
+  std::ofstream out(path, std::ios::binary);
+  out << "ply\nformat binary_little_endian 1.0\nelement vertex " << nv
+      << "\nproperty float x\nproperty float y\nproperty float z\nelement face " << nt
+      << "\nproperty list uchar int vertex_indices\nend_header\n";
+  for (uint32_t v = 0; v < nv; ++v) {
+    const auto& p = rest.positions[v0 + v];
+    const float f[3] = {float(p[0]), float(p[1]), float(p[2])};
+    out.write(reinterpret_cast<const char*>(f), sizeof f);
+  }
+  for (uint32_t t = 0; t < nt; ++t) {
+    const unsigned char three = 3;
+    int32_t idx[3];
+    for (size_t c = 0; c < 3; ++c) idx[c] = int32_t(s.triangles[t0 + t][c] - v0);
+    out.write(reinterpret_cast<const char*>(&three), 1);
+    out.write(reinterpret_cast<const char*>(idx), sizeof idx);
+  }
+  if (!out) throw Internal(path.string() + ": cannot write");
+}
+
+// How the faces of objects/<k>/mesh.drc map to the scene's triangles and to the glTF's own.
+nlohmann::json face_map(const Scene& s, size_t k, const std::vector<uint32_t>& origin) {
+  nlohmann::json triangle = nlohmann::json::array(), primitive = nlohmann::json::array(),
+                 in_primitive = nlohmann::json::array();
+  const size_t t0 = s.objects.triangle_begin[k];
+  for (uint32_t o : origin) {
+    triangle.push_back(o);
+    primitive.push_back(s.source_primitive[t0 + o]);
+    in_primitive.push_back(s.source_triangle[t0 + o]);
+  }
+  return {{"triangle", triangle}, {"primitive", primitive}, {"primitive_triangle", in_primitive}};
+}
+
+nlohmann::json clips_json(const Scene& s) {
+  nlohmann::json clips = nlohmann::json::array();
+  for (size_t c = 0; c < s.clips.size(); ++c)
+    clips.push_back({{"name", s.clips.name[c]}, {"duration", s.clips.duration[c]}});
+  return clips;
+}
+
+}  // namespace
+
+bool is_scene_file(const fs::path& path) {
+  std::string ext = path.extension().string();
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return ext == ".gltf" || ext == ".glb";
+}
+
+SceneBuildResult build_scene(const fs::path& scene_path, const fs::path& output_dir,
+                             const JobOptions& options, const SceneBuildParams& params,
+                             const ProgressFn& progress) {
+  const SceneReadResult read = read_gltf(scene_path);
+  const Scene& s = read.scene;
+  const ScenePose rest = evaluate_scene(s);
+  const double total_area = std::accumulate(s.rest_area.begin(), s.rest_area.end(), 0.0);
+  if (!(total_area > 0)) throw InvalidInput(scene_path.string() + ": the scene has no area at rest");
+  std::error_code ec;
+  fs::create_directories(output_dir / "objects", ec);
+  if (ec) throw Internal(output_dir.string() + ": cannot create: " + ec.message());
+
+  SceneBuildResult result;
+  nlohmann::json objects = nlohmann::json::array();
+  for (size_t k = 0; k < s.objects.size(); ++k) {
+    const size_t t0 = s.objects.triangle_begin[k], nt = s.objects.triangle_count[k];
+    const double area = std::accumulate(s.rest_area.begin() + long(t0),
+                                        s.rest_area.begin() + long(t0 + nt), 0.0);
+    JobOptions o = options;
+    o.points = std::max(params.min_object_points,
+                        int64_t(std::llround(double(options.points) * area / total_area)));
+    o.seed = options.seed + k;
+    const fs::path rest_ply = output_dir / ("objects/.rest-" + std::to_string(k) + ".ply");
+    const fs::path dir = output_dir / "objects" / std::to_string(k);
+    write_rest_ply(s, rest, k, rest_ply);
+    struct Remove {
+      const fs::path& p;
+      ~Remove() { std::error_code e; fs::remove(p, e); }
+    } remove_rest_ply{rest_ply};
+    PipelineResult built = run_pipeline({rest_ply, dir}, o, progress);
+    // The pipeline's mesh.drc is load_mesh() of that file: match its faces to the scene's.
+    const TriangleMesh loaded = load_mesh(rest_ply).mesh;
+    const auto origin = match_loaded_triangles(loaded, rest_corners(s, rest, k));
+    result.points += built.points;
+    objects.push_back({{"name", s.objects.name[k]},
+                       {"directory", "objects/" + std::to_string(k)},
+                       {"points", built.points},
+                       {"points_requested", o.points},
+                       {"seed", o.seed},
+                       {"surface_area", area},
+                       {"skinned", s.objects.skin[k] >= 0},
+                       {"morph_targets", s.objects.morph_count[k]},
+                       {"faces", face_map(s, k, origin)}});
+  }
+  result.index = {{"format", "stipple-scene"},
+                  {"version", 0},
+                  {"input",
+                   {{"file", scene_path.filename().string()},
+                    {"primitives_read", read.stats.primitives_read},
+                    {"point_primitives_skipped", read.stats.point_primitives_skipped},
+                    {"line_primitives_skipped", read.stats.line_primitives_skipped},
+                    {"degenerate_dropped", read.stats.degenerate_dropped},
+                    {"images_ignored", read.stats.images_ignored}}},
+                  {"points", result.points},
+                  {"objects", objects},
+                  {"clips", clips_json(s)}};
+  const std::string text = result.index.dump(1) + "\n";
+  write_file_atomically(output_dir / "scene.json", std::span<const char>(text.data(), text.size()));
+  return result;
+}
+
+}  // namespace stipple

@@ -1,0 +1,34 @@
+#include "scene/triangle_match.h"
+
+#include <string>
+
+#include "errors/errors.h"
+
+namespace stipple {
+namespace {
+
+bool same_triangle(const TriangleMesh& m, const std::array<uint32_t, 3>& t, const TriangleCorners& c) {
+  for (int r = 0; r < 3; ++r) {
+    bool same = true;
+    for (int k = 0; k < 3 && same; ++k) same = m.positions[t[size_t(k)]] == c[size_t((k + r) % 3)];
+    if (same) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+std::vector<uint32_t> match_loaded_triangles(const TriangleMesh& loaded,
+                                             const std::vector<TriangleCorners>& input) {
+  std::vector<uint32_t> origin(loaded.triangles.size());
+  size_t f = 0;
+  for (size_t t = 0; t < loaded.triangles.size(); ++t, ++f) {
+    while (f < input.size() && !same_triangle(loaded, loaded.triangles[t], input[f])) ++f;
+    if (f == input.size())
+      throw Internal("loaded triangle " + std::to_string(t) + " matches no input triangle");
+    origin[t] = uint32_t(f);
+  }
+  return origin;
+}
+
+}  // namespace stipple
