@@ -6,7 +6,9 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -206,6 +208,13 @@ std::vector<Hostile> hostile_cases() {
                    d.bin[d.json["bufferViews"][size_t(v)]["byteOffset"].get<size_t>() + 1] = 7;
                  }).to_glb();
                }, "JOINTS_0 names joint 7 of skin 0, which has 2"});
+  h.push_back({"one mesh on 20000 nodes", [] {
+                 return with([](GltfDoc& d) {
+                   std::vector<int> roots;
+                   for (int i = 0; i < 20000; ++i) roots.push_back(d.add_node({{"mesh", 0}}));
+                   d.set_scene_roots(roots);
+                 }).to_glb();
+               }, "expands to more scene data than its size allows"});
   return h;
 }
 
@@ -216,6 +225,7 @@ size_t peak_rss_bytes() {
 }
 
 TEST(GltfReader, RefusesHostileFilesNamingTheFaultUnderOneSecondAnd100MB) {
+  double slowest = 0;
   for (const Hostile& c : hostile_cases()) {
     const std::vector<uint8_t> bytes = c.bytes();
     const auto start = std::chrono::steady_clock::now();
@@ -230,7 +240,10 @@ TEST(GltfReader, RefusesHostileFilesNamingTheFaultUnderOneSecondAnd100MB) {
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     EXPECT_LT(seconds, 1.0) << c.what;
+    slowest = std::max(slowest, seconds);
   }
+  std::printf("slowest hostile case %.3f s, peak RSS %.1f MB\n", slowest,
+              double(peak_rss_bytes()) / (1 << 20));
   // The whole test process, every case included, stays under 100 MB at its peak.
   EXPECT_LT(peak_rss_bytes(), size_t(100) << 20);
 }

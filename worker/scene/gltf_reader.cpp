@@ -108,6 +108,7 @@ struct ObjectBuilder {
   const GltfReadParams& params;
   Scene& s;
   SceneReadStats& stats;
+  Budget& budget;
   std::vector<std::vector<std::array<float, 3>>> deltas;  // per morph target, object vertices
 
   void add_primitive(const tinygltf::Primitive& p, uint32_t index, int mesh, int skin);
@@ -152,6 +153,9 @@ void ObjectBuilder::add_primitive(const tinygltf::Primitive& p, uint32_t index, 
   std::vector<uint32_t> idx(n);
   if (p.indices >= 0) idx = read_uints(m, p.indices, {"indices", 1, {kUbyte, kUshort, kUint}}, name);
   else std::iota(idx.begin(), idx.end(), 0u);
+  // Meshes, targets and accessors may be shared, each read being bounded by its buffer: charge
+  // this copy (positions, skin attributes, morph deltas, triangles) before it is stored.
+  budget.charge(n * (12 + 32 + 12 * uint64_t(p.targets.size())) + idx.size() * 20, name);
   for (uint32_t i : idx)
     if (i >= n) fail(name, at + " has index " + std::to_string(i) + " of " + std::to_string(n) + " vertices");
   const auto tris = primitive_triangles(idx, p.mode);
@@ -181,14 +185,15 @@ void ObjectBuilder::add_primitive(const tinygltf::Primitive& p, uint32_t index, 
 
 // The object of node `ni`, if its mesh has triangles; names it.
 void add_object(const tinygltf::Model& m, int ni, std::string_view name, const GltfReadParams& params,
-                Scene& s, SceneReadStats& stats, std::unordered_set<std::string>& names) {
+                Budget& budget, Scene& s, SceneReadStats& stats,
+                std::unordered_set<std::string>& names) {
   const tinygltf::Node& node = m.nodes[size_t(ni)];
   if (node.mesh < 0) return;
   if (size_t(node.mesh) >= m.meshes.size()) fail(name, "node " + std::to_string(ni) + " names a missing mesh");
   if (node.skin >= int(s.skins.size())) fail(name, "node " + std::to_string(ni) + " names a missing skin");
   const tinygltf::Mesh& mesh = m.meshes[size_t(node.mesh)];
   const size_t v0 = s.positions.size(), t0 = s.triangles.size();
-  ObjectBuilder b{m, name, params, s, stats, {}};
+  ObjectBuilder b{m, name, params, s, stats, budget, {}};
   b.deltas.resize(mesh.primitives.empty() ? 0 : mesh.primitives[0].targets.size());
   for (size_t p = 0; p < mesh.primitives.size(); ++p) {
     const int mode = mesh.primitives[p].mode;
@@ -248,7 +253,7 @@ void read_skins(const tinygltf::Model& m, std::string_view name, SceneSkins& ski
 }
 
 SceneReadResult convert(const tinygltf::Model& m, std::string_view name, const GltfReadParams& params,
-                        SceneReadStats stats) {
+                        Budget& budget, SceneReadStats stats) {
   SceneReadResult r;
   r.stats = stats;
   Scene& s = r.scene;
@@ -266,10 +271,10 @@ SceneReadResult convert(const tinygltf::Model& m, std::string_view name, const G
   std::unordered_set<std::string> names;
   for (int32_t ni : s.nodes.order) {  // parents first: children inherit membership
     if (s.nodes.parent[size_t(ni)] >= 0) in_scene[size_t(ni)] = in_scene[size_t(s.nodes.parent[size_t(ni)])];
-    if (in_scene[size_t(ni)]) add_object(m, ni, name, params, s, r.stats, names);
+    if (in_scene[size_t(ni)]) add_object(m, ni, name, params, budget, s, r.stats, names);
   }
   if (s.objects.size() == 0) fail(name, "the default scene has no triangles");
-  read_animations(m, name, s);
+  read_animations(m, name, budget, s);
   compute_rest_areas(s);
   return r;
 }
@@ -280,7 +285,8 @@ SceneReadResult read_gltf_from_bytes(std::span<const uint8_t> bytes, std::string
                                      const GltfReadParams& params) {
   SceneReadStats stats;
   const tinygltf::Model model = load_model(bytes, name, params, stats);
-  return convert(model, name, params, stats);
+  Budget budget(bytes.size(), params);
+  return convert(model, name, params, budget, stats);
 }
 
 SceneReadResult read_gltf(const std::filesystem::path& path, const GltfReadParams& params) {
