@@ -226,6 +226,7 @@ size_t peak_rss_bytes() {
 
 TEST(GltfReader, RefusesHostileFilesNamingTheFaultUnderOneSecondAnd100MB) {
   double slowest = 0;
+  std::string slowest_case;
   for (const Hostile& c : hostile_cases()) {
     const std::vector<uint8_t> bytes = c.bytes();
     const auto start = std::chrono::steady_clock::now();
@@ -240,10 +241,10 @@ TEST(GltfReader, RefusesHostileFilesNamingTheFaultUnderOneSecondAnd100MB) {
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     EXPECT_LT(seconds, 1.0) << c.what;
-    slowest = std::max(slowest, seconds);
+    if (seconds > slowest) slowest = seconds, slowest_case = c.what;
   }
-  std::printf("slowest hostile case %.3f s, peak RSS %.1f MB\n", slowest,
-              double(peak_rss_bytes()) / (1 << 20));
+  std::printf("slowest hostile case: %s, %.3f s; peak RSS %.1f MB\n", slowest_case.c_str(),
+              slowest, double(peak_rss_bytes()) / (1 << 20));
   // The whole test process, every case included, stays under 100 MB at its peak.
   EXPECT_LT(peak_rss_bytes(), size_t(100) << 20);
 }

@@ -136,6 +136,22 @@ uint32_t component_uint(const uint8_t* p, int type) {
   }
 }
 
+// Every component of a checked accessor through `convert(bytes, component type, normalized)`.
+template <typename T, typename Convert>
+std::vector<T> read_components(const tinygltf::Model& model, int index, const AccessorUse& use,
+                               std::string_view name, Convert convert) {
+  const View v = checked_view(model, index, use, name);
+  std::vector<T> out(v.count * size_t(v.components));
+  const size_t csize = size_t(component_size(v.component_type));
+  for (size_t i = 0; i < v.count; ++i) {
+    const uint8_t* e = v.data + i * v.stride;
+    for (int c = 0; c < v.components; ++c)
+      out[i * size_t(v.components) + size_t(c)] =
+          convert(e + size_t(c) * csize, v.component_type, v.normalized);
+  }
+  return out;
+}
+
 }  // namespace
 
 size_t accessor_count(const tinygltf::Model& model, int index, const char* what,
@@ -147,15 +163,7 @@ size_t accessor_count(const tinygltf::Model& model, int index, const char* what,
 
 std::vector<float> read_floats(const tinygltf::Model& model, int index, const AccessorUse& use,
                                std::string_view name) {
-  const View v = checked_view(model, index, use, name);
-  std::vector<float> out(v.count * size_t(v.components), 0.0f);
-  const size_t csize = size_t(component_size(v.component_type));
-  for (size_t i = 0; i < v.count; ++i) {
-    const uint8_t* e = v.data + i * v.stride;
-    for (int c = 0; c < v.components; ++c)
-      out[i * size_t(v.components) + size_t(c)] =
-          component_value(e + size_t(c) * csize, v.component_type, v.normalized);
-  }
+  std::vector<float> out = read_components<float>(model, index, use, name, component_value);
   for (float f : out)
     if (!std::isfinite(f)) fail(name, std::string(use.what) + " accessor " +
                                           std::to_string(index) + " holds a non-finite value");
@@ -164,15 +172,8 @@ std::vector<float> read_floats(const tinygltf::Model& model, int index, const Ac
 
 std::vector<uint32_t> read_uints(const tinygltf::Model& model, int index, const AccessorUse& use,
                                  std::string_view name) {
-  const View v = checked_view(model, index, use, name);
-  std::vector<uint32_t> out(v.count * size_t(v.components), 0);
-  const size_t csize = size_t(component_size(v.component_type));
-  for (size_t i = 0; i < v.count; ++i) {
-    const uint8_t* e = v.data + i * v.stride;
-    for (int c = 0; c < v.components; ++c)
-      out[i * size_t(v.components) + size_t(c)] = component_uint(e + size_t(c) * csize, v.component_type);
-  }
-  return out;
+  return read_components<uint32_t>(model, index, use, name,
+                                   [](const uint8_t* p, int type, bool) { return component_uint(p, type); });
 }
 
 }  // namespace stipple::gltf_detail

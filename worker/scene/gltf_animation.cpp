@@ -29,7 +29,7 @@ Interpolation interpolation_of(const std::string& text, const std::string& at, s
 
 // One channel into scene.channels; returns its last key time.
 double add_channel(const tinygltf::Model& m, const tinygltf::Animation& a, const tinygltf::AnimationChannel& c,
-                   const std::string& at, std::string_view name, Budget& budget, Scene& s) {
+                   const std::string& at, std::string_view name, Scene& s) {
   ChannelPath path;
   AccessorUse out_use{"animation output", 0, {kFloat}};
   uint32_t width = 3;
@@ -53,10 +53,6 @@ double add_channel(const tinygltf::Model& m, const tinygltf::Animation& a, const
   if (c.sampler < 0 || size_t(c.sampler) >= a.samplers.size()) fail(name, at + " names a missing sampler");
   const tinygltf::AnimationSampler& sm = a.samplers[size_t(c.sampler)];
   const Interpolation interp = interpolation_of(sm.interpolation, at, name);
-  // Channels may share accessors: charge each copy before reading it.
-  budget.charge(4 * (accessor_count(m, sm.input, "animation input", name) +
-                     accessor_count(m, sm.output, "animation output", name) * out_use.components),
-                name);
   const auto times = read_floats(m, sm.input, {"animation input", 1, {kFloat}}, name);
   for (size_t k = 0; k < times.size(); ++k)
     if (times[k] < 0 || (k > 0 && !(times[k] > times[k - 1])))
@@ -83,7 +79,7 @@ double add_channel(const tinygltf::Model& m, const tinygltf::Animation& a, const
 
 }  // namespace
 
-void read_animations(const tinygltf::Model& m, std::string_view name, Budget& budget, Scene& s) {
+void read_animations(const tinygltf::Model& m, std::string_view name, Scene& s) {
   std::unordered_set<std::string> names;
   for (size_t i = 0; i < m.animations.size(); ++i) {
     const tinygltf::Animation& a = m.animations[i];
@@ -94,7 +90,7 @@ void read_animations(const tinygltf::Model& m, std::string_view name, Budget& bu
       const std::string at = "animation " + std::to_string(i) + " channel " + std::to_string(k);
       if (c.target_node < 0) continue;  // no node: an extension's target, not ours
       if (size_t(c.target_node) >= m.nodes.size()) fail(name, at + " targets a missing node");
-      duration = std::max(duration, add_channel(m, a, c, at, name, budget, s));
+      duration = std::max(duration, add_channel(m, a, c, at, name, s));
     }
     s.clips.name.push_back(unique_name(a.name.empty() ? "clip" + std::to_string(i) : a.name, names));
     s.clips.duration.push_back(duration);

@@ -19,22 +19,6 @@ namespace stipple::gltf_detail {
   throw InvalidInput(std::string(name) + ": " + problem);
 }
 
-// The bytes the Scene may still grow by (GltfReadParams::max_bytes_per_input_byte).
-class Budget {
- public:
-  Budget(uint64_t input_bytes, const GltfReadParams& p)
-      : left_(input_bytes * p.max_bytes_per_input_byte + (uint64_t(16) << 20)) {}
-  // Takes `bytes` from the budget before they are allocated; InvalidInput when it runs out.
-  void charge(uint64_t bytes, std::string_view name) {
-    if (bytes > left_) fail(name, "expands to more scene data than its size allows (shared meshes, "
-                                  "targets or accessors repeated too often)");
-    left_ -= bytes;
-  }
-
- private:
-  uint64_t left_;
-};
-
 // Checks the container (GLB chunks, JSON size and depth, buffer URIs, image buffer views) and
 // parses it with tinygltf, whose file system and image callbacks refuse or ignore everything.
 tinygltf::Model load_model(std::span<const uint8_t> bytes, std::string_view name,
@@ -59,8 +43,7 @@ size_t accessor_count(const tinygltf::Model& model, int index, const char* what,
                       std::string_view name);
 
 // Animations into scene.clips / channels / key arrays; call after objects are read.
-void read_animations(const tinygltf::Model& model, std::string_view name, Budget& budget,
-                     Scene& scene);
+void read_animations(const tinygltf::Model& model, std::string_view name, Scene& scene);
 
 // `base` if unused, else base_2, base_3, ...; records the result in `used`.
 std::string unique_name(const std::string& base, std::unordered_set<std::string>& used);

@@ -108,7 +108,6 @@ struct ObjectBuilder {
   const GltfReadParams& params;
   Scene& s;
   SceneReadStats& stats;
-  Budget& budget;
   std::vector<std::vector<std::array<float, 3>>> deltas;  // per morph target, object vertices
 
   void add_primitive(const tinygltf::Primitive& p, uint32_t index, int mesh, int skin);
@@ -153,9 +152,6 @@ void ObjectBuilder::add_primitive(const tinygltf::Primitive& p, uint32_t index, 
   std::vector<uint32_t> idx(n);
   if (p.indices >= 0) idx = read_uints(m, p.indices, {"indices", 1, {kUbyte, kUshort, kUint}}, name);
   else std::iota(idx.begin(), idx.end(), 0u);
-  // Meshes, targets and accessors may be shared, each read being bounded by its buffer: charge
-  // this copy (positions, skin attributes, morph deltas, triangles) before it is stored.
-  budget.charge(n * (12 + 32 + 12 * uint64_t(p.targets.size())) + idx.size() * 20, name);
   for (uint32_t i : idx)
     if (i >= n) fail(name, at + " has index " + std::to_string(i) + " of " + std::to_string(n) + " vertices");
   const auto tris = primitive_triangles(idx, p.mode);
@@ -185,15 +181,14 @@ void ObjectBuilder::add_primitive(const tinygltf::Primitive& p, uint32_t index, 
 
 // The object of node `ni`, if its mesh has triangles; names it.
 void add_object(const tinygltf::Model& m, int ni, std::string_view name, const GltfReadParams& params,
-                Budget& budget, Scene& s, SceneReadStats& stats,
-                std::unordered_set<std::string>& names) {
+                Scene& s, SceneReadStats& stats, std::unordered_set<std::string>& names) {
   const tinygltf::Node& node = m.nodes[size_t(ni)];
   if (node.mesh < 0) return;
   if (size_t(node.mesh) >= m.meshes.size()) fail(name, "node " + std::to_string(ni) + " names a missing mesh");
   if (node.skin >= int(s.skins.size())) fail(name, "node " + std::to_string(ni) + " names a missing skin");
   const tinygltf::Mesh& mesh = m.meshes[size_t(node.mesh)];
   const size_t v0 = s.positions.size(), t0 = s.triangles.size();
-  ObjectBuilder b{m, name, params, s, stats, budget, {}};
+  ObjectBuilder b{m, name, params, s, stats, {}};
   b.deltas.resize(mesh.primitives.empty() ? 0 : mesh.primitives[0].targets.size());
   for (size_t p = 0; p < mesh.primitives.size(); ++p) {
     const int mode = mesh.primitives[p].mode;
@@ -252,8 +247,43 @@ void read_skins(const tinygltf::Model& m, std::string_view name, SceneSkins& ski
   }
 }
 
+// Elements accessor `a` can hold at most: its count, bounded by its buffer view (the exact
+// checks, with their own messages, come when it is read).
+uint64_t bounded_count(const tinygltf::Model& m, int a) {
+  if (a < 0 || size_t(a) >= m.accessors.size()) return 0;
+  const tinygltf::Accessor& acc = m.accessors[size_t(a)];
+  if (acc.bufferView < 0 || size_t(acc.bufferView) >= m.bufferViews.size()) return 0;
+  return std::min<uint64_t>(acc.count, m.bufferViews[size_t(acc.bufferView)].byteLength);
+}
+
+// What the Scene will hold for this file, in bytes, counted before anything is copied: glTF lets
+// many nodes share a mesh and many targets or channels share an accessor, so a small file could
+// otherwise ask for terabytes of copies.
+// In double: counts times shares may exceed 64 bits.
+double projected_bytes(const tinygltf::Model& m, const std::vector<uint8_t>& in_scene) {
+  double bytes = 0;
+  for (size_t ni = 0; ni < m.nodes.size(); ++ni) {
+    const int mesh = m.nodes[ni].mesh;
+    if (!in_scene[ni] || mesh < 0 || size_t(mesh) >= m.meshes.size()) continue;
+    for (const tinygltf::Primitive& p : m.meshes[size_t(mesh)].primitives) {
+      auto it = p.attributes.find("POSITION");
+      const double nv = it == p.attributes.end() ? 0 : double(bounded_count(m, it->second));
+      const double nt = p.indices >= 0 ? double(bounded_count(m, p.indices)) : nv;
+      // positions, joints and weights, morph deltas; triangles with their two source numbers
+      bytes += nv * (12 + 32 + 12 * double(p.targets.size())) + nt * 20;
+    }
+  }
+  for (const tinygltf::Animation& a : m.animations)
+    for (const tinygltf::AnimationChannel& c : a.channels) {
+      if (c.sampler < 0 || size_t(c.sampler) >= a.samplers.size()) continue;
+      const tinygltf::AnimationSampler& sm = a.samplers[size_t(c.sampler)];
+      bytes += 4 * double(bounded_count(m, sm.input)) + 16 * double(bounded_count(m, sm.output));
+    }
+  return bytes;
+}
+
 SceneReadResult convert(const tinygltf::Model& m, std::string_view name, const GltfReadParams& params,
-                        Budget& budget, SceneReadStats stats) {
+                        uint64_t input_bytes, SceneReadStats stats) {
   SceneReadResult r;
   r.stats = stats;
   Scene& s = r.scene;
@@ -268,13 +298,17 @@ SceneReadResult convert(const tinygltf::Model& m, std::string_view name, const G
       fail(name, "scene " + std::to_string(si) + " names node " + std::to_string(root) + ", not a root node");
     in_scene[size_t(root)] = 1;
   }
-  std::unordered_set<std::string> names;
-  for (int32_t ni : s.nodes.order) {  // parents first: children inherit membership
+  for (int32_t ni : s.nodes.order)  // parents first: children inherit membership
     if (s.nodes.parent[size_t(ni)] >= 0) in_scene[size_t(ni)] = in_scene[size_t(s.nodes.parent[size_t(ni)])];
-    if (in_scene[size_t(ni)]) add_object(m, ni, name, params, budget, s, r.stats, names);
-  }
+  const double limit = double(input_bytes) * double(params.max_bytes_per_input_byte) + (16 << 20);
+  if (projected_bytes(m, in_scene) > limit)  // before anything is copied
+    fail(name, "expands to more scene data than its size allows (shared meshes, targets or "
+               "accessors repeated too often)");
+  std::unordered_set<std::string> names;
+  for (int32_t ni : s.nodes.order)
+    if (in_scene[size_t(ni)]) add_object(m, ni, name, params, s, r.stats, names);
   if (s.objects.size() == 0) fail(name, "the default scene has no triangles");
-  read_animations(m, name, budget, s);
+  read_animations(m, name, s);
   compute_rest_areas(s);
   return r;
 }
@@ -285,8 +319,7 @@ SceneReadResult read_gltf_from_bytes(std::span<const uint8_t> bytes, std::string
                                      const GltfReadParams& params) {
   SceneReadStats stats;
   const tinygltf::Model model = load_model(bytes, name, params, stats);
-  Budget budget(bytes.size(), params);
-  return convert(model, name, params, budget, stats);
+  return convert(model, name, params, bytes.size(), stats);
 }
 
 SceneReadResult read_gltf(const std::filesystem::path& path, const GltfReadParams& params) {

@@ -19,9 +19,9 @@ struct GltfReadParams {
   int max_json_depth = 64;
   // Most triangles in the whole scene, after strips and fans are converted.
   uint64_t max_triangles = uint64_t(1) << 28;
-  // The Scene may hold at most this many bytes per input byte, plus 16 MiB: glTF lets many nodes
-  // share one mesh, many morph targets or channels share one accessor, so a small file could
-  // otherwise ask for terabytes.
+  // The Scene may hold at most this many bytes per input byte, plus 16 MiB, as projected from the
+  // accessor counts before anything is copied: glTF lets many nodes share one mesh, many morph
+  // targets or channels share one accessor, so a small file could otherwise ask for terabytes.
   uint64_t max_bytes_per_input_byte = 32;
 };
 
