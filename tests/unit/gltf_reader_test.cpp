@@ -108,6 +108,19 @@ TEST(GltfReader, ReadsMorphTargetsAndDefaultWeights) {
   EXPECT_EQ(s.channels.path[1], ChannelPath::Weights);
 }
 
+TEST(GltfReader, MeshOfOnlyDegenerateTrianglesMakesNoObject) {
+  GltfDoc doc = test::make_strip_and_fan();
+  const int v = doc.add_floats({0, 0, 0, 1, 0, 0, 0, 1, 0}, "VEC3", test::kArrayBuffer, true);
+  const int i = doc.add_indices({0, 1, 1, 2, 2, 0});
+  const int mesh = doc.add_mesh(
+      {{"primitives", json::array({{{"attributes", {{"POSITION", v}}}, {"indices", i}}})}});
+  doc.json["scenes"][0]["nodes"].push_back(doc.add_node({{"mesh", mesh}}));
+  const SceneReadResult r = read_glb(doc);
+  EXPECT_EQ(r.scene.objects.size(), 2u);
+  EXPECT_EQ(r.stats.degenerate_dropped, 2);
+  EXPECT_EQ(r.scene.positions.size(), size_t(4 + 7));  // the strip's and the fan's only
+}
+
 TEST(GltfReader, IgnoresImagesWithoutOpeningThem) {
   GltfDoc doc = test::make_static_three();
   doc.json["images"] = json::array({{{"uri", "/etc/passwd"}}, {{"uri", "http://example.com/t.png"}}});

@@ -198,7 +198,12 @@ void add_object(const tinygltf::Model& m, int ni, std::string_view name, const G
       b.add_primitive(mesh.primitives[p], uint32_t(p), node.mesh, node.skin);
     else fail(name, "mesh " + std::to_string(node.mesh) + " primitive " + std::to_string(p) + " has mode " + std::to_string(mode));
   }
-  if (s.triangles.size() == t0) return;
+  if (s.triangles.size() == t0) {  // only index-degenerate triangles: no object, no vertices
+    s.positions.resize(v0);
+    s.joints.resize(std::min(s.joints.size(), v0));
+    s.weights.resize(std::min(s.weights.size(), v0));
+    return;
+  }
   SceneObjects& o = s.objects;
   const std::string base = !node.name.empty() ? node.name
                            : !mesh.name.empty() ? mesh.name : "object" + std::to_string(ni);
