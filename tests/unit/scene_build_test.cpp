@@ -34,13 +34,17 @@ double bbox_diagonal(const ScenePose& pose) {
   return std::hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
 }
 
+JobOptions with_points(int64_t points, int threads) {
+  JobOptions o;
+  o.points = points;
+  o.threads = threads;
+  return o;
+}
+
 TEST(SceneBuild, OneHierarchyPerObjectSharedByAreaWithPointsOnTheirFaces) {
   const fs::path dir = temp_dir("static");
   test::write_bytes(dir / "three.glb", test::make_static_three().to_glb());
-  JobOptions options;
-  options.points = 3000;
-  options.threads = 2;
-  const SceneBuildResult r = build_scene(dir / "three.glb", dir / "out", options);
+  const SceneBuildResult r = build_scene(dir / "three.glb", dir / "out", with_points(3000, 2));
   const Scene s = read_gltf(dir / "three.glb").scene;
   const ScenePose rest = evaluate_scene(s);
   const double tol = 1e-5 * bbox_diagonal(rest);
@@ -82,12 +86,8 @@ TEST(SceneBuild, OneHierarchyPerObjectSharedByAreaWithPointsOnTheirFaces) {
 TEST(SceneBuild, SameInputAndSeedGiveTheSameBytes) {
   const fs::path dir = temp_dir("determinism");
   test::write_bytes(dir / "heart.glb", test::make_heartbeat().to_glb());
-  JobOptions options;
-  options.points = 1500;
-  options.threads = 1;
-  build_scene(dir / "heart.glb", dir / "a", options);
-  options.threads = 2;
-  build_scene(dir / "heart.glb", dir / "b", options);
+  build_scene(dir / "heart.glb", dir / "a", with_points(1500, 1));
+  build_scene(dir / "heart.glb", dir / "b", with_points(1500, 2));
   auto bytes = [](const fs::path& p) {
     std::ifstream in(p, std::ios::binary);
     return std::string((std::istreambuf_iterator<char>(in)), {});
