@@ -11,6 +11,7 @@ pkgs=(build-essential cmake ninja-build pkg-config git
       libpq-dev postgresql-15
       libosmesa6-dev libpng-dev
       libcairo2-dev librsvg2-bin poppler-utils
+      libtinygltf-dev
       libgtest-dev libgmock-dev libbenchmark-dev
       clang-14 libclang-rt-14-dev
       curl)

@@ -7,6 +7,8 @@ add_library(stipple_test_support
 target_include_directories(stipple_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(stipple_test_support PUBLIC stipple_proto)
 stipple_target_defaults(stipple_test_support)
+# The glTF writer and the scenes of the scene tests (tests/support/gltf_*).
+target_sources(stipple_test_support PRIVATE support/gltf_writer.cpp support/gltf_test_scenes.cpp)
 
 # A real PostgreSQL for the store tests (tests/support/pg_test_server.h): one server per ctest
 # run, started and stopped by the pg_server fixture; its URL in ${STIPPLE_PG_TEST_DIR}/url.
@@ -50,6 +52,19 @@ stipple_add_unit_test(point_hierarchy_test stipple_engine)
 stipple_add_unit_test(spacing_test stipple_engine)
 stipple_add_unit_test(coverage_test stipple_engine)
 stipple_add_unit_test(hard_surfaces_test stipple_engine)
+# Scenes: the glTF reader (its validator check runs node with web_client's gltf-validator) and the
+# CPU reference of scene evaluation.
+stipple_add_unit_test(gltf_reader_test stipple_scene)
+target_compile_definitions(gltf_reader_test PRIVATE
+  STIPPLE_VALIDATE_GLTF="${CMAKE_CURRENT_SOURCE_DIR}/support/validate_gltf.mjs"
+  STIPPLE_NODE_BIN="$<IF:$<BOOL:${STIPPLE_NODE}>,${STIPPLE_NODE},>"
+  STIPPLE_WEB_CLIENT="${PROJECT_SOURCE_DIR}/web_client")
+stipple_add_unit_test(scene_eval_test stipple_scene)
+stipple_add_unit_test(obj_groups_test stipple_scene)
+# `stipple build scene.glb` in-process and through the binary.
+stipple_add_unit_test(scene_build_test stipple_scene_build stipple_format)
+target_compile_definitions(scene_build_test PRIVATE STIPPLE_CLI_BIN="$<TARGET_FILE:stipple>")
+add_dependencies(scene_build_test stipple)
 stipple_add_unit_test(sqlite_store_test stipple_queue)
 stipple_add_unit_test(sqlite_store_test stipple_stores)
 add_executable(job_store_test unit/job_store_test.cpp)

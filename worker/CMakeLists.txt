@@ -25,6 +25,24 @@ target_include_directories(stipple_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(stipple_engine PUBLIC stipple_proto Threads::Threads PRIVATE OpenMeshCore)
 stipple_target_defaults(stipple_engine)
 
+# Scenes: glTF 2.0 (tinygltf, Debian's shared build) and OBJ groups (through the engine's
+# load_mesh) into a flat Scene, and the CPU reference of its evaluation (skinning, morph targets,
+# animation).
+find_package(TinyGLTF REQUIRED)
+add_library(stipple_scene
+  scene/gltf_container.cpp
+  scene/gltf_accessors.cpp
+  scene/gltf_reader.cpp
+  scene/gltf_animation.cpp
+  scene/scene_eval.cpp
+  scene/obj_groups.cpp
+  scene/triangle_match.cpp
+)
+target_include_directories(stipple_scene PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(stipple_scene PUBLIC stipple_proto stipple_engine
+                      PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
+stipple_target_defaults(stipple_scene)
+
 # One pipeline for the CLI and the worker process.
 add_library(stipple_pipeline
   pipeline/pipeline.cpp
@@ -33,13 +51,18 @@ add_library(stipple_pipeline
 target_link_libraries(stipple_pipeline PUBLIC stipple_engine stipple_format stipple_baseline)
 stipple_target_defaults(stipple_pipeline)
 
+# `stipple build scene.glb`: one hierarchy per scene object through the pipeline above.
+add_library(stipple_scene_build scene/scene_build.cpp)
+target_link_libraries(stipple_scene_build PUBLIC stipple_scene stipple_pipeline PRIVATE stipple_format)
+stipple_target_defaults(stipple_scene_build)
+
 # The `stipple` command line tool.
 add_executable(stipple
   cli/main.cpp
   cli/arg_parser.cpp
   cli/build_command.cpp
 )
-target_link_libraries(stipple PRIVATE stipple_pipeline)
+target_link_libraries(stipple PRIVATE stipple_pipeline stipple_scene_build)
 stipple_target_defaults(stipple)
 # `stipple info` and `stipple export`: the hierarchy files (stipple_format).
 target_sources(stipple PRIVATE cli/info_command.cpp cli/export_command.cpp)
