@@ -65,7 +65,6 @@ stipple_add_unit_test(obj_groups_test stipple_scene)
 stipple_add_unit_test(scene_build_test stipple_scene_build stipple_format)
 target_compile_definitions(scene_build_test PRIVATE STIPPLE_CLI_BIN="$<TARGET_FILE:stipple>")
 add_dependencies(scene_build_test stipple)
-stipple_add_unit_test(sqlite_store_test stipple_queue)
 stipple_add_unit_test(sqlite_store_test stipple_stores)
 add_executable(job_store_test unit/job_store_test.cpp)
 target_link_libraries(job_store_test PRIVATE stipple_stores stipple_pg_test_support
