@@ -168,9 +168,8 @@ def scenario_streams(port, streams):
 
 def scenario_flood(port, pid, floods):
     before = rss_kb(pid)
-    block = b"GET /healthz HTTP/1.1\r\nHost: x\r\n"
-    while len(block) < (5 << 20):
-        block += b"X-Flood: " + b"a" * 4000 + b"\r\n"
+    field = b"X-Flood: " + b"a" * 4000 + b"\r\n"
+    block = b"GET /healthz HTTP/1.1\r\nHost: x\r\n" + field * ((5 << 20) // len(field) + 1)
     statuses = []
 
     def one():
