@@ -72,10 +72,9 @@ void install_api(httplib::Server& server, queue::JobStore& store, const ApiParam
     if (req.method == "POST" && over_limit(req, p.max_upload_bytes)) {
       // The body stays unread, so the connection ends after this (http/connection_server.h).
       send_problem(
-          res,
-          make_problem(413, "Content-Length " + req.get_header_value("Content-Length") +
-                                " is over the limit of " + std::to_string(p.max_upload_bytes) +
-                                " bytes"));
+          res, make_problem(413, "Content-Length " + req.get_header_value("Content-Length") +
+                                     " is over the limit of " + std::to_string(p.max_upload_bytes) +
+                                     " bytes"));
       return false;
     }
     return true;

@@ -18,8 +18,8 @@
 #include <sys/resource.h>
 
 #include "api.h"
-#include "http/connection_server.h"
 #include "errors/errors.h"
+#include "http/connection_server.h"
 #include "queue/sqlite_store.h"
 #include "supervisor.h"
 #include "view_renderer.h"

@@ -71,10 +71,10 @@ void get_events(const Request& req, Response& res, queue::JobStore& store,
   state->first = store.get(id);
   if (!state->first) raise(404, "no job " + id);
   res.set_header("Cache-Control", "no-store");
-  res.set_chunked_content_provider(
-      "text/event-stream", [events, id, state](size_t, httplib::DataSink& sink) {
-        return pump_events(*events, id, *state, sink);
-      });
+  res.set_chunked_content_provider("text/event-stream",
+                                   [events, id, state](size_t, httplib::DataSink& sink) {
+                                     return pump_events(*events, id, *state, sink);
+                                   });
 }
 
 }  // namespace

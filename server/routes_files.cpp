@@ -5,10 +5,10 @@
 #include <fstream>
 #include <sstream>
 
-#include "queue/content_hash.h"
 #include "http/byte_ranges.h"
 #include "http/request_head.h"
 #include "job_json.h"
+#include "queue/content_hash.h"
 #include "routes.h"
 #include "view_renderer.h"
 
@@ -65,7 +65,7 @@ fs::path result_file(const Request& req, Response& res, queue::JobStore& store, 
 
 // Pieces of a 206 answer: literal bytes (multipart framing) or a slice of the file.
 struct Piece {
-  std::string text;           // used when `length` of the file slice is 0
+  std::string text;  // used when `length` of the file slice is 0
   uint64_t offset = 0, length = 0;
 };
 
@@ -75,25 +75,26 @@ void serve_pieces(Response& res, const fs::path& path, std::vector<Piece> pieces
   for (const Piece& pc : pieces) total += pc.length ? pc.length : pc.text.size();
   auto file = std::make_shared<std::ifstream>(path, std::ios::binary);
   auto parts = std::make_shared<std::vector<Piece>>(std::move(pieces));
-  res.set_content_provider(
-      size_t(total), type, [file, parts](size_t offset, size_t, httplib::DataSink& sink) {
-        uint64_t at = 0;  // find the piece holding `offset`
-        for (const Piece& pc : *parts) {
-          uint64_t n = pc.length ? pc.length : pc.text.size();
-          if (offset >= at + n) {
-            at += n;
-            continue;
-          }
-          uint64_t skip = offset - at;
-          if (!pc.length) return sink.write(pc.text.data() + skip, size_t(n - skip));
-          std::vector<char> buf(size_t(std::min<uint64_t>(n - skip, 1 << 16)));
-          file->seekg(std::streamoff(pc.offset + skip));
-          file->read(buf.data(), std::streamsize(buf.size()));
-          auto got = size_t(file->gcount());
-          return got > 0 && sink.write(buf.data(), got);
-        }
-        return false;
-      });
+  res.set_content_provider(size_t(total), type,
+                           [file, parts](size_t offset, size_t, httplib::DataSink& sink) {
+                             uint64_t at = 0;  // find the piece holding `offset`
+                             for (const Piece& pc : *parts) {
+                               uint64_t n = pc.length ? pc.length : pc.text.size();
+                               if (offset >= at + n) {
+                                 at += n;
+                                 continue;
+                               }
+                               uint64_t skip = offset - at;
+                               if (!pc.length)
+                                 return sink.write(pc.text.data() + skip, size_t(n - skip));
+                               std::vector<char> buf(size_t(std::min<uint64_t>(n - skip, 1 << 16)));
+                               file->seekg(std::streamoff(pc.offset + skip));
+                               file->read(buf.data(), std::streamsize(buf.size()));
+                               auto got = size_t(file->gcount());
+                               return got > 0 && sink.write(buf.data(), got);
+                             }
+                             return false;
+                           });
 }
 
 // 200, 206 (one range, or multipart/byteranges) or 416, decided by http/byte_ranges.h.
@@ -106,8 +107,8 @@ void serve_file(const Request& req, Response& res, const fs::path& path, uint64_
   http::RangeResult r = http::decide_ranges(range, size);
   if (r.outcome == http::RangeOutcome::Unsatisfiable) {
     res.set_header("Content-Range", "bytes */" + std::to_string(size));
-    raise(416, "the range '" + range + "' is outside the " + std::to_string(size) + " bytes of " +
-                   name);
+    raise(416,
+          "the range '" + range + "' is outside the " + std::to_string(size) + " bytes of " + name);
   }
   if (r.outcome == http::RangeOutcome::Full) {
     serve_pieces(res, path, {{"", 0, size}}, type);
@@ -123,8 +124,8 @@ void serve_file(const Request& req, Response& res, const fs::path& path, uint64_
   const std::string boundary = "stipple-" + queue::random_id();
   std::vector<Piece> pieces;
   for (const http::ByteRange& b : r.ranges) {
-    pieces.push_back({"--" + boundary + "\r\nContent-Type: " + type + "\r\nContent-Range: " +
-                          http::content_range(b, size) + "\r\n\r\n",
+    pieces.push_back({"--" + boundary + "\r\nContent-Type: " + type +
+                          "\r\nContent-Range: " + http::content_range(b, size) + "\r\n\r\n",
                       0, 0});
     pieces.push_back({"", b.first, b.last - b.first + 1});
     pieces.push_back({"\r\n", 0, 0});

@@ -89,7 +89,7 @@ void submit_upload(const Request& req, Response& res, queue::JobStore& store, Up
   if (sink.too_large()) {
     // We stopped reading mid-body; the connection ends after this answer.
     send_problem(res, make_problem(413, "the mesh is larger than the limit of " +
-                                                 std::to_string(max_upload) + " bytes"));
+                                            std::to_string(max_upload) + " bytes"));
     return;
   }
   JobOptions options;

@@ -15,8 +15,7 @@ namespace fs = std::filesystem;
 using httplib::Request;
 using httplib::Response;
 
-std::string metrics_text(queue::JobStore& store, const WorkerSupervisor* sup,
-                         const ApiParams& p) {
+std::string metrics_text(queue::JobStore& store, const WorkerSupervisor* sup, const ApiParams& p) {
   queue::QueueCounts c = store.counts();
   std::ostringstream o;
   o << "# HELP stipple_queue_depth Jobs waiting for a worker.\n"

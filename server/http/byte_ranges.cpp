@@ -34,7 +34,7 @@ std::optional<Spec> parse_spec(std::string_view s) {
   Spec spec;
   if (!a.empty() && !(spec.first = digits(a))) return std::nullopt;
   if (!b.empty() && !(spec.last = digits(b))) return std::nullopt;
-  if (!spec.first && !spec.last) return std::nullopt;         // "-"
+  if (!spec.first && !spec.last) return std::nullopt;                            // "-"
   if (spec.first && spec.last && *spec.last < *spec.first) return std::nullopt;  // "9-3"
   return spec;
 }

@@ -34,14 +34,15 @@ HeadWait read_head(Connection& c, const ConnectionParams& p, size_t& end) {
   if (started) deadline = Clock::now() + std::chrono::milliseconds(p.head_timeout_ms);
   while ((end = find_head_end(c.buf)) == 0) {
     if (c.buf.size() > p.head.max_head_bytes) {
-      write_refusal(c.fd, 431, "the request head is over " +
-                                   std::to_string(p.head.max_head_bytes) + " bytes");
+      write_refusal(c.fd, 431,
+                    "the request head is over " + std::to_string(p.head.max_head_bytes) + " bytes");
       return HeadWait::Refused;
     }
     if (!wait_readable(c.fd, deadline)) {
       if (!started) return HeadWait::Idle;
-      write_refusal(c.fd, 408, "the request head did not arrive within " +
-                                   std::to_string(p.head_timeout_ms) + " ms");
+      write_refusal(
+          c.fd, 408,
+          "the request head did not arrive within " + std::to_string(p.head_timeout_ms) + " ms");
       return HeadWait::Refused;
     }
     if (fill(c, p.head.max_head_bytes + 1 - c.buf.size()) <= 0) return HeadWait::Idle;
@@ -182,8 +183,10 @@ void ConnectionServer::serve(int fd) {
     size_t end = 0;
     HeadWait w = read_head(c, params_, end);
     if (w == HeadWait::Idle) return;
-    RequestHead head = w == HeadWait::Ready ? parse_request_head(std::string_view(c.buf).substr(0, end), params_.head)
-                                             : RequestHead{};
+    RequestHead head =
+        w == HeadWait::Ready
+            ? parse_request_head(std::string_view(c.buf).substr(0, end), params_.head)
+            : RequestHead{};
     if (w == HeadWait::Refused || head.status != 0) {
       if (w == HeadWait::Ready) write_refusal(fd, head.status, head.detail);
       linger_close(fd);
@@ -191,8 +194,8 @@ void ConnectionServer::serve(int fd) {
     }
     c.buf.erase(0, end);
     RequestStream stream(c, head, params_.body_timeout_ms);
-    bool last = head.framing == BodyFraming::Chunked ||
-                served + 1 == params_.max_requests_per_connection;
+    bool last =
+        head.framing == BodyFraming::Chunked || served + 1 == params_.max_requests_per_connection;
     bool closed = false;
     t_request = &stream;
     bool ok = process_request(stream, last, closed, [&](httplib::Request& req) {

@@ -22,10 +22,10 @@ namespace stipple::server::http {
 
 struct ConnectionParams {
   HeadLimits head;
-  int head_timeout_ms = 10000;      // first byte to blank line; 408 after
-  int idle_timeout_ms = 5000;       // keep-alive wait for the next request; closed quietly
-  int body_timeout_ms = 30000;      // longest pause inside a body or a write
-  int max_connections = 4096;       // more at once: 503 and closed
+  int head_timeout_ms = 10000;  // first byte to blank line; 408 after
+  int idle_timeout_ms = 5000;   // keep-alive wait for the next request; closed quietly
+  int body_timeout_ms = 30000;  // longest pause inside a body or a write
+  int max_connections = 4096;   // more at once: 503 and closed
   int max_requests_per_connection = 1000;
   int listen_backlog = 1024;
 };

@@ -90,8 +90,8 @@ RequestHead parse_fields(const std::vector<std::string_view>& lines, RequestHead
   for (size_t i = 1; i < lines.size(); ++i) {
     std::string_view line = lines[i];
     if (line.size() > limits.max_line_bytes) {
-      return refuse(431, "a header field is longer than " +
-                             std::to_string(limits.max_line_bytes) + " bytes");
+      return refuse(
+          431, "a header field is longer than " + std::to_string(limits.max_line_bytes) + " bytes");
     }
     size_t colon = line.find(':');
     if (colon == 0 || colon == std::string_view::npos ||
@@ -120,14 +120,15 @@ RequestHead parse_fields(const std::vector<std::string_view>& lines, RequestHead
     h.forwarded.append(line).append("\r\n");
   }
   if (has_te && has_length) {
-    return refuse(400, "both Content-Length and Transfer-Encoding: a request must have one framing");
+    return refuse(400,
+                  "both Content-Length and Transfer-Encoding: a request must have one framing");
   }
   if (has_length) {
     h.forwarded += "Content-Length: " + std::to_string(h.content_length) + "\r\n";
   }
-  h.framing = has_te ? BodyFraming::Chunked
-                     : has_length && h.content_length > 0 ? BodyFraming::Length
-                                                          : BodyFraming::None;
+  h.framing = has_te                               ? BodyFraming::Chunked
+              : has_length && h.content_length > 0 ? BodyFraming::Length
+                                                   : BodyFraming::None;
   h.forwarded += "\r\n";
   return h;
 }
@@ -146,15 +147,15 @@ size_t find_head_end(std::string_view buf) {
 
 RequestHead parse_request_head(std::string_view head, const HeadLimits& limits) {
   if (head.size() > limits.max_head_bytes) {
-    return refuse(431, "the request head is over " + std::to_string(limits.max_head_bytes) +
-                           " bytes");
+    return refuse(431,
+                  "the request head is over " + std::to_string(limits.max_head_bytes) + " bytes");
   }
   while (!head.empty() && (head.front() == '\r' || head.front() == '\n')) head.remove_prefix(1);
   std::vector<std::string_view> lines = split_lines(head);
   if (lines.empty()) return refuse(400, "empty request");
   if (lines[0].size() > limits.max_line_bytes) {
-    return refuse(414, "the request line is over " + std::to_string(limits.max_line_bytes) +
-                           " bytes");
+    return refuse(414,
+                  "the request line is over " + std::to_string(limits.max_line_bytes) + " bytes");
   }
   RequestHead h;
   if (!parse_request_line(lines[0], h)) return refuse(400, "malformed request line");

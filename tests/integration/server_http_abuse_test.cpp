@@ -44,13 +44,13 @@ std::string post_head(size_t length, const std::string& type = "model/obj",
          "\r\nContent-Length: " + std::to_string(length) + "\r\n" + extra + "\r\n";
 }
 
-std::string form(const std::string& boundary, const std::vector<std::string>& meshes,
-                 bool closed) {
+std::string form(const std::string& boundary, const std::vector<std::string>& meshes, bool closed) {
   std::string b;
   for (const std::string& m : meshes) {
     b += "--" + boundary +
          "\r\nContent-Disposition: form-data; name=\"mesh\"; filename=\"m.obj\"\r\n"
-         "Content-Type: application/octet-stream\r\n\r\n" + m + "\r\n";
+         "Content-Type: application/octet-stream\r\n\r\n" +
+         m + "\r\n";
   }
   return b + (closed ? "--" + boundary + "--\r\n" : "");
 }
@@ -205,8 +205,8 @@ int count_fields(const std::string& answer, const std::string& field) {
 
 TEST_F(ServerHttpAbuseTest, RangesFollowRfc9110AndCannotAmplify) {
   ServerProcess& s = start({"--workers", "1"});
-  auto r = upload(*std::make_unique<httplib::Client>(s.client()), obj(), "m.obj",
-                  R"({"points":2000})");
+  auto r =
+      upload(*std::make_unique<httplib::Client>(s.client()), obj(), "m.obj", R"({"points":2000})");
   ASSERT_TRUE(r && r->status == 202);
   nlohmann::json job = wait_for_job(s, parse_json(r)["id"]);
   ASSERT_EQ(job["status"], "succeeded") << job.dump();
@@ -232,8 +232,7 @@ TEST_F(ServerHttpAbuseTest, RangesFollowRfc9110AndCannotAmplify) {
   EXPECT_EQ(items->status, 200) << "an unknown unit is ignored";
   auto two = cli.Get(url.c_str(), {{"Range", "bytes=0-1,10-12"}});
   EXPECT_EQ(two->status, 206);
-  EXPECT_NE(two->get_header_value("Content-Type").find("multipart/byteranges"),
-            std::string::npos);
+  EXPECT_NE(two->get_header_value("Content-Type").find("multipart/byteranges"), std::string::npos);
   EXPECT_NE(two->body.find("Content-Range: bytes 10-12/" + sz), std::string::npos) << two->body;
   RawConn raw(s.port());
   raw.send_all("GET " + url + " HTTP/1.1\r\nHost: x\r\nRange: bytes=" + sz + "-\r\n\r\n");
@@ -246,13 +245,13 @@ TEST_F(ServerHttpAbuseTest, RangesFollowRfc9110AndCannotAmplify) {
 TEST_F(ServerHttpAbuseTest, ASecondServerOnATakenPortRefusesToStart) {
   ServerProcess& s = start();
   fs::path log = dir_ / "second.log";
-  pid_t pid = spawn_logged({STIPPLE_SERVER_BIN, "--host", "127.0.0.1", "--port",
-                            std::to_string(s.port()), "--data", (dir_ / "data2").string(),
-                            "--workers", "0"},
-                           log);
+  pid_t pid =
+      spawn_logged({STIPPLE_SERVER_BIN, "--host", "127.0.0.1", "--port", std::to_string(s.port()),
+                    "--data", (dir_ / "data2").string(), "--workers", "0"},
+                   log);
   int status = 0;
-  bool exited = wait_until([&] { return waitpid(pid, &status, WNOHANG) == pid; },
-                           std::chrono::seconds(15));
+  bool exited =
+      wait_until([&] { return waitpid(pid, &status, WNOHANG) == pid; }, std::chrono::seconds(15));
   if (!exited) {
     kill(pid, SIGKILL);
     waitpid(pid, &status, 0);

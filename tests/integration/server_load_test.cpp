@@ -70,8 +70,8 @@ class ServerLoadTest : public ::testing::Test {
   int upload_status(int seed) {
     write_obj(make_icosahedron(), dir_ / "i.obj");
     auto cli = server_->client();
-    auto r = upload(cli, read_file(dir_ / "i.obj"), "i.obj",
-                    "{\"seed\":" + std::to_string(seed) + "}");
+    auto r =
+        upload(cli, read_file(dir_ / "i.obj"), "i.obj", "{\"seed\":" + std::to_string(seed) + "}");
     return r ? r->status : -1;
   }
 
@@ -105,8 +105,8 @@ TEST_F(ServerLoadTest, AThousandEventStreamsDoNotDelayHealthOrUploads) {
     streams.back().send_all(get);
   }
   int open = 0;
-  for (RawConn& s : streams) open += s.read_until("event: job", milliseconds(20000))
-                                         .find("event: job") != std::string::npos;
+  for (RawConn& s : streams)
+    open += s.read_until("event: job", milliseconds(20000)).find("event: job") != std::string::npos;
   EXPECT_EQ(open, 1000) << "streams that got their first event";
   milliseconds worst = slowest_healthz();
   EXPECT_LT(worst, kCiBound) << "slowest /healthz with 1000 streams: " << worst.count();

@@ -10,9 +10,10 @@ namespace {
 std::string answer_to_oversized_post(int port, uint64_t content_length, const std::string& then) {
   RawConn conn(port);
   if (!conn.ok()) return "connect failed";
-  conn.send_all("POST /v1/jobs?format=obj HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: "
-                "model/obj\r\nContent-Length: " +
-                std::to_string(content_length) + "\r\n\r\n");
+  conn.send_all(
+      "POST /v1/jobs?format=obj HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: "
+      "model/obj\r\nContent-Length: " +
+      std::to_string(content_length) + "\r\n\r\n");
   conn.read_response(std::chrono::seconds(5));  // the answer to the headers alone
   if (!then.empty()) conn.send_all(then);
   return conn.read_until("", std::chrono::seconds(5));

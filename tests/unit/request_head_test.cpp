@@ -50,10 +50,10 @@ TEST(RequestHead, RejectsAmbiguousOrInvalidBodyFraming) {
 }
 
 TEST(RequestHead, RejectsMalformedLines) {
-  for (const char* head : {"GET /\r\n\r\n", "GET  / HTTP/1.1\r\n\r\n", "GET / HTTP/2.0\r\n\r\n",
-                           "G(T / HTTP/1.1\r\n\r\n", "GET / HTTP/1.1\r\nNo colon\r\n\r\n",
-                           "GET / HTTP/1.1\r\nA: b\r\n folded\r\n\r\n",
-                           "GET / HTTP/1.1\r\nBad Name: x\r\n\r\n"}) {
+  for (const char* head :
+       {"GET /\r\n\r\n", "GET  / HTTP/1.1\r\n\r\n", "GET / HTTP/2.0\r\n\r\n",
+        "G(T / HTTP/1.1\r\n\r\n", "GET / HTTP/1.1\r\nNo colon\r\n\r\n",
+        "GET / HTTP/1.1\r\nA: b\r\n folded\r\n\r\n", "GET / HTTP/1.1\r\nBad Name: x\r\n\r\n"}) {
     EXPECT_EQ(parse_request_head(head).status, 400) << head;
   }
 }
@@ -64,16 +64,15 @@ TEST(RequestHead, BoundsHeadSizeFieldCountAndLineLength) {
   std::string head = "GET / HTTP/1.1\r\n";
   for (int i = 0; i < 4; ++i) head += "X-" + std::to_string(i) + ": 1\r\n";
   EXPECT_EQ(parse_request_head(head + "\r\n", lim).status, 431);
-  EXPECT_EQ(parse_request_head("GET / HTTP/1.1\r\nX: " + std::string(9000, 'a') + "\r\n\r\n")
-                .status,
-            431);
-  EXPECT_EQ(parse_request_head("GET /" + std::string(9000, 'a') + " HTTP/1.1\r\n\r\n").status,
-            414);
+  EXPECT_EQ(
+      parse_request_head("GET / HTTP/1.1\r\nX: " + std::string(9000, 'a') + "\r\n\r\n").status,
+      431);
+  EXPECT_EQ(parse_request_head("GET /" + std::string(9000, 'a') + " HTTP/1.1\r\n\r\n").status, 414);
   lim = HeadLimits{};
   lim.max_head_bytes = 64;
-  EXPECT_EQ(parse_request_head("GET / HTTP/1.1\r\nX: " + std::string(60, 'a') + "\r\n\r\n", lim)
-                .status,
-            431);
+  EXPECT_EQ(
+      parse_request_head("GET / HTTP/1.1\r\nX: " + std::string(60, 'a') + "\r\n\r\n", lim).status,
+      431);
 }
 
 }  // namespace
