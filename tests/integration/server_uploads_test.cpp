@@ -76,7 +76,11 @@ TEST_F(ServerApiTest, BadUploadsGetClearProblemsAndTheServerKeepsWorking) {
         "model/obj");
     if (r) expect_problem(r, 413, "chunked body over the limit");
   }
+}
 
+TEST_F(ServerApiTest, MeshesTheLoaderRefusesFailTheirJobAndTheServerKeepsWorking) {
+  ServerProcess& s = start({"--max-upload", "1M"});
+  auto cli = s.client();
   // Meshes that pass the cheap checks but not the loader: the job fails, blaming the input.
   std::string ply = mesh_file(make_icosphere(1), "s.ply");
   std::string huge_header =
