@@ -18,9 +18,9 @@
 #include <sys/resource.h>
 
 #include "api.h"
-#include "http/connection_server.h"
 #include "data_checks.h"
 #include "errors/errors.h"
+#include "http/connection_server.h"
 #include "open_store.h"
 #include "supervisor.h"
 #include "view_renderer.h"

@@ -165,6 +165,7 @@ function(stipple_add_integration_test name)
                        TIMEOUT 300)
 endfunction()
 stipple_add_integration_test(server_api_test)
+stipple_add_integration_test(server_uploads_test)
 stipple_add_integration_test(server_resilience_test)
 
 # Lint (label lint): the checks of the contracts and the code, no build outputs but the server.
