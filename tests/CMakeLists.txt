@@ -37,20 +37,12 @@ stipple_add_unit_test(job_runner_test stipple_job_runner)
 stipple_add_unit_test(worker_service_test stipple_worker_service)
 stipple_add_unit_test(hierarchy_ply_test stipple_format)
 stipple_add_unit_test(hierarchy_draco_test stipple_format draco::draco)
-# `stipple info` / `stipple export` in-process: their sources, without the rest of the CLI.
-stipple_add_unit_test(cli_format_test stipple_format)
-target_sources(cli_format_test PRIVATE ${PROJECT_SOURCE_DIR}/worker/cli/info_command.cpp
-  ${PROJECT_SOURCE_DIR}/worker/cli/export_command.cpp ${PROJECT_SOURCE_DIR}/worker/cli/arg_parser.cpp)
-target_include_directories(cli_format_test PRIVATE ${PROJECT_SOURCE_DIR}/worker)
-stipple_add_unit_test(baseline_test stipple_baseline)
+# `stipple info` / `stipple export` in-process (stipple_cli).
+stipple_add_unit_test(cli_format_test stipple_cli stipple_format)
 # baseline_test also runs `stipple measure` in-process.
-target_sources(baseline_test PRIVATE ${PROJECT_SOURCE_DIR}/worker/cli/measure_command.cpp
-               ${PROJECT_SOURCE_DIR}/worker/cli/arg_parser.cpp)
-target_link_libraries(baseline_test PRIVATE stipple_format)
-stipple_add_unit_test(preview_test stipple_preview stipple_pipeline stipple_baseline)
+stipple_add_unit_test(baseline_test stipple_baseline stipple_cli stipple_format)
 # preview_test also runs `stipple render` in-process.
-target_sources(preview_test PRIVATE ${PROJECT_SOURCE_DIR}/worker/cli/render_command.cpp
-               ${PROJECT_SOURCE_DIR}/worker/cli/arg_parser.cpp)
+stipple_add_unit_test(preview_test stipple_preview stipple_pipeline stipple_baseline stipple_cli)
 
 # The pipeline in-process, and the `stipple` binary as users run it.
 stipple_add_unit_test(pipeline_test stipple_pipeline)

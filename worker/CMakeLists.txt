@@ -24,17 +24,26 @@ add_library(stipple_pipeline
 target_link_libraries(stipple_pipeline PUBLIC stipple_engine stipple_format stipple_baseline)
 stipple_target_defaults(stipple_pipeline)
 
-# The `stipple` command line tool.
-add_executable(stipple
-  cli/main.cpp
+# The commands of the `stipple` command line tool (cli/commands.h), a library so the tests run
+# them in-process: build (stipple_pipeline), info and export (stipple_format), measure
+# (stipple_baseline), render (stipple_preview).
+add_library(stipple_cli
   cli/arg_parser.cpp
   cli/build_command.cpp
+  cli/info_command.cpp
+  cli/export_command.cpp
+  cli/measure_command.cpp
+  cli/render_command.cpp
 )
-target_link_libraries(stipple PRIVATE stipple_pipeline)
+target_include_directories(stipple_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(stipple_cli PUBLIC stipple_proto
+                      PRIVATE stipple_pipeline stipple_format stipple_baseline stipple_preview)
+stipple_target_defaults(stipple_cli)
+
+# The `stipple` command line tool: main() maps the commands' typed errors to exit codes.
+add_executable(stipple cli/main.cpp)
+target_link_libraries(stipple PRIVATE stipple_cli)
 stipple_target_defaults(stipple)
-# `stipple info` and `stipple export`: the hierarchy files (stipple_format).
-target_sources(stipple PRIVATE cli/info_command.cpp cli/export_command.cpp)
-target_link_libraries(stipple PRIVATE stipple_format)
 
 # The paper's baseline (RTA mesh simplification) and uniform random sampling, for the benchmarks
 # and `stipple build --method simplification`. OpenMesh's Decimater lives in OpenMeshTools.
@@ -45,9 +54,6 @@ add_library(stipple_baseline
 )
 target_link_libraries(stipple_baseline PUBLIC stipple_engine PRIVATE OpenMeshCore OpenMeshTools)
 stipple_target_defaults(stipple_baseline)
-# `stipple measure`: the spacing of any PLY point set (reads it through stipple_baseline).
-target_sources(stipple PRIVATE cli/measure_command.cpp)
-target_link_libraries(stipple PRIVATE stipple_baseline)
 
 # Offscreen stipple rendering (OSMesa) with the shared shaders of proto/shaders, PNG previews.
 # The shaders are embedded at build time, so the installed binary needs no source tree.
@@ -80,9 +86,6 @@ target_include_directories(stipple_preview
 target_link_libraries(stipple_preview PUBLIC stipple_proto
                       PRIVATE stipple_format PkgConfig::OSMESA PNG::PNG)
 stipple_target_defaults(stipple_preview)
-# `stipple render`.
-target_sources(stipple PRIVATE cli/render_command.cpp)
-target_link_libraries(stipple PRIVATE stipple_preview)
 
 # The stipple-worker process: claim from proto/queue, run the pipeline in a child process under
 # limits, heartbeat, complete fenced on (job, attempt). No HTTP here.

@@ -412,19 +412,13 @@ std::vector<AttributeBytes> measure_hierarchy_drc(const PointHierarchy& h, const
   const void* data[kAttributeCount] = {h.position.data(), h.normal.data(), h.radius.data(),
                                        h.level.data(),    h.face.data(),   h.uv.data()};
   const int bits[kAttributeCount] = {p.position_bits, p.normal_bits, 0, 0, 0, p.uv_bits};
-  auto encoded_size = [&](int a, bool with_values) {
+  auto encoded_size = [&](int a) {
     draco::PointCloudBuilder builder;
     builder.Start(static_cast<draco::PointIndex::ValueType>(n));
     const int id =
         builder.AddAttribute(kAttributes[a].type, static_cast<int8_t>(kAttributes[a].components),
                              kAttributes[a].data_type);
-    if (with_values) {
-      builder.SetAttributeValuesForAllPoints(id, data[a], 0);
-    } else {
-      // Same attribute, all zero: what remains is the per-file overhead.
-      std::vector<char> zeros(n * 4 * static_cast<size_t>(kAttributes[a].components), 0);
-      builder.SetAttributeValuesForAllPoints(id, zeros.data(), 0);
-    }
+    builder.SetAttributeValuesForAllPoints(id, data[a], 0);
     auto pc = builder.Finalize(false);
     draco::ExpertEncoder encoder(*pc);
     encoder.SetEncodingMethod(draco::POINT_CLOUD_SEQUENTIAL_ENCODING);
@@ -435,9 +429,9 @@ std::vector<AttributeBytes> measure_hierarchy_drc(const PointHierarchy& h, const
     return out.size();
   };
   std::vector<AttributeBytes> result;
-  for (int a = 0; a < kAttributeCount; ++a) {
-    result.push_back({kAttributes[a].name, encoded_size(a, true)});
-  }
+  result.reserve(kAttributeCount);
+  for (int a = 0; a < kAttributeCount; ++a)
+    result.push_back({kAttributes[a].name, encoded_size(a)});
   return result;
 }
 
