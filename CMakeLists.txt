@@ -23,6 +23,11 @@ add_subdirectory(worker)
 add_subdirectory(server)
 add_subdirectory(web_client)
 
+# The server links no engine code (docs/ARCHITECTURE.md).
+include(cmake/StippleLayering.cmake)
+stipple_check_no_link(stipple-server stipple_engine stipple_baseline stipple_pipeline
+                      stipple_preview stipple_cli stipple_worker_service OpenMeshCore draco::draco)
+
 if(STIPPLE_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
