@@ -10,6 +10,8 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 include(cmake/StippleTarget.cmake)
+# compile_commands.json for clang-tidy (scripts/clang-tidy.sh, ctest clang_tidy).
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 find_package(Threads REQUIRED)
 find_package(OpenMesh REQUIRED)

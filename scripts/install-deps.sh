@@ -10,7 +10,8 @@ pkgs=(build-essential cmake ninja-build pkg-config git
       libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev libssl-dev zlib1g-dev
       libosmesa6-dev libpng-dev
       libgtest-dev libgmock-dev libbenchmark-dev
-      curl)
+      curl
+      clang-tidy)  # the lint stage: ctest clang_tidy (scripts/clang-tidy.sh)
 # Node.js: keep a preinstalled one (it ships npm); otherwise Debian's.
 command -v npm >/dev/null 2>&1 || pkgs+=(nodejs npm)
 for a in "$@"; do

@@ -48,6 +48,7 @@ void WorkerSupervisor::spawn(Slot& slot) {
                                    "--supervised"};
   args.insert(args.end(), params_.worker_args.begin(), params_.worker_args.end());
   std::vector<char*> argv;
+  argv.reserve(args.size() + 1);
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
   pid_t parent = getpid();

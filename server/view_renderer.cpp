@@ -70,6 +70,7 @@ std::string read_tail(const fs::path& p, size_t max_bytes) {
 // `timeout` seconds. Returns the wait status.
 int run_child(const std::vector<std::string>& args, const fs::path& err, int timeout) {
   std::vector<char*> argv;
+  argv.reserve(args.size() + 1);
   for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
   pid_t pid = fork();
@@ -150,7 +151,7 @@ fs::path ViewRenderer::render(const std::string& job_id, const fs::path& result_
   std::string canonical;
   for (const auto& [k, v] : view) canonical += k + "=" + v + "\n";
   const fs::path dir = params_.cache_dir / job_id;
-  const fs::path png = dir / ("view-" + queue::sha256_hex(canonical).substr(0, 32) + ".png");
+  fs::path png = dir / ("view-" + queue::sha256_hex(canonical).substr(0, 32) + ".png");
   std::error_code ec;
   if (fs::exists(png, ec)) return png;
 

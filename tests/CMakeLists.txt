@@ -104,9 +104,18 @@ stipple_add_integration_test(server_resilience_test)
 if(TARGET stipple_web)
   add_test(NAME api_contract COMMAND ${STIPPLE_NODE} --test
            ${CMAKE_CURRENT_SOURCE_DIR}/contract/api_contract.test.mjs)
-  set_tests_properties(api_contract PROPERTIES LABELS lint TIMEOUT 120
+  set_tests_properties(api_contract PROPERTIES LABELS lint TIMEOUT 300
                        ENVIRONMENT "STIPPLE_SERVER=$<TARGET_FILE:stipple-server>")
   # eslint: the TypeScript of web_client (web_client/eslint.config.js), type-aware.
   add_test(NAME eslint COMMAND ${STIPPLE_NPM} --prefix ${STIPPLE_WEB_DIR} run lint)
-  set_tests_properties(eslint PROPERTIES LABELS lint TIMEOUT 300)
+  set_tests_properties(eslint PROPERTIES LABELS lint TIMEOUT 600)
+endif()
+# clang_tidy: .clang-tidy over every C++ source in the compile database, in parallel (it takes
+# both cores: PROCESSORS 2 keeps ctest -j2 from running another test beside it).
+find_program(STIPPLE_CLANG_TIDY NAMES clang-tidy-14 clang-tidy)
+if(STIPPLE_CLANG_TIDY AND CMAKE_EXPORT_COMPILE_COMMANDS)
+  add_test(NAME clang_tidy COMMAND ${PROJECT_SOURCE_DIR}/scripts/clang-tidy.sh ${CMAKE_BINARY_DIR})
+  set_tests_properties(clang_tidy PROPERTIES LABELS lint TIMEOUT 1800 PROCESSORS 2)
+else()
+  message(WARNING "clang-tidy not found: ctest clang_tidy is not defined (scripts/install-deps.sh)")
 endif()

@@ -45,7 +45,7 @@ class SqliteStore final : public JobStore {
   std::filesystem::path result_dir(const std::string& id) const override;
   std::filesystem::path staging_dir(const std::string& id, int attempt) const override;
 
-  SubmitResult submit(const NewJob& job) override;
+  SubmitResult submit(const NewJob& nj) override;
   std::optional<JobRecord> get(const std::string& id) override;
   std::vector<JobRecord> list(int limit, const std::string& after_id) override;
   std::optional<JobRecord> claim(const std::string& worker_id, int64_t lease_ms) override;

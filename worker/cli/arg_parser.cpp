@@ -15,8 +15,8 @@ bool contains(const std::vector<std::string>& v, const std::string& s) {
 
 }  // namespace
 
-ArgParser::ArgParser(const Args& args, std::vector<std::string> options,
-                     std::vector<std::string> flags) {
+ArgParser::ArgParser(const Args& args, const std::vector<std::string>& options,
+                     const std::vector<std::string>& flags) {
   for (size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     if (a.size() > 1 && a[0] == '-' && !(a.size() > 1 && (std::isdigit(a[1]) || a[1] == '.'))) {

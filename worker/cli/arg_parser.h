@@ -13,7 +13,8 @@ namespace stipple::cli {
 class ArgParser {
  public:
   // `flags` take no value; `options` take one. Everything else is a positional argument.
-  ArgParser(const Args& args, std::vector<std::string> options, std::vector<std::string> flags);
+  ArgParser(const Args& args, const std::vector<std::string>& options,
+            const std::vector<std::string>& flags);
 
   const std::vector<std::string>& positional() const { return positional_; }
   std::optional<std::string> get(const std::string& name) const;

@@ -2,6 +2,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <string>
@@ -24,7 +25,7 @@ class TerminalProgress {
     if (stage != stage_ && !stage_.empty()) std::fputc('\n', stderr);
     stage_ = std::string(stage);
     double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
-    std::fprintf(stderr, "\r%-16s %3d%%  %7.2fs", stage_.c_str(), int(fraction * 100 + 0.5),
+    std::fprintf(stderr, "\r%-16s %3d%%  %7.2fs", stage_.c_str(), int(std::lround(fraction * 100)),
                  elapsed);
     std::fflush(stderr);
   }

@@ -30,6 +30,7 @@ namespace stipple::preview::gl {
                                           X(DrawArraysInstanced) X(DrawElements)
 
 struct Api {
+// NOLINTNEXTLINE(bugprone-macro-parentheses): `name` is a declarator, it cannot be parenthesised
 #define STIPPLE_GL_MEMBER(name) decltype(&::gl##name) name = nullptr;
   STIPPLE_GL_FUNCTIONS(STIPPLE_GL_MEMBER)
 #undef STIPPLE_GL_MEMBER

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <system_error>
 
 #include "errors/errors.h"
@@ -68,7 +69,7 @@ PreviewResult render_previews(const std::filesystem::path& dir, const PreviewPar
   }
   const auto& paper = params.style.paper_color;
   auto byte = [](float c) {
-    return static_cast<uint8_t>(std::clamp(c, 0.0f, 1.0f) * 255.0f + 0.5f);
+    return static_cast<uint8_t>(std::lround(std::clamp(c, 0.0f, 1.0f) * 255.0f));
   };
   result.preview = dir / "preview.png";
   write_png(side_by_side(views, {byte(paper[0]), byte(paper[1]), byte(paper[2])}), result.preview);

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# clang-tidy (checks in .clang-tidy) over every C++ source of worker/, server/, proto/ and tests/
+# in the compile database, in parallel; exits non-zero on any finding. ctest clang_tidy (label
+# lint) runs it after the build.
+# Usage: scripts/clang-tidy.sh [BUILD_DIR]   (default build/; jobs: STIPPLE_TIDY_JOBS or nproc)
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+build="$(cd "${1:-$root/build}" && pwd)"
+tidy="$(command -v clang-tidy-14 || command -v clang-tidy)"
+db="$build/compile_commands.json"
+[ -f "$db" ] || { echo "clang-tidy.sh: no $db (configure with CMake first)" >&2; exit 2; }
+# Each source once, ours only (not the build folder's generated files).
+mapfile -t files < <(python3 - "$db" "$root" "$build" <<'PY'
+import json, sys
+db, root, build = sys.argv[1:]
+seen = set()
+for e in json.load(open(db)):
+    f = e["file"]
+    if f.startswith(root + "/") and not f.startswith(build + "/") and f not in seen:
+        if f[len(root) + 1:].split("/")[0] in ("worker", "server", "proto", "tests"):
+            seen.add(f)
+            print(f)
+PY
+)
+echo "clang-tidy: ${#files[@]} files, ${STIPPLE_TIDY_JOBS:-$(nproc)} at a time"
+start=$SECONDS
+status=0
+printf '%s\n' "${files[@]}" |
+  xargs -P "${STIPPLE_TIDY_JOBS:-$(nproc)}" -n 1 "$tidy" -p "$build" --quiet 2>&1 |
+  sed '/^[0-9]* warnings\? generated\.$/d; /^Suppressed [0-9]* warnings/d; /^Use -header-filter/d' ||
+  status=$?
+echo "clang-tidy: $((SECONDS - start)) s, $([ $status -eq 0 ] && echo clean || echo FINDINGS)"
+exit $status
