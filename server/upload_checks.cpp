@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "errors/errors.h"
+#include "format/mesh_formats.h"
 
 namespace stipple::server {
 namespace {
@@ -15,7 +16,9 @@ std::string lower(std::string_view s) {
   return out;
 }
 
-bool is_known(std::string_view f) { return f == "obj" || f == "ply" || f == "stl" || f == "off"; }
+bool is_known(std::string_view f) { return mesh_format_named(f).has_value(); }
+
+const std::string kUse = " (use " + std::string(kMeshFormatNames) + ")";
 
 std::string format_of_type(std::string type) {
   // Drop parameters such as "; charset=utf-8".
@@ -48,8 +51,7 @@ std::string detect_format(std::string_view query_format, std::string_view conten
   if (!query_format.empty()) {
     std::string f = lower(query_format);
     if (!is_known(f)) {
-      throw Unsupported("format '" + std::string(query_format) +
-                        "' is not supported (use obj, ply, stl or off)");
+      throw Unsupported("format '" + std::string(query_format) + "' is not supported" + kUse);
     }
     return f;
   }
@@ -58,15 +60,14 @@ std::string detect_format(std::string_view query_format, std::string_view conten
     std::string f = format_of_type(type);
     if (f.empty()) {
       throw Unsupported("Content-Type '" + std::string(content_type) +
-                        "' is not a supported mesh format (use obj, ply, stl or off)");
+                        "' is not a supported mesh format" + kUse);
     }
     return f;
   }
   if (auto dot = filename.rfind('.'); dot != std::string_view::npos) {
     std::string ext = lower(filename.substr(dot + 1));
     if (is_known(ext)) return ext;
-    throw Unsupported("file extension '." + ext +
-                      "' is not a supported mesh format (use obj, ply, stl or off)");
+    throw Unsupported("file extension '." + ext + "' is not a supported mesh format" + kUse);
   }
   throw Unsupported(
       "cannot tell the mesh format: give ?format=obj|ply|stl|off, a model/* Content-Type or a "
@@ -110,9 +111,9 @@ void check_mesh_magic(std::string_view format, std::string_view head, uint64_t s
     }
     uint32_t n = 0;
     std::memcpy(&n, head.data() + 80, 4);  // little endian on every platform we build for
-    uint64_t need = 84 + 50 * uint64_t(n);
+    uint64_t need = binary_stl_size(n);
     if (n == 0) throw InvalidInput("binary STL declares 0 triangles");
-    if (size < need) {
+    if (size != need) {  // the loader's rule: any other size is not a binary STL
       throw InvalidInput("binary STL declares " + std::to_string(n) + " triangles (" +
                          std::to_string(need) + " bytes) but the file has " + std::to_string(size) +
                          " bytes");

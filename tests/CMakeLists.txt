@@ -33,6 +33,8 @@ stipple_add_unit_test(point_hierarchy_test stipple_engine)
 stipple_add_unit_test(spacing_test stipple_engine)
 stipple_add_unit_test(sqlite_store_test stipple_queue)
 stipple_add_unit_test(http_problem_test stipple_server_lib)
+# The one format table: what the server's upload check accepts, the engine's loader loads.
+stipple_add_unit_test(mesh_formats_test stipple_server_lib stipple_engine)
 stipple_add_unit_test(job_runner_test stipple_job_runner)
 stipple_add_unit_test(worker_service_test stipple_worker_service)
 stipple_add_unit_test(hierarchy_ply_test stipple_format)

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "errors/errors.h"
+#include "format/mesh_formats.h"
 #include "queue/content_hash.h"
 
 namespace stipple::queue {
@@ -223,8 +224,7 @@ fs::path SqliteStore::staging_dir(const std::string& id, int attempt) const {
 
 SubmitResult SqliteStore::submit(const NewJob& nj) {
   std::lock_guard lock(mu_);
-  if (nj.input_format != "obj" && nj.input_format != "ply" && nj.input_format != "stl" &&
-      nj.input_format != "off") {
+  if (!mesh_format_named(nj.input_format)) {
     throw Internal("job store: unexpected input format '" + nj.input_format + "'");
   }
   WriteTxn t(db_, true);

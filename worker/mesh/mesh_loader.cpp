@@ -15,12 +15,14 @@
 #include <cstring>
 #include <limits>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <system_error>
 #include <vector>
 
 #include "errors/errors.h"
+#include "format/mesh_formats.h"
 
 namespace stipple {
 namespace {
@@ -28,7 +30,7 @@ namespace {
 namespace fs = std::filesystem;
 using PolyMesh = OpenMesh::PolyMesh_ArrayKernelT<>;
 
-enum class Format { Obj, Off, Ply, Stl };
+using Format = MeshFormat;  // the one table: proto/format/mesh_formats.h
 
 [[noreturn]] void fail(const fs::path& path, const std::string& problem) {
   throw InvalidInput(path.string() + ": " + problem);
@@ -343,7 +345,7 @@ Expected prescan_stl(const fs::path& path, std::string_view d, bool& binary) {
   if (d.size() >= 84) {
     uint32_t n = 0;
     std::memcpy(&n, d.data() + 80, 4);
-    if (84 + 50 * uint64_t(n) == d.size()) {
+    if (binary_stl_size(n) == d.size()) {
       binary = true;
       e.faces = n;
       // OpenMesh merges STL corners in an ordered map, which a NaN would break: check first.
@@ -363,7 +365,7 @@ Expected prescan_stl(const fs::path& path, std::string_view d, bool& binary) {
     uint32_t n = 0;
     std::memcpy(&n, d.data() + 80, 4);
     fail(path, "binary STL declares " + std::to_string(n) + " triangles, which need " +
-                   std::to_string(84 + 50 * uint64_t(n)) + " bytes, but the file has " +
+                   std::to_string(binary_stl_size(n)) + " bytes, but the file has " +
                    std::to_string(d.size()));
   }
   if (d.substr(i, 5) != "solid")
@@ -519,19 +521,13 @@ LoadResult load_mesh(const fs::path& path, const LoadParams& params) {
   std::string ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
                  [](unsigned char c) { return std::tolower(c); });
-  Format format;
-  if (ext == ".obj") {
-    format = Format::Obj;
-  } else if (ext == ".off") {
-    format = Format::Off;
-  } else if (ext == ".ply") {
-    format = Format::Ply;
-  } else if (ext == ".stl") {
-    format = Format::Stl;
-  } else {
-    throw Unsupported(path.string() + ": unsupported mesh format '" + ext +
-                      "' (expected .obj, .ply, .stl or .off)");
+  std::optional<MeshFormat> named;
+  if (ext.size() > 1 && ext[0] == '.') named = mesh_format_named(std::string_view(ext).substr(1));
+  if (!named) {
+    throw Unsupported(path.string() + ": unsupported mesh format '" + ext + "' (expected " +
+                      std::string(kMeshFormatNames) + ")");
   }
+  const Format format = *named;
 
   std::error_code ec;
   auto status = fs::status(path, ec);

@@ -1,0 +1,41 @@
+#pragma once
+// The input mesh formats, in one table: the server's upload check (server/upload_checks.cpp), the
+// job store (a job's input_format) and the engine's loader (worker/mesh/mesh_loader.cpp) all read
+// it, and tests/unit/mesh_formats_test.cpp checks that what the upload check accepts, the loader
+// loads. Also the one rule for the size of a binary STL.
+#include <cstdint>
+#include <optional>
+#include <string_view>
+
+namespace stipple {
+
+enum class MeshFormat { Obj, Ply, Stl, Off };
+
+struct MeshFormatInfo {
+  MeshFormat format;
+  std::string_view name;       // lower case: ?format=, job input_format, the extension sans dot
+  std::string_view extension;  // ".obj"
+};
+
+inline constexpr MeshFormatInfo kMeshFormats[] = {
+    {MeshFormat::Obj, "obj", ".obj"},
+    {MeshFormat::Ply, "ply", ".ply"},
+    {MeshFormat::Stl, "stl", ".stl"},
+    {MeshFormat::Off, "off", ".off"},
+};
+
+// For messages: "obj, ply, stl or off".
+inline constexpr std::string_view kMeshFormatNames = "obj, ply, stl or off";
+
+// The format whose lower-case name is `name` ("stl"), or none.
+constexpr std::optional<MeshFormat> mesh_format_named(std::string_view name) {
+  for (const MeshFormatInfo& f : kMeshFormats)
+    if (f.name == name) return f.format;
+  return std::nullopt;
+}
+
+// A binary STL of n triangles is exactly this many bytes (80-byte header, uint32 count, 50 bytes
+// per triangle); a file of any other size is not one.
+constexpr uint64_t binary_stl_size(uint32_t triangles) { return 84 + 50 * uint64_t(triangles); }
+
+}  // namespace stipple
