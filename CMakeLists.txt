@@ -10,6 +10,8 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 include(cmake/StippleTarget.cmake)
+# compile_commands.json for clang-tidy (scripts/clang-tidy.sh, ctest clang_tidy).
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 find_package(Threads REQUIRED)
 find_package(OpenMesh REQUIRED)
@@ -24,6 +26,11 @@ add_subdirectory(stores)
 add_subdirectory(worker)
 add_subdirectory(server)
 add_subdirectory(web_client)
+
+# The server links no engine code (docs/ARCHITECTURE.md).
+include(cmake/StippleLayering.cmake)
+stipple_check_no_link(stipple-server stipple_engine stipple_baseline stipple_pipeline
+                      stipple_preview stipple_cli stipple_worker_service OpenMeshCore draco::draco)
 
 if(STIPPLE_BUILD_TESTS)
   enable_testing()

@@ -70,6 +70,7 @@ std::string read_tail(const fs::path& p, size_t max_bytes) {
 // `timeout` seconds. Returns the wait status.
 int run_child(const std::vector<std::string>& args, const fs::path& err, int timeout) {
   std::vector<char*> argv;
+  argv.reserve(args.size() + 1);
   for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
   pid_t pid = fork();

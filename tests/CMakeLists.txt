@@ -77,25 +77,19 @@ stipple_add_unit_test(data_dir_test stipple_stores)
 stipple_add_unit_test(http_problem_test stipple_server_lib)
 stipple_add_unit_test(byte_ranges_test stipple_server_lib)
 stipple_add_unit_test(request_head_test stipple_server_lib)
+# The one format table: what the server's upload check accepts, the engine's loader loads.
+stipple_add_unit_test(mesh_formats_test stipple_server_lib stipple_engine)
 stipple_add_unit_test(job_runner_test stipple_job_runner)
 stipple_add_unit_test(worker_service_test stipple_worker_service)
 stipple_add_unit_test(ply_header_test stipple_proto)
 stipple_add_unit_test(hierarchy_ply_test stipple_format)
 stipple_add_unit_test(hierarchy_draco_test stipple_format draco::draco)
-# `stipple info` / `stipple export` in-process: their sources, without the rest of the CLI.
-stipple_add_unit_test(cli_format_test stipple_format)
-target_sources(cli_format_test PRIVATE ${PROJECT_SOURCE_DIR}/worker/cli/info_command.cpp
-  ${PROJECT_SOURCE_DIR}/worker/cli/export_command.cpp ${PROJECT_SOURCE_DIR}/worker/cli/arg_parser.cpp)
-target_include_directories(cli_format_test PRIVATE ${PROJECT_SOURCE_DIR}/worker)
-stipple_add_unit_test(baseline_test stipple_baseline)
+# `stipple info` / `stipple export` in-process (stipple_cli).
+stipple_add_unit_test(cli_format_test stipple_cli stipple_format)
 # baseline_test also runs `stipple measure` in-process.
-target_sources(baseline_test PRIVATE ${PROJECT_SOURCE_DIR}/worker/cli/measure_command.cpp
-               ${PROJECT_SOURCE_DIR}/worker/cli/arg_parser.cpp)
-target_link_libraries(baseline_test PRIVATE stipple_format)
-stipple_add_unit_test(preview_test stipple_preview stipple_pipeline stipple_baseline)
+stipple_add_unit_test(baseline_test stipple_baseline stipple_cli stipple_format)
 # preview_test also runs `stipple render` in-process.
-target_sources(preview_test PRIVATE ${PROJECT_SOURCE_DIR}/worker/cli/render_command.cpp
-               ${PROJECT_SOURCE_DIR}/worker/cli/arg_parser.cpp)
+stipple_add_unit_test(preview_test stipple_preview stipple_pipeline stipple_baseline stipple_cli)
 # Print output (issue 17): SVG/PDF against the PNG through the external rasterisers, posters.
 add_library(stipple_ink_grid support/ink_grid.cpp)
 target_include_directories(stipple_ink_grid PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
@@ -105,9 +99,7 @@ stipple_target_defaults(stipple_ink_grid)
 add_executable(stipple_ink_compare support/ink_compare_main.cpp)
 target_link_libraries(stipple_ink_compare PRIVATE stipple_ink_grid)
 stipple_target_defaults(stipple_ink_compare)
-stipple_add_unit_test(print_test stipple_preview stipple_pipeline stipple_ink_grid)
-target_sources(print_test PRIVATE ${PROJECT_SOURCE_DIR}/worker/cli/render_command.cpp
-               ${PROJECT_SOURCE_DIR}/worker/cli/arg_parser.cpp)
+stipple_add_unit_test(print_test stipple_preview stipple_pipeline stipple_ink_grid stipple_cli)
 # The server's on-demand views with the real `stipple` binary: cache and render bounds.
 stipple_add_unit_test(view_renderer_test stipple_server_lib)
 target_compile_definitions(view_renderer_test PRIVATE STIPPLE_CLI_BIN="$<TARGET_FILE:stipple>")
@@ -174,11 +166,20 @@ stipple_add_integration_test(server_resilience_test)
 if(TARGET stipple_web)
   add_test(NAME api_contract COMMAND ${STIPPLE_NODE} --test
            ${CMAKE_CURRENT_SOURCE_DIR}/contract/api_contract.test.mjs)
-  set_tests_properties(api_contract PROPERTIES LABELS lint TIMEOUT 120
+  set_tests_properties(api_contract PROPERTIES LABELS lint TIMEOUT 300
                        ENVIRONMENT "STIPPLE_SERVER=$<TARGET_FILE:stipple-server>")
   # eslint: the TypeScript of web_client (web_client/eslint.config.js), type-aware.
   add_test(NAME eslint COMMAND ${STIPPLE_NPM} --prefix ${STIPPLE_WEB_DIR} run lint)
-  set_tests_properties(eslint PROPERTIES LABELS lint TIMEOUT 300)
+  set_tests_properties(eslint PROPERTIES LABELS lint TIMEOUT 600)
+endif()
+# clang_tidy: .clang-tidy over every C++ source in the compile database, in parallel (it takes
+# both cores: PROCESSORS 2 keeps ctest -j2 from running another test beside it).
+find_program(STIPPLE_CLANG_TIDY NAMES clang-tidy-14 clang-tidy)
+if(STIPPLE_CLANG_TIDY AND CMAKE_EXPORT_COMPILE_COMMANDS)
+  add_test(NAME clang_tidy COMMAND ${PROJECT_SOURCE_DIR}/scripts/clang-tidy.sh ${CMAKE_BINARY_DIR})
+  set_tests_properties(clang_tidy PROPERTIES LABELS lint TIMEOUT 1800 PROCESSORS 2)
+else()
+  message(WARNING "clang-tidy not found: ctest clang_tidy is not defined (scripts/install-deps.sh)")
 endif()
 stipple_add_integration_test(server_http_abuse_test)
 stipple_add_integration_test(server_load_test)

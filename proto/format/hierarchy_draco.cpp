@@ -429,9 +429,9 @@ std::vector<AttributeBytes> measure_hierarchy_drc(const PointHierarchy& h, const
     return out.size();
   };
   std::vector<AttributeBytes> result;
-  for (int a = 0; a < kAttributeCount; ++a) {
+  result.reserve(kAttributeCount);
+  for (int a = 0; a < kAttributeCount; ++a)
     result.push_back({kAttributes[a].name, encoded_size(a)});
-  }
   return result;
 }
 

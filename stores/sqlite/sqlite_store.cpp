@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "errors/errors.h"
+#include "format/mesh_formats.h"
 #include "queue/content_hash.h"
 #include "common/data_dir.h"
 #include "sqlite/sqlite_db.h"
@@ -135,7 +136,9 @@ fs::path SqliteStore::staging_dir(const std::string& id, int attempt) const {
 
 SubmitResult SqliteStore::submit(const NewJob& nj) {
   std::lock_guard lock(mu_);
-  check_input_format(nj.input_format);
+  if (!mesh_format_named(nj.input_format)) {
+    throw Internal("job store: unexpected input format '" + nj.input_format + "'");
+  }
   WriteTxn t(db_, true);
   auto existing = [&](const std::string& id) -> std::optional<SubmitResult> {
     auto job = select_job(db_, id);

@@ -13,6 +13,7 @@
 #include <cstring>
 #include <limits>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <system_error>
@@ -22,6 +23,7 @@
 #include "mesh/mesh_importer.h"
 #include "mesh/mesh_prescan.h"
 #include "mesh/ply_mesh_reader.h"
+#include "format/mesh_formats.h"
 
 namespace stipple {
 namespace {
@@ -30,7 +32,7 @@ namespace fs = std::filesystem;
 using mesh_input::Expected;
 using mesh_input::fail;
 
-enum class Format { Obj, Off, Ply, Stl };
+using Format = MeshFormat;  // the one table: proto/format/mesh_formats.h
 
 // Read-only view of the whole file, for the pre-scan (OpenMesh reads the file again itself; the
 // second read comes from the page cache).
@@ -85,12 +87,13 @@ Format format_of(const fs::path& path) {
   std::string ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
                  [](unsigned char c) { return std::tolower(c); });
-  if (ext == ".obj") return Format::Obj;
-  if (ext == ".off") return Format::Off;
-  if (ext == ".ply") return Format::Ply;
-  if (ext == ".stl") return Format::Stl;
-  throw Unsupported(path.string() + ": unsupported mesh format '" + ext +
-                    "' (expected .obj, .ply, .stl or .off)");
+  std::optional<MeshFormat> named;
+  if (ext.size() > 1 && ext[0] == '.') named = mesh_format_named(std::string_view(ext).substr(1));
+  if (!named) {
+    throw Unsupported(path.string() + ": unsupported mesh format '" + ext + "' (expected " +
+                      std::string(kMeshFormatNames) + ")");
+  }
+  return *named;
 }
 
 // The file's size, once it is known to be a readable, non-empty regular file within the limit.

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "errors/errors.h"
+#include "format/mesh_formats.h"
 
 namespace stipple::mesh_input {
 
@@ -129,7 +130,7 @@ Expected prescan_stl(const fs::path& path, std::string_view d, bool& binary) {
   if (d.size() >= 84) {
     uint32_t n = 0;
     std::memcpy(&n, d.data() + 80, 4);
-    if (84 + 50 * uint64_t(n) == d.size()) {
+    if (binary_stl_size(n) == d.size()) {
       binary = true;
       e.faces = n;
       // OpenMesh merges STL corners in an ordered map, which a NaN would break: check first.
@@ -149,7 +150,7 @@ Expected prescan_stl(const fs::path& path, std::string_view d, bool& binary) {
     uint32_t n = 0;
     std::memcpy(&n, d.data() + 80, 4);
     fail(path, "binary STL declares " + std::to_string(n) + " triangles, which need " +
-                   std::to_string(84 + 50 * uint64_t(n)) + " bytes, but the file has " +
+                   std::to_string(binary_stl_size(n)) + " bytes, but the file has " +
                    std::to_string(d.size()));
   }
   if (d.substr(i, 5) != "solid")
