@@ -9,15 +9,18 @@ target_link_libraries(stipple_test_support PUBLIC stipple_proto)
 stipple_target_defaults(stipple_test_support)
 
 # A real PostgreSQL for the store tests (tests/support/pg_test_server.h): one server per ctest
-# run, started and stopped by the pg_server fixture; its URL in ${STIPPLE_PG_TEST_DIR}/url.
+# run, started and stopped by the pg_server fixture; its URL in ${STIPPLE_PG_TEST_DIR}/url, where
+# the tests look (compiled in; STIPPLE_TEST_PG_DIR overrides). Run by hand, a test starts its own.
 add_library(stipple_pg_test_support support/pg_test_server.cpp)
 target_include_directories(stipple_pg_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(stipple_pg_test_support PUBLIC PostgreSQL::PostgreSQL)
+set(STIPPLE_PG_TEST_DIR "${CMAKE_BINARY_DIR}/pg-test")
+target_compile_definitions(stipple_pg_test_support PRIVATE
+  STIPPLE_PG_TEST_DIR="${STIPPLE_PG_TEST_DIR}")
 stipple_target_defaults(stipple_pg_test_support)
 add_executable(pg_test_server support/pg_test_server_main.cpp)
 target_link_libraries(pg_test_server PRIVATE stipple_pg_test_support)
 stipple_target_defaults(pg_test_server)
-set(STIPPLE_PG_TEST_DIR "${CMAKE_BINARY_DIR}/pg-test")
 add_test(NAME pg_server_start COMMAND pg_test_server start ${STIPPLE_PG_TEST_DIR})
 add_test(NAME pg_server_stop COMMAND pg_test_server stop ${STIPPLE_PG_TEST_DIR})
 set_tests_properties(pg_server_start PROPERTIES FIXTURES_SETUP pg_server LABELS "unit;integration")
@@ -52,7 +55,7 @@ target_link_libraries(job_store_test PRIVATE stipple_stores stipple_pg_test_supp
                       GTest::gtest_main)
 stipple_target_defaults(job_store_test)
 gtest_discover_tests(job_store_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit
-                     FIXTURES_REQUIRED pg_server ENVIRONMENT STIPPLE_TEST_PG_DIR=${STIPPLE_PG_TEST_DIR})
+                     FIXTURES_REQUIRED pg_server)
 target_link_libraries(sqlite_store_test PRIVATE SQLite::SQLite3)
 stipple_add_unit_test(data_dir_test stipple_stores)
 stipple_add_unit_test(http_problem_test stipple_server_lib)
@@ -122,9 +125,16 @@ function(stipple_add_integration_test name)
     STIPPLE_CLI_BIN="$<TARGET_FILE:stipple>"
     STIPPLE_OPENAPI="${PROJECT_SOURCE_DIR}/proto/openapi.yaml")
   add_dependencies(${name} stipple-server stipple-worker stipple)
+  target_link_libraries(${name} PRIVATE stipple_pg_test_support)
   stipple_target_defaults(${name})
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES LABELS integration
                        TIMEOUT 300)
+  # The same suite against the PostgreSQL store (one server per ctest run, the pg_server fixture).
+  if(EXISTS "/usr/lib/postgresql/15/bin/initdb" OR DEFINED ENV{STIPPLE_PG_BIN})
+    gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST TEST_SUFFIX .postgresql
+                         PROPERTIES LABELS integration TIMEOUT 300 FIXTURES_REQUIRED pg_server
+                         ENVIRONMENT STIPPLE_TEST_STORE=postgresql)
+  endif()
 endfunction()
 stipple_add_integration_test(server_api_test)
 stipple_add_integration_test(server_resilience_test)

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -20,6 +21,8 @@
 
 #include <httplib.h>
 #include <nlohmann/json.hpp>
+
+#include "pg_test_server.h"
 
 namespace stipple::test {
 
@@ -74,11 +77,33 @@ inline int run_program(const std::vector<std::string>& args, const std::filesyst
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
+// The store the integration tests run against: SQLite in the data folder, or with
+// STIPPLE_TEST_STORE=postgresql a fresh database on the tests' PostgreSQL (pg_test_server.h).
+// Returns the flags to pass to stipple-server and stipple-worker ({} for SQLite); the same
+// database for the same data folder, as servers restarted on one folder share its store.
+inline std::vector<std::string> test_store_for(const std::filesystem::path& data_dir) {
+  const char* kind = std::getenv("STIPPLE_TEST_STORE");
+  if (!kind || std::string(kind) != "postgresql") return {};
+  static std::map<std::string, std::vector<std::string>> by_folder;
+  auto& flags = by_folder[std::filesystem::absolute(data_dir).lexically_normal().string()];
+  if (flags.empty()) {
+    std::string why, server = shared_pg_url(&why);
+    if (server.empty()) throw std::runtime_error("STIPPLE_TEST_STORE=postgresql: " + why);
+    flags = {"--store", create_test_database(server)};
+  }
+  return flags;
+}
+
+inline bool testing_postgresql() {
+  const char* kind = std::getenv("STIPPLE_TEST_STORE");
+  return kind && std::string(kind) == "postgresql";
+}
+
 class ServerProcess {
  public:
   // Extra flags after the defaults (--port 0, --data, --workers 2, --lease-seconds 5...).
   ServerProcess(std::filesystem::path data_dir, std::vector<std::string> extra = {})
-      : data_(std::move(data_dir)), extra_(std::move(extra)) {
+      : data_(std::move(data_dir)), extra_(std::move(extra)), store_(test_store_for(data_)) {
     signal(SIGPIPE, SIG_IGN);  // a server closing early must fail a request, not the test
     start();
   }
@@ -110,6 +135,7 @@ class ServerProcess {
     }
     if (!has_workers) args.insert(args.end(), {"--workers", "2"});
     if (!has_lease) args.insert(args.end(), {"--lease-seconds", "5"});
+    args.insert(args.end(), store_.begin(), store_.end());
     args.insert(args.end(), extra_.begin(), extra_.end());
     log_ = data_.parent_path() / (data_.filename().string() + "-server.log");
     pid_ = spawn_logged(args, log_);
@@ -151,10 +177,13 @@ class ServerProcess {
   int port() const { return port_; }
   pid_t pid() const { return pid_; }
   const std::filesystem::path& log() const { return log_; }
+  // --store flags of this server's store (empty for SQLite), for workers started beside it.
+  const std::vector<std::string>& store_args() const { return store_; }
 
  private:
   std::filesystem::path data_, port_file_, log_;
   std::vector<std::string> extra_;
+  std::vector<std::string> store_;
   pid_t pid_ = -1;
   int port_ = 0;
 };

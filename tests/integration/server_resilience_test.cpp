@@ -127,10 +127,10 @@ TEST_F(ServerResilienceTest, WorkerStartedOnItsOwnServesTheSameQueue) {
   ASSERT_TRUE(r);
   std::string id = parse_json(r)["id"];
   // A batch worker: drains the queue and exits.
-  EXPECT_EQ(run_program({STIPPLE_WORKER_BIN, "--data", (dir_ / "data").string(), "--id",
-                         "standalone-1", "--exit-when-idle"},
-                        dir_ / "worker.log"),
-            0)
+  std::vector<std::string> worker = {STIPPLE_WORKER_BIN, "--data", (dir_ / "data").string(),
+                                     "--id", "standalone-1", "--exit-when-idle"};
+  worker.insert(worker.end(), s.store_args().begin(), s.store_args().end());
+  EXPECT_EQ(run_program(worker, dir_ / "worker.log"), 0)
       << read_file(dir_ / "worker.log");
   auto job = parse_json(cli.Get(("/v1/jobs/" + id).c_str()));
   EXPECT_EQ(job["status"], "succeeded") << job.dump();
@@ -221,6 +221,7 @@ TEST_F(ServerResilienceTest, ThreeServerKillsDuringOneJobDoNotFailIt) {
 }
 
 TEST_F(ServerResilienceTest, RefusesADataFolderWhoseDatabaseWasDeleted) {
+  if (testing_postgresql()) GTEST_SKIP() << "deletes the SQLite database";
   std::string id;
   {
     ServerProcess s(dir_ / "data", {"--workers", "0"});
@@ -272,6 +273,7 @@ TEST_F(ServerResilienceTest, HealthzIsUnhealthyWhileTheDiskIsFull) {
 }
 
 TEST_F(ServerResilienceTest, HealthzIsUnhealthyWhileTheDatabaseIsReadOnly) {
+  if (testing_postgresql()) GTEST_SKIP() << "freezes the SQLite database file";
   ServerProcess s(dir_ / "data", {"--workers", "0"});
   auto cli = s.client();
   std::vector<fs::path> frozen;

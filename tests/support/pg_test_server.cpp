@@ -146,10 +146,14 @@ std::string PgTestServer::url(const std::string& database) const {
 }
 
 std::string shared_pg_url(std::string* why) {
-  if (const char* d = std::getenv("STIPPLE_TEST_PG_DIR")) {
+  const char* d = std::getenv("STIPPLE_TEST_PG_DIR");
+#ifdef STIPPLE_PG_TEST_DIR
+  if (!d) d = STIPPLE_PG_TEST_DIR;
+#endif
+  if (d) {
     std::string url;
     std::ifstream f(fs::path(d) / "url");
-    if (std::getline(f, url) && !url.empty()) return url;
+    if (std::getline(f, url) && !url.empty() && accepts(url)) return url;
   }
   static std::unique_ptr<PgTestServer> own;
   static std::string own_url, own_why;
