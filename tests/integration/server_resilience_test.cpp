@@ -220,6 +220,18 @@ TEST_F(ServerResilienceTest, ThreeServerKillsDuringOneJobDoNotFailIt) {
   EXPECT_EQ(job["attempts"], 4);
 }
 
+TEST_F(ServerResilienceTest, MigrateOnlyPreparesTheStoreAndExits) {
+  std::vector<std::string> args = {STIPPLE_SERVER_BIN, "--data", (dir_ / "data").string(),
+                                   "--migrate-only"};
+  std::vector<std::string> store = test_store_for(dir_ / "data");
+  args.insert(args.end(), store.begin(), store.end());
+  EXPECT_EQ(run_program(args, dir_ / "migrate.log"), 0) << read_file(dir_ / "migrate.log");
+  EXPECT_EQ(read_file(dir_ / "migrate.log").find("listening"), std::string::npos);
+  // The migrated store serves at once.
+  ServerProcess s(dir_ / "data", {"--workers", "0"});
+  EXPECT_EQ(parse_json(s.client().Get("/healthz"))["status"], "ok");
+}
+
 TEST_F(ServerResilienceTest, RefusesADataFolderWhoseDatabaseWasDeleted) {
   if (testing_postgresql()) GTEST_SKIP() << "deletes the SQLite database";
   std::string id;

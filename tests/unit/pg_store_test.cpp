@@ -1,0 +1,79 @@
+// What only the PostgreSQL store has: versioned migrations applied under an advisory lock, so
+// servers starting together are safe, and a refusal of a schema newer than the program.
+#include "postgresql/pg_store.h"
+
+#include <gtest/gtest.h>
+#include <libpq-fe.h>
+
+#include <atomic>
+#include <filesystem>
+#include <thread>
+#include <vector>
+
+#include "errors/errors.h"
+#include "pg_test_server.h"
+#include "queue/content_hash.h"
+
+namespace stipple::queue {
+namespace {
+
+namespace fs = std::filesystem;
+
+class PgStoreTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string why, server = test::shared_pg_url(&why);
+    if (server.empty()) GTEST_SKIP() << why;
+    url_ = test::create_test_database(server);
+    dir_ = fs::temp_directory_path() / ("stipple_pg_store_test_" + random_id().substr(0, 12));
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  // The single value of `sql` on the test database.
+  std::string query(const std::string& sql) {
+    PGconn* c = PQconnectdb(url_.c_str());
+    PGresult* r = PQexec(c, sql.c_str());
+    std::string v = PQntuples(r) > 0 ? PQgetvalue(r, 0, 0) : "";
+    PQclear(r);
+    PQfinish(c);
+    return v;
+  }
+  std::string url_;
+  fs::path dir_;
+};
+
+TEST_F(PgStoreTest, ServersStartingTogetherApplyEachMigrationOnce) {
+  std::vector<std::thread> servers;
+  std::atomic<int> failures{0};
+  for (int i = 0; i < 6; ++i) {
+    servers.emplace_back([&] {
+      try {
+        PgStore store(url_, dir_);
+      } catch (const std::exception&) {
+        ++failures;
+      }
+    });
+  }
+  for (auto& t : servers) t.join();
+  EXPECT_EQ(failures.load(), 0);
+  EXPECT_EQ(query("SELECT COUNT(*) FROM schema_migrations"), "1");
+  EXPECT_EQ(query("SELECT MAX(version) FROM schema_migrations"), "1");
+}
+
+TEST_F(PgStoreTest, SchemaFromANewerProgramIsRefused) {
+  { PgStore store(url_, dir_); }
+  query("INSERT INTO schema_migrations(version, applied_ms) VALUES(99, 0)");
+  EXPECT_THROW(PgStore(url_, dir_), Internal);
+}
+
+TEST_F(PgStoreTest, UnreachableServerIsAClearError) {
+  try {
+    PgStore store("postgresql://stipple@127.0.0.1:1/none?connect_timeout=2", dir_);
+    ADD_FAILURE() << "connected to nothing";
+  } catch (const Internal& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot connect to PostgreSQL"), std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace stipple::queue
