@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <climits>
 #include <cstdlib>
 #include <cstring>
@@ -27,6 +28,12 @@ fs::path DataLayout::input(const JobRecord& job) const {
 
 fs::path DataLayout::staging(const std::string& id, int attempt) const {
   return job_dir(id) / ("attempt-" + std::to_string(attempt));
+}
+
+int64_t FileLayoutStore::now_ms(const std::function<int64_t()>& injected) {
+  if (injected) return injected();
+  using namespace std::chrono;
+  return duration_cast<milliseconds>(system_clock::now().time_since_epoch()).count();
 }
 
 void DataLayout::create() const {

@@ -1,6 +1,8 @@
 #pragma once
 // Checks of a store's data directory that do not depend on the database engine.
+#include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -29,6 +31,57 @@ struct DataLayout {
   // Replaces result(id) by staging(id, attempt). Throws Internal when it cannot.
   void publish(const std::string& id, int attempt) const;
 };
+
+// Base of the stores whose files follow a DataLayout: the JobStore path methods, and the clock.
+class FileLayoutStore : public JobStore {
+ public:
+  explicit FileLayoutStore(std::filesystem::path root) : layout_{std::move(root)} {}
+  std::filesystem::path tmp_dir() const override { return layout_.tmp(); }
+  std::filesystem::path input_path(const JobRecord& job) const override {
+    return layout_.input(job);
+  }
+  std::filesystem::path result_dir(const std::string& id) const override {
+    return layout_.result(id);
+  }
+  std::filesystem::path staging_dir(const std::string& id, int attempt) const override {
+    return layout_.staging(id, attempt);
+  }
+
+ protected:
+  // Unix milliseconds: `injected` when set (tests), else the system clock.
+  static int64_t now_ms(const std::function<int64_t()>& injected);
+  DataLayout layout_;
+};
+
+// The job columns both stores select, in this order; job_from_row reads them from a row with
+// text(col), i64(col) and f64(col).
+inline constexpr const char* kJobColumns =
+    "id, status, input_format, options_json, content_key, stage, fraction, created_ms, "
+    "started_ms, finished_ms, attempts, worker_id, lease_expires_ms, result_json, error_json, "
+    "version, failures";
+
+template <class Row>
+JobRecord job_from_row(const Row& r) {
+  JobRecord j;
+  j.id = r.text(0);
+  j.status = job_status_from_string(r.text(1));
+  j.input_format = r.text(2);
+  j.options_json = r.text(3);
+  j.content_key = r.text(4);
+  j.stage = r.text(5);
+  j.fraction = r.f64(6);
+  j.created_ms = r.i64(7);
+  j.started_ms = r.i64(8);
+  j.finished_ms = r.i64(9);
+  j.attempts = int(r.i64(10));
+  j.worker_id = r.text(11);
+  j.lease_expires_ms = r.i64(12);
+  j.result_json = r.text(13);
+  j.error_json = r.text(14);
+  j.version = r.i64(15);
+  j.failures = int(r.i64(16));
+  return j;
+}
 
 // A fresh queued job for `nj` (random id, created at now_ms, version 1). Throws Internal on an
 // input format the stores do not accept.

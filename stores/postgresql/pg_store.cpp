@@ -47,35 +47,19 @@ CREATE TABLE write_probe(k INT PRIMARY KEY, at_ms BIGINT NOT NULL);
 )sql",
 };
 
-constexpr const char* kColumns =
-    "id, status, input_format, options_json, content_key, stage, fraction, created_ms, "
-    "started_ms, finished_ms, attempts, worker_id, lease_expires_ms, result_json, error_json, "
-    "version, failures";
+// One row of a result, as job_from_row reads it.
+struct Row {
+  const Result& r;
+  int row;
+  std::string text(int col) const { return r.text(row, col); }
+  int64_t i64(int col) const { return r.i64(row, col); }
+  double f64(int col) const { return r.f64(row, col); }
+};
 
-JobRecord read_job(const Result& r, int row) {
-  JobRecord j;
-  j.id = r.text(row, 0);
-  j.status = job_status_from_string(r.text(row, 1));
-  j.input_format = r.text(row, 2);
-  j.options_json = r.text(row, 3);
-  j.content_key = r.text(row, 4);
-  j.stage = r.text(row, 5);
-  j.fraction = r.f64(row, 6);
-  j.created_ms = r.i64(row, 7);
-  j.started_ms = r.i64(row, 8);
-  j.finished_ms = r.i64(row, 9);
-  j.attempts = int(r.i64(row, 10));
-  j.worker_id = r.text(row, 11);
-  j.lease_expires_ms = r.i64(row, 12);
-  j.result_json = r.text(row, 13);
-  j.error_json = r.text(row, 14);
-  j.version = r.i64(row, 15);
-  j.failures = int(r.i64(row, 16));
-  return j;
-}
+JobRecord read_job(const Result& r, int row) { return job_from_row(Row{r, row}); }
 
 std::optional<JobRecord> select_job(pg::Connection& db, const std::string& id) {
-  Result r = db.exec(std::string("SELECT ") + kColumns + " FROM jobs WHERE id = $1", {id});
+  Result r = db.exec(std::string("SELECT ") + kJobColumns + " FROM jobs WHERE id = $1", {id});
   if (r.rows() == 0) return std::nullopt;
   return read_job(r, 0);
 }
@@ -88,26 +72,13 @@ void remove_quietly(const fs::path& p) {
 }  // namespace
 
 PgStore::PgStore(const std::string& url, const fs::path& data_dir, PgStoreParams params)
-    : layout_{data_dir}, params_(std::move(params)) {
+    : FileLayoutStore(data_dir), params_(std::move(params)) {
   layout_.create();
   db_ = std::make_unique<pg::Connection>(url);
   pg::migrate(*db_, kMigrations);
 }
 
 PgStore::~PgStore() = default;
-
-int64_t PgStore::now() const {
-  if (params_.now_ms) return params_.now_ms();
-  using namespace std::chrono;
-  return duration_cast<milliseconds>(system_clock::now().time_since_epoch()).count();
-}
-
-fs::path PgStore::tmp_dir() const { return layout_.tmp(); }
-fs::path PgStore::input_path(const JobRecord& job) const { return layout_.input(job); }
-fs::path PgStore::result_dir(const std::string& id) const { return layout_.result(id); }
-fs::path PgStore::staging_dir(const std::string& id, int attempt) const {
-  return layout_.staging(id, attempt);
-}
 
 std::optional<JobRecord> PgStore::existing_job(const NewJob& nj) {
   std::string id;
@@ -117,7 +88,7 @@ std::optional<JobRecord> PgStore::existing_job(const NewJob& nj) {
   }
   std::optional<JobRecord> job = id.empty() ? std::nullopt : select_job(*db_, id);
   if (!job && !nj.content_key.empty()) {
-    Result r = db_->exec(std::string("SELECT ") + kColumns +
+    Result r = db_->exec(std::string("SELECT ") + kJobColumns +
                              " FROM jobs WHERE content_key = $1 AND status IN "
                              "('queued', 'running', 'succeeded') ORDER BY seq DESC LIMIT 1",
                          {nj.content_key});
@@ -170,7 +141,7 @@ std::vector<JobRecord> PgStore::list(int limit, const std::string& after_id) {
   std::lock_guard lock(mu_);
   std::vector<JobRecord> out;
   if (limit <= 0) return out;
-  std::string sql = std::string("SELECT ") + kColumns + " FROM jobs ";
+  std::string sql = std::string("SELECT ") + kJobColumns + " FROM jobs ";
   std::vector<Param> args;
   if (!after_id.empty()) {
     sql += "WHERE seq < (SELECT seq FROM jobs WHERE id = $1) ORDER BY seq DESC LIMIT $2";
@@ -241,7 +212,7 @@ std::optional<JobRecord> PgStore::claim(const std::string& worker_id, int64_t le
                   "lease_expires_ms = $2, started_ms = $3, stage = 'claimed', fraction = 0, "
                   "version = version + 1 WHERE id = (SELECT id FROM jobs WHERE status = 'queued' "
                   "ORDER BY seq LIMIT 1 FOR UPDATE SKIP LOCKED) RETURNING ") +
-          kColumns,
+          kJobColumns,
       {worker_id, t0 + lease_ms, t0});
   if (r.rows() == 0) return std::nullopt;
   return read_job(r, 0);

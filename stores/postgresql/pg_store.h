@@ -32,7 +32,7 @@ struct PgStoreParams {
   std::function<int64_t()> now_ms;
 };
 
-class PgStore final : public JobStore {
+class PgStore final : public FileLayoutStore {
  public:
   // Connects to `url` (libpq syntax), applies pending migrations, creates data_dir. Throws
   // Internal when the server cannot be reached or the schema is newer than this program.
@@ -40,11 +40,6 @@ class PgStore final : public JobStore {
   ~PgStore() override;
   PgStore(const PgStore&) = delete;
   PgStore& operator=(const PgStore&) = delete;
-
-  std::filesystem::path tmp_dir() const override;
-  std::filesystem::path input_path(const JobRecord& job) const override;
-  std::filesystem::path result_dir(const std::string& id) const override;
-  std::filesystem::path staging_dir(const std::string& id, int attempt) const override;
 
   SubmitResult submit(const NewJob& job) override;
   std::optional<JobRecord> get(const std::string& id) override;
@@ -63,7 +58,7 @@ class PgStore final : public JobStore {
   void check_writable() override;
 
  private:
-  int64_t now() const;
+  int64_t now() const { return now_ms(params_.now_ms); }
   // Ends attempt `attempt` of a job whose row this transaction has locked (judge_attempt_end).
   void end_attempt_locked(const std::string& id, int attempts, int failures, AttemptEnd end,
                           const std::string& problem_json);
@@ -73,7 +68,6 @@ class PgStore final : public JobStore {
   // The job an idempotency key or content key names (inside submit's transaction).
   std::optional<JobRecord> existing_job(const NewJob& nj);
 
-  DataLayout layout_;
   PgStoreParams params_;
   std::mutex mu_;  // one connection per store; a transaction is per connection
   std::unique_ptr<pg::Connection> db_;

@@ -59,35 +59,10 @@ CREATE TABLE write_probe(k INTEGER PRIMARY KEY, at_ms INTEGER NOT NULL);
 )sql",
 };
 
-constexpr const char* kColumns =
-    "id, status, input_format, options_json, content_key, stage, fraction, created_ms, "
-    "started_ms, finished_ms, attempts, worker_id, lease_expires_ms, result_json, error_json, "
-    "version, failures";
-
-JobRecord read_job(const Stmt& s) {
-  JobRecord j;
-  j.id = s.text(0);
-  j.status = job_status_from_string(s.text(1));
-  j.input_format = s.text(2);
-  j.options_json = s.text(3);
-  j.content_key = s.text(4);
-  j.stage = s.text(5);
-  j.fraction = s.f64(6);
-  j.created_ms = s.i64(7);
-  j.started_ms = s.i64(8);
-  j.finished_ms = s.i64(9);
-  j.attempts = int(s.i64(10));
-  j.worker_id = s.text(11);
-  j.lease_expires_ms = s.i64(12);
-  j.result_json = s.text(13);
-  j.error_json = s.text(14);
-  j.version = s.i64(15);
-  j.failures = int(s.i64(16));
-  return j;
-}
+JobRecord read_job(const Stmt& s) { return job_from_row(s); }
 
 std::optional<JobRecord> select_job(sqlite3* db, const std::string& id) {
-  Stmt s(db, std::string("SELECT ") + kColumns + " FROM jobs WHERE id = ?");
+  Stmt s(db, std::string("SELECT ") + kJobColumns + " FROM jobs WHERE id = ?");
   s.bind(id);
   if (!s.step()) return std::nullopt;
   return read_job(s);
@@ -101,7 +76,7 @@ void remove_quietly(const fs::path& p) {
 }  // namespace
 
 SqliteStore::SqliteStore(const fs::path& data_dir, SqliteStoreParams params)
-    : dir_(data_dir), layout_{data_dir}, params_(std::move(params)) {
+    : FileLayoutStore(data_dir), dir_(data_dir), params_(std::move(params)) {
   layout_.create();
   fs::path db_path = dir_ / "stipple.db";
   if (sqlite3_open_v2(db_path.c_str(), &db_,
@@ -119,19 +94,6 @@ SqliteStore::SqliteStore(const fs::path& data_dir, SqliteStoreParams params)
 }
 
 SqliteStore::~SqliteStore() { sqlite3_close(db_); }
-
-int64_t SqliteStore::now() const {
-  if (params_.now_ms) return params_.now_ms();
-  using namespace std::chrono;
-  return duration_cast<milliseconds>(system_clock::now().time_since_epoch()).count();
-}
-
-fs::path SqliteStore::tmp_dir() const { return layout_.tmp(); }
-fs::path SqliteStore::input_path(const JobRecord& job) const { return layout_.input(job); }
-fs::path SqliteStore::result_dir(const std::string& id) const { return layout_.result(id); }
-fs::path SqliteStore::staging_dir(const std::string& id, int attempt) const {
-  return layout_.staging(id, attempt);
-}
 
 SubmitResult SqliteStore::submit(const NewJob& nj) {
   std::lock_guard lock(mu_);
@@ -197,7 +159,7 @@ std::vector<JobRecord> SqliteStore::list(int limit, const std::string& after_id)
   std::lock_guard lock(mu_);
   std::vector<JobRecord> out;
   if (limit <= 0) return out;
-  std::string sql = std::string("SELECT ") + kColumns + " FROM jobs ";
+  std::string sql = std::string("SELECT ") + kJobColumns + " FROM jobs ";
   if (!after_id.empty()) sql += "WHERE seq < (SELECT seq FROM jobs WHERE id = ?) ";
   sql += "ORDER BY seq DESC LIMIT ?";
   Stmt s(db_, sql);

@@ -37,7 +37,7 @@ struct SqliteStoreParams {
   std::function<int64_t()> now_ms;
 };
 
-class SqliteStore final : public JobStore {
+class SqliteStore final : public FileLayoutStore {
  public:
   // Creates data_dir and the schema if missing. Throws Internal when the database cannot be
   // opened or migrated.
@@ -45,11 +45,6 @@ class SqliteStore final : public JobStore {
   ~SqliteStore() override;
   SqliteStore(const SqliteStore&) = delete;
   SqliteStore& operator=(const SqliteStore&) = delete;
-
-  std::filesystem::path tmp_dir() const override;
-  std::filesystem::path input_path(const JobRecord& job) const override;
-  std::filesystem::path result_dir(const std::string& id) const override;
-  std::filesystem::path staging_dir(const std::string& id, int attempt) const override;
 
   SubmitResult submit(const NewJob& job) override;
   std::optional<JobRecord> get(const std::string& id) override;
@@ -68,7 +63,7 @@ class SqliteStore final : public JobStore {
   void check_writable() override;
 
  private:
-  int64_t now() const;
+  int64_t now() const { return now_ms(params_.now_ms); }
   using Arg = std::variant<int64_t, std::string>;
   // Requeues (or fails) running jobs whose lease expired; returns their (id, attempt).
   std::vector<std::pair<std::string, int>> requeue_expired_locked();
@@ -81,7 +76,6 @@ class SqliteStore final : public JobStore {
   bool holds_locked(const std::string& id, int attempt);
 
   std::filesystem::path dir_;
-  DataLayout layout_;
   SqliteStoreParams params_;
   std::mutex mu_;  // one connection per store; SQLite transactions are per connection
   sqlite3* db_ = nullptr;

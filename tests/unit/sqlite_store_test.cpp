@@ -34,19 +34,6 @@ class SqliteStoreTest : public ::testing::Test {
     return p;
   }
 
-  NewJob staged(SqliteStore& store, const std::string& content, const std::string& key = "",
-                const std::string& idem = "") {
-    fs::path p = store.tmp_dir() / ("upload-" + random_id());
-    std::ofstream(p, std::ios::binary) << content;
-    NewJob j;
-    j.input_format = "obj";
-    j.options_json = R"({"points":2000})";
-    j.content_key = key.empty() ? sha256_hex(content) : key;
-    j.idempotency_key = idem;
-    j.staged_input = p;
-    return j;
-  }
-
   fs::path dir_;
   std::atomic<int64_t> clock_{1'000'000};
 };
