@@ -127,10 +127,10 @@ TEST_F(ServerResilienceTest, WorkerStartedOnItsOwnServesTheSameQueue) {
   ASSERT_TRUE(r);
   std::string id = parse_json(r)["id"];
   // A batch worker: drains the queue and exits.
-  EXPECT_EQ(run_program({STIPPLE_WORKER_BIN, "--data", (dir_ / "data").string(), "--id",
-                         "standalone-1", "--exit-when-idle"},
-                        dir_ / "worker.log"),
-            0)
+  std::vector<std::string> worker = {STIPPLE_WORKER_BIN, "--data", (dir_ / "data").string(),
+                                     "--id", "standalone-1", "--exit-when-idle"};
+  worker.insert(worker.end(), s.store_args().begin(), s.store_args().end());
+  EXPECT_EQ(run_program(worker, dir_ / "worker.log"), 0)
       << read_file(dir_ / "worker.log");
   auto job = parse_json(cli.Get(("/v1/jobs/" + id).c_str()));
   EXPECT_EQ(job["status"], "succeeded") << job.dump();
@@ -220,7 +220,20 @@ TEST_F(ServerResilienceTest, ThreeServerKillsDuringOneJobDoNotFailIt) {
   EXPECT_EQ(job["attempts"], 4);
 }
 
+TEST_F(ServerResilienceTest, MigrateOnlyPreparesTheStoreAndExits) {
+  std::vector<std::string> args = {STIPPLE_SERVER_BIN, "--data", (dir_ / "data").string(),
+                                   "--migrate-only"};
+  std::vector<std::string> store = test_store_for(dir_ / "data");
+  args.insert(args.end(), store.begin(), store.end());
+  EXPECT_EQ(run_program(args, dir_ / "migrate.log"), 0) << read_file(dir_ / "migrate.log");
+  EXPECT_EQ(read_file(dir_ / "migrate.log").find("listening"), std::string::npos);
+  // The migrated store serves at once.
+  ServerProcess s(dir_ / "data", {"--workers", "0"});
+  EXPECT_EQ(parse_json(s.client().Get("/healthz"))["status"], "ok");
+}
+
 TEST_F(ServerResilienceTest, RefusesADataFolderWhoseDatabaseWasDeleted) {
+  if (testing_postgresql()) GTEST_SKIP() << "deletes the SQLite database";
   std::string id;
   {
     ServerProcess s(dir_ / "data", {"--workers", "0"});
@@ -272,6 +285,7 @@ TEST_F(ServerResilienceTest, HealthzIsUnhealthyWhileTheDiskIsFull) {
 }
 
 TEST_F(ServerResilienceTest, HealthzIsUnhealthyWhileTheDatabaseIsReadOnly) {
+  if (testing_postgresql()) GTEST_SKIP() << "freezes the SQLite database file";
   ServerProcess s(dir_ / "data", {"--workers", "0"});
   auto cli = s.client();
   std::vector<fs::path> frozen;
