@@ -11,6 +11,7 @@
 #include <system_error>
 
 #include "errors/errors.h"
+#include "format/mesh_formats.h"
 #include "queue/content_hash.h"
 
 namespace stipple::queue {
@@ -77,7 +78,7 @@ JobRecord new_job_record(const NewJob& nj, int64_t now_ms) {
 }
 
 void check_input_format(const std::string& f) {
-  if (f != "obj" && f != "ply" && f != "stl" && f != "off") {
+  if (!mesh_format_named(f)) {
     throw Internal("job store: unexpected input format '" + f + "'");
   }
 }

@@ -11,7 +11,6 @@
 #include <nlohmann/json.hpp>
 
 #include "errors/errors.h"
-#include "format/mesh_formats.h"
 #include "queue/content_hash.h"
 #include "common/data_dir.h"
 #include "sqlite/sqlite_db.h"
@@ -98,9 +97,7 @@ SqliteStore::~SqliteStore() { sqlite3_close(db_); }
 
 SubmitResult SqliteStore::submit(const NewJob& nj) {
   std::lock_guard lock(mu_);
-  if (!mesh_format_named(nj.input_format)) {
-    throw Internal("job store: unexpected input format '" + nj.input_format + "'");
-  }
+  check_input_format(nj.input_format);
   WriteTxn t(db_, true);
   auto existing = [&](const std::string& id) -> std::optional<SubmitResult> {
     auto job = select_job(db_, id);
