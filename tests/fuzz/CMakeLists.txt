@@ -2,6 +2,10 @@
 # -DSTIPPLE_BUILD_FUZZERS=ON -DSTIPPLE_SANITIZE=address,undefined,fuzzer-no-link, so the project's
 # libraries are instrumented for coverage and the targets link libFuzzer's main. Debian's Draco
 # and OpenMesh are linked as the product links them (not instrumented).
+if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "STIPPLE_BUILD_FUZZERS needs clang (libFuzzer): use tests/fuzz/run")
+endif()
+
 function(stipple_add_fuzzer name source)
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE ${ARGN})
