@@ -43,9 +43,21 @@ void write_all(int fd, const std::string& s) {
 
 void send_line(int fd, const nlohmann::json& j) { write_all(fd, j.dump() + "\n"); }
 
+// GCC says __SANITIZE_ADDRESS__, clang __has_feature(address_sanitizer).
+#if defined(__SANITIZE_ADDRESS__)
+#define STIPPLE_ADDRESS_SANITIZER 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define STIPPLE_ADDRESS_SANITIZER 1
+#endif
+#endif
+#ifndef STIPPLE_ADDRESS_SANITIZER
+#define STIPPLE_ADDRESS_SANITIZER 0
+#endif
+
 [[noreturn]] void child_main(int fd, const ChildJob& job, const JobLimits& limits) {
   prctl(PR_SET_PDEATHSIG, SIGKILL);  // a job never outlives its worker
-#ifndef __SANITIZE_ADDRESS__
+#if !STIPPLE_ADDRESS_SANITIZER
   rlimit as{rlim_t(limits.memory_mb) << 20, rlim_t(limits.memory_mb) << 20};
   setrlimit(RLIMIT_AS, &as);
 #endif  // AddressSanitizer's terabytes of shadow address space would fail every allocation
