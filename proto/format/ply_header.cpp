@@ -49,6 +49,15 @@ size_t split(std::string_view line, std::string_view* out, size_t max, bool& mor
   return n;
 }
 
+// At most `max` bytes of `s` for a message, every byte outside printable ASCII as '?' (messages
+// become JSON, which must be valid UTF-8).
+std::string excerpt(std::string_view s, size_t max) {
+  std::string out(s.substr(0, max));
+  for (char& c : out)
+    if (c < 0x20 || c > 0x7e) c = '?';
+  return out;
+}
+
 class HeaderParser {
  public:
   HeaderParser(std::string_view data, std::string_view source, const PlyHeaderParams& params)
@@ -76,7 +85,7 @@ class HeaderParser {
   }
   [[noreturn]] void bad_line(std::string_view line) const {
     fail("has a malformed PLY header line " + std::to_string(line_) + " '" +
-         std::string(line.substr(0, 60)) + "'");
+         excerpt(line, 60) + "'");
   }
 
   // The next line without its break; false at the end of the data (a last line without a break
@@ -122,7 +131,7 @@ class HeaderParser {
     } else if (kw == "property") {
       parse_property(line, w, n, more);
     } else {
-      fail("has an unknown PLY header keyword '" + std::string(kw.substr(0, 40)) + "'");
+      fail("has an unknown PLY header keyword '" + excerpt(kw, 40) + "'");
     }
     return false;
   }
@@ -137,7 +146,7 @@ class HeaderParser {
     } else if (w[1] == "binary_big_endian") {
       header_.encoding = PlyEncoding::BinaryBigEndian;
     } else {
-      fail("has an unknown PLY format '" + std::string(w[1].substr(0, 40)) + "'");
+      fail("has an unknown PLY format '" + excerpt(w[1], 40) + "'");
     }
     header_.version = std::string(w[2]);
     have_format_ = true;
@@ -149,7 +158,7 @@ class HeaderParser {
     el.name = std::string(w[1]);
     const auto [p, ec] = std::from_chars(w[2].data(), w[2].data() + w[2].size(), el.count);
     if (ec != std::errc() || p != w[2].data() + w[2].size())
-      fail("has a malformed element count '" + std::string(w[2].substr(0, 40)) + "'");
+      fail("has a malformed element count '" + excerpt(w[2], 40) + "'");
     header_.elements.push_back(std::move(el));
   }
 
@@ -168,13 +177,13 @@ class HeaderParser {
     } else {
       if (n != 3 || more) bad_line(line);
       if (!parse_type(w[1], p.type))
-        fail("has an unknown property type '" + std::string(w[1].substr(0, 40)) + "'");
+        fail("has an unknown property type '" + excerpt(w[1], 40) + "'");
       p.name = std::string(w[2]);
     }
     PlyElement& el = header_.elements.back();
     if (el.find(p.name) >= 0)
-      fail("declares the property '" + p.name.substr(0, 40) + "' twice in element '" +
-           el.name.substr(0, 40) + "'");
+      fail("declares the property '" + excerpt(p.name, 40) + "' twice in element '" +
+           excerpt(el.name, 40) + "'");
     el.properties.push_back(std::move(p));
   }
 

@@ -209,6 +209,19 @@ TEST_F(MeshLoader, RejectsFaceWithMissingVertex) {
   invalid_message(write("bad.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n"));
 }
 
+// Found by fuzz_mesh_obj: a face whose corners have no vertex index made OpenMesh's OBJ reader
+// fail an assertion and abort the process (the CLI died of SIGABRT instead of exiting 2).
+TEST_F(MeshLoader, RejectsObjFaceCornerWithoutVertexIndex) {
+  const std::string verts = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+  std::string m = invalid_message(write("slash.obj", verts + "f /2031\n"));
+  EXPECT_TRUE(contains(m, "line 5: face corner '/2031' has no vertex index")) << m;
+  invalid_message(write("junk.obj", verts + "f 1 2 x3\n"));
+  invalid_message(write("tail.obj", verts + "f 1 2 3x/1\n"));
+  // Texture and normal references stay fine.
+  const std::string refs = "vt 0 0\nvn 0 0 1\nf 1/1/1 2//1 3/1\n";
+  EXPECT_EQ(load_mesh(write("ok.obj", verts + refs)).stats.faces_read, 2);
+}
+
 TEST_F(MeshLoader, RejectsFileWithoutFaces) {
   std::string m = invalid_message(write("points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n"));
   EXPECT_TRUE(contains(m, "no faces")) << m;

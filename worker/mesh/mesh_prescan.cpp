@@ -49,6 +49,13 @@ std::string_view next_line(std::string_view d, size_t& pos) {
   return d.substr(start, end - start);
 }
 
+std::string excerpt(std::string_view s, size_t max) {
+  std::string out(s.substr(0, max));
+  for (char& c : out)
+    if (c < 0x20 || c > 0x7e) c = '?';
+  return out;
+}
+
 bool parse_u64(std::string_view s, uint64_t& out) {
   auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), out);
   return ec == std::errc() && p == s.data() + s.size();
@@ -102,13 +109,14 @@ Expected prescan_obj(const fs::path& path, std::string_view d) {
       size_t j = 0;
       std::string_view word;
       while (next_word(rest, j, word)) {
-        // The vertex index before any '/'; an unreadable one counts as distinct from all others
-        // (OpenMesh then reports the face, and so do we).
+        // The vertex index before any '/'. Without one (e.g. "/2031") OpenMesh's reader builds a
+        // face of no corners and fails an assertion, aborting the process: refuse it here.
         int64_t v = 0;
         const auto r = std::from_chars(word.data(), word.data() + word.size(), v);
-        const bool ok = r.ec == std::errc();
-        if (!ok) v = std::numeric_limits<int64_t>::min() + int64_t(corners.size());
-        corners.push_back(ok && v < 0 ? e.vertices + 1 + v : v);
+        if (r.ec != std::errc() || (r.ptr != word.data() + word.size() && *r.ptr != '/'))
+          fail(path, "line " + std::to_string(line_no) + ": face corner '" +
+                         excerpt(word, 20) + "' has no vertex index");
+        corners.push_back(v < 0 ? e.vertices + 1 + v : v);
       }
       std::sort(corners.begin(), corners.end());
       const size_t distinct = size_t(std::unique(corners.begin(), corners.end()) - corners.begin());

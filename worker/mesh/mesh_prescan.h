@@ -32,6 +32,9 @@ bool next_word(std::string_view s, size_t& i, std::string_view& word);
 int tokenize(std::string_view s, std::string_view* out, int max);
 // Next line of `d` from `pos` (without the line break); advances `pos` past the break.
 std::string_view next_line(std::string_view d, size_t& pos);
+// At most `max` bytes of `s` for a message, every byte outside printable ASCII as '?' (messages
+// become JSON in the worker, which must be valid UTF-8).
+std::string excerpt(std::string_view s, size_t max);
 bool parse_u64(std::string_view s, uint64_t& out);
 // A coordinate OpenMesh will store as a finite float.
 bool finite_float_token(std::string_view s);

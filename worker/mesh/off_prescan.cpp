@@ -28,7 +28,7 @@ void check_ascii_numbers(const fs::path& path, std::string_view d, size_t pos, i
     std::string_view word;
     while (next_word(line, i, word))
       if (!finite_float_token(word))
-        fail(path, "line " + std::to_string(line_no) + ": '" + std::string(word.substr(0, 20)) +
+        fail(path, "line " + std::to_string(line_no) + ": '" + excerpt(word, 20) +
                        "' is not a finite number");
   }
 }
@@ -138,7 +138,7 @@ OffLayout parse_keyword(const fs::path& path, std::string_view keyword, int n,
     prefix.remove_prefix(1);
   }
   if (!prefix.empty())
-    fail(path, "has an OFF variant OpenMesh cannot read ('" + std::string(keyword.substr(0, 20)) +
+    fail(path, "has an OFF variant OpenMesh cannot read ('" + excerpt(keyword, 20) +
                    "')");
   layout.binary = n >= 2 && tok[1] == "BINARY";
   return layout;

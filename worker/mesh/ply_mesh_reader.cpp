@@ -33,7 +33,7 @@ class PlyBody {
     record_ = index;
   }
   [[noreturn]] void fail(const std::string& problem) const {
-    throw InvalidInput(path_.string() + ": " + element_->substr(0, 40) + " " +
+    throw InvalidInput(path_.string() + ": " + excerpt(*element_, 40) + " " +
                        std::to_string(record_ + 1) + " " + problem);
   }
   uint64_t left() const { return d_.size() - pos_; }
@@ -83,7 +83,7 @@ class PlyBody {
 
  private:
   [[noreturn]] void bad_token(std::string_view tok) const {
-    fail("has a malformed value '" + std::string(tok.substr(0, 20)) + "'");
+    fail("has a malformed value '" + excerpt(tok, 20) + "'");
   }
 
   std::string_view token() {
@@ -106,7 +106,7 @@ class PlyBody {
     const int64_t lo = is_signed ? -(int64_t(1) << (bits - 1)) : 0;
     const int64_t hi = is_signed ? (int64_t(1) << (bits - 1)) - 1 : (int64_t(1) << bits) - 1;
     if (v < lo || v > hi) fail("has a value out of its type's range ('" +
-                               std::string(tok.substr(0, 20)) + "')");
+                               excerpt(tok, 20) + "')");
     return v;
   }
 
@@ -143,7 +143,7 @@ void check_counts(const fs::path& path, const PlyHeader& h, uint64_t body) {
   uint64_t remaining = body + (binary ? 0 : 1);  // the last ascii value needs no separator
   for (const PlyElement& el : h.elements) {
     if (el.count > 0 && el.properties.empty())
-      fail(path, "declares " + std::to_string(el.count) + " " + el.name.substr(0, 40) +
+      fail(path, "declares " + std::to_string(el.count) + " " + excerpt(el.name, 40) +
                      " elements without properties");
     const bool faces = el.name == "face" && corner_list(el, false) >= 0;
     uint64_t per = 0;
@@ -156,7 +156,7 @@ void check_counts(const fs::path& path, const PlyHeader& h, uint64_t body) {
     }
     if (faces) per += binary ? 3 * ply_type_size(el.properties[size_t(corner_list(el, false))].type)
                              : 6;  // a face holds at least three corners
-    require_bytes(path, el.count, per, remaining, el.name.substr(0, 40) + " elements");
+    require_bytes(path, el.count, per, remaining, excerpt(el.name, 40) + " elements");
   }
 }
 
