@@ -196,8 +196,8 @@ void ViewRenderer::remember(const std::string& key, Entry e) {
   bytes_ += e.bytes;
   cache_.emplace(key, std::make_pair(std::move(e), lru_.begin()));
   // Evict the least recently used, never the view just made.
-  while (lru_.size() > 1 && (int64_t(lru_.size()) > params_.max_cache_entries ||
-                             bytes_ > params_.max_cache_bytes)) {
+  while (lru_.size() > 1 &&
+         (int64_t(lru_.size()) > params_.max_cache_entries || bytes_ > params_.max_cache_bytes)) {
     auto victim = cache_.find(lru_.back());
     std::error_code ec;
     fs::remove(victim->second.first.path, ec);
@@ -222,7 +222,8 @@ void ViewRenderer::charge(const std::string& client, Clock::time_point now) {
   if (int(mine.size()) >= params_.renders_per_client_per_minute)
     fail(503, "this client had " + std::to_string(mine.size()) +
                   " new views rendered in the last minute; cached views are still served, new "
-                  "ones again in " + retry_in(mine) + " s");
+                  "ones again in " +
+                  retry_in(mine) + " s");
   if (int(all_renders_.size()) >= params_.renders_per_minute)
     fail(503, "the server rendered " + std::to_string(all_renders_.size()) +
                   " new views in the last minute; new ones again in " + retry_in(all_renders_) +

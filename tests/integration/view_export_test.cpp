@@ -19,8 +19,8 @@ class ViewExportTest : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = make_temp_dir("views");
-    server_ = std::make_unique<ServerProcess>(dir_ / "data",
-                                              std::vector<std::string>{"--render-bin", STIPPLE_CLI_BIN});
+    server_ = std::make_unique<ServerProcess>(
+        dir_ / "data", std::vector<std::string>{"--render-bin", STIPPLE_CLI_BIN});
     write_obj(make_icosphere(2), dir_ / "s.obj");
     auto cli = server_->client();
     auto r = upload(cli, read_file(dir_ / "s.obj"), "s.obj", R"({"points":2000,"seed":3})");

@@ -14,7 +14,8 @@ int main(int argc, char** argv) {
   }
   try {
     const int c = argc == 5 ? std::atoi(argv[3]) : 8, r = argc == 5 ? std::atoi(argv[4]) : 8;
-    const auto a = stipple::test::ink_grid(argv[1], c, r), b = stipple::test::ink_grid(argv[2], c, r);
+    const auto a = stipple::test::ink_grid(argv[1], c, r),
+               b = stipple::test::ink_grid(argv[2], c, r);
     double ta = 0, tb = 0;
     for (size_t i = 0; i < a.ink.size(); ++i) ta += a.ink[i], tb += b.ink[i];
     if (std::getenv("STIPPLE_INK_CELLS"))  // the cells too: "a/b" per cell, one grid row a line

@@ -58,9 +58,13 @@ TorusScene& scene() {
 // The options of one view, as `stipple render` takes them.
 std::vector<std::string> view_args(int w, int h, const std::string& max_size = "3",
                                    const std::string& dpi = "96") {
-  return {"--width",    std::to_string(w), "--height",   std::to_string(h), "--azimuth",
-          "25",         "--elevation",     "35",         "--distance",      "2.6",
-          "--max-size", max_size,          "--dpi",      dpi};
+  return {"--width",     std::to_string(w),
+          "--height",    std::to_string(h),
+          "--azimuth",   "25",
+          "--elevation", "35",
+          "--distance",  "2.6",
+          "--max-size",  max_size,
+          "--dpi",       dpi};
 }
 
 int render(const fs::path& out, std::vector<std::string> args) {
@@ -137,10 +141,11 @@ TEST(PrintPdf, RendersWithPdftoppmToThePngInkPerCell) {
   // At print resolution (6 x 96 dpi): at 96 dpi poppler's anti-aliasing loses a quarter of the ink
   // of stipples a pixel or two wide (measured, docs/BENCHMARKS.md); the ink per cell is the same
   // at any resolution.
-  const std::string cmd = "pdftoppm -png -singlefile -r 576 '" +
-                          pdf.string() + "' '" + stem.string() + "'";
+  const std::string cmd =
+      "pdftoppm -png -singlefile -r 576 '" + pdf.string() + "' '" + stem.string() + "'";
   ASSERT_EQ(test::run_command(cmd), 0) << cmd << " (pdftoppm: scripts/install-deps.sh)";
-  const double d = max_relative_ink_difference(ink_grid(png), ink_grid(stem.string() + ".png"), kMinInk);
+  const double d =
+      max_relative_ink_difference(ink_grid(png), ink_grid(stem.string() + ".png"), kMinInk);
   std::printf("pdf vs png: max cell ink difference %.4f\n", d);
   EXPECT_LE(d, kInkBound);
 }

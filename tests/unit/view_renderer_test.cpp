@@ -42,9 +42,9 @@ Built& built() {
 class ViewRendererTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    cache_ = built().root / ("cache-" + std::string(::testing::UnitTest::GetInstance()
-                                                        ->current_test_info()
-                                                        ->name()));
+    cache_ =
+        built().root /
+        ("cache-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
   }
   ViewRendererParams params() const {
     ViewRendererParams p;

@@ -87,7 +87,8 @@ OutputFormat output_format(const std::string& out, const std::optional<std::stri
   if (f == "png") return OutputFormat::kPng;
   if (f == "svg") return OutputFormat::kSvg;
   if (f == "pdf") return OutputFormat::kPdf;
-  throw InvalidInput(out + ": the output format must be png, svg or pdf (by extension or --format)");
+  throw InvalidInput(out +
+                     ": the output format must be png, svg or pdf (by extension or --format)");
 }
 
 // "--max-size 3", "3px" or "0.3mm" (with --dpi) -> pixels.
@@ -174,12 +175,11 @@ nlohmann::json write_output(preview::StippleRenderer& renderer, const preview::V
 }  // namespace
 
 int run_render(const Args& args) {
-  ArgParser p(
-      args,
-      {"-o", "--width", "--height", "--azimuth", "--elevation", "--distance", "--fov", "--light",
-       "--gamma", "--max-size", "--saturation", "--edge-angle", "--stipple-color", "--paper-color",
-       "--format", "--dpi"},
-      {"--silhouettes", "--edges", "--transparent", "--stats", "--previews", "--help"});
+  ArgParser p(args,
+              {"-o", "--width", "--height", "--azimuth", "--elevation", "--distance", "--fov",
+               "--light", "--gamma", "--max-size", "--saturation", "--edge-angle",
+               "--stipple-color", "--paper-color", "--format", "--dpi"},
+              {"--silhouettes", "--edges", "--transparent", "--stats", "--previews", "--help"});
   if (p.has("--help")) {
     std::fputs(kRenderUsage, stdout);
     return 0;

@@ -18,24 +18,23 @@ namespace stipple::preview::gl {
   X(Viewport)                                                                                     \
   X(ClearColor)                                                                                   \
   X(Clear)                                                                                        \
-  X(Enable) X(Disable) X(DepthFunc) X(DepthMask) X(BlendFunc) X(PolygonOffset) X(Finish)          \
-      X(CreateShader) X(ShaderSource) X(CompileShader) X(GetShaderiv) X(GetShaderInfoLog)         \
-          X(CreateProgram) X(AttachShader) X(LinkProgram) X(GetProgramiv) X(GetProgramInfoLog)    \
-              X(DeleteShader) X(DeleteProgram) X(UseProgram) X(GetAttribLocation)                 \
-                  X(GetUniformLocation) X(Uniform1i) X(Uniform1f) X(Uniform2f) X(Uniform3f)       \
-                      X(Uniform3fv) X(Uniform1fv) X(UniformMatrix4fv) X(GenBuffers)               \
-                          X(DeleteBuffers) X(BindBuffer) X(BufferData) X(GenVertexArrays)         \
-                              X(DeleteVertexArrays) X(BindVertexArray) X(EnableVertexAttribArray) \
+  X(Enable)                                                                                       \
+  X(Disable) X(DepthFunc) X(DepthMask) X(BlendFunc) X(PolygonOffset) X(Finish) X(CreateShader)    \
+      X(ShaderSource) X(CompileShader) X(GetShaderiv) X(GetShaderInfoLog) X(CreateProgram)        \
+          X(AttachShader) X(LinkProgram) X(GetProgramiv) X(GetProgramInfoLog) X(DeleteShader)     \
+              X(DeleteProgram) X(UseProgram) X(GetAttribLocation) X(GetUniformLocation)           \
+                  X(Uniform1i) X(Uniform1f) X(Uniform2f) X(Uniform3f) X(Uniform3fv) X(Uniform1fv) \
+                      X(UniformMatrix4fv) X(GenBuffers) X(DeleteBuffers) X(BindBuffer)            \
+                          X(BufferData) X(GenVertexArrays) X(DeleteVertexArrays)                  \
+                              X(BindVertexArray) X(EnableVertexAttribArray)                       \
                                   X(DisableVertexAttribArray) X(VertexAttribPointer)              \
                                       X(VertexAttribDivisor) X(VertexAttrib3f) X(DrawArrays)      \
-                                          X(DrawArraysInstanced) X(DrawElements)       \
-                                              X(ReadPixels) X(GetIntegerv)                        \
-                                                  X(TransformFeedbackVaryings)                    \
-                                                      X(BeginTransformFeedback)                   \
-                                                          X(EndTransformFeedback)                 \
-                                                              X(BindBufferBase)                   \
-                                                                  X(GetBufferSubData)             \
-                                                                      X(BindAttribLocation)
+                                          X(DrawArraysInstanced) X(DrawElements) X(ReadPixels)    \
+                                              X(GetIntegerv) X(TransformFeedbackVaryings)         \
+                                                  X(BeginTransformFeedback)                       \
+                                                      X(EndTransformFeedback) X(BindBufferBase)   \
+                                                          X(GetBufferSubData)                     \
+                                                              X(BindAttribLocation)
 
 struct Api {
 #define STIPPLE_GL_MEMBER(name) decltype(&::gl##name) name = nullptr;

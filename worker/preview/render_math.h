@@ -1,6 +1,6 @@
 #pragma once
-// Internal to stipple_preview: the small vector and matrix helpers of the renderer (double 3-vectors
-// as arrays, column-major float 4x4 matrices as GL takes them).
+// Internal to stipple_preview: the small vector and matrix helpers of the renderer (double
+// 3-vectors as arrays, column-major float 4x4 matrices as GL takes them).
 #include <array>
 #include <cmath>
 

@@ -121,8 +121,7 @@ void StippleRenderer::Impl::upload_mesh(const TriangleMesh& m) {
   for (size_t t = 0; t < m.triangles.size(); ++t) {
     const auto& tri = m.triangles[t];
     if (tri[0] >= nv || tri[1] >= nv || tri[2] >= nv)
-      throw InvalidInput("mesh triangle " + std::to_string(t) +
-                         " has a vertex index out of range");
+      throw InvalidInput("mesh triangle " + std::to_string(t) + " has a vertex index out of range");
     const V3 p0 = to_v3(m.positions[tri[0]]), p1 = to_v3(m.positions[tri[1]]),
              p2 = to_v3(m.positions[tri[2]]);
     const V3 fn = cross3(sub(p1, p0), sub(p2, p0));  // area weighted

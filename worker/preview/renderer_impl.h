@@ -35,7 +35,7 @@ struct StippleRenderer::Impl {
   GLuint stipple_vao = 0, mesh_vao = 0, edge_vao = 0;
   int64_t edge_index_count = 0;
   float edge_angle_uploaded = -1.0f;
-  int max_tile = 1024;       // largest frame side: GL limits, at most kMaxTile
+  int max_tile = 1024;          // largest frame side: GL limits, at most kMaxTile
   GLuint feedback_program = 0;  // the stipple program capturing its outputs (shapes())
 
   GLint loc(GLuint program, const char* name) const {

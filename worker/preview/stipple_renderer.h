@@ -54,7 +54,9 @@ struct StippleParams {
 
 struct StippleResult {
   Image image;
-  int64_t points_submitted = 0;  // instances sent to the GPU (after the prefix and chunk culling)
+  // Instances sent to the GPU (after the prefix and chunk culling) and chunk draws, summed over the
+  // tiles when the view is drawn in tiles (a chunk on two tiles counts twice).
+  int64_t points_submitted = 0;
   int chunks_drawn = 0;
   int chunks_total = 0;
   double seconds = 0;  // wall time of the draw and read-back

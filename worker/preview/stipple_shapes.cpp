@@ -47,8 +47,10 @@ bool place(const float* f, int width, int height, Placed& out) {
 // Whether any fragment of the stipple (alpha > 0 within R' + 0.5) passes the depth test.
 bool any_fragment_passes(const Placed& p, const std::vector<float>& depth, int width, int height) {
   const double reach = p.drawn + 0.5;
-  const int x0 = std::max(0, int(std::floor(p.x - reach))), x1 = std::min(width - 1, int(p.x + reach));
-  const int y0 = std::max(0, int(std::floor(p.y - reach))), y1 = std::min(height - 1, int(p.y + reach));
+  const int x0 = std::max(0, int(std::floor(p.x - reach))),
+            x1 = std::min(width - 1, int(p.x + reach));
+  const int y0 = std::max(0, int(std::floor(p.y - reach))),
+            y1 = std::min(height - 1, int(p.y + reach));
   for (int y = y0; y <= y1; ++y)
     for (int x = x0; x <= x1; ++x) {
       const double dx = x + 0.5 - p.x, dy = y + 0.5 - p.y;
@@ -196,7 +198,8 @@ StippleShapes StippleRenderer::shapes(const ViewParams& view, const StippleParam
     if (any_fragment_passes(p, depth, out.width, out.height)) ++out.drawn;
     const int px = int(std::floor(p.x)), py = int(std::floor(p.y));
     const bool centre_on_page = px >= 0 && py >= 0 && px < out.width && py < out.height;
-    // A centre off the page has no depth sample: keep the stipple (its visible part is on the page).
+    // A centre off the page has no depth sample: keep the stipple (its visible part is on the
+    // page).
     if (centre_on_page && !(p.z < depth[size_t(py) * out.width + px])) continue;
     out.stipples.push_back({float(p.x), float(p.y), float(p.radius)});
   }
