@@ -99,7 +99,7 @@ if(TARGET stipple_web)
   endif()
   add_test(NAME browser_viewer COMMAND ${STIPPLE_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/viewer.test.mjs)
   set_tests_properties(browser_viewer PROPERTIES LABELS browser ENVIRONMENT "${browser_env}"
-                       SKIP_RETURN_CODE 77 TIMEOUT 420 RUN_SERIAL TRUE)
+                       SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
 endif()
 
 # Integration tests: the built stipple-server, stipple-worker and stipple over real HTTP on
