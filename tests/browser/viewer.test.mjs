@@ -287,7 +287,7 @@ describe('web client against a real stipple-server', () => {
     measurements.silhouettes.transparent = transparent;
     assert.ok(transparent > on * 1.1, `coverage opaque ${on} -> transparent ${transparent}`);
     // Export of the current view as PNG.
-    const [download] = await Promise.all([page.waitForEvent('download'), page.getByRole('button', { name: 'Export PNG' }).click()]);
+    const [download] = await Promise.all([page.waitForEvent('download'), page.getByRole('button', { name: 'Export PNG', exact: true }).click()]);
     const png = readFileSync(await download.path());
     assert.equal(png.subarray(1, 4).toString('latin1'), 'PNG');
     assert.match(download.suggestedFilename(), /^stipple-[0-9a-f]+\.png$/);
