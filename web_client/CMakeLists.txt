@@ -49,6 +49,7 @@ set(web_sources
   src/pages/local.ts
   src/viewer/edges.ts
   src/viewer/renderer.ts
+  src/viewer/export_menu.ts
   ${PROJECT_SOURCE_DIR}/proto/shaders/stipple.vert
   ${PROJECT_SOURCE_DIR}/proto/shaders/stipple.frag
   ${PROJECT_SOURCE_DIR}/proto/shaders/mesh.vert
