@@ -81,13 +81,17 @@ TEST(JobRunner, InternalErrorIsOurFault) {
 }
 
 TEST(JobRunner, MemoryLimitStopsAGreedyJob) {
+  // Touching 1 GiB costs ~2 s of CPU time on a slow VM (page faults count as system time): give
+  // the CPU limit room so the memory limit is the one that stops the job.
+  RunParams p = quick();
+  p.limits.cpu_seconds = 15;
   RunReport r = run_in_child(
       [](const ChildProgress&) {
         std::vector<std::vector<char>> hog;
         for (int i = 0; i < 64; ++i) hog.emplace_back(size_t(256) << 20, char(1));  // 16 GiB
         return nlohmann::json{{"size", hog.size()}};
       },
-      quick(), kAlwaysOk);
+      p, kAlwaysOk);
   EXPECT_EQ(r.outcome, RunOutcome::LimitExceeded);
   EXPECT_NE(r.message.find("memory limit of 1024 MiB"), std::string::npos) << r.message;
 }

@@ -96,7 +96,7 @@ export function exportMenu(o: ExportMenuOptions): HTMLElement {
   svg.addEventListener('click', () => void fromServer('view.svg', `stipple-${o.id}.svg`));
   const pdf = h('button', { type: 'button', text: 'Export PDF' });
   pdf.addEventListener('click', () => void fromServer('view.pdf', `stipple-${o.id}.pdf`));
-  for (const b of [sized, svg, pdf, width]) (b as HTMLButtonElement | HTMLInputElement).disabled = !o.viewUrl;
+  for (const b of [sized, svg, pdf, width]) b.disabled = !o.viewUrl;
   const title = o.viewUrl ? 'Rendered by the server for the current view' : 'Needs a server (not for local files)';
   return h('fieldset', { class: 'export', title }, h('legend', { text: 'Export' }), png, h('span', { class: 'export-size' }, sized, width), svg, pdf);
 }
