@@ -19,6 +19,9 @@ ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 900
 # 4. Sanitizer build: the unit and integration tests (no benchmarks, web or browser tests).
 # JobRunner.MemoryLimitStopsAGreedyJob is left out: AddressSanitizer cannot run under the
 # RLIMIT_AS that test is about, so a sanitized job runner sets none (worker/service/job_runner.cpp).
+# The integration tests run on SQLite only here (their *.postgresql twins run the same server code
+# in stage 3), and the crash soak (timing of kills, not memory safety) and the load tests
+# (thousands of connections, slow under ASan) run in stage 3 only: CI stays well under 30 minutes.
 # Line tables only (-g1): whole stacks in the reports at a fraction of the compile time of -g.
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
       -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" -DSTIPPLE_BUILD_TESTS=ON \
@@ -29,7 +32,7 @@ cmake --build build-asan -j "$jobs"
 ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1:handle_segv=0 \
 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-asan --output-on-failure -j "$jobs" --timeout 900 -L 'unit|integration' \
-        -E '^JobRunner\.MemoryLimitStopsAGreedyJob$'
+        -E '^JobRunner\.MemoryLimitStopsAGreedyJob$|\.postgresql$|^CrashSoak\.|^ServerLoadTest\.'
 
 # 5. Short fuzz run: every libFuzzer target of tests/fuzz/ (clang, build-fuzz/) for a few seconds.
 tests/fuzz/run "${STIPPLE_FUZZ_SECONDS:-20}"

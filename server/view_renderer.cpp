@@ -247,7 +247,7 @@ fs::path ViewRenderer::render(const std::string& job_id, const fs::path& result_
   const fs::path dir = params_.cache_dir / job_id;
   const std::string file =
       "view-" + queue::sha256_hex(canonical).substr(0, 32) + "." + view_extension(format);
-  const fs::path out = dir / file;
+  fs::path out = dir / file;
   const std::string key = job_id + "/" + file;
   std::error_code ec;
   {

@@ -14,7 +14,7 @@ struct InkGrid {
 };
 
 // Reads an 8-bit PNG (any colour type); throws std::runtime_error naming the file.
-InkGrid ink_grid(const std::filesystem::path& png, int columns = 8, int rows = 8);
+InkGrid ink_grid(const std::filesystem::path& path, int columns = 8, int rows = 8);
 
 // The largest per-cell difference |a - b| / max(a, b) over the cells where either has at least
 // `min_ink` ink (emptier cells are compared absolutely: their |a - b| counts against min_ink).

@@ -53,6 +53,6 @@ struct PlacementResult {
 // the graph level (any descendant when none is free). Parallel over patches, each with its own
 // random stream: the result does not depend on the pool size.
 PlacementResult place_tokens(const PatchHierarchy& patches, const OccupiedPatches& occupied,
-                             const PlacementRequest& request, ThreadPool& pool);
+                             const PlacementRequest& rq, ThreadPool& pool);
 
 }  // namespace stipple

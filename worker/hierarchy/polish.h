@@ -64,7 +64,7 @@ struct PolishResult {
 // tangentially across the working triangles. The first wide iterations use R = wide_radius d_hex,
 // the rest R = radius d_hex. Deterministic for any pool size.
 PolishResult polish_points(const SurfaceWalker& walker, std::vector<SurfaceLocation>& loc,
-                           const std::vector<Vec3>& fixed, const PolishRequest& request,
+                           const std::vector<Vec3>& fixed, const PolishRequest& rq,
                            const PolishParams& p, ThreadPool& pool);
 
 }  // namespace stipple
