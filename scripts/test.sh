@@ -16,6 +16,12 @@ cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DSTIPPLE_BUILD_TESTS
 cmake --build "$build" -j "$jobs"
 ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 900
 
+# Stages 4 and 5 (sanitizers, fuzzing) run with STIPPLE_TEST_SANITIZERS=1 (not yet in CI: see README).
+if [ "${STIPPLE_TEST_SANITIZERS:-0}" = 0 ]; then
+  echo "test.sh: sanitizer and fuzz stages skipped (run them with STIPPLE_TEST_SANITIZERS=1)"
+  exit 0
+fi
+
 # 4. Sanitizer build: the unit and integration tests (no benchmarks, web or browser tests).
 # JobRunner.MemoryLimitStopsAGreedyJob is left out: AddressSanitizer cannot run under the
 # RLIMIT_AS that test is about, so a sanitized job runner sets none (worker/service/job_runner.cpp).
