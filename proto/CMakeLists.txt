@@ -11,9 +11,12 @@ stipple_target_defaults(stipple_proto)
 
 # The hierarchy file format: hierarchy.ply and the Draco files (proto/hierarchy-format.md).
 add_library(stipple_format
+  format/draco_codec.cpp
+  format/file_io.cpp
   format/hierarchy_common.cpp
   format/hierarchy_draco.cpp
   format/hierarchy_ply.cpp
+  format/mesh_draco.cpp
 )
 target_include_directories(stipple_format PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(stipple_format PUBLIC stipple_proto PRIVATE draco::draco)

@@ -2,9 +2,9 @@
 // The point hierarchy, the product of the engine and the content of `hierarchy.ply` and
 // `hierarchy.drc`. Structure of arrays; every array has one entry per point.
 //
-// Order guarantee: points are sorted by radius, largest first (ties keep level order, coarse first),
-// so the prefix of the arrays down to any radius, or down to any level, is a complete coarser
-// hierarchy. Point i lies on input face `face[i]` at barycentrics uv[i]:
+// Order guarantee: points are sorted by radius, largest first (ties keep level order, coarse
+// first), so the prefix of the arrays down to any radius, or down to any level, is a complete
+// coarser hierarchy. Point i lies on input face `face[i]` at barycentrics uv[i]:
 //   p = (1 - u - v) * A + u * B + v * C   with (A, B, C) the corners of that input triangle.
 #include <array>
 #include <cstdint>
@@ -18,10 +18,10 @@ struct PointHierarchy {
   // Unit normal of the input face, pointing outwards: flipped for every point when the input mesh
   // winds clockwise (negative signed volume), so renderers can cull back-facing stipples.
   std::vector<std::array<float, 3>> normal;
-  std::vector<float> radius;                 // world units, non-increasing along the array
-  std::vector<int32_t> level;                // 0 = finest point level
-  std::vector<int32_t> face;                 // index of the input mesh triangle
-  std::vector<std::array<float, 2>> uv;      // barycentrics on that triangle, u, v >= 0, u + v <= 1
+  std::vector<float> radius;             // world units, non-increasing along the array
+  std::vector<int32_t> level;            // 0 = finest point level
+  std::vector<int32_t> face;             // index of the input mesh triangle
+  std::vector<std::array<float, 2>> uv;  // barycentrics on that triangle, u, v >= 0, u + v <= 1
 
   size_t size() const { return radius.size(); }
   // Gives every array n entries (new entries value-initialised).

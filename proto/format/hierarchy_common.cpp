@@ -1,9 +1,6 @@
 #include "format/hierarchy_common.h"
 
-#include <unistd.h>
-
 #include <cmath>
-#include <fstream>
 #include <system_error>
 
 #include "errors/errors.h"
@@ -56,35 +53,6 @@ std::vector<int64_t> count_levels(const PointHierarchy& h) {
 std::vector<int64_t> trim_level_counts(std::vector<int64_t> counts) {
   while (!counts.empty() && counts.back() == 0) counts.pop_back();
   return counts;
-}
-
-void write_atomically(const std::filesystem::path& path,
-                      const std::function<void(std::ostream&)>& write) {
-  std::filesystem::path tmp = path;
-  tmp += ".tmp-" + std::to_string(::getpid());
-  std::error_code ec;
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw Internal(path.string() + ": cannot open for writing");
-    try {
-      write(out);
-    } catch (...) {
-      out.close();
-      std::filesystem::remove(tmp, ec);
-      throw;
-    }
-    out.flush();
-    if (!out) {
-      out.close();
-      std::filesystem::remove(tmp, ec);
-      throw Internal(path.string() + ": write failed");
-    }
-  }
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw Internal(path.string() + ": cannot rename temporary file into place");
-  }
 }
 
 }  // namespace stipple

@@ -2,9 +2,6 @@
 // Constants of the hierarchy file format shared by the PLY and Draco codecs
 // (proto/hierarchy-format.md).
 #include <cstdint>
-#include <filesystem>
-#include <functional>
-#include <ostream>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -35,10 +32,5 @@ std::vector<int64_t> count_levels(const PointHierarchy& h);
 
 // `counts` without trailing zero levels (the canonical form written to files).
 std::vector<int64_t> trim_level_counts(std::vector<int64_t> counts);
-
-// Writes `path` through a temporary file beside it that is renamed into place, so readers never see
-// half a file. `write` fills the stream. Internal on any failure (the temporary is removed).
-void write_atomically(const std::filesystem::path& path,
-                      const std::function<void(std::ostream&)>& write);
 
 }  // namespace stipple

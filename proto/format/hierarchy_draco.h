@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "format/file_io.h"
 #include "format/hierarchy.h"
 #include "format/triangle_mesh.h"
 
@@ -86,12 +87,5 @@ DecodedHierarchy read_hierarchy_drc(const std::filesystem::path& path);
 void write_mesh_drc(const TriangleMesh& m, const std::filesystem::path& path,
                     const DracoParams& p = {});
 TriangleMesh read_mesh_drc(const std::filesystem::path& path);
-
-// Writes `bytes` to `path` through a temporary file renamed into place. Internal on failure.
-void write_file_atomically(const std::filesystem::path& path, std::span<const char> bytes);
-// Reads a whole file; InvalidInput "<path>: ..." when missing or unreadable, or larger than
-// `max_bytes`.
-std::vector<char> read_whole_file(const std::filesystem::path& path,
-                                  uint64_t max_bytes = uint64_t{1} << 34);
 
 }  // namespace stipple

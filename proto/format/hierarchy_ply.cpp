@@ -13,6 +13,7 @@
 #include <system_error>
 
 #include "errors/errors.h"
+#include "format/file_io.h"
 #include "format/hierarchy_common.h"
 #include "format/ply_header.h"
 
@@ -218,8 +219,8 @@ uint64_t read_header(const std::filesystem::path& path, std::string_view head,
     if (i >= el.properties.size()) fail(path, "PLY vertex lacks properties");
     const PlyProperty& p = el.properties[i];
     if (p.is_list || p.name != spec.name)
-      fail(path, std::string("PLY property ") + std::to_string(i + 1) + " must be '" +
-                     spec.name + "'");
+      fail(path,
+           std::string("PLY property ") + std::to_string(i + 1) + " must be '" + spec.name + "'");
     if (p.type != (spec.is_float ? PlyType::Float32 : PlyType::Int32))
       fail(path, std::string("PLY property '") + spec.name + "' must be " +
                      (spec.is_float ? "float" : "int"));

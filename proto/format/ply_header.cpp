@@ -84,8 +84,8 @@ class HeaderParser {
     throw InvalidInput(std::string(source_) + ": " + problem);
   }
   [[noreturn]] void bad_line(std::string_view line) const {
-    fail("has a malformed PLY header line " + std::to_string(line_) + " '" +
-         excerpt(line, 60) + "'");
+    fail("has a malformed PLY header line " + std::to_string(line_) + " '" + excerpt(line, 60) +
+         "'");
   }
 
   // The next line without its break; false at the end of the data (a last line without a break

@@ -23,7 +23,7 @@ bool ply_type_is_integer(PlyType t);
 
 struct PlyProperty {
   std::string name;
-  PlyType type = PlyType::Float32;      // the value's type; for a list, each item's type
+  PlyType type = PlyType::Float32;  // the value's type; for a list, each item's type
   bool is_list = false;
   PlyType count_type = PlyType::Uint8;  // lists only: the type of the item count
 };

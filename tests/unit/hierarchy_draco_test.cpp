@@ -12,6 +12,7 @@
 #include <string>
 
 #include <draco/compression/decode.h>
+#include <draco/compression/expert_encode.h>
 #include <draco/point_cloud/point_cloud.h>
 
 #include "errors/errors.h"
@@ -187,6 +188,37 @@ TEST(HierarchyDraco, AttributesHaveFixedUniqueIdsAndMetadataNames) {
   EXPECT_EQ(count, 300);
   EXPECT_TRUE(md->GetEntryIntArray("level_counts", &counts));
   EXPECT_EQ(counts.size(), f.info.level_counts.size());
+}
+
+// A file written by a later version with an attribute this reader does not know still decodes
+// (proto/hierarchy-format.md, Versioning), and the known attributes are unchanged.
+TEST(HierarchyDraco, ReaderIgnoresUnknownOptionalAttributes) {
+  const Fixture f = make_fixture(3, 200, 2);
+  const std::vector<char> bytes = encode_hierarchy_drc(f.h, f.info, {.lossless = true});
+  draco::DecoderBuffer buf;
+  buf.Init(bytes.data(), bytes.size());
+  draco::Decoder decoder;
+  auto pc = decoder.DecodePointCloudFromBuffer(&buf).value();
+  draco::GeometryAttribute ga;
+  ga.Init(draco::GeometryAttribute::GENERIC, nullptr, 1, draco::DT_UINT8, false, 1, 0);
+  const int extra = pc->AddAttribute(ga, /*identity_mapping=*/true, pc->num_points());
+  for (uint32_t i = 0; i < pc->num_points(); ++i) {
+    const uint8_t v = static_cast<uint8_t>(i * 7);
+    pc->attribute(extra)->SetAttributeValue(draco::AttributeValueIndex(i), &v);
+  }
+  pc->attribute(extra)->set_unique_id(6);
+  auto am = std::make_unique<draco::AttributeMetadata>();
+  am->AddEntryString("name", "from_the_future");
+  pc->AddAttributeMetadata(extra, std::move(am));
+  draco::ExpertEncoder encoder(*pc);
+  encoder.SetEncodingMethod(draco::POINT_CLOUD_SEQUENTIAL_ENCODING);
+  draco::EncoderBuffer out;
+  ASSERT_TRUE(encoder.EncodeToBuffer(&out).ok());
+  const DecodedHierarchy d =
+      decode_hierarchy_drc(std::span<const char>(out.data(), out.size()));
+  EXPECT_EQ(d.points.radius, f.h.radius);
+  EXPECT_EQ(d.points.face, f.h.face);
+  EXPECT_EQ(d.points.position, f.h.position);
 }
 
 TEST(HierarchyDraco, LevelCountsGivePrefixesOfWholeLevels) {
