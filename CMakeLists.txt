@@ -20,6 +20,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(PostgreSQL REQUIRED)
 find_package(PkgConfig REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)  # the one argument parser (proto/cli/flags.h)
 
 add_subdirectory(proto)
 add_subdirectory(stores)

@@ -1,12 +1,14 @@
 # The contracts: errors, job options, the hierarchy file format, the queue, the shaders.
 # format/ply_header.cpp is here rather than in stipple_format so the engine's mesh loader, which
 # links only stipple_proto, reads PLY headers with the same code as the hierarchy reader.
+# cli/flags.cpp is the argument parser of the three programs (CLI11, header only).
 add_library(stipple_proto
+  cli/flags.cpp
   job/job_options.cpp
   format/ply_header.cpp
 )
 target_include_directories(stipple_proto PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(stipple_proto PUBLIC nlohmann_json::nlohmann_json)
+target_link_libraries(stipple_proto PUBLIC nlohmann_json::nlohmann_json CLI11::CLI11)
 stipple_target_defaults(stipple_proto)
 
 # The hierarchy file format: hierarchy.ply and the Draco files (proto/hierarchy-format.md).

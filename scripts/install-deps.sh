@@ -15,6 +15,7 @@ pkgs=(build-essential cmake ninja-build pkg-config git
       libgtest-dev libgmock-dev libbenchmark-dev
       clang-14 libclang-rt-14-dev
       curl
+      libcli11-dev  # the argument parser of stipple, stipple-server, stipple-worker
       clang-tidy)  # the lint stage: ctest clang_tidy (scripts/clang-tidy.sh)
 # Node.js: keep a preinstalled one (it ships npm); otherwise Debian's.
 command -v npm >/dev/null 2>&1 || pkgs+=(nodejs npm)

@@ -18,6 +18,7 @@
 #include <sys/resource.h>
 
 #include "api.h"
+#include "cli/flags.h"
 #include "data_checks.h"
 #include "errors/errors.h"
 #include "http/connection_server.h"
@@ -29,18 +30,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using namespace stipple;
-
-const char* kUsage =
-    "usage: stipple-server [--port N] [--host ADDR] [--data DIR] [--workers N] [--web DIR]\n"
-    "                      [--max-upload BYTES] [--token T] [--lease-seconds S]\n"
-    "                      [--worker-bin PATH] [--memory-mb M] [--cpu-seconds S]\n"
-    "                      [--wall-seconds S] [--worker-threads T] [--port-file PATH]\n"
-    "                      [--events-poll-ms MS] [--render-bin PATH] [--render-concurrency N]\n"
-    "                      [--max-connections N] [--head-timeout-ms MS] [--idle-timeout-ms MS]\n"
-    "                      [--quarantine-orphans] [--store sqlite|postgresql://...]\n"
-    "                      [--migrate-only]\n"
-    "  --port 0 picks a free port (written to --port-file); STIPPLE_TOKEN sets --token\n"
-    "  --host defaults to 127.0.0.1 (this machine only); give 0.0.0.0 to serve the network\n";
 
 struct Flags {
   std::string host = "127.0.0.1";  // never the network unless asked (--host 0.0.0.0)
@@ -61,102 +50,51 @@ struct Flags {
   fs::path render_bin;
   int render_concurrency = 2;
   int max_connections = 4096;
-  int head_timeout_ms = 10000;  // first byte to end of a request head; 408 after
-  int idle_timeout_ms = 5000;   // a kept-alive connection waiting for its next request
+  int head_timeout_ms = 10000;      // first byte to end of a request head; 408 after
+  int idle_timeout_ms = 5000;       // a kept-alive connection waiting for its next request
   bool quarantine_orphans = false;  // move job folders the store does not know aside
   std::string store;                // --store: "" (SQLite in --data) or a postgresql:// URL
   bool migrate_only = false;        // apply the store's schema migrations and exit
 };
 
-int64_t parse_int(const std::string& flag, const std::string& v, int64_t lo, int64_t hi) {
-  size_t used = 0;
-  long long n = 0;
-  try {
-    n = std::stoll(v, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != v.size() || v.empty() || n < lo || n > hi) {
-    throw InvalidInput(flag + " must be an integer in [" + std::to_string(lo) + ", " +
-                       std::to_string(hi) + "], got '" + v + "'");
-  }
-  return n;
+// The flag table: one line per flag (name, target, range, help); defaults are the Flags above.
+void add_flags(CLI::App& app, Flags& f) {
+  flags::add_int(app, "--port", f.port, 0, 65535, "port; 0 picks a free one (see --port-file)");
+  app.add_option("--host", f.host, "address to listen on; 0.0.0.0 serves the network");
+  app.add_option("--data", f.data, "data directory (stipple.db, jobs/)");
+  flags::add_int(app, "--workers", f.workers, 0, 256, "worker processes (-1: one per core)");
+  app.add_option("--web", f.web, "the web client's files (default: found next to the binary)");
+  flags::add_converted(app, "--max-upload", f.max_upload, flags::parse_size,
+                       "largest upload, bytes or 512M, 2G")
+      ->default_str("512M");
+  app.add_option("--token", f.token, "bearer token for writes (or STIPPLE_TOKEN)");
+  flags::add_int(app, "--lease-seconds", f.lease_seconds, 1, 3600, "a worker's job lease");
+  app.add_option("--worker-bin", f.worker_bin, "the stipple-worker binary");
+  flags::add_int(app, "--memory-mb", f.memory_mb, 64, int64_t(1) << 24, "per-job memory limit");
+  flags::add_int(app, "--cpu-seconds", f.cpu_seconds, 1, int64_t(1) << 31, "per-job CPU limit");
+  flags::add_int(app, "--wall-seconds", f.wall_seconds, 1, int64_t(1) << 31, "per-job wall limit");
+  flags::add_int(app, "--worker-threads", f.worker_threads, 0, 256,
+                 "job threads (0: cores/workers)");
+  app.add_option("--port-file", f.port_file, "write the port here once listening");
+  flags::add_int(app, "--events-poll-ms", f.events_poll_ms, 10, 10000, "SSE store poll period");
+  app.add_option("--render-bin", f.render_bin, "the stipple binary for on-demand views");
+  flags::add_int(app, "--render-concurrency", f.render_concurrency, 0, 64, "views at once");
+  flags::add_int(app, "--max-connections", f.max_connections, 1, 1 << 20, "open connections");
+  flags::add_int(app, "--head-timeout-ms", f.head_timeout_ms, 100, 600000, "request head deadline");
+  flags::add_int(app, "--idle-timeout-ms", f.idle_timeout_ms, 100, 600000, "kept-alive idle limit");
+  app.add_flag("--quarantine-orphans", f.quarantine_orphans, "move unknown job folders aside");
+  app.add_option("--store", f.store, "sqlite (default, in --data) or postgresql://...");
+  app.add_flag("--migrate-only", f.migrate_only, "migrate the store's schema and exit");
 }
 
-// "512M", "100000", "2G" -> bytes.
-uint64_t parse_size(const std::string& flag, std::string v) {
-  uint64_t mult = 1;
-  if (!v.empty()) {
-    char s = char(std::toupper(static_cast<unsigned char>(v.back())));
-    if (s == 'K' || s == 'M' || s == 'G') {
-      mult = s == 'K' ? 1ull << 10 : s == 'M' ? 1ull << 20 : 1ull << 30;
-      v.pop_back();
-    }
-  }
-  return uint64_t(parse_int(flag, v, 1, int64_t(1) << 40)) * mult;
-}
-
-Flags parse_flags(int argc, char** argv) {
-  Flags f;
+// Returns false when --help was printed.
+bool parse_flags(int argc, char** argv, Flags& f) {
   if (const char* t = std::getenv("STIPPLE_TOKEN")) f.token = t;
-  for (int i = 1; i < argc; ++i) {
-    std::string a = argv[i];
-    if (a == "--help" || a == "-h") {
-      std::fputs(kUsage, stdout);
-      std::exit(0);
-    }
-    if (a == "--quarantine-orphans" || a == "--migrate-only") {
-      (a == "--migrate-only" ? f.migrate_only : f.quarantine_orphans) = true;
-      continue;
-    }
-    if (i + 1 >= argc) throw InvalidInput("flag " + a + " needs a value\n" + kUsage);
-    std::string v = argv[++i];
-    if (a == "--port")
-      f.port = int(parse_int(a, v, 0, 65535));
-    else if (a == "--host")
-      f.host = v;
-    else if (a == "--data")
-      f.data = v;
-    else if (a == "--workers")
-      f.workers = int(parse_int(a, v, 0, 256));
-    else if (a == "--web")
-      f.web = v;
-    else if (a == "--max-upload")
-      f.max_upload = parse_size(a, v);
-    else if (a == "--store")
-      f.store = v;
-    else if (a == "--token")
-      f.token = v;
-    else if (a == "--lease-seconds")
-      f.lease_seconds = int(parse_int(a, v, 1, 3600));
-    else if (a == "--worker-bin")
-      f.worker_bin = v;
-    else if (a == "--memory-mb")
-      f.memory_mb = parse_int(a, v, 64, int64_t(1) << 24);
-    else if (a == "--cpu-seconds")
-      f.cpu_seconds = parse_int(a, v, 1, int64_t(1) << 31);
-    else if (a == "--wall-seconds")
-      f.wall_seconds = parse_int(a, v, 1, int64_t(1) << 31);
-    else if (a == "--worker-threads")
-      f.worker_threads = int(parse_int(a, v, 0, 256));
-    else if (a == "--events-poll-ms")
-      f.events_poll_ms = int(parse_int(a, v, 10, 10000));
-    else if (a == "--port-file")
-      f.port_file = v;
-    else if (a == "--render-bin")
-      f.render_bin = v;
-    else if (a == "--render-concurrency")
-      f.render_concurrency = int(parse_int(a, v, 0, 64));
-    else if (a == "--max-connections")
-      f.max_connections = int(parse_int(a, v, 1, 1 << 20));
-    else if (a == "--head-timeout-ms")
-      f.head_timeout_ms = int(parse_int(a, v, 100, 600000));
-    else if (a == "--idle-timeout-ms")
-      f.idle_timeout_ms = int(parse_int(a, v, 100, 600000));
-    else
-      throw InvalidInput("unknown flag " + a + "\n" + kUsage);
-  }
-  return f;
+  CLI::App app{"stipple-server: the HTTP API, the web client and supervised workers",
+               "stipple-server"};
+  flags::configure(app);
+  add_flags(app, f);
+  return flags::parse(app, argc, argv);
 }
 
 fs::path exe_dir() {
@@ -220,8 +158,8 @@ void remove_stale_uploads(queue::JobStore& store) {
   }
 }
 
-std::unique_ptr<server::WorkerSupervisor> start_supervisor(const Flags& f,
-                                                           queue::JobStore& store, int cores) {
+std::unique_ptr<server::WorkerSupervisor> start_supervisor(const Flags& f, queue::JobStore& store,
+                                                           int cores) {
   if (f.workers <= 0) return nullptr;
   server::SupervisorParams sp;
   sp.worker_binary = find_worker(f);
@@ -268,7 +206,8 @@ sigset_t block_signals() {
 }
 
 int run(int argc, char** argv) {
-  Flags f = parse_flags(argc, argv);
+  Flags f;
+  if (!parse_flags(argc, argv, f)) return 0;
   int cores = int(std::max(1u, std::thread::hardware_concurrency()));
   if (f.workers < 0) f.workers = cores;
   std::unique_ptr<queue::JobStore> opened = queue::open_store(f.store, f.data);  // migrates

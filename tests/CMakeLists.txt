@@ -206,3 +206,9 @@ if(STIPPLE_BUILD_FUZZERS)
 endif()
 stipple_add_integration_test(view_export_test)  # print (issue 17)
 stipple_add_integration_test(crash_soak_test)
+# Shape (issue 16): the one argument parser (proto/cli/flags.h), in-process and in the programs.
+stipple_add_unit_test(flags_test stipple_proto)
+target_compile_definitions(flags_test PRIVATE STIPPLE_CLI_BIN="$<TARGET_FILE:stipple>"
+  STIPPLE_SERVER_BIN="$<TARGET_FILE:stipple-server>"
+  STIPPLE_WORKER_BIN="$<TARGET_FILE:stipple-worker>")
+add_dependencies(flags_test stipple stipple-server stipple-worker)

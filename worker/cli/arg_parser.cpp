@@ -1,95 +1,51 @@
 #include "cli/arg_parser.h"
 
-#include <algorithm>
-#include <charconv>
-#include <cmath>
-
-#include "errors/errors.h"
+#include "cli/flags.h"
 
 namespace stipple::cli {
-namespace {
-
-bool contains(const std::vector<std::string>& v, const std::string& s) {
-  return std::find(v.begin(), v.end(), s) != v.end();
-}
-
-}  // namespace
 
 ArgParser::ArgParser(const Args& args, const std::vector<std::string>& options,
-                     const std::vector<std::string>& flags) {
-  for (size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a.size() > 1 && a[0] == '-' && !(a.size() > 1 && (std::isdigit(a[1]) || a[1] == '.'))) {
-      std::string name = a;
-      std::string value;
-      bool inline_value = false;
-      if (auto eq = a.find('='); eq != std::string::npos) {
-        name = a.substr(0, eq);
-        value = a.substr(eq + 1);
-        inline_value = true;
-      }
-      if (contains(flags, name) && !inline_value) {
-        flags_set_.push_back(name);
-      } else if (contains(options, name)) {
-        if (!inline_value) {
-          if (i + 1 >= args.size()) throw InvalidInput("option " + name + " needs a value");
-          value = args[++i];
-        }
-        values_.emplace_back(name, value);
-      } else {
-        throw InvalidInput("unknown option " + name);
-      }
-    } else {
-      positional_.push_back(a);
-    }
+                     const std::vector<std::string>& flags, const std::string& usage) {
+  CLI::App app{usage};
+  flags::configure(app);
+  for (const std::string& name : options) {
+    app.add_option_function<std::string>(name,
+                                         [this, name](const std::string& v) { values_[name] = v; });
   }
+  for (const std::string& name : flags) {
+    if (name == "--help") continue;  // CLI11's own (-h, --help)
+    app.add_flag_callback(name, [this, name] { flags_set_[name] = true; });
+  }
+  app.add_option("args", positional_)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
+      ->group("");  // the usage line names them
+  help_ = !flags::parse(app, args);
 }
 
 std::optional<std::string> ArgParser::get(const std::string& name) const {
-  std::optional<std::string> out;
-  for (const auto& [k, v] : values_)
-    if (k == name) out = v;  // the last one wins, as in most tools
-  return out;
+  auto it = values_.find(name);
+  if (it == values_.end()) return std::nullopt;
+  return it->second;  // the last one given wins, as in most tools
 }
 
-bool ArgParser::has(const std::string& name) const { return contains(flags_set_, name); }
+bool ArgParser::has(const std::string& name) const {
+  return name == "--help" ? help_ : flags_set_.count(name) > 0;
+}
 
 int64_t ArgParser::get_int(const std::string& name, int64_t fallback, int64_t lo,
                            int64_t hi) const {
   auto s = get(name);
-  if (!s) return fallback;
-  int64_t v = 0;
-  auto [end, ec] = std::from_chars(s->data(), s->data() + s->size(), v);
-  if (ec != std::errc() || end != s->data() + s->size() || v < lo || v > hi) {
-    throw InvalidInput("option " + name + " must be an integer in [" + std::to_string(lo) + ", " +
-                       std::to_string(hi) + "], got '" + *s + "'");
-  }
-  return v;
+  return s ? flags::parse_int(name, *s, lo, hi) : fallback;
 }
 
 uint64_t ArgParser::get_uint(const std::string& name, uint64_t fallback) const {
   auto s = get(name);
-  if (!s) return fallback;
-  uint64_t v = 0;
-  auto [end, ec] = std::from_chars(s->data(), s->data() + s->size(), v);
-  if (ec != std::errc() || end != s->data() + s->size()) {
-    throw InvalidInput("option " + name + " must be a non-negative integer, got '" + *s + "'");
-  }
-  return v;
+  return s ? flags::parse_uint(name, *s) : fallback;
 }
 
-double ArgParser::get_double(const std::string& name, double fallback, double lo,
-                             double hi) const {
+double ArgParser::get_double(const std::string& name, double fallback, double lo, double hi) const {
   auto s = get(name);
-  if (!s) return fallback;
-  double v = 0;
-  auto [end, ec] = std::from_chars(s->data(), s->data() + s->size(), v);
-  if (ec != std::errc() || end != s->data() + s->size() || !std::isfinite(v) || v < lo ||
-      v > hi) {
-    throw InvalidInput("option " + name + " must be a number in [" + std::to_string(lo) + ", " +
-                       std::to_string(hi) + "], got '" + *s + "'");
-  }
-  return v;
+  return s ? flags::parse_double(name, *s, lo, hi) : fallback;
 }
 
 }  // namespace stipple::cli

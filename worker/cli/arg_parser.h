@@ -1,7 +1,10 @@
 #pragma once
-// A strict parser for `--name value` options: unknown options, missing values and numbers that do
-// not parse completely are InvalidInput with a one-line message.
+// The options of one `stipple` command, parsed by the programs' one parser (cli/flags.h, CLI11):
+// `--name value` and `--name=value`, a generated --help; unknown options, missing values and
+// numbers that do not parse completely are InvalidInput with a one-line message. A command adds
+// an option by naming it in `options` (takes a value) or `flags` (takes none) and reading it.
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -13,9 +16,11 @@ namespace stipple::cli {
 class ArgParser {
  public:
   // `flags` take no value; `options` take one. Everything else is a positional argument.
+  // `usage` is printed above the options by --help (then help_requested() is true).
   ArgParser(const Args& args, const std::vector<std::string>& options,
-            const std::vector<std::string>& flags);
+            const std::vector<std::string>& flags, const std::string& usage = "");
 
+  bool help_requested() const { return help_; }
   const std::vector<std::string>& positional() const { return positional_; }
   std::optional<std::string> get(const std::string& name) const;
   bool has(const std::string& name) const;
@@ -24,9 +29,10 @@ class ArgParser {
   double get_double(const std::string& name, double fallback, double lo, double hi) const;
 
  private:
-  std::vector<std::pair<std::string, std::string>> values_;
-  std::vector<std::string> flags_set_;
+  std::map<std::string, std::string> values_;
+  std::map<std::string, bool> flags_set_;
   std::vector<std::string> positional_;
+  bool help_ = false;
 };
 
 }  // namespace stipple::cli

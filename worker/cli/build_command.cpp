@@ -46,13 +46,14 @@ class TerminalProgress {
 }  // namespace
 
 int run_build(const Args& args) {
+  constexpr const char* kUsage =
+      "usage: stipple build MESH -o DIR [--points N] [--seed S] [--threads T] "
+      "[--method graph|simplification] [--relaxation ours|paper] [--lossless]";
   ArgParser p(args,
               {"-o", "--output", "--points", "--seed", "--threads", "--method", "--relaxation"},
-              {"--lossless"});
-  if (p.positional().size() != 1) {
-    throw InvalidInput("usage: stipple build MESH -o DIR [--points N] [--seed S] [--threads T] "
-                       "[--method graph|simplification] [--relaxation ours|paper] [--lossless]");
-  }
+              {"--lossless"}, kUsage);
+  if (p.help_requested()) return 0;
+  if (p.positional().size() != 1) throw InvalidInput(kUsage);
   auto out = p.get("-o") ? p.get("-o") : p.get("--output");
   if (!out) throw InvalidInput("stipple build: missing -o DIR");
 

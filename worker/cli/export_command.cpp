@@ -13,8 +13,10 @@
 namespace stipple::cli {
 
 int run_export(const Args& args) {
-  ArgParser p(args, {"-o", "--output"}, {});
-  if (p.positional().size() != 1) throw InvalidInput("usage: stipple export FILE.drc -o FILE.ply");
+  constexpr const char* kUsage = "usage: stipple export FILE.drc -o FILE.ply";
+  ArgParser p(args, {"-o", "--output"}, {}, kUsage);
+  if (p.help_requested()) return 0;
+  if (p.positional().size() != 1) throw InvalidInput(kUsage);
   auto out = p.get("-o") ? p.get("-o") : p.get("--output");
   if (!out) throw InvalidInput("usage: stipple export FILE.drc -o FILE.ply (missing -o)");
   const std::filesystem::path in = p.positional()[0];

@@ -94,10 +94,10 @@ void print_hierarchy(const nlohmann::json& j) {
 }  // namespace
 
 int run_info(const Args& args) {
-  ArgParser p(args, {}, {"--json", "--attributes"});
-  if (p.positional().size() != 1) {
-    throw InvalidInput("usage: stipple info FILE [--json] [--attributes]");
-  }
+  constexpr const char* kUsage = "usage: stipple info FILE [--json] [--attributes]";
+  ArgParser p(args, {}, {"--json", "--attributes"}, kUsage);
+  if (p.help_requested()) return 0;
+  if (p.positional().size() != 1) throw InvalidInput(kUsage);
   const std::filesystem::path path = p.positional()[0];
   const bool json = p.has("--json");
   nlohmann::json j;
@@ -144,8 +144,8 @@ int run_info(const Args& args) {
     if (j.contains("attribute_bytes")) {
       const double n = std::max(1.0, j["points"].get<double>());
       for (const auto& [name, bytes] : j["attribute_bytes"].items()) {
-        std::printf("  %-10s  %10zu bytes  %6.2f bytes/point\n", name.c_str(),
-                    bytes.get<size_t>(), bytes.get<double>() / n);
+        std::printf("  %-10s  %10zu bytes  %6.2f bytes/point\n", name.c_str(), bytes.get<size_t>(),
+                    bytes.get<double>() / n);
       }
     }
   }

@@ -19,9 +19,10 @@
 namespace stipple::cli {
 
 int run_measure(const Args& args) {
-  const ArgParser parser(args, {"--mesh"}, {"--json"});
-  if (parser.positional().size() != 1)
-    throw InvalidInput("usage: stipple measure POINTS.ply --mesh MESH [--json]");
+  constexpr const char* kUsage = "usage: stipple measure POINTS.ply --mesh MESH [--json]";
+  const ArgParser parser(args, {"--mesh"}, {"--json"}, kUsage);
+  if (parser.help_requested()) return 0;
+  if (parser.positional().size() != 1) throw InvalidInput(kUsage);
   const auto mesh_path = parser.get("--mesh");
   if (!mesh_path) throw InvalidInput("--mesh MESH is required (its area scales the spacing)");
   const std::string points_path = parser.positional()[0];

@@ -179,13 +179,10 @@ int run_render(const Args& args) {
               {"-o", "--width", "--height", "--azimuth", "--elevation", "--distance", "--fov",
                "--light", "--gamma", "--max-size", "--saturation", "--edge-angle",
                "--stipple-color", "--paper-color", "--format", "--dpi"},
-              {"--silhouettes", "--edges", "--transparent", "--stats", "--previews", "--help"});
-  if (p.has("--help")) {
-    std::fputs(kRenderUsage, stdout);
-    return 0;
-  }
+              {"--silhouettes", "--edges", "--transparent", "--stats", "--previews"}, kRenderUsage);
+  if (p.help_requested()) return 0;
   if (p.positional().size() != 1)
-    throw InvalidInput(std::string("expected one build directory\n") + kRenderUsage);
+    throw InvalidInput("expected one build directory (see stipple render --help)");
   if (p.has("--previews")) {
     const preview::PreviewResult r = preview::render_previews(p.positional()[0]);
     if (p.has("--stats")) {

@@ -10,6 +10,7 @@
 #include <memory>
 #include <string>
 
+#include "cli/flags.h"
 #include "errors/errors.h"
 #include "open_store.h"
 #include "service/worker_service.h"
@@ -20,25 +21,22 @@ std::atomic<bool> g_stop{false};
 
 void on_signal(int) { g_stop.store(true); }
 
-const char* kUsage =
-    "usage: stipple-worker --data DIR [--store sqlite|postgresql://...] [--id ID]\n"
-    "                      [--lease-seconds S] [--heartbeat-ms MS]\n"
-    "                      [--poll-ms MS] [--memory-mb M] [--cpu-seconds S] [--wall-seconds S]\n"
-    "                      [--threads T] [--exit-when-idle] [--supervised]\n";
-
-int64_t parse_int(const std::string& flag, const std::string& v, int64_t lo, int64_t hi) {
-  size_t used = 0;
-  long long n = 0;
-  try {
-    n = std::stoll(v, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (v.empty() || used != v.size() || n < lo || n > hi) {
-    throw stipple::InvalidInput(flag + " must be an integer in [" + std::to_string(lo) + ", " +
-                                std::to_string(hi) + "], got '" + v + "'");
-  }
-  return n;
+// The flag table: one line per flag; defaults are those of WorkerParams.
+void add_flags(CLI::App& app, stipple::worker::WorkerParams& p, std::string& store_url,
+               int64_t& lease_seconds) {
+  using stipple::flags::add_int;
+  app.add_option("--data", p.data_dir, "the data directory (job files; SQLite)")->required();
+  app.add_option("--store", store_url, "sqlite (default, in --data) or postgresql://...");
+  app.add_option("--id", p.id, "worker id in the job rows (default: host-pid)");
+  add_int(app, "--lease-seconds", lease_seconds, 1, 3600, "a claimed job's lease");
+  add_int(app, "--heartbeat-ms", p.heartbeat_ms, 10, 3600000, "lease renewal (0: lease / 3)");
+  add_int(app, "--poll-ms", p.poll_ms, 10, 60000, "how often an idle worker looks for work");
+  add_int(app, "--memory-mb", p.limits.memory_mb, 64, int64_t(1) << 24, "per-job memory limit");
+  add_int(app, "--cpu-seconds", p.limits.cpu_seconds, 1, int64_t(1) << 31, "per-job CPU limit");
+  add_int(app, "--wall-seconds", p.limits.wall_seconds, 1, int64_t(1) << 31, "per-job wall limit");
+  add_int(app, "--threads", p.threads, 0, 256, "engine threads per job (0: all cores)");
+  app.add_flag("--exit-when-idle", p.exit_when_idle, "exit when the queue is empty");
+  app.add_flag("--supervised")->description("marks processes started by stipple-server");
 }
 
 }  // namespace
@@ -48,43 +46,12 @@ int main(int argc, char** argv) {
   try {
     worker::WorkerParams p;
     std::string store_url;  // "" : SQLite in --data
-    for (int i = 1; i < argc; ++i) {
-      std::string a = argv[i];
-      if (a == "--help" || a == "-h") {
-        std::fputs(kUsage, stdout);
-        return 0;
-      }
-      if (a == "--exit-when-idle") {
-        p.exit_when_idle = true;
-        continue;
-      }
-      if (a == "--supervised") continue;  // marks processes started by stipple-server
-      if (i + 1 >= argc) throw InvalidInput("flag " + a + " needs a value\n" + kUsage);
-      std::string v = argv[++i];
-      if (a == "--data")
-        p.data_dir = v;
-      else if (a == "--store")
-        store_url = v;
-      else if (a == "--id")
-        p.id = v;
-      else if (a == "--lease-seconds")
-        p.lease_ms = 1000 * parse_int(a, v, 1, 3600);
-      else if (a == "--heartbeat-ms")
-        p.heartbeat_ms = parse_int(a, v, 10, 3600000);
-      else if (a == "--poll-ms")
-        p.poll_ms = parse_int(a, v, 10, 60000);
-      else if (a == "--memory-mb")
-        p.limits.memory_mb = parse_int(a, v, 64, int64_t(1) << 24);
-      else if (a == "--cpu-seconds")
-        p.limits.cpu_seconds = parse_int(a, v, 1, int64_t(1) << 31);
-      else if (a == "--wall-seconds")
-        p.limits.wall_seconds = parse_int(a, v, 1, int64_t(1) << 31);
-      else if (a == "--threads")
-        p.threads = int(parse_int(a, v, 0, 256));
-      else
-        throw InvalidInput("unknown flag " + a + "\n" + kUsage);
-    }
-    if (p.data_dir.empty()) throw InvalidInput(std::string("--data DIR is required\n") + kUsage);
+    int64_t lease_seconds = p.lease_ms / 1000;
+    CLI::App app{"stipple-worker: claims jobs from the queue and runs them", "stipple-worker"};
+    flags::configure(app);
+    add_flags(app, p, store_url, lease_seconds);
+    if (!flags::parse(app, argc, argv)) return 0;
+    p.lease_ms = 1000 * lease_seconds;
     if (p.id.empty()) {
       char host[256] = "host";
       gethostname(host, sizeof host - 1);
