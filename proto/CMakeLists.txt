@@ -4,6 +4,7 @@
 # cli/flags.cpp is the argument parser of the three programs (CLI11, header only).
 add_library(stipple_proto
   cli/flags.cpp
+  errors/problems.cpp
   job/job_options.cpp
   format/ply_header.cpp
 )

@@ -350,7 +350,22 @@ components:
       type: object
       required: [type, title, status, detail]
       properties:
-        type: {type: string, examples: [/problems/invalid-mesh]}
+        type:
+          type: string
+          description: |
+            One of the catalogue (proto/errors/problems.h), each with a fixed title and status:
+            bad-request 400, invalid-options 400, unauthorized 401, not-found 404,
+            method-not-allowed 405, request-timeout 408, conflict 409, payload-too-large 413,
+            uri-too-long 414, unsupported-format 415, range-not-satisfiable 416, invalid-mesh 422,
+            limit-exceeded 422, header-too-large 431, internal 500, attempts-exhausted 500,
+            unavailable 503; about:blank for any other status.
+          enum: [/problems/bad-request, /problems/invalid-options, /problems/unauthorized,
+                 /problems/not-found, /problems/method-not-allowed, /problems/request-timeout,
+                 /problems/conflict, /problems/payload-too-large, /problems/uri-too-long,
+                 /problems/unsupported-format, /problems/range-not-satisfiable,
+                 /problems/invalid-mesh, /problems/limit-exceeded, /problems/header-too-large,
+                 /problems/internal, /problems/attempts-exhausted, /problems/unavailable,
+                 "about:blank"]
         title: {type: string}
         status: {type: integer}
         detail: {type: string}

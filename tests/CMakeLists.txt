@@ -212,3 +212,7 @@ target_compile_definitions(flags_test PRIVATE STIPPLE_CLI_BIN="$<TARGET_FILE:sti
   STIPPLE_SERVER_BIN="$<TARGET_FILE:stipple-server>"
   STIPPLE_WORKER_BIN="$<TARGET_FILE:stipple-worker>")
 add_dependencies(flags_test stipple stipple-server stipple-worker)
+# The one problem catalogue (proto/errors/problems.h) against openapi.yaml and the sources.
+stipple_add_unit_test(problems_test stipple_proto)
+target_compile_definitions(problems_test PRIVATE STIPPLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  STIPPLE_OPENAPI="${PROJECT_SOURCE_DIR}/proto/openapi.yaml")

@@ -2,6 +2,7 @@
 #include <nlohmann/json.hpp>
 
 #include "errors/errors.h"
+#include "errors/problems.h"
 #include "queue/job_record.h"
 #include "queue/job_store.h"
 
@@ -49,16 +50,10 @@ AttemptVerdict judge_attempt_end(const RetryPolicy& policy, int attempts, int fa
       int interruptions = attempts - failures;
       v.requeue = interruptions < policy.max_interruptions;
       if (!v.requeue) {
-        v.problem_json =
-            nlohmann::json{
-                {"type", "/problems/attempts-exhausted"},
-                {"title", "The job was interrupted too often"},
-                {"status", 500},
-                {"detail", "the job was interrupted " + std::to_string(interruptions) +
-                               " times (its worker or server stopped, or the disk refused "
-                               "writes); giving up"},
-                {"fault", "internal"}}
-                .dump();
+        v.problem_json = job_problem_json(
+            problems::kAttemptsExhausted,
+            "the job was interrupted " + std::to_string(interruptions) +
+                " times (its worker or server stopped, or the disk refused writes); giving up");
       }
       return v;
     }

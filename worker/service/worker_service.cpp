@@ -6,28 +6,18 @@
 #include <cstdio>
 #include <system_error>
 
+#include "common/data_dir.h"
 #include "errors/errors.h"
+#include "errors/problems.h"
 #include "job/job_options.h"
 #include "pipeline/pipeline.h"
 #include "preview/previews.h"
 #include "queue/content_hash.h"
-#include "common/data_dir.h"
 
 namespace stipple::worker {
 namespace {
 
 namespace fs = std::filesystem;
-
-// The job problem as the API shows it (RFC 9457 members plus whose fault it was).
-std::string problem(int status, const char* type, const char* title, const std::string& detail,
-                    bool input_fault) {
-  return nlohmann::json{{"type", type},
-                        {"title", title},
-                        {"status", status},
-                        {"detail", detail},
-                        {"fault", input_fault ? "input" : "internal"}}
-      .dump();
-}
 
 void log_line(const WorkerParams& p, const std::string& msg) {
   std::fprintf(stderr, "stipple-worker %s: %s\n", p.id.c_str(), msg.c_str());
@@ -133,28 +123,21 @@ RunOutcome process_job(queue::JobStore& store, const queue::JobRecord& job,
       return rep.outcome;
     }
     case RunOutcome::InputFault:
-      if (rep.unsupported) {
-        store.fail(job.id, job.attempts,
-                   problem(415, "/problems/unsupported-format", "The mesh format is not supported",
-                           rep.message, true),
-                   queue::AttemptEnd::Failed);
-      } else {
-        store.fail(job.id, job.attempts,
-                   problem(422, "/problems/invalid-mesh", "The mesh is invalid", rep.message, true),
-                   queue::AttemptEnd::Failed);
-      }
+      // The child's typed error, mapped as the server maps it (problem_for_error).
+      store.fail(
+          job.id, job.attempts,
+          job_problem_json(rep.unsupported ? problems::kUnsupportedFormat : problems::kInvalidMesh,
+                           rep.message),
+          queue::AttemptEnd::Failed);
       break;
     case RunOutcome::LimitExceeded:
-      store.fail(job.id, job.attempts,
-                 problem(422, "/problems/limit-exceeded",
-                         "The job needs more than this service's limits allow", rep.message, true),
+      store.fail(job.id, job.attempts, job_problem_json(problems::kLimitExceeded, rep.message),
                  queue::AttemptEnd::Failed);
       break;
     case RunOutcome::InternalFault: {
       // A write refused by a full or read-only disk is retried without charging the job.
       bool transient = writes_refused(store, out, params);
-      store.fail(job.id, job.attempts,
-                 problem(500, "/problems/internal", "Internal error", rep.message, false),
+      store.fail(job.id, job.attempts, job_problem_json(problems::kInternal, rep.message),
                  transient ? queue::AttemptEnd::Interrupted : queue::AttemptEnd::Failed);
       if (transient) {
         log_line(params, where + " interrupted: " + rep.message);
@@ -164,8 +147,7 @@ RunOutcome process_job(queue::JobStore& store, const queue::JobRecord& job,
     }
     case RunOutcome::Crashed:
       // Perhaps the machine, perhaps us: try again, up to the attempt limit.
-      store.fail(job.id, job.attempts,
-                 problem(500, "/problems/internal", "The job process crashed", rep.message, false),
+      store.fail(job.id, job.attempts, job_problem_json(problems::kInternal, rep.message),
                  queue::AttemptEnd::Crashed);
       break;
     case RunOutcome::Stopped:
@@ -189,8 +171,8 @@ int run_worker(queue::JobStore& store, const WorkerParams& params, const std::at
       disk_suspect = false;
       job = store.claim(params.id, params.lease_ms);
     } catch (const std::exception& e) {
-      log_line(params, std::string(disk_suspect ? "waiting for writes: " : "claim failed: ") +
-                           e.what());
+      log_line(params,
+               std::string(disk_suspect ? "waiting for writes: " : "claim failed: ") + e.what());
     }
     if (!job) {
       if (params.exit_when_idle) break;
@@ -208,8 +190,7 @@ int run_worker(queue::JobStore& store, const WorkerParams& params, const std::at
       log_line(params, "job " + job->id + ": " + e.what());
       disk_suspect = writes_refused(store, store.staging_dir(job->id, job->attempts), params);
       try {
-        store.fail(job->id, job->attempts,
-                   problem(500, "/problems/internal", "Internal error", e.what(), false),
+        store.fail(job->id, job->attempts, job_problem_json(problems::kInternal, e.what()),
                    disk_suspect ? queue::AttemptEnd::Interrupted : queue::AttemptEnd::Crashed);
       } catch (const std::exception&) {
       }
