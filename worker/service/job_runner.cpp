@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cstring>
 #include <new>
+#include <utility>
 
 #include "errors/errors.h"
 
@@ -100,6 +101,148 @@ void send_line(int fd, const nlohmann::json& j) { write_all(fd, j.dump() + "\n")
   _exit(code);  // no atexit handlers: the parent's state (database connection) is not ours
 }
 
+// What the child said on the pipe: JSON lines of progress ("p"), result ("r") or error ("e").
+struct ChildMessages {
+  std::string stage = "started";
+  double fraction = 0;
+  bool progressed = false;  // since the last heartbeat
+  bool have_result = false;
+  nlohmann::json result;
+  std::string error_message;
+  std::string buffer;  // an unfinished line
+
+  void append(const char* data, size_t n) {
+    buffer.append(data, n);
+    for (size_t nl; (nl = buffer.find('\n')) != std::string::npos;) {
+      nlohmann::json m = nlohmann::json::parse(buffer.substr(0, nl), nullptr, false);
+      buffer.erase(0, nl + 1);
+      if (m.is_discarded() || !m.is_object()) continue;
+      const std::string t = m.value("t", "");
+      if (t == "p") {
+        stage = m.value("stage", stage);
+        fraction = m.value("f", fraction);
+        progressed = true;
+      } else if (t == "r") {
+        result = m.value("result", nlohmann::json::object());
+        have_result = true;
+      } else if (t == "e") {
+        error_message = m.value("message", "");
+      }
+    }
+  }
+};
+
+// How the parent stopped watching.
+enum class WatchEnd { kPipeClosed, kStopped, kWallClock, kPollFailed };
+
+// The parent's side of one child: watch the pipe, heartbeat, enforce the wall clock, reap.
+class ChildWatch {
+ public:
+  ChildWatch(pid_t pid, int fd, const RunParams& params, const Heartbeat& heartbeat)
+      : pid_(pid), fd_(fd), params_(params), heartbeat_(heartbeat) {}
+
+  // Until the pipe closes, a stop, the wall-clock limit or a failed poll (the child then killed).
+  WatchEnd watch() {
+    const int64_t wall_ms = params_.limits.wall_seconds * 1000;
+    for (;;) {
+      pollfd pfd{fd_, POLLIN, 0};
+      const int rc = ::poll(&pfd, 1, next_wait_ms(wall_ms));
+      if (params_.stop && params_.stop->load()) return kill(WatchEnd::kStopped);
+      if (rc < 0 && errno != EINTR) return kill(WatchEnd::kPollFailed);
+      bool open = true;
+      if (rc > 0) {
+        char buf[4096];
+        const ssize_t n = ::read(fd_, buf, sizeof buf);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) open = false;
+        if (n > 0) messages_.append(buf, size_t(n));
+      }
+      if (ms_since(t0_) >= wall_ms) return kill(WatchEnd::kWallClock);
+      if (!open) return WatchEnd::kPipeClosed;
+      if (!beat_if_due()) return kill(WatchEnd::kStopped);
+    }
+  }
+
+  // Waits for the child; returns its wait status and the CPU seconds it used.
+  std::pair<int, double> reap() {
+    ::close(fd_);
+    int status = 0;
+    rusage ru{};
+    while (::wait4(pid_, &status, 0, &ru) < 0 && errno == EINTR) {
+    }
+    const double cpu = double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+                       1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+    return {status, cpu};
+  }
+
+  ChildMessages& messages() { return messages_; }
+
+ private:
+  WatchEnd kill(WatchEnd why) {
+    ::kill(pid_, SIGKILL);
+    return why;
+  }
+
+  // Progress is written at most every 200 ms; heartbeats at least every heartbeat_ms.
+  int next_wait_ms(int64_t wall_ms) const {
+    const int64_t until_beat = std::max<int64_t>(0, params_.heartbeat_ms - ms_since(last_beat_));
+    const int64_t until_wall = std::max<int64_t>(0, wall_ms - ms_since(t0_));
+    int64_t wait = std::min(until_beat, until_wall);
+    if (messages_.progressed)
+      wait = std::min<int64_t>(wait, std::max<int64_t>(0, 200 - ms_since(last_beat_)));
+    return int(std::min<int64_t>(wait, 1 << 30));
+  }
+
+  // False when the heartbeat says stop.
+  bool beat_if_due() {
+    const int64_t since = ms_since(last_beat_);
+    if (since < params_.heartbeat_ms && !(messages_.progressed && since >= 200)) return true;
+    last_beat_ = Clock::now();
+    messages_.progressed = false;
+    return heartbeat_(messages_.stage, messages_.fraction);
+  }
+
+  pid_t pid_;
+  int fd_;
+  const RunParams& params_;
+  const Heartbeat& heartbeat_;
+  ChildMessages messages_;
+  Clock::time_point t0_ = Clock::now(), last_beat_ = Clock::now();
+};
+
+// The child exited on its own: its exit code says how.
+void judge_exit(int code, const ChildMessages& m, const JobLimits& limits, RunReport& report) {
+  report.message = m.error_message;
+  if (code == kExitOk && m.have_result) {
+    report.outcome = RunOutcome::Succeeded;
+  } else if (code == kExitInput || code == kExitUnsupported) {
+    report.outcome = RunOutcome::InputFault;
+    report.unsupported = code == kExitUnsupported;
+  } else if (code == kExitMemory) {
+    report.outcome = RunOutcome::LimitExceeded;
+    report.message =
+        "the job exceeded the memory limit of " + std::to_string(limits.memory_mb) + " MiB";
+  } else {
+    report.outcome = RunOutcome::InternalFault;
+    if (report.message.empty()) {
+      report.message = "the job process exited with code " + std::to_string(code);
+    }
+  }
+}
+
+// A signal ended the child: the CPU limit, or a crash.
+void judge_signal(int sig, double cpu, const JobLimits& limits, RunReport& report) {
+  if (sig == SIGXCPU || (sig == SIGKILL && cpu >= double(limits.cpu_seconds))) {
+    report.outcome = RunOutcome::LimitExceeded;
+    report.message =
+        "the job exceeded the CPU-time limit of " + std::to_string(limits.cpu_seconds) + " s";
+  } else {
+    report.outcome = RunOutcome::Crashed;
+    report.message = std::string("the job process was killed by signal ") + std::to_string(sig) +
+                     " (" + strsignal(sig) + ")";
+  }
+}
+
 }  // namespace
 
 RunReport run_in_child(const ChildJob& job, const RunParams& params, const Heartbeat& heartbeat) {
@@ -107,7 +250,7 @@ RunReport run_in_child(const ChildJob& job, const RunParams& params, const Heart
   if (pipe2(fds, O_CLOEXEC) != 0) {
     throw Internal(std::string("worker: pipe failed: ") + std::strerror(errno));
   }
-  pid_t pid = fork();
+  const pid_t pid = fork();
   if (pid < 0) {
     ::close(fds[0]);
     ::close(fds[1]);
@@ -119,120 +262,22 @@ RunReport run_in_child(const ChildJob& job, const RunParams& params, const Heart
   }
   ::close(fds[1]);
 
+  ChildWatch child(pid, fds[0], params, heartbeat);
+  const WatchEnd end = child.watch();
+  const auto [status, cpu] = child.reap();
   RunReport report;
-  std::string stage = "started", buffer, error_message;
-  double fraction = 0;
-  bool have_result = false, killed_for_wall = false, stopped = false;
-  auto t0 = Clock::now(), last_beat = Clock::now();
-  int64_t wall_ms = params.limits.wall_seconds * 1000;
-  bool progressed = false;
-
-  auto kill_child = [&] { ::kill(pid, SIGKILL); };
-  bool open = true;
-  while (open) {
-    int64_t until_beat = std::max<int64_t>(0, params.heartbeat_ms - ms_since(last_beat));
-    int64_t until_wall = std::max<int64_t>(0, wall_ms - ms_since(t0));
-    // Progress is written at most every 200 ms; heartbeats at least every heartbeat_ms.
-    int64_t wait = std::min(until_beat, until_wall);
-    if (progressed) wait = std::min<int64_t>(wait, std::max<int64_t>(0, 200 - ms_since(last_beat)));
-    pollfd pfd{fds[0], POLLIN, 0};
-    int rc = ::poll(&pfd, 1, int(std::min<int64_t>(wait, 1 << 30)));
-    if (params.stop && params.stop->load()) {
-      stopped = true;
-      kill_child();
-      break;
-    }
-    if (rc < 0 && errno != EINTR) {
-      kill_child();
-      break;
-    }
-    if (rc > 0) {
-      char buf[4096];
-      ssize_t n = ::read(fds[0], buf, sizeof buf);
-      if (n < 0 && errno == EINTR) continue;
-      if (n <= 0) {
-        open = false;
-      } else {
-        buffer.append(buf, size_t(n));
-        size_t nl;
-        while ((nl = buffer.find('\n')) != std::string::npos) {
-          nlohmann::json m = nlohmann::json::parse(buffer.substr(0, nl), nullptr, false);
-          buffer.erase(0, nl + 1);
-          if (m.is_discarded() || !m.is_object()) continue;
-          std::string t = m.value("t", "");
-          if (t == "p") {
-            stage = m.value("stage", stage);
-            fraction = m.value("f", fraction);
-            progressed = true;
-          } else if (t == "r") {
-            report.result = m.value("result", nlohmann::json::object());
-            have_result = true;
-          } else if (t == "e") {
-            error_message = m.value("message", "");
-          }
-        }
-      }
-    }
-    if (ms_since(t0) >= wall_ms) {
-      killed_for_wall = true;
-      kill_child();
-      break;
-    }
-    if (open && (ms_since(last_beat) >= params.heartbeat_ms ||
-                 (progressed && ms_since(last_beat) >= 200))) {
-      last_beat = Clock::now();
-      progressed = false;
-      if (!heartbeat(stage, fraction)) {
-        stopped = true;
-        kill_child();
-        break;
-      }
-    }
-  }
-  ::close(fds[0]);
-  int status = 0;
-  rusage ru{};
-  while (::wait4(pid, &status, 0, &ru) < 0 && errno == EINTR) {
-  }
-  double cpu = double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
-               1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
-
-  if (stopped) {
+  report.result = std::move(child.messages().result);
+  if (end == WatchEnd::kStopped) {
     report.outcome = RunOutcome::Stopped;
     report.message = "stopped";
-  } else if (killed_for_wall) {
+  } else if (end == WatchEnd::kWallClock) {
     report.outcome = RunOutcome::LimitExceeded;
     report.message = "the job exceeded the wall-clock limit of " +
                      std::to_string(params.limits.wall_seconds) + " s";
   } else if (WIFEXITED(status)) {
-    int code = WEXITSTATUS(status);
-    report.message = error_message;
-    if (code == kExitOk && have_result) {
-      report.outcome = RunOutcome::Succeeded;
-    } else if (code == kExitInput || code == kExitUnsupported) {
-      report.outcome = RunOutcome::InputFault;
-      report.unsupported = code == kExitUnsupported;
-    } else if (code == kExitMemory) {
-      report.outcome = RunOutcome::LimitExceeded;
-      report.message = "the job exceeded the memory limit of " +
-                       std::to_string(params.limits.memory_mb) + " MiB";
-    } else {
-      report.outcome = RunOutcome::InternalFault;
-      if (report.message.empty()) {
-        report.message = "the job process exited with code " + std::to_string(code);
-      }
-    }
+    judge_exit(WEXITSTATUS(status), child.messages(), params.limits, report);
   } else if (WIFSIGNALED(status)) {
-    int sig = WTERMSIG(status);
-    if (sig == SIGXCPU || (sig == SIGKILL && cpu >= double(params.limits.cpu_seconds))) {
-      report.outcome = RunOutcome::LimitExceeded;
-      report.message = "the job exceeded the CPU-time limit of " +
-                       std::to_string(params.limits.cpu_seconds) + " s";
-    } else {
-      report.outcome = RunOutcome::Crashed;
-      report.message = std::string("the job process was killed by signal ") + std::to_string(sig) +
-                       " (" + strsignal(sig) + ")";
-    }
+    judge_signal(WTERMSIG(status), cpu, params.limits, report);
   }
   return report;
 }

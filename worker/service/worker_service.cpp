@@ -37,6 +37,37 @@ bool writes_refused(queue::JobStore& store, const fs::path& out, const WorkerPar
   }
 }
 
+// Runs the job's pipeline in a child under the limits, heartbeating its lease; the report's
+// message names the mesh as "input.<fmt>" and the output folder as "output", never our layout.
+RunReport run_job_child(queue::JobStore& store, const queue::JobRecord& job,
+                        const WorkerParams& params, const std::atomic<bool>* stop,
+                        const fs::path& out) {
+  nlohmann::json options = nlohmann::json::parse(job.options_json, nullptr, false);
+  if (options.is_discarded()) options = nlohmann::json::object();
+  RunParams rp;
+  rp.limits = params.limits;
+  rp.heartbeat_ms = params.heartbeat_ms > 0 ? params.heartbeat_ms : params.lease_ms / 3;
+  rp.stop = stop;
+  RunReport rep = run_in_child(
+      make_pipeline_job(store.input_path(job), out, options, params.threads), rp,
+      [&](const std::string& stage, double fraction) {
+        try {
+          return store.heartbeat(job.id, job.attempts, params.lease_ms, stage, fraction);
+        } catch (const std::exception& e) {
+          // A busy or failing database: keep working; the fence decides later.
+          log_line(params, std::string("heartbeat failed: ") + e.what());
+          return true;
+        }
+      });
+  for (const std::string& path : {store.input_path(job).string(), out.string()}) {
+    std::string shown = path == out.string() ? "output" : "input." + job.input_format;
+    for (size_t at; (at = rep.message.find(path)) != std::string::npos;) {
+      rep.message.replace(at, path.size(), shown);
+    }
+  }
+  return rep;
+}
+
 }  // namespace
 
 ChildJob make_pipeline_job(const fs::path& input, const fs::path& out,
@@ -81,34 +112,9 @@ RunOutcome process_job(queue::JobStore& store, const queue::JobRecord& job,
   fs::path out = store.staging_dir(job.id, job.attempts);
   std::error_code ec;
   fs::remove_all(out, ec);
-  nlohmann::json options = nlohmann::json::parse(job.options_json, nullptr, false);
-  if (options.is_discarded()) options = nlohmann::json::object();
-
-  RunParams rp;
-  rp.limits = params.limits;
-  rp.heartbeat_ms = params.heartbeat_ms > 0 ? params.heartbeat_ms : params.lease_ms / 3;
-  rp.stop = stop;
   auto t0 = std::chrono::steady_clock::now();
-  RunReport rep = run_in_child(
-      make_pipeline_job(store.input_path(job), out, options, params.threads), rp,
-      [&](const std::string& stage, double fraction) {
-        try {
-          return store.heartbeat(job.id, job.attempts, params.lease_ms, stage, fraction);
-        } catch (const std::exception& e) {
-          // A busy or failing database: keep working; the fence decides later.
-          log_line(params, std::string("heartbeat failed: ") + e.what());
-          return true;
-        }
-      });
+  RunReport rep = run_job_child(store, job, params, stop, out);
   double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-
-  // Messages name the mesh by its stored path; clients see "input.<fmt>", not our layout.
-  for (const std::string& path : {store.input_path(job).string(), out.string()}) {
-    std::string shown = path == out.string() ? "output" : "input." + job.input_format;
-    for (size_t at; (at = rep.message.find(path)) != std::string::npos;) {
-      rep.message.replace(at, path.size(), shown);
-    }
-  }
   std::string where = "job " + job.id + " attempt " + std::to_string(job.attempts);
   switch (rep.outcome) {
     case RunOutcome::Succeeded: {
