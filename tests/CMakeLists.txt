@@ -216,3 +216,8 @@ add_dependencies(flags_test stipple stipple-server stipple-worker)
 stipple_add_unit_test(problems_test stipple_proto)
 target_compile_definitions(problems_test PRIVATE STIPPLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   STIPPLE_OPENAPI="${PROJECT_SOURCE_DIR}/proto/openapi.yaml")
+# file_size (lint): no source over 450 lines in worker/, server/, proto/ without a stated reason
+# (scripts/check-file-size.sh); file_size_rule: the script itself on a generated tree.
+add_test(NAME file_size COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-file-size.sh)
+add_test(NAME file_size_rule COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/lint/file_size_rule_test.sh)
+set_tests_properties(file_size file_size_rule PROPERTIES LABELS lint TIMEOUT 60)
