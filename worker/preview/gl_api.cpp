@@ -9,20 +9,28 @@ namespace stipple::preview::gl {
 
 namespace {
 
+// A shader's compile or a program's link status: on failure the object is deleted and the
+// driver's log thrown (the Shader* or Program* entry points of the same shape).
+template <class GetIv, class GetLog, class Delete>
+void throw_unless_ok(GLuint object, GLenum status, GetIv get_iv, GetLog get_log, Delete destroy,
+                     const std::string& what) {
+  GLint ok = 0;
+  get_iv(object, status, &ok);
+  if (ok) return;
+  char log[4096] = {};
+  get_log(object, sizeof log, nullptr, log);
+  destroy(object);
+  throw Internal(what + log);
+}
+
 GLuint compile(const Api& gl, GLenum type, const char* source, const char* name,
                const char* preamble) {
   GLuint shader = gl.CreateShader(type);
   const char* parts[2] = {preamble, source};
   gl.ShaderSource(shader, 2, parts, nullptr);
   gl.CompileShader(shader);
-  GLint ok = 0;
-  gl.GetShaderiv(shader, GL_COMPILE_STATUS, &ok);
-  if (!ok) {
-    char log[4096] = {};
-    gl.GetShaderInfoLog(shader, sizeof log, nullptr, log);
-    gl.DeleteShader(shader);
-    throw Internal(std::string("shader ") + name + " does not compile: " + log);
-  }
+  throw_unless_ok(shader, GL_COMPILE_STATUS, gl.GetShaderiv, gl.GetShaderInfoLog, gl.DeleteShader,
+                  std::string("shader ") + name + " does not compile: ");
   return shader;
 }
 
@@ -106,14 +114,8 @@ GLuint build_program(const Api& gl, const char* vertex_source, const char* fragm
   gl.LinkProgram(program);
   gl.DeleteShader(vs);
   gl.DeleteShader(fs);
-  GLint ok = 0;
-  gl.GetProgramiv(program, GL_LINK_STATUS, &ok);
-  if (!ok) {
-    char log[4096] = {};
-    gl.GetProgramInfoLog(program, sizeof log, nullptr, log);
-    gl.DeleteProgram(program);
-    throw Internal(std::string("program ") + name + " does not link: " + log);
-  }
+  throw_unless_ok(program, GL_LINK_STATUS, gl.GetProgramiv, gl.GetProgramInfoLog, gl.DeleteProgram,
+                  std::string("program ") + name + " does not link: ");
   return program;
 }
 
