@@ -1,10 +1,12 @@
 # The contracts: errors, job options, the hierarchy file format, the queue, the shaders.
 # format/ply_header.cpp is here rather than in stipple_format so the engine's mesh loader, which
 # links only stipple_proto, reads PLY headers with the same code as the hierarchy reader.
-# cli/flags.cpp is the argument parser of the three programs (CLI11, header only).
+# cli/flags.cpp is the argument parser of the three programs (CLI11, header only);
+# format/file_io.cpp the one atomic writer, here so the server (no stipple_format) shares it.
 add_library(stipple_proto
   cli/flags.cpp
   errors/problems.cpp
+  format/file_io.cpp
   job/job_options.cpp
   format/ply_header.cpp
 )
@@ -15,7 +17,6 @@ stipple_target_defaults(stipple_proto)
 # The hierarchy file format: hierarchy.ply and the Draco files (proto/hierarchy-format.md).
 add_library(stipple_format
   format/draco_codec.cpp
-  format/file_io.cpp
   format/hierarchy_common.cpp
   format/hierarchy_draco.cpp
   format/hierarchy_ply.cpp

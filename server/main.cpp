@@ -9,7 +9,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -21,6 +20,7 @@
 #include "cli/flags.h"
 #include "data_checks.h"
 #include "errors/errors.h"
+#include "format/file_io.h"
 #include "http/connection_server.h"
 #include "open_store.h"
 #include "supervisor.h"
@@ -186,10 +186,7 @@ int bind_port(server::http::ConnectionServer& http, const Flags& f) {
                    (f.port != 0 ? " (is another stipple-server on this port?)" : ""));
   }
   if (!f.port_file.empty()) {
-    fs::path tmp = f.port_file;
-    tmp += ".tmp";
-    std::ofstream(tmp) << port << "\n";
-    fs::rename(tmp, f.port_file);
+    write_atomically(f.port_file, [port](std::ostream& out) { out << port << "\n"; });
   }
   return port;
 }
