@@ -202,6 +202,43 @@ sigset_t block_signals() {
   return sigs;
 }
 
+// Serves until SIGTERM or SIGINT (or a failed listen); meanwhile requeues expired leases.
+void serve_until_signal(server::http::ConnectionServer& http, queue::JobStore& store, sigset_t sigs,
+                        int lease_seconds) {
+  std::mutex mu;
+  std::condition_variable cv;
+  bool stopping = false;
+  std::thread signals([&] {
+    int sig = 0;
+    sigwait(&sigs, &sig);
+    {
+      std::lock_guard lock(mu);
+      stopping = true;
+    }
+    cv.notify_all();
+    http.shutdown_all();
+  });
+  // Leases also expire while no worker is claiming; keep the job states honest for clients.
+  std::thread reaper([&] {
+    std::unique_lock lock(mu);
+    while (!cv.wait_for(lock, std::chrono::milliseconds(500 * lease_seconds),
+                        [&] { return stopping; })) {
+      lock.unlock();
+      try {
+        store.requeue_expired();
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "stipple-server: %s\n", e.what());
+      }
+      lock.lock();
+    }
+  });
+
+  http.listen_after_bind();
+  if (!stopping) kill(getpid(), SIGTERM);  // listen failed: wake the signal thread
+  signals.join();
+  reaper.join();
+}
+
 int run(int argc, char** argv) {
   Flags f;
   if (!parse_flags(argc, argv, f)) return 0;
@@ -245,38 +282,7 @@ int run(int argc, char** argv) {
               ap.web_dir.empty() ? "(not built)" : ap.web_dir.c_str());
   std::fflush(stdout);
 
-  std::mutex mu;
-  std::condition_variable cv;
-  bool stopping = false;
-  std::thread signals([&] {
-    int sig = 0;
-    sigwait(&sigs, &sig);
-    {
-      std::lock_guard lock(mu);
-      stopping = true;
-    }
-    cv.notify_all();
-    http.shutdown_all();
-  });
-  // Leases also expire while no worker is claiming; keep the job states honest for clients.
-  std::thread reaper([&] {
-    std::unique_lock lock(mu);
-    while (!cv.wait_for(lock, std::chrono::milliseconds(500 * f.lease_seconds),
-                        [&] { return stopping; })) {
-      lock.unlock();
-      try {
-        store.requeue_expired();
-      } catch (const std::exception& e) {
-        std::fprintf(stderr, "stipple-server: %s\n", e.what());
-      }
-      lock.lock();
-    }
-  });
-
-  http.listen_after_bind();
-  if (!stopping) kill(getpid(), SIGTERM);  // listen failed: wake the signal thread
-  signals.join();
-  reaper.join();
+  serve_until_signal(http, store, sigs, f.lease_seconds);
   if (sup) sup->stop();
   std::printf("stipple-server: stopped\n");
   return 0;
