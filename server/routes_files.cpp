@@ -50,8 +50,9 @@ fs::path result_file(const Request& req, Response& res, queue::JobStore& store, 
   if (!vector_view) {
     etag.assign(1, '"').append(r["files"][name].value("sha256", std::string())).push_back('"');
   }
-  fs::path path = store.result_dir(id) / name;
-  if ((name == "preview.png" && !req.params.empty()) || vector_view) {
+  const bool view = (name == "preview.png" && !req.params.empty()) || vector_view;
+  fs::path path = view ? fs::path() : store.result_file(id, name);
+  if (view) {
     // A custom view: rendered by a child `stipple render`, cached by its parameters.
     ViewOptions view = parse_view_query(req.params);
     try {

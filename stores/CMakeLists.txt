@@ -5,6 +5,7 @@ add_library(stipple_stores
   common/data_dir.cpp
   open_store.cpp
   postgresql/pg_conn.cpp
+  postgresql/pg_files.cpp
   postgresql/pg_store.cpp
   sqlite/sqlite_db.cpp
   sqlite/sqlite_store.cpp

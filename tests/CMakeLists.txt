@@ -81,6 +81,13 @@ target_link_libraries(pg_store_test PRIVATE stipple_stores stipple_pg_test_suppo
 stipple_target_defaults(pg_store_test)
 gtest_discover_tests(pg_store_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit
                      FIXTURES_REQUIRED pg_server)
+# Issue 12: files in PostgreSQL (no shared disk between hosts), change announcements.
+add_executable(pg_files_test unit/pg_files_test.cpp)
+target_link_libraries(pg_files_test PRIVATE stipple_stores stipple_pg_test_support
+                      GTest::gtest_main)
+stipple_target_defaults(pg_files_test)
+gtest_discover_tests(pg_files_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit
+                     FIXTURES_REQUIRED pg_server)
 target_link_libraries(sqlite_store_test PRIVATE SQLite::SQLite3)
 stipple_add_unit_test(data_dir_test stipple_stores)
 stipple_add_unit_test(http_problem_test stipple_server_lib)

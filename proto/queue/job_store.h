@@ -1,14 +1,16 @@
 #pragma once
 // The durable job queue: one interface, implemented on SQLite (sqlite_store.h).
 // Interface history: fail() takes an AttemptEnd (was bool retry); check_writable() added;
-// JobRecord::failures added (attempts charged to the job, apart from interruptions). It is shaped so a
-// PostgreSQL backend maps each call onto one statement or one short transaction:
+// JobRecord::failures added (attempts charged to the job, apart from interruptions). It is shaped
+// so a PostgreSQL backend maps each call onto one statement or one short transaction:
 //   claim()     -> UPDATE jobs SET status='running', attempts=attempts+1, ... WHERE id =
 //                  (SELECT id FROM jobs WHERE status='queued' ORDER BY seq LIMIT 1
 //                   FOR UPDATE SKIP LOCKED) RETURNING *
 //   heartbeat() -> UPDATE ... WHERE id=$1 AND attempts=$2 AND status='running'
 //   complete()/fail() likewise fenced on (id, attempt).
-// Uploads and results are files under the data directory; the store owns their layout.
+// Uploads and results are files under the data directory; the store owns their layout. A store
+// whose files live in its database (PostgreSQL) keeps the data directory as a local cache: the
+// path methods below fetch a file into it on first use.
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -74,6 +76,10 @@ class JobStore {
   virtual std::filesystem::path tmp_dir() const = 0;  // for staging uploads (same file system)
   virtual std::filesystem::path input_path(const JobRecord& job) const = 0;
   virtual std::filesystem::path result_dir(const std::string& id) const = 0;
+  // result_dir(id) / name, fetching only that file when the store caches (a missing name gives
+  // a path where no file exists).
+  virtual std::filesystem::path result_file(const std::string& id,
+                                            const std::string& name) const = 0;
   // Where attempt `attempt` of a job writes its output before complete() publishes it.
   virtual std::filesystem::path staging_dir(const std::string& id, int attempt) const = 0;
 

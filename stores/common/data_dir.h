@@ -43,6 +43,9 @@ class FileLayoutStore : public JobStore {
   std::filesystem::path result_dir(const std::string& id) const override {
     return layout_.result(id);
   }
+  std::filesystem::path result_file(const std::string& id, const std::string& name) const override {
+    return layout_.result(id) / name;
+  }
   std::filesystem::path staging_dir(const std::string& id, int attempt) const override {
     return layout_.staging(id, attempt);
   }

@@ -1,6 +1,7 @@
 #include "postgresql/pg_conn.h"
 
 #include <libpq-fe.h>
+#include <poll.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -28,6 +29,9 @@ int Result::rows() const { return PQntuples(r_.get()); }
 std::string Result::text(int row, int col) const {
   return std::string(PQgetvalue(r_.get(), row, col), size_t(PQgetlength(r_.get(), row, col)));
 }
+std::string_view Result::bytes(int row, int col) const {
+  return {PQgetvalue(r_.get(), row, col), size_t(PQgetlength(r_.get(), row, col))};
+}
 int64_t Result::i64(int row, int col) const {
   return std::strtoll(PQgetvalue(r_.get(), row, col), nullptr, 10);
 }
@@ -51,7 +55,8 @@ Connection::Connection(const std::string& url) : url_(url) {
     throw Internal("job store: cannot connect to PostgreSQL: " + m);
   }
   // NOTICEs ("relation already exists, skipping") are not for our users' logs.
-  PQsetNoticeProcessor(c_, [](void*, const char*) {}, nullptr);
+  PQsetNoticeProcessor(
+      c_, [](void*, const char*) {}, nullptr);
 }
 
 Connection::~Connection() { PQfinish(c_); }
@@ -61,16 +66,54 @@ void Connection::reconnect() {
   if (PQstatus(c_) != CONNECTION_OK) {
     throw Internal("job store: PostgreSQL connection lost: " + message_of(c_));
   }
+  for (const std::string& ch : channels_) run("LISTEN " + ch, {}, Format::Text);
 }
 
-Result Connection::run(const std::string& sql, const std::vector<Param>& params) {
+void Connection::listen(const std::vector<std::string>& channels) {
+  for (const std::string& ch : channels) exec("LISTEN " + ch);
+  channels_ = channels;
+}
+
+std::vector<std::string> Connection::wait_notifications(int timeout_ms, bool& lost) {
+  lost = false;
+  std::vector<std::string> out;
+  auto drain = [&] {
+    while (PGnotify* n = PQnotifies(c_)) {
+      out.emplace_back(n->extra ? n->extra : "");
+      PQfreemem(n);
+    }
+  };
+  if (PQstatus(c_) != CONNECTION_OK) {
+    lost = true;
+    reconnect();  // throws while the server is away; the caller waits and tries again
+  }
+  drain();
+  if (!out.empty()) return out;
+  pollfd p{PQsocket(c_), POLLIN, 0};
+  int n = ::poll(&p, 1, timeout_ms);
+  if (n > 0 && PQconsumeInput(c_) == 0) {
+    // The server went away (restart): reconnect now and say that changes may be lost.
+    lost = true;
+    reconnect();
+    return out;
+  }
+  drain();
+  return out;
+}
+
+Result Connection::run(const std::string& sql, const std::vector<Param>& params, Format format) {
   std::vector<const char*> values;
-  values.reserve(params.size());
-  for (const auto& p : params) values.push_back(p.text.c_str());
+  std::vector<int> lengths, formats;
+  for (const auto& p : params) {
+    values.push_back(p.data ? p.data : p.text.c_str());
+    lengths.push_back(p.data ? int(p.size) : 0);
+    formats.push_back(p.data ? 1 : 0);
+  }
   // Without parameters the simple protocol, which also runs several statements (migrations).
-  pg_result* raw = values.empty() ? PQexec(c_, sql.c_str())
-                                  : PQexecParams(c_, sql.c_str(), int(values.size()), nullptr,
-                                                 values.data(), nullptr, nullptr, 0);
+  pg_result* raw = values.empty() && format == Format::Text
+                       ? PQexec(c_, sql.c_str())
+                       : PQexecParams(c_, sql.c_str(), int(values.size()), nullptr, values.data(),
+                                      lengths.data(), formats.data(), int(format));
   ExecStatusType st = raw ? PQresultStatus(raw) : PGRES_FATAL_ERROR;
   if (st != PGRES_COMMAND_OK && st != PGRES_TUPLES_OK) {
     std::string m = raw && *PQresultErrorMessage(raw) ? PQresultErrorMessage(raw) : message_of(c_);
@@ -81,17 +124,17 @@ Result Connection::run(const std::string& sql, const std::vector<Param>& params)
   return Result(raw);
 }
 
-Result Connection::exec(const std::string& sql, const std::vector<Param>& params) {
+Result Connection::exec(const std::string& sql, const std::vector<Param>& params, Format format) {
   if (depth_ == 0 && PQstatus(c_) != CONNECTION_OK) reconnect();
   try {
-    return run(sql, params);
+    return run(sql, params, format);
   } catch (const Internal&) {
     // A server restart shows as a bad connection on the next statement: retry once outside a
     // transaction; inside one the whole transaction is lost and the caller's exception says so.
     if (depth_ != 0 || PQstatus(c_) == CONNECTION_OK) throw;
   }
   reconnect();
-  return run(sql, params);
+  return run(sql, params, format);
 }
 
 Txn::Txn(Connection& c) : c_(c) {
@@ -115,8 +158,9 @@ void Txn::commit() {
 void migrate(Connection& c, const std::vector<const char*>& migrations) {
   c.exec(kMigrationLock);
   try {
-    c.exec("CREATE TABLE IF NOT EXISTS schema_migrations(version INT PRIMARY KEY, "
-           "applied_ms BIGINT NOT NULL)");
+    c.exec(
+        "CREATE TABLE IF NOT EXISTS schema_migrations(version INT PRIMARY KEY, "
+        "applied_ms BIGINT NOT NULL)");
     int64_t have = c.exec("SELECT COALESCE(MAX(version), 0) FROM schema_migrations").i64(0, 0);
     if (have > int64_t(migrations.size())) {
       throw Internal("job store: the database has schema version " + std::to_string(have) +
@@ -125,9 +169,10 @@ void migrate(Connection& c, const std::vector<const char*>& migrations) {
     for (size_t v = size_t(have); v < migrations.size(); ++v) {
       Txn t(c);
       c.exec(migrations[v]);
-      c.exec("INSERT INTO schema_migrations(version, applied_ms) VALUES($1, "
-             "(EXTRACT(EPOCH FROM now()) * 1000)::BIGINT)",
-             {int64_t(v + 1)});
+      c.exec(
+          "INSERT INTO schema_migrations(version, applied_ms) VALUES($1, "
+          "(EXTRACT(EPOCH FROM now()) * 1000)::BIGINT)",
+          {int64_t(v + 1)});
       t.commit();
     }
   } catch (...) {

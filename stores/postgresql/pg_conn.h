@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 struct pg_conn;
@@ -19,6 +20,7 @@ class Result {
   explicit Result(pg_result* r) : r_(r) {}
   int rows() const;
   std::string text(int row, int col) const;
+  std::string_view bytes(int row, int col) const;  // the value as stored (valid with the Result)
   int64_t i64(int row, int col) const;
   double f64(int row, int col) const;
   int64_t affected() const;  // rows changed by an INSERT/UPDATE/DELETE
@@ -30,15 +32,27 @@ class Result {
   std::unique_ptr<pg_result, Free> r_;
 };
 
-// A statement parameter: text, or an integer/real formatted as text.
+// A statement parameter: text, or an integer/real formatted as text, or raw bytes (bytea, sent
+// in binary: no escaping, no copy beyond the caller's buffer).
 struct Param {
   Param(std::string v) : text(std::move(v)) {}
   Param(const char* v) : text(v) {}
   Param(int64_t v) : text(std::to_string(v)) {}
   Param(int v) : text(std::to_string(v)) {}
   Param(double v);
+  static Param bytes(const char* data, size_t size) {
+    Param p("");
+    p.data = data;
+    p.size = size;
+    return p;
+  }
   std::string text;
+  const char* data = nullptr;  // set: a binary parameter of `size` bytes
+  size_t size = 0;
 };
+
+// How result values come back: text, or binary (a bytea column's raw bytes).
+enum class Format { Text = 0, Binary = 1 };
 
 class Connection {
  public:
@@ -51,12 +65,20 @@ class Connection {
   // Runs one statement. Outside a transaction a lost connection is re-established and the
   // statement retried once (every statement outside a transaction is safe to repeat or is a
   // fenced update whose second run changes nothing).
-  Result exec(const std::string& sql, const std::vector<Param>& params = {});
+  Result exec(const std::string& sql, const std::vector<Param>& params = {},
+              Format format = Format::Text);
   bool in_transaction() const { return depth_ > 0; }
+
+  // LISTEN on `channels` (re-issued after a reconnect). wait_notifications() waits up to
+  // `timeout_ms` for NOTIFYs and returns their payloads; `lost` is set when the connection broke
+  // and was re-established, so notifications may have been missed (the caller looks itself).
+  void listen(const std::vector<std::string>& channels);
+  std::vector<std::string> wait_notifications(int timeout_ms, bool& lost);
 
  private:
   friend class Txn;
-  Result run(const std::string& sql, const std::vector<Param>& params);
+  Result run(const std::string& sql, const std::vector<Param>& params, Format format);
+  std::vector<std::string> channels_;
   void reconnect();
   std::string url_;
   pg_conn* c_ = nullptr;

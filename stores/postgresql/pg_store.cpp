@@ -45,6 +45,22 @@ CREATE TABLE idempotency(key TEXT PRIMARY KEY, job_id TEXT NOT NULL);
 CREATE INDEX idempotency_by_job ON idempotency(job_id);
 CREATE TABLE write_probe(k INT PRIMARY KEY, at_ms BIGINT NOT NULL);
 )sql",
+    // 2: the files themselves (pg_files.h), so hosts share no disk.
+    R"sql(
+CREATE TABLE job_files(
+  job_id TEXT NOT NULL,
+  name TEXT NOT NULL,
+  size BIGINT NOT NULL,
+  chunks INT NOT NULL,
+  PRIMARY KEY(job_id, name));
+CREATE TABLE job_file_chunks(
+  job_id TEXT NOT NULL,
+  name TEXT NOT NULL,
+  n INT NOT NULL,
+  data BYTEA NOT NULL,
+  PRIMARY KEY(job_id, name, n));
+ALTER TABLE job_file_chunks ALTER COLUMN data SET STORAGE EXTERNAL;
+)sql",
 };
 
 // One row of a result, as job_from_row reads it.
@@ -72,10 +88,13 @@ void remove_quietly(const fs::path& p) {
 }  // namespace
 
 PgStore::PgStore(const std::string& url, const fs::path& data_dir, PgStoreParams params)
-    : FileLayoutStore(data_dir), params_(std::move(params)) {
+    : FileLayoutStore(data_dir),
+      params_(std::move(params)),
+      cache_(layout_.jobs(), params_.cache_bytes) {
   layout_.create();
   db_ = std::make_unique<pg::Connection>(url);
   pg::migrate(*db_, kMigrations);
+  bulk_ = std::make_unique<pg::Connection>(url);
 }
 
 PgStore::~PgStore() = default;
@@ -97,39 +116,123 @@ std::optional<JobRecord> PgStore::existing_job(const NewJob& nj) {
   return job;
 }
 
+void PgStore::store_upload(const JobRecord& job, const fs::path& staged) {
+  std::lock_guard lock(bulk_mu_);
+  Txn t(*bulk_);
+  pg::store_file(*bulk_, job.id, "input." + job.input_format, staged);
+  t.commit();
+}
+
 SubmitResult PgStore::submit(const NewJob& nj) {
-  std::lock_guard lock(mu_);
   check_input_format(nj.input_format);
-  Txn t(*db_);
-  // Submits of the same keys from any server are serialised, so one job results.
-  db_->exec("SELECT pg_advisory_xact_lock(hashtext($1)), pg_advisory_xact_lock(hashtext($2))",
-            {"c:" + nj.content_key, "i:" + nj.idempotency_key});
-  if (auto job = existing_job(nj)) {
-    if (!nj.idempotency_key.empty()) {
-      db_->exec("INSERT INTO idempotency(key, job_id) VALUES($1, $2) ON CONFLICT DO NOTHING",
-                {nj.idempotency_key, job->id});
-    }
-    t.commit();
-    remove_quietly(nj.staged_input);
-    return SubmitResult{*job, false};
+  // The common repeat (same mesh or key again) is answered before any upload.
+  std::optional<JobRecord> existing;
+  {
+    std::lock_guard lock(mu_);
+    existing = existing_job(nj);
   }
   JobRecord job = new_job_record(nj, now());
-  layout_.place_upload(job, nj.staged_input);
+  bool uploaded = false;
+  if (!existing) {
+    // Streamed under the new id before the row exists: nobody sees it until the row commits.
+    store_upload(job, nj.staged_input);
+    uploaded = true;
+  }
+  auto forget_upload = [&] {
+    if (!uploaded) return;
+    std::lock_guard lock(bulk_mu_);
+    pg::delete_files(*bulk_, job.id, "");
+  };
   try {
-    db_->exec("INSERT INTO jobs(id, status, input_format, options_json, content_key, stage, "
-              "created_ms, version) VALUES($1, 'queued', $2, $3, $4, 'queued', $5, 1)",
-              {job.id, job.input_format, job.options_json, job.content_key, job.created_ms});
-    if (!nj.idempotency_key.empty()) {
-      db_->exec("INSERT INTO idempotency(key, job_id) VALUES($1, $2) ON CONFLICT (key) DO "
-                "UPDATE SET job_id = EXCLUDED.job_id",
-                {nj.idempotency_key, job.id});
+    std::lock_guard lock(mu_);
+    Txn t(*db_);
+    // Submits of the same keys from any server are serialised, so one job results.
+    db_->exec("SELECT pg_advisory_xact_lock(hashtext($1)), pg_advisory_xact_lock(hashtext($2))",
+              {"c:" + nj.content_key, "i:" + nj.idempotency_key});
+    existing = existing_job(nj);
+    if (existing) {
+      if (!nj.idempotency_key.empty()) {
+        db_->exec("INSERT INTO idempotency(key, job_id) VALUES($1, $2) ON CONFLICT DO NOTHING",
+                  {nj.idempotency_key, existing->id});
+      }
+    } else {
+      if (!uploaded) throw Internal("job store: a job vanished during submit; try again");
+      db_->exec(
+          "INSERT INTO jobs(id, status, input_format, options_json, content_key, stage, "
+          "created_ms, version) VALUES($1, 'queued', $2, $3, $4, 'queued', $5, 1)",
+          {job.id, job.input_format, job.options_json, job.content_key, job.created_ms});
+      if (!nj.idempotency_key.empty()) {
+        db_->exec(
+            "INSERT INTO idempotency(key, job_id) VALUES($1, $2) ON CONFLICT (key) DO "
+            "UPDATE SET job_id = EXCLUDED.job_id",
+            {nj.idempotency_key, job.id});
+      }
     }
     t.commit();
   } catch (...) {
-    remove_quietly(layout_.job_dir(job.id));
+    try {
+      forget_upload();
+    } catch (const std::exception&) {
+    }
     throw;
   }
+  if (existing) {
+    forget_upload();
+    remove_quietly(nj.staged_input);
+    return SubmitResult{*existing, false};
+  }
+  // The staged file becomes this host's cached copy (a local worker need not fetch it).
+  try {
+    std::error_code ec;
+    uint64_t size = fs::file_size(nj.staged_input, ec);
+    layout_.place_upload(job, nj.staged_input);
+    cache_.added(size);
+  } catch (const std::exception&) {
+    remove_quietly(nj.staged_input);
+  }
   return SubmitResult{job, true};
+}
+
+bool PgStore::cached_copy(const std::string& id, const std::string& name,
+                          const fs::path& dest) const {
+  std::error_code ec;
+  if (fs::exists(dest, ec)) {
+    pg::FileCache::touch(dest);
+    return true;
+  }
+  {
+    std::lock_guard lock(bulk_mu_);
+    if (fs::exists(dest, ec)) return true;  // fetched by another thread meanwhile
+    if (!pg::fetch_file(*bulk_, id, name, dest)) return false;
+  }
+  cache_.added(fs::file_size(dest, ec));
+  return true;
+}
+
+fs::path PgStore::input_path(const JobRecord& job) const {
+  fs::path p = layout_.input(job);
+  if (!cached_copy(job.id, "input." + job.input_format, p)) {
+    throw Internal("job store: the input of job " + job.id + " is not in the database");
+  }
+  return p;
+}
+
+fs::path PgStore::result_file(const std::string& id, const std::string& name) const {
+  fs::path p = layout_.result(id) / name;
+  if (name.find('/') == std::string::npos && !name.empty() && name[0] != '.') {
+    cached_copy(id, "result/" + name, p);  // none: the caller finds no file
+  }
+  return p;
+}
+
+fs::path PgStore::result_dir(const std::string& id) const {
+  std::vector<std::string> names;
+  {
+    std::lock_guard lock(bulk_mu_);
+    names = pg::list_files(*bulk_, id, "result/");
+  }
+  for (const std::string& n : names) result_file(id, n.substr(7));
+  return layout_.result(id);
 }
 
 std::optional<JobRecord> PgStore::get(const std::string& id) {
@@ -155,20 +258,22 @@ std::vector<JobRecord> PgStore::list(int limit, const std::string& after_id) {
   return out;
 }
 
-void PgStore::end_attempt_locked(const std::string& id, int attempts, int failures,
-                                 AttemptEnd end, const std::string& problem_json) {
+void PgStore::end_attempt_locked(const std::string& id, int attempts, int failures, AttemptEnd end,
+                                 const std::string& problem_json) {
   AttemptVerdict v = judge_attempt_end(params_.retry, attempts, failures, end, problem_json);
   if (v.requeue) {
     // The last problem stays visible while the job waits for its next attempt.
-    db_->exec("UPDATE jobs SET status = 'queued', worker_id = '', stage = 'queued', fraction = 0, "
-              "failures = $1, error_json = CASE WHEN $2 = '' THEN error_json ELSE $2 END, "
-              "version = version + 1 WHERE id = $3",
-              {v.failures, v.problem_json, id});
+    db_->exec(
+        "UPDATE jobs SET status = 'queued', worker_id = '', stage = 'queued', fraction = 0, "
+        "failures = $1, error_json = CASE WHEN $2 = '' THEN error_json ELSE $2 END, "
+        "version = version + 1 WHERE id = $3",
+        {v.failures, v.problem_json, id});
   } else {
-    db_->exec("UPDATE jobs SET status = 'failed', finished_ms = $1, error_json = $2, "
-              "worker_id = '', stage = 'failed', failures = $3, version = version + 1 "
-              "WHERE id = $4",
-              {now(), v.problem_json, v.failures, id});
+    db_->exec(
+        "UPDATE jobs SET status = 'failed', finished_ms = $1, error_json = $2, "
+        "worker_id = '', stage = 'failed', failures = $3, version = version + 1 "
+        "WHERE id = $4",
+        {now(), v.problem_json, v.failures, id});
   }
 }
 
@@ -182,8 +287,8 @@ std::vector<std::pair<std::string, int>> PgStore::interrupt_running(const std::s
                              where + " FOR UPDATE SKIP LOCKED",
                          {arg});
     for (int i = 0; i < r.rows(); ++i) {
-      end_attempt_locked(r.text(i, 0), int(r.i64(i, 1)), int(r.i64(i, 2)),
-                         AttemptEnd::Interrupted, "");
+      end_attempt_locked(r.text(i, 0), int(r.i64(i, 1)), int(r.i64(i, 2)), AttemptEnd::Interrupted,
+                         "");
       ended.emplace_back(r.text(i, 0), int(r.i64(i, 1)));
     }
     t.commit();
@@ -229,19 +334,37 @@ bool PgStore::heartbeat(const std::string& id, int attempt, int64_t lease_ms,
 }
 
 bool PgStore::complete(const std::string& id, int attempt, const std::string& result_json) {
-  std::lock_guard lock(mu_);
+  const fs::path staged = layout_.staging(id, attempt);
+  uint64_t bytes = 0;
   {
-    Txn t(*db_);
-    Result r = db_->exec(
+    std::lock_guard lock(bulk_mu_);
+    Txn t(*bulk_);
+    Result r = bulk_->exec(
         "SELECT 1 FROM jobs WHERE id = $1 AND attempts = $2 AND status = 'running' FOR UPDATE",
         {id, attempt});
     if (r.rows() == 0) return false;
-    // Published under the row lock: no other attempt passes the fence meanwhile.
-    layout_.publish(id, attempt);
-    db_->exec("UPDATE jobs SET status = 'succeeded', finished_ms = $1, result_json = $2, "
-              "stage = 'done', fraction = 1, worker_id = '', version = version + 1 WHERE id = $3",
-              {now(), result_json, id});
+    // Stored under the row lock, in the transaction that marks the job succeeded: a fenced-out
+    // attempt's files never become visible, and no other attempt passes the fence meanwhile.
+    pg::delete_files(*bulk_, id, "result/");
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(staged)) {
+      std::string name = e.path().filename().string();
+      if (!e.is_regular_file(ec) || name.ends_with(".tmp")) continue;
+      pg::store_file(*bulk_, id, "result/" + name, e.path());
+      bytes += e.file_size(ec);
+    }
+    bulk_->exec(
+        "UPDATE jobs SET status = 'succeeded', finished_ms = $1, result_json = $2, "
+        "stage = 'done', fraction = 1, worker_id = '', version = version + 1 "
+        "WHERE id = $3",
+        {now(), result_json, id});
     t.commit();
+  }
+  // This host keeps its output as the cached copy of the result.
+  try {
+    layout_.publish(id, attempt);
+    cache_.added(bytes);
+  } catch (const std::exception&) {
   }
   remove_attempt_dirs(layout_.job_dir(id), INT_MAX);
   return true;
@@ -275,14 +398,16 @@ RemoveOutcome PgStore::cancel_or_delete(const std::string& id) {
   Result r = db_->exec("SELECT status FROM jobs WHERE id = $1 FOR UPDATE", {id});
   if (r.rows() == 0) return RemoveOutcome::NotFound;
   if (!is_terminal(job_status_from_string(r.text(0, 0)))) {
-    db_->exec("UPDATE jobs SET status = 'canceled', finished_ms = $1, worker_id = '', "
-              "stage = 'canceled', version = version + 1 WHERE id = $2",
-              {now(), id});
+    db_->exec(
+        "UPDATE jobs SET status = 'canceled', finished_ms = $1, worker_id = '', "
+        "stage = 'canceled', version = version + 1 WHERE id = $2",
+        {now(), id});
     t.commit();
     return RemoveOutcome::Canceled;
   }
   db_->exec("DELETE FROM jobs WHERE id = $1", {id});
   db_->exec("DELETE FROM idempotency WHERE job_id = $1", {id});
+  pg::delete_files(*db_, id, "");
   t.commit();
   remove_quietly(layout_.job_dir(id));
   return RemoveOutcome::Deleted;
@@ -306,9 +431,10 @@ QueueCounts PgStore::counts() {
 void PgStore::check_writable() {
   {
     std::lock_guard lock(mu_);
-    db_->exec("INSERT INTO write_probe(k, at_ms) VALUES(1, $1) ON CONFLICT (k) DO UPDATE SET "
-              "at_ms = EXCLUDED.at_ms",
-              {now()});
+    db_->exec(
+        "INSERT INTO write_probe(k, at_ms) VALUES(1, $1) ON CONFLICT (k) DO UPDATE SET "
+        "at_ms = EXCLUDED.at_ms",
+        {now()});
   }
   probe_writable_dir(tmp_dir());
 }

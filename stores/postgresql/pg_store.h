@@ -6,8 +6,12 @@
 //   heartbeat() UPDATE ... WHERE id=$1 AND attempts=$2 AND status='running'
 //   complete(), fail() fenced the same way, under the job row's lock (SELECT ... FOR UPDATE).
 // The schema is versioned (schema_migrations) and migrated at open under an advisory lock.
-// Uploads and results stay files in the data directory, in the SQLite store's layout
-// (sqlite/sqlite_store.h); each object is safe to share between the threads of one process.
+// Uploads and results live in the database (pg_files.h: chunked, streamed), so hosts share
+// nothing but the URL; the data directory holds this host's bounded cache of them, in the SQLite
+// store's layout (common/data_dir.h), and the running attempts' output. A job's result files and
+// its `succeeded` state commit in one transaction. Each object is safe to share between the
+// threads of one process; file transfers use a second connection, so a long upload or download
+// does not hold up the short statements.
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -18,6 +22,7 @@
 #include <vector>
 
 #include "common/data_dir.h"
+#include "postgresql/pg_files.h"
 #include "queue/job_store.h"
 
 namespace stipple::queue::pg {
@@ -30,6 +35,8 @@ struct PgStoreParams {
   RetryPolicy retry;
   // Clock in Unix milliseconds; tests replace it to expire leases without sleeping.
   std::function<int64_t()> now_ms;
+  // Bound of this host's cache of uploads and results under the data directory (2 GiB).
+  uint64_t cache_bytes = uint64_t(2) << 30;
 };
 
 class PgStore final : public FileLayoutStore {
@@ -57,6 +64,11 @@ class PgStore final : public FileLayoutStore {
   QueueCounts counts() override;
   void check_writable() override;
 
+  // Local copies of the database's files, fetched into the cache on first use.
+  std::filesystem::path input_path(const JobRecord& job) const override;
+  std::filesystem::path result_dir(const std::string& id) const override;
+  std::filesystem::path result_file(const std::string& id, const std::string& name) const override;
+
  private:
   int64_t now() const { return now_ms(params_.now_ms); }
   // Ends attempt `attempt` of a job whose row this transaction has locked (judge_attempt_end).
@@ -67,10 +79,19 @@ class PgStore final : public FileLayoutStore {
                                                              const std::string& arg);
   // The job an idempotency key or content key names (inside submit's transaction).
   std::optional<JobRecord> existing_job(const NewJob& nj);
+  // Copies the database's file `name` of job `id` to `dest` unless it is there; false when the
+  // database has no such file.
+  bool cached_copy(const std::string& id, const std::string& name,
+                   const std::filesystem::path& dest) const;
+  // Streams a staged upload into the database under the job's id (its own transaction).
+  void store_upload(const JobRecord& job, const std::filesystem::path& staged);
 
   PgStoreParams params_;
   std::mutex mu_;  // one connection per store; a transaction is per connection
   std::unique_ptr<pg::Connection> db_;
+  mutable std::mutex bulk_mu_;  // the file-transfer connection (uploads, downloads, complete)
+  std::unique_ptr<pg::Connection> bulk_;
+  mutable pg::FileCache cache_;
 };
 
 }  // namespace stipple::queue

@@ -55,8 +55,8 @@ TEST_F(PgStoreTest, ServersStartingTogetherApplyEachMigrationOnce) {
   }
   for (auto& t : servers) t.join();
   EXPECT_EQ(failures.load(), 0);
-  EXPECT_EQ(query("SELECT COUNT(*) FROM schema_migrations"), "1");
-  EXPECT_EQ(query("SELECT MAX(version) FROM schema_migrations"), "1");
+  EXPECT_EQ(query("SELECT COUNT(*) FROM schema_migrations"), "2");
+  EXPECT_EQ(query("SELECT MAX(version) FROM schema_migrations"), "2");
 }
 
 TEST_F(PgStoreTest, SchemaFromANewerProgramIsRefused) {
