@@ -81,13 +81,6 @@ target_link_libraries(pg_store_test PRIVATE stipple_stores stipple_pg_test_suppo
 stipple_target_defaults(pg_store_test)
 gtest_discover_tests(pg_store_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit
                      FIXTURES_REQUIRED pg_server)
-# Issue 12: files in PostgreSQL (no shared disk between hosts), change announcements.
-add_executable(pg_files_test unit/pg_files_test.cpp)
-target_link_libraries(pg_files_test PRIVATE stipple_stores stipple_pg_test_support
-                      GTest::gtest_main)
-stipple_target_defaults(pg_files_test)
-gtest_discover_tests(pg_files_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit
-                     FIXTURES_REQUIRED pg_server)
 target_link_libraries(sqlite_store_test PRIVATE SQLite::SQLite3)
 stipple_add_unit_test(data_dir_test stipple_stores)
 stipple_add_unit_test(http_problem_test stipple_server_lib)
@@ -182,6 +175,15 @@ endfunction()
 stipple_add_integration_test(server_api_test)
 stipple_add_integration_test(server_uploads_test)
 stipple_add_integration_test(server_resilience_test)
+# Issue 12: files in PostgreSQL (no shared disk between hosts), change announcements;
+# many hosts on one queue over real processes (200 MB upload memory, SIGSTOP fencing).
+add_executable(pg_files_test unit/pg_files_test.cpp)
+target_link_libraries(pg_files_test PRIVATE stipple_stores stipple_pg_test_support
+                      GTest::gtest_main)
+stipple_target_defaults(pg_files_test)
+gtest_discover_tests(pg_files_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit
+                     FIXTURES_REQUIRED pg_server)
+stipple_add_integration_test(server_topology_test)
 
 # Lint (label lint): the checks of the contracts and the code, no build outputs but the server.
 # api_contract: proto/openapi.yaml is valid OpenAPI 3.1 and names exactly the routes of server/,

@@ -1,0 +1,170 @@
+// Many hosts on one queue (issue 12), over real processes: a 200 MB upload streams through the
+// server in bounded memory; with PostgreSQL, API servers and workers that share nothing but the
+// database URL (each its own data folder) serve each other's uploads and results, byte-identical
+// to `stipple build`; a worker paused past its lease (SIGSTOP) cannot publish when it resumes.
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "mesh_generators.h"
+#include "server_process.h"
+
+namespace stipple::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A field of /proc/<pid>/status in KiB ("VmRSS", "VmHWM"); -1 when unreadable.
+int64_t proc_status_kib(pid_t pid, const std::string& field) {
+  std::ifstream f("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(f, line)) {
+    if (line.starts_with(field + ":")) return std::stoll(line.substr(field.size() + 1));
+  }
+  return -1;
+}
+
+class ServerTopologyTest : public ::testing::Test {
+ protected:
+  void SetUp() override { dir_ = make_temp_dir("topology"); }
+  void TearDown() override {
+    for (pid_t p : workers_) {
+      kill(p, SIGCONT);
+      kill(p, SIGKILL);
+      waitpid(p, nullptr, 0);
+    }
+    if (!HasFailure()) fs::remove_all(dir_);
+  }
+  // A stipple-worker process with its own data folder `name`, on the server's store.
+  pid_t start_worker(const ServerProcess& s, const std::string& name,
+                     const std::vector<std::string>& extra = {}) {
+    std::vector<std::string> args = {
+        STIPPLE_WORKER_BIN, "--data", (dir_ / name).string(), "--id", name, "--poll-ms", "50"};
+    args.insert(args.end(), s.store_args().begin(), s.store_args().end());
+    args.insert(args.end(), extra.begin(), extra.end());
+    pid_t pid = spawn_logged(args, dir_ / (name + ".log"));
+    workers_.push_back(pid);
+    return pid;
+  }
+  fs::path dir_;
+  std::vector<pid_t> workers_;
+};
+
+TEST_F(ServerTopologyTest, UploadOf200MBGrowsServerMemoryByAtMost64MB) {
+  ServerProcess s(dir_ / "data", {"--workers", "0", "--max-upload", "256M"});
+  const int64_t rss_before = proc_status_kib(s.pid(), "VmRSS");
+  ASSERT_GT(rss_before, 0);
+  // 200 MB of OBJ vertices, made while sending: neither side holds the whole mesh.
+  const std::string line = "v 0.1234567 0.2345678 0.3456789\n";
+  const size_t total = size_t(200) << 20;
+  auto cli = s.client();
+  cli.set_write_timeout(120, 0);
+  cli.set_read_timeout(120, 0);
+  std::string block;
+  while (block.size() < (64u << 10)) block += line;
+  auto r = cli.Post(
+      "/v1/jobs?format=obj", total,
+      [&](size_t offset, size_t length, httplib::DataSink& sink) {
+        size_t at = offset % line.size();  // continue the line pattern where it stopped
+        size_t n = std::min(length, block.size() - at);
+        return sink.write(block.data() + at, std::min(n, total - offset));
+      },
+      "model/obj");
+  ASSERT_TRUE(r) << httplib::to_string(r.error());
+  ASSERT_EQ(r->status, 202) << r->body;
+  const int64_t peak = proc_status_kib(s.pid(), "VmHWM");
+  const int64_t growth_mb = (peak - rss_before) / 1024;
+  RecordProperty("rss_growth_mb", std::to_string(growth_mb));
+  std::printf("server RSS %lld KiB before, peak %lld KiB: growth %lld MB\n",
+              static_cast<long long>(rss_before), static_cast<long long>(peak),
+              static_cast<long long>(growth_mb));
+  EXPECT_LE(growth_mb, 64);
+  std::string id = parse_json(r)["id"];
+  auto job = parse_json(cli.Get(("/v1/jobs/" + id).c_str()));
+  EXPECT_EQ(job["status"], "queued") << job.dump();
+}
+
+TEST_F(ServerTopologyTest, HostsSharingOnlyTheDatabaseServeEachOthersFiles) {
+  if (!testing_postgresql()) GTEST_SKIP() << "hosts without a shared disk need PostgreSQL";
+  ServerProcess a(dir_ / "api-a", {"--workers", "0"});
+  write_obj(make_icosphere(2), dir_ / "sphere.obj");
+  auto ca = a.client();
+  auto r = upload(ca, read_file(dir_ / "sphere.obj"), "sphere.obj", R"({"points":2000,"seed":7})");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 202) << r->body;
+  std::string id = parse_json(r)["id"];
+  start_worker(a, "worker-host");
+  // Server B: its own folder (no copy of anything), the same database.
+  ServerProcess b(dir_ / "api-b", {"--workers", "0", "--store", a.store_args().at(1)});
+  auto job = wait_for_job(b, id);
+  ASSERT_EQ(job["status"], "succeeded") << job.dump() << read_file(dir_ / "worker-host.log");
+  ASSERT_EQ(run_program({STIPPLE_CLI_BIN, "build", (dir_ / "sphere.obj").string(), "-o",
+                         (dir_ / "cli").string(), "--points", "2000", "--seed", "7"},
+                        dir_ / "cli.log"),
+            0)
+      << read_file(dir_ / "cli.log");
+  auto cb = b.client();
+  for (const char* name : {"hierarchy.drc", "mesh.drc", "hierarchy.ply"}) {
+    auto d = cb.Get(("/v1/jobs/" + id + "/" + name).c_str());
+    ASSERT_TRUE(d);
+    ASSERT_EQ(d->status, 200) << name << ": " << d->body;
+    EXPECT_EQ(d->body, read_file(dir_ / "cli" / name)) << name << " differs from stipple build";
+    auto part = cb.Get(("/v1/jobs/" + id + "/" + name).c_str(), {{"Range", "bytes=0-9"}});
+    ASSERT_TRUE(part);
+    EXPECT_EQ(part->status, 206);
+    EXPECT_EQ(part->body, d->body.substr(0, 10));
+    auto again = cb.Get(("/v1/jobs/" + id + "/" + name).c_str(),
+                        {{"If-None-Match", d->get_header_value("ETag")}});
+    ASSERT_TRUE(again);
+    EXPECT_EQ(again->status, 304);
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "api-b" / "jobs" / id / "input.obj"))
+      << "server B never needed the upload";
+}
+
+TEST_F(ServerTopologyTest, WorkerPausedPastItsLeaseCannotPublishWhenResumed) {
+  ServerProcess s(dir_ / "data", {"--workers", "0", "--lease-seconds", "2"});
+  write_obj(make_icosphere(2), dir_ / "sphere.obj");
+  auto cli = s.client();
+  auto r = upload(cli, read_file(dir_ / "sphere.obj"), "sphere.obj", R"({"points":60000})");
+  ASSERT_TRUE(r);
+  std::string id = parse_json(r)["id"];
+  auto job_json = [&] { return parse_json(cli.Get(("/v1/jobs/" + id).c_str())); };
+  // Same data folder as the server for SQLite (one host); its own folder for PostgreSQL.
+  const std::string folder = testing_postgresql() ? "paused-host" : "data";
+  pid_t paused =
+      start_worker(s, "paused-host", {"--lease-seconds", "2", "--data", (dir_ / folder).string()});
+  ASSERT_TRUE(wait_until([&] { return job_json().value("status", "") == "running"; },
+                         std::chrono::seconds(20)));
+  ASSERT_EQ(kill(paused, SIGSTOP), 0);
+  const int first_attempt = job_json()["attempts"];
+  // A second worker takes the job over once the lease has run out, and finishes it.
+  start_worker(s, "rescuer",
+               {"--lease-seconds", "30", "--data",
+                (dir_ / (testing_postgresql() ? "rescuer" : "data")).string()});
+  nlohmann::json done = wait_for_job(s, id);
+  ASSERT_EQ(done["status"], "succeeded") << done.dump();
+  EXPECT_EQ(done["attempts"], first_attempt + 1);
+  const std::string result_before = done["result"].dump();
+
+  ASSERT_EQ(kill(paused, SIGCONT), 0);
+  const fs::path log = dir_ / "paused-host.log";
+  ASSERT_TRUE(wait_until(
+      [&] {
+        std::string text = read_file(log);
+        return text.find("attempt " + std::to_string(first_attempt) + " stopped") !=
+                   std::string::npos ||
+               text.find("no longer holds the job") != std::string::npos;
+      },
+      std::chrono::seconds(30)))
+      << read_file(log);
+  nlohmann::json after = job_json();
+  EXPECT_EQ(after["status"], "succeeded");
+  EXPECT_EQ(after["attempts"], first_attempt + 1);
+  EXPECT_EQ(after["result"].dump(), result_before) << "the late attempt changed the result";
+  EXPECT_EQ(read_file(log).find("attempt " + std::to_string(first_attempt) + " succeeded"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace stipple::test
