@@ -13,23 +13,37 @@ JobEvents::~JobEvents() {
     std::lock_guard lock(mu_);
     stopping_ = true;
   }
-  wake_.notify_all();
   changed_.notify_all();
   thread_.join();
 }
 
 void JobEvents::run() {
-  std::unique_lock lock(mu_);
-  while (!stopping_) {
-    wake_.wait_for(lock, poll_, [&] { return stopping_; });
-    if (stopping_) break;
-    lock.unlock();
-    poll_once();
-    lock.lock();
+  const auto fallback = store_.announces_all_processes() ? 10 * poll_ : poll_;
+  auto last_full = std::chrono::steady_clock::now();
+  for (;;) {
+    {
+      std::lock_guard lock(mu_);
+      if (stopping_) break;
+    }
+    queue::JobChanges changes;
+    try {
+      changes = store_.wait_job_changes(poll_.count());
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "stipple-server: events: %s\n", e.what());
+      changes.everything = true;
+    }
+    auto now = std::chrono::steady_clock::now();
+    if (changes.everything || now - last_full >= fallback) {
+      last_full = now;
+      poll_once(nullptr);
+    } else {
+      std::set<std::string> only(changes.ids.begin(), changes.ids.end());
+      poll_once(&only);
+    }
   }
 }
 
-void JobEvents::poll_once() {
+void JobEvents::poll_once(const std::set<std::string>* only) {
   std::vector<std::string> ids;
   {
     std::lock_guard lock(mu_);
@@ -37,7 +51,7 @@ void JobEvents::poll_once() {
       if (it->second.waiters == 0) {
         it = watches_.erase(it);  // no stream waits on it any more
       } else {
-        ids.push_back(it->first);
+        if (!only || !it->second.fetched || only->count(it->first)) ids.push_back(it->first);
         ++it;
       }
     }

@@ -1,13 +1,15 @@
 #pragma once
-// Job changes for the SSE streams: ONE thread looks at the store for every job some stream
-// watches (once per poll period, however many streams watch it) and wakes the streams waiting
-// on it. A stream never polls the store itself. A store that can announce changes would replace
-// the body of poll_once() and nothing else.
+// Job changes for the SSE streams: ONE thread waits for the store's change announcements
+// (JobStore::wait_job_changes: LISTEN/NOTIFY on PostgreSQL), looks at the announced jobs some
+// stream watches, and wakes the streams waiting on them. A stream never polls the store itself.
+// Fallback: every watched job is looked at once per poll period on a store whose announcements
+// miss other processes (SQLite), once per 10 periods on one that announces all (PostgreSQL).
 #include <chrono>
 #include <condition_variable>
 #include <map>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <thread>
 
@@ -38,12 +40,13 @@ class JobEvents {
     Seen seen;
   };
   void run();
-  void poll_once();
+  // Looks at the watched jobs: all of them, or (`only` set) the announced ones and new watches.
+  void poll_once(const std::set<std::string>* only);
 
   queue::JobStore& store_;
   std::chrono::milliseconds poll_;
   std::mutex mu_;
-  std::condition_variable changed_, wake_;  // wake_: only to stop the thread
+  std::condition_variable changed_;
   std::map<std::string, Watch> watches_;
   bool stopping_ = false;
   std::thread thread_;

@@ -2,11 +2,13 @@
 # the embedded default, and PostgreSQL for many servers and workers; open_store() picks one from
 # --store. common/ holds what both share (the data-folder layout, probes, orphan checks).
 add_library(stipple_stores
+  common/change_hub.cpp
   common/data_dir.cpp
   open_store.cpp
   postgresql/pg_conn.cpp
   postgresql/pg_files.cpp
   postgresql/pg_store.cpp
+  postgresql/pg_store_files.cpp
   sqlite/sqlite_db.cpp
   sqlite/sqlite_store.cpp
 )

@@ -42,6 +42,12 @@ struct QueueCounts {
 
 enum class RemoveOutcome { NotFound, Canceled, Deleted };
 
+// Jobs announced as changed (created, claimed, progressed, ended, deleted).
+struct JobChanges {
+  bool everything = false;       // announcements may have been missed: look at every job
+  std::vector<std::string> ids;  // the jobs that changed since the last wait (no order)
+};
+
 // How an attempt ended without a result, and so whether it is charged to the job. Only the job's
 // own faults use up its attempts; the machinery's (a worker or server killed, a lease lost, a
 // full or read-only disk) are retried under a separate bound, so infrastructure crashes cannot
@@ -123,6 +129,18 @@ class JobStore {
   virtual RemoveOutcome cancel_or_delete(const std::string& id) = 0;
 
   virtual QueueCounts counts() = 0;
+
+  // Change announcements, so nobody polls the store to notice a change: PostgreSQL's
+  // LISTEN/NOTIFY (from any process on the database), the SQLite store's own writes in this
+  // process. Each waits up to `timeout_ms`; one thread per store calls each (the server's SSE
+  // notifier, an idle worker). A caller still looks at the store now and then as a fallback:
+  // SQLite announces nothing from other processes, and a lease that runs out is noticed by the
+  // next claim().
+  virtual JobChanges wait_job_changes(int64_t timeout_ms) = 0;
+  // True when a job may have become claimable (queued) since the last call, false on timeout.
+  virtual bool wait_for_queued(int64_t timeout_ms) = 0;
+  // True when the store's announcements reach across processes and hosts (PostgreSQL).
+  virtual bool announces_all_processes() const = 0;
 };
 
 }  // namespace stipple::queue

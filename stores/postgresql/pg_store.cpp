@@ -61,6 +61,23 @@ CREATE TABLE job_file_chunks(
   PRIMARY KEY(job_id, name, n));
 ALTER TABLE job_file_chunks ALTER COLUMN data SET STORAGE EXTERNAL;
 )sql",
+    // 3: change announcements from every writer, delivered at commit (JobStore::wait_*).
+    R"sql(
+CREATE FUNCTION stipple_job_notify() RETURNS trigger AS $$
+BEGIN
+  IF TG_OP = 'DELETE' THEN
+    PERFORM pg_notify('stipple_job', OLD.id);
+    RETURN OLD;
+  END IF;
+  PERFORM pg_notify('stipple_job', NEW.id);
+  IF NEW.status = 'queued' THEN
+    PERFORM pg_notify('stipple_queue', '');
+  END IF;
+  RETURN NEW;
+END $$ LANGUAGE plpgsql;
+CREATE TRIGGER jobs_notify AFTER INSERT OR UPDATE OR DELETE ON jobs
+  FOR EACH ROW EXECUTE FUNCTION stipple_job_notify();
+)sql",
 };
 
 // One row of a result, as job_from_row reads it.
@@ -95,6 +112,7 @@ PgStore::PgStore(const std::string& url, const fs::path& data_dir, PgStoreParams
   db_ = std::make_unique<pg::Connection>(url);
   pg::migrate(*db_, kMigrations);
   bulk_ = std::make_unique<pg::Connection>(url);
+  url_ = url;
 }
 
 PgStore::~PgStore() = default;
@@ -114,13 +132,6 @@ std::optional<JobRecord> PgStore::existing_job(const NewJob& nj) {
     if (r.rows() > 0) job = read_job(r, 0);
   }
   return job;
-}
-
-void PgStore::store_upload(const JobRecord& job, const fs::path& staged) {
-  std::lock_guard lock(bulk_mu_);
-  Txn t(*bulk_);
-  pg::store_file(*bulk_, job.id, "input." + job.input_format, staged);
-  t.commit();
 }
 
 SubmitResult PgStore::submit(const NewJob& nj) {
@@ -191,48 +202,6 @@ SubmitResult PgStore::submit(const NewJob& nj) {
     remove_quietly(nj.staged_input);
   }
   return SubmitResult{job, true};
-}
-
-bool PgStore::cached_copy(const std::string& id, const std::string& name,
-                          const fs::path& dest) const {
-  std::error_code ec;
-  if (fs::exists(dest, ec)) {
-    pg::FileCache::touch(dest);
-    return true;
-  }
-  {
-    std::lock_guard lock(bulk_mu_);
-    if (fs::exists(dest, ec)) return true;  // fetched by another thread meanwhile
-    if (!pg::fetch_file(*bulk_, id, name, dest)) return false;
-  }
-  cache_.added(fs::file_size(dest, ec));
-  return true;
-}
-
-fs::path PgStore::input_path(const JobRecord& job) const {
-  fs::path p = layout_.input(job);
-  if (!cached_copy(job.id, "input." + job.input_format, p)) {
-    throw Internal("job store: the input of job " + job.id + " is not in the database");
-  }
-  return p;
-}
-
-fs::path PgStore::result_file(const std::string& id, const std::string& name) const {
-  fs::path p = layout_.result(id) / name;
-  if (name.find('/') == std::string::npos && !name.empty() && name[0] != '.') {
-    cached_copy(id, "result/" + name, p);  // none: the caller finds no file
-  }
-  return p;
-}
-
-fs::path PgStore::result_dir(const std::string& id) const {
-  std::vector<std::string> names;
-  {
-    std::lock_guard lock(bulk_mu_);
-    names = pg::list_files(*bulk_, id, "result/");
-  }
-  for (const std::string& n : names) result_file(id, n.substr(7));
-  return layout_.result(id);
 }
 
 std::optional<JobRecord> PgStore::get(const std::string& id) {

@@ -69,6 +69,11 @@ class PgStore final : public FileLayoutStore {
   std::filesystem::path result_dir(const std::string& id) const override;
   std::filesystem::path result_file(const std::string& id, const std::string& name) const override;
 
+  // LISTEN/NOTIFY on a connection of their own each (pg_store_files.cpp).
+  JobChanges wait_job_changes(int64_t timeout_ms) override;
+  bool wait_for_queued(int64_t timeout_ms) override;
+  bool announces_all_processes() const override { return true; }
+
  private:
   int64_t now() const { return now_ms(params_.now_ms); }
   // Ends attempt `attempt` of a job whose row this transaction has locked (judge_attempt_end).
@@ -92,6 +97,9 @@ class PgStore final : public FileLayoutStore {
   mutable std::mutex bulk_mu_;  // the file-transfer connection (uploads, downloads, complete)
   std::unique_ptr<pg::Connection> bulk_;
   mutable pg::FileCache cache_;
+  std::string url_;  // for the listener connections, opened on first wait
+  std::mutex jobs_listen_mu_, queue_listen_mu_;
+  std::unique_ptr<pg::Connection> jobs_listener_, queue_listener_;
 };
 
 }  // namespace stipple::queue

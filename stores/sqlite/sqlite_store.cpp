@@ -4,15 +4,15 @@
 
 #include <chrono>
 #include <climits>
-#include <variant>
 #include <string>
 #include <system_error>
+#include <variant>
 
 #include <nlohmann/json.hpp>
 
+#include "common/data_dir.h"
 #include "errors/errors.h"
 #include "queue/content_hash.h"
-#include "common/data_dir.h"
 #include "sqlite/sqlite_db.h"
 
 namespace stipple::queue {
@@ -147,6 +147,7 @@ SubmitResult SqliteStore::submit(const NewJob& nj) {
     remove_quietly(layout_.job_dir(job.id));
     throw;
   }
+  hub_.changed(job.id, true);
   return SubmitResult{job, true};
 }
 
@@ -204,11 +205,13 @@ void SqliteStore::end_attempt_locked(const std::string& id, AttemptEnd end,
            "failures = ?, error_json = CASE WHEN ? = '' THEN error_json ELSE ? END, "
            "version = version + 1 WHERE id = ?");
     u.bind(v.failures).bind(v.problem_json).bind(v.problem_json).bind(id).step();
+    hub_.changed(id, true);
   } else {
     Stmt u(db_,
            "UPDATE jobs SET status = 'failed', finished_ms = ?, error_json = ?, worker_id = '', "
            "stage = 'failed', failures = ?, version = version + 1 WHERE id = ?");
     u.bind(now_ms).bind(v.problem_json).bind(v.failures).bind(id).step();
+    hub_.changed(id, false);
   }
 }
 
@@ -245,6 +248,7 @@ std::optional<JobRecord> SqliteStore::claim(const std::string& worker_id, int64_
   u.bind(worker_id).bind(t0 + lease_ms).bind(t0).bind(id).step();
   auto job = select_job(db_, id);
   t.commit();
+  hub_.changed(id, false);
   return job;
 }
 
@@ -258,6 +262,7 @@ bool SqliteStore::heartbeat(const std::string& id, int attempt, int64_t lease_ms
   u.bind(now() + lease_ms).bind(stage).bind(fraction).bind(id).bind(attempt).step();
   bool ok = sqlite::changes(db_) == 1;
   t.commit();
+  if (ok) hub_.changed(id, false);
   return ok;
 }
 
@@ -272,6 +277,7 @@ bool SqliteStore::complete(const std::string& id, int attempt, const std::string
          "fraction = 1, worker_id = '', version = version + 1 WHERE id = ?");
   u.bind(now()).bind(result_json).bind(id).step();
   t.commit();
+  hub_.changed(id, false);
   // Output of attempts that lost their lease is of no use any more.
   remove_attempt_dirs(layout_.job_dir(id), INT_MAX);
   return true;
@@ -336,6 +342,7 @@ RemoveOutcome SqliteStore::cancel_or_delete(const std::string& id) {
            "stage = 'canceled', version = version + 1 WHERE id = ?");
     u.bind(now()).bind(id).step();
     t.commit();
+    hub_.changed(id, false);
     return RemoveOutcome::Canceled;
   }
   Stmt d(db_, "DELETE FROM jobs WHERE id = ?");
@@ -344,6 +351,7 @@ RemoveOutcome SqliteStore::cancel_or_delete(const std::string& id) {
   k.bind(id).step();
   t.commit();
   remove_quietly(layout_.job_dir(id));
+  hub_.changed(id, false);
   return RemoveOutcome::Deleted;
 }
 

@@ -21,6 +21,7 @@
 #include <variant>
 #include <vector>
 
+#include "common/change_hub.h"
 #include "common/data_dir.h"
 #include "queue/job_store.h"
 
@@ -61,6 +62,9 @@ class SqliteStore final : public FileLayoutStore {
   RemoveOutcome cancel_or_delete(const std::string& id) override;
   QueueCounts counts() override;
   void check_writable() override;
+  JobChanges wait_job_changes(int64_t timeout_ms) override { return hub_.wait_jobs(timeout_ms); }
+  bool wait_for_queued(int64_t timeout_ms) override { return hub_.wait_queued(timeout_ms); }
+  bool announces_all_processes() const override { return false; }
 
  private:
   int64_t now() const { return now_ms(params_.now_ms); }
@@ -79,6 +83,7 @@ class SqliteStore final : public FileLayoutStore {
   SqliteStoreParams params_;
   std::mutex mu_;  // one connection per store; SQLite transactions are per connection
   sqlite3* db_ = nullptr;
+  ChangeHub hub_;  // this process's writes, announced (JobStore::wait_job_changes)
 };
 
 }  // namespace stipple::queue

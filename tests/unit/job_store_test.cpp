@@ -154,7 +154,7 @@ TEST_P(JobStoreTest, ConcurrentClaimersFromTwoConnectionsNeverShareAJob) {
   constexpr int kJobs = 60;
   {
     auto owned = open();
-  JobStore& store = *owned;
+    JobStore& store = *owned;
     for (int i = 0; i < kJobs; ++i) store.submit(staged(store, "job " + std::to_string(i)));
   }
   std::mutex mu;
@@ -377,7 +377,7 @@ TEST_P(JobStoreTest, StateSurvivesReopening) {
   std::string id;
   {
     auto owned = open();
-  JobStore& store = *owned;
+    JobStore& store = *owned;
     id = store.submit(staged(store, "a")).job.id;
     store.claim("w", 60000);
   }
@@ -402,6 +402,31 @@ TEST_P(JobStoreTest, CountsSumJobSecondsOfSucceededJobs) {
   QueueCounts n = store.counts();
   EXPECT_EQ(n.succeeded_count, 1);
   EXPECT_DOUBLE_EQ(n.succeeded_seconds_sum, 2.5);
+}
+
+TEST_P(JobStoreTest, AnnouncesItsWritesToWaiters) {
+  auto owned = open();
+  JobStore& store = *owned;
+  store.wait_job_changes(0);  // a first wait may say "everything" (nothing announced yet)
+  store.wait_for_queued(0);
+  SubmitResult s = store.submit(staged(store, "a"));
+  EXPECT_TRUE(store.wait_for_queued(10000)) << "a queued job wakes an idle worker";
+  std::set<std::string> seen;
+  auto collect = [&] {
+    JobChanges c = store.wait_job_changes(10000);
+    seen.insert(c.ids.begin(), c.ids.end());
+    return c;
+  };
+  collect();
+  EXPECT_TRUE(seen.count(s.job.id));
+  seen.clear();
+  auto c = store.claim("w", 60000);
+  ASSERT_TRUE(c);
+  collect();
+  EXPECT_TRUE(seen.count(s.job.id)) << "the claim is announced";
+  JobChanges quiet = store.wait_job_changes(50);
+  EXPECT_TRUE(quiet.ids.empty() && !quiet.everything) << "nothing changed: nothing announced";
+  EXPECT_FALSE(store.wait_for_queued(50));
 }
 
 INSTANTIATE_TEST_SUITE_P(Stores, JobStoreTest, ::testing::Values("sqlite", "postgresql"),

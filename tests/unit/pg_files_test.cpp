@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <set>
 
 #include "pg_test_server.h"
 #include "postgresql/pg_conn.h"
@@ -142,6 +143,23 @@ TEST_F(PgFilesTest, CacheStaysWithinItsBoundAndRefetchesEvictedFiles) {
     ASSERT_TRUE(job);
     EXPECT_EQ(fs::file_size(reader->input_path(*job)), 1000u) << "refetched after eviction";
   }
+}
+
+TEST_F(PgFilesTest, AnnouncementsReachOtherHostsWithoutPolling) {
+  auto api = host("api"), worker = host("worker");
+  worker->wait_for_queued(0);  // connects its listener
+  api->wait_job_changes(0);
+  SubmitResult s = api->submit(staged(*api, "v 0 0 0\n"));
+  EXPECT_TRUE(worker->wait_for_queued(10000)) << "NOTIFY from another connection wakes it";
+  auto job = worker->claim("w", 60000);
+  ASSERT_TRUE(job);
+  ASSERT_TRUE(worker->heartbeat(job->id, job->attempts, 60000, "load", 0.5));
+  std::set<std::string> seen;
+  for (int i = 0; i < 3 && !seen.count(s.job.id); ++i) {
+    JobChanges c = api->wait_job_changes(10000);
+    seen.insert(c.ids.begin(), c.ids.end());
+  }
+  EXPECT_TRUE(seen.count(s.job.id)) << "the API host hears of the worker's writes";
 }
 
 TEST_F(PgFilesTest, StoreAndFetchStreamOneChunkAtATime) {

@@ -6,12 +6,12 @@
 #include <cstdio>
 #include <system_error>
 
+#include "common/data_dir.h"
 #include "errors/errors.h"
 #include "job/job_options.h"
 #include "pipeline/pipeline.h"
 #include "preview/previews.h"
 #include "queue/content_hash.h"
-#include "common/data_dir.h"
 
 namespace stipple::worker {
 namespace {
@@ -189,13 +189,19 @@ int run_worker(queue::JobStore& store, const WorkerParams& params, const std::at
       disk_suspect = false;
       job = store.claim(params.id, params.lease_ms);
     } catch (const std::exception& e) {
-      log_line(params, std::string(disk_suspect ? "waiting for writes: " : "claim failed: ") +
-                           e.what());
+      log_line(params,
+               std::string(disk_suspect ? "waiting for writes: " : "claim failed: ") + e.what());
     }
     if (!job) {
       if (params.exit_when_idle) break;
-      // poll() with no descriptors: a plain sleep that a signal interrupts.
-      ::poll(nullptr, 0, int(disk_suspect ? 4 * params.poll_ms : params.poll_ms));
+      if (store.announces_all_processes() && !disk_suspect) {
+        // Woken by the store's announcement of a queued job (LISTEN/NOTIFY); the long fallback
+        // period claims anyway, which requeues jobs whose lease ran out.
+        store.wait_for_queued(10 * params.poll_ms);
+      } else {
+        // poll() with no descriptors: a plain sleep that a signal interrupts.
+        ::poll(nullptr, 0, int(disk_suspect ? 4 * params.poll_ms : params.poll_ms));
+      }
       continue;
     }
     log_line(params, "claimed job " + job->id + " attempt " + std::to_string(job->attempts));

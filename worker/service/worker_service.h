@@ -19,7 +19,7 @@ struct WorkerParams {
   std::string id;            // unique per worker process; default host-pid
   int64_t lease_ms = 30000;  // a job whose worker is silent this long is queued again
   int64_t heartbeat_ms = 0;  // 0: lease_ms / 3
-  int64_t poll_ms = 250;     // how often an idle worker looks for work
+  int64_t poll_ms = 250;     // how often an idle worker looks for work (10x with announcements)
   JobLimits limits;
   int threads = 0;              // engine threads for jobs that ask for 0 (all cores)
   bool exit_when_idle = false;  // stop once the queue is empty (batch use, tests)
@@ -27,8 +27,8 @@ struct WorkerParams {
 
 // What a worker does with one claimed job. An internal fault while the store or the job folder
 // refuses writes (full disk, read-only, I/O error) is an interruption, retried without charging
-// the job; a crashed child is charged (queue::AttemptEnd). `run` performs the job in the child; the default
-// (used by stipple-worker) is the pipeline (make_pipeline_job). Returns the outcome.
+// the job; a crashed child is charged (queue::AttemptEnd). `run` performs the job in the child; the
+// default (used by stipple-worker) is the pipeline (make_pipeline_job). Returns the outcome.
 RunOutcome process_job(queue::JobStore& store, const queue::JobRecord& job,
                        const WorkerParams& params, const std::atomic<bool>* stop);
 
