@@ -1,14 +1,16 @@
 #pragma once
 // The durable job queue: one interface, implemented on SQLite (sqlite_store.h).
 // Interface history: fail() takes an AttemptEnd (was bool retry); check_writable() added;
-// JobRecord::failures added (attempts charged to the job, apart from interruptions). It is shaped so a
-// PostgreSQL backend maps each call onto one statement or one short transaction:
+// JobRecord::failures added (attempts charged to the job, apart from interruptions). It is shaped
+// so a PostgreSQL backend maps each call onto one statement or one short transaction:
 //   claim()     -> UPDATE jobs SET status='running', attempts=attempts+1, ... WHERE id =
 //                  (SELECT id FROM jobs WHERE status='queued' ORDER BY seq LIMIT 1
 //                   FOR UPDATE SKIP LOCKED) RETURNING *
 //   heartbeat() -> UPDATE ... WHERE id=$1 AND attempts=$2 AND status='running'
 //   complete()/fail() likewise fenced on (id, attempt).
-// Uploads and results are files under the data directory; the store owns their layout.
+// Uploads and results are files under the data directory; the store owns their layout. A store
+// whose files live in its database (PostgreSQL) keeps the data directory as a local cache: the
+// path methods below fetch a file into it on first use.
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -39,6 +41,12 @@ struct QueueCounts {
 };
 
 enum class RemoveOutcome { NotFound, Canceled, Deleted };
+
+// Jobs announced as changed (created, claimed, progressed, ended, deleted).
+struct JobChanges {
+  bool everything = false;       // announcements may have been missed: look at every job
+  std::vector<std::string> ids;  // the jobs that changed since the last wait (no order)
+};
 
 // How an attempt ended without a result, and so whether it is charged to the job. Only the job's
 // own faults use up its attempts; the machinery's (a worker or server killed, a lease lost, a
@@ -74,6 +82,10 @@ class JobStore {
   virtual std::filesystem::path tmp_dir() const = 0;  // for staging uploads (same file system)
   virtual std::filesystem::path input_path(const JobRecord& job) const = 0;
   virtual std::filesystem::path result_dir(const std::string& id) const = 0;
+  // result_dir(id) / name, fetching only that file when the store caches (a missing name gives
+  // a path where no file exists).
+  virtual std::filesystem::path result_file(const std::string& id,
+                                            const std::string& name) const = 0;
   // Where attempt `attempt` of a job writes its output before complete() publishes it.
   virtual std::filesystem::path staging_dir(const std::string& id, int attempt) const = 0;
 
@@ -117,6 +129,18 @@ class JobStore {
   virtual RemoveOutcome cancel_or_delete(const std::string& id) = 0;
 
   virtual QueueCounts counts() = 0;
+
+  // Change announcements, so nobody polls the store to notice a change: PostgreSQL's
+  // LISTEN/NOTIFY (from any process on the database), the SQLite store's own writes in this
+  // process. Each waits up to `timeout_ms`; one thread per store calls each (the server's SSE
+  // notifier, an idle worker). A caller still looks at the store now and then as a fallback:
+  // SQLite announces nothing from other processes, and a lease that runs out is noticed by the
+  // next claim().
+  virtual JobChanges wait_job_changes(int64_t timeout_ms) = 0;
+  // True when a job may have become claimable (queued) since the last call, false on timeout.
+  virtual bool wait_for_queued(int64_t timeout_ms) = 0;
+  // True when the store's announcements reach across processes and hosts (PostgreSQL).
+  virtual bool announces_all_processes() const = 0;
 };
 
 }  // namespace stipple::queue

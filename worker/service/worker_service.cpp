@@ -182,8 +182,14 @@ int run_worker(queue::JobStore& store, const WorkerParams& params, const std::at
     }
     if (!job) {
       if (params.exit_when_idle) break;
-      // poll() with no descriptors: a plain sleep that a signal interrupts.
-      ::poll(nullptr, 0, int(disk_suspect ? 4 * params.poll_ms : params.poll_ms));
+      if (store.announces_all_processes() && !disk_suspect) {
+        // Woken by the store's announcement of a queued job (LISTEN/NOTIFY); the long fallback
+        // period claims anyway, which requeues jobs whose lease ran out.
+        store.wait_for_queued(10 * params.poll_ms);
+      } else {
+        // poll() with no descriptors: a plain sleep that a signal interrupts.
+        ::poll(nullptr, 0, int(disk_suspect ? 4 * params.poll_ms : params.poll_ms));
+      }
       continue;
     }
     log_line(params, "claimed job " + job->id + " attempt " + std::to_string(job->attempts));
