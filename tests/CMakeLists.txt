@@ -66,7 +66,10 @@ stipple_add_unit_test(scene_eval_test stipple_scene)
 stipple_add_unit_test(obj_groups_test stipple_scene)
 # `stipple build scene.glb` in-process and through the binary.
 stipple_add_unit_test(scene_build_test stipple_scene_build stipple_format)
-target_compile_definitions(scene_build_test PRIVATE STIPPLE_CLI_BIN="$<TARGET_FILE:stipple>")
+target_compile_definitions(scene_build_test PRIVATE STIPPLE_CLI_BIN="$<TARGET_FILE:stipple>"
+  STIPPLE_VALIDATE_GLTF="${CMAKE_CURRENT_SOURCE_DIR}/support/validate_gltf.mjs"
+  STIPPLE_NODE_BIN="$<IF:$<BOOL:${STIPPLE_NODE}>,${STIPPLE_NODE},>"
+  STIPPLE_WEB_CLIENT="${PROJECT_SOURCE_DIR}/web_client")
 add_dependencies(scene_build_test stipple)
 stipple_add_unit_test(sqlite_store_test stipple_stores)
 add_executable(job_store_test unit/job_store_test.cpp)

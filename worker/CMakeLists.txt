@@ -37,6 +37,7 @@ add_library(stipple_scene
   scene/scene_eval.cpp
   scene/obj_groups.cpp
   scene/triangle_match.cpp
+  scene/scene_glb.cpp
 )
 target_include_directories(stipple_scene PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(stipple_scene PUBLIC stipple_proto stipple_engine

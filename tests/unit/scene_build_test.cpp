@@ -12,6 +12,7 @@
 
 #include "format/hierarchy_ply.h"
 #include "gltf_test_scenes.h"
+#include "mesh_generators.h"
 #include "scene/gltf_reader.h"
 #include "scene/scene_eval.h"
 
@@ -21,7 +22,8 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path temp_dir(const std::string& name) {
-  const fs::path dir = fs::path(testing::TempDir()) / ("scene_build_" + std::to_string(getpid()) + "_" + name);
+  const fs::path dir =
+      fs::path(testing::TempDir()) / ("scene_build_" + std::to_string(getpid()) + "_" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -56,7 +58,8 @@ TEST(SceneBuild, OneHierarchyPerObjectSharedByAreaWithPointsOnTheirFaces) {
   for (double a : s.rest_area) total_area += a;
   int64_t total = 0;
   for (size_t k = 0; k < 3; ++k) {
-    const PointHierarchy h = read_hierarchy_ply(dir / "out" / objects[k]["directory"].get<std::string>() / "hierarchy.ply");
+    const PointHierarchy h = read_hierarchy_ply(
+        dir / "out" / objects[k]["directory"].get<std::string>() / "hierarchy.ply");
     EXPECT_EQ(int64_t(h.size()), objects[k]["points"].get<int64_t>());
     total += int64_t(h.size());
     // Shared by area: the requested count is the object's share of 3000.
@@ -98,7 +101,8 @@ TEST(SceneBuild, SameInputAndSeedGiveTheSameBytes) {
 }
 
 int run_cli(const std::string& args, const fs::path& err) {
-  const std::string cmd = "'" STIPPLE_CLI_BIN "' " + args + " 2> '" + err.string() + "' > /dev/null";
+  const std::string cmd =
+      "'" STIPPLE_CLI_BIN "' " + args + " 2> '" + err.string() + "' > /dev/null";
   const int status = std::system(cmd.c_str());
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
@@ -114,14 +118,125 @@ TEST(SceneBuild, CliBuildsAGlbAndRefusesAHostileOneWithStatusTwo) {
   test::GltfDoc hostile = test::make_bending_cylinder();
   hostile.json["skins"][0]["joints"] = {2, 99};
   test::write_bytes(dir / "hostile.glb", hostile.to_glb());
-  EXPECT_EQ(run_cli("build '" + (dir / "hostile.glb").string() + "' -o '" + (dir / "bad").string() + "'",
-                    dir / "err.txt"),
-            2);
+  EXPECT_EQ(
+      run_cli("build '" + (dir / "hostile.glb").string() + "' -o '" + (dir / "bad").string() + "'",
+              dir / "err.txt"),
+      2);
   std::ifstream err(dir / "err.txt");
   const std::string text((std::istreambuf_iterator<char>(err)), {});
   EXPECT_NE(text.find("hostile.glb: skin 0 names joint node 99"), std::string::npos) << text;
   EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 1) << text;
   EXPECT_FALSE(fs::exists(dir / "bad"));
+  fs::remove_all(dir);
+}
+
+// Object k's triangle f of `s` at `pose`, as three corners.
+std::array<std::array<double, 3>, 3> corners(const Scene& s, const ScenePose& pose, size_t k,
+                                             size_t f) {
+  const auto& t = s.triangles[s.objects.triangle_begin[k] + f];
+  return {pose.positions[t[0]], pose.positions[t[1]], pose.positions[t[2]]};
+}
+
+// scene.glb holds the faces the hierarchies index (face f of object k is its triangle f), with the
+// input's pose at every time of every clip: a renderer needs nothing else.
+TEST(SceneBuild, SceneGlbPlaysLikeTheInputWithTheHierarchyFaces) {
+  const fs::path dir = temp_dir("scene_glb");
+  for (const auto& [name, doc] : {std::pair{"heart.glb", test::make_heartbeat()},
+                                  std::pair{"cylinder.glb", test::make_bending_cylinder()}}) {
+    test::write_bytes(dir / name, doc.to_glb());
+    const fs::path out = dir / (std::string(name) + ".out");
+    const SceneBuildResult r = build_scene(dir / name, out, with_points(800, 2));
+    EXPECT_EQ(r.index["version"], 1);
+    EXPECT_EQ(r.index["scene"], "scene.glb");
+    const Scene in = read_gltf(dir / name).scene;
+    const Scene played = read_gltf(out / "scene.glb").scene;
+    ASSERT_EQ(played.objects.name, in.objects.name);
+    ASSERT_EQ(played.clips.name, in.clips.name);
+    const double tol = 1e-6 * bbox_diagonal(evaluate_scene(in));
+    for (int step = 0; step <= 10; ++step) {
+      const PoseParams at{0, in.clips.duration[0] * step / 10.0};
+      const ScenePose a = evaluate_scene(in, at), b = evaluate_scene(played, at);
+      for (size_t k = 0; k < in.objects.size(); ++k) {
+        const auto& faces = r.index["objects"][k]["faces"]["triangle"];
+        ASSERT_EQ(played.objects.triangle_count[k], faces.size());
+        for (size_t f = 0; f < faces.size(); ++f) {
+          const auto ca = corners(in, a, k, faces[f].get<size_t>()), cb = corners(played, b, k, f);
+          for (size_t c = 0; c < 3; ++c)
+            for (size_t e = 0; e < 3; ++e)
+              ASSERT_NEAR(ca[c][e], cb[c][e], tol) << name << " object " << k << " face " << f;
+        }
+      }
+    }
+  }
+  fs::remove_all(dir);
+}
+
+// Acceptance 1: an OBJ with three groups builds as a scene of three static objects; an OBJ with
+// one group stays one mesh (the pipeline's own output, as before).
+TEST(SceneBuild, ObjWithThreeGroupsBuildsThreeObjectsAndOneGroupStaysOneMesh) {
+  const fs::path dir = temp_dir("obj");
+  std::ofstream obj(dir / "three.obj");
+  size_t base = 0;
+  const TriangleMesh parts[3] = {test::make_cube(2), test::make_icosphere(1),
+                                 test::make_torus(1.0, 0.3, 12, 6)};
+  const char* names[3] = {"cube", "ball", "ring"};
+  for (size_t g = 0; g < 3; ++g) {
+    obj << "g " << names[g] << "\n";
+    for (const auto& p : parts[g].positions)
+      obj << "v " << p[0] + 4.0f * float(g) << " " << p[1] << " " << p[2] << "\n";
+    for (const auto& t : parts[g].triangles)
+      obj << "f " << base + t[0] + 1 << " " << base + t[1] + 1 << " " << base + t[2] + 1 << "\n";
+    base += parts[g].positions.size();
+  }
+  obj.close();
+  std::ofstream(dir / "one.obj") << "g only\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n"
+                                    "f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+  EXPECT_TRUE(is_scene_file(dir / "three.obj"));
+  EXPECT_FALSE(is_scene_file(dir / "one.obj"));
+  ASSERT_EQ(run_cli("build '" + (dir / "three.obj").string() + "' -o '" + (dir / "out").string() +
+                        "' --points 1500",
+                    dir / "err.txt"),
+            0);
+  std::ifstream in(dir / "out" / "scene.json");
+  const nlohmann::json index = nlohmann::json::parse(in);
+  ASSERT_EQ(index["objects"].size(), 3u);
+  for (size_t g = 0; g < 3; ++g) {
+    EXPECT_EQ(index["objects"][g]["name"], names[g]);
+    EXPECT_TRUE(fs::exists(dir / "out" / "objects" / std::to_string(g) / "hierarchy.drc"));
+  }
+  EXPECT_EQ(read_gltf(dir / "out" / "scene.glb").scene.objects.size(), 3u);
+  ASSERT_EQ(run_cli("build '" + (dir / "one.obj").string() + "' -o '" + (dir / "one").string() +
+                        "' --points 200",
+                    dir / "err.txt"),
+            0);
+  EXPECT_TRUE(fs::exists(dir / "one" / "hierarchy.drc"));
+  EXPECT_FALSE(fs::exists(dir / "one" / "scene.json"));
+  fs::remove_all(dir);
+}
+
+// The scene.glb of every test scene passes the Khronos validator with 0 errors.
+TEST(SceneBuild, SceneGlbPassesTheKhronosValidator) {
+  const std::string node = STIPPLE_NODE_BIN;
+  const fs::path web = STIPPLE_WEB_CLIENT;
+  if (node.empty() || !fs::exists(web / "node_modules" / "gltf-validator"))
+    GTEST_SKIP() << "node or web_client/node_modules/gltf-validator missing (npm ci in web_client)";
+  const fs::path dir = temp_dir("validator");
+  std::string cmd = "'" + node + "' '" STIPPLE_VALIDATE_GLTF "' '" + web.string() + "'";
+  for (const auto& [name, doc] : {std::pair{"heart", test::make_heartbeat()},
+                                  std::pair{"cylinder", test::make_bending_cylinder()},
+                                  std::pair{"three", test::make_static_three()},
+                                  std::pair{"keyed", test::make_keyed_triangle()}}) {
+    test::write_bytes(dir / (std::string(name) + ".glb"), doc.to_glb());
+    build_scene(dir / (std::string(name) + ".glb"), dir / name, with_points(300, 1));
+    fs::rename(dir / name / "scene.glb", dir / (std::string(name) + "_scene.glb"));
+    cmd += " '" + (dir / (std::string(name) + "_scene.glb")).string() + "'";
+  }
+  cmd += " > '" + (dir / "report.txt").string() + "' 2>&1";
+  const int status = std::system(cmd.c_str());
+  std::ifstream report(dir / "report.txt");
+  const std::string text((std::istreambuf_iterator<char>(report)), {});
+  EXPECT_EQ(status, 0) << text;
+  EXPECT_NE(text.find("heart_scene.glb: 0 errors"), std::string::npos) << text;
   fs::remove_all(dir);
 }
 

@@ -5,8 +5,8 @@
 
 #include <algorithm>
 #include <charconv>
-#include <limits>
 #include <fstream>
+#include <limits>
 #include <unordered_map>
 
 #include "errors/errors.h"
@@ -31,7 +31,8 @@ struct ObjScan {
 
 std::string_view trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
+    s.remove_suffix(1);
   return s;
 }
 
@@ -80,7 +81,8 @@ ObjScan scan_obj(const std::filesystem::path& path) {
       scan_face(rest, group, face++, scan);
     } else if (l[0] == 'o' || l[0] == 'g') {
       const std::string name(trim(rest));
-      auto [it, added] = index.emplace(name.empty() ? "default" : name, uint32_t(scan.groups.size()));
+      auto [it, added] =
+          index.emplace(name.empty() ? "default" : name, uint32_t(scan.groups.size()));
       if (added) scan.groups.push_back(it->first);
       group = it->second;
     }
@@ -136,6 +138,25 @@ void add_group(const TriangleMesh& m, const std::string& name,
 }
 
 }  // namespace
+
+size_t count_obj_groups(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::unordered_map<std::string, bool> has_faces{{"default", false}};
+  std::string group = "default", line;
+  while (std::getline(in, line)) {
+    const std::string_view l = trim(line);
+    if (l.size() < 2 || (l[1] != ' ' && l[1] != '\t')) continue;
+    if (l[0] == 'f') {
+      has_faces[group] = true;
+    } else if (l[0] == 'o' || l[0] == 'g') {
+      const std::string_view name = trim(l.substr(2));
+      group = name.empty() ? "default" : std::string(name);
+      has_faces.emplace(group, false);
+    }
+  }
+  return size_t(
+      std::count_if(has_faces.begin(), has_faces.end(), [](const auto& e) { return e.second; }));
+}
 
 SceneReadResult read_obj_groups(const std::filesystem::path& path, const LoadParams& params) {
   const LoadResult loaded = load_mesh(path, params);  // validates before we trust the scan

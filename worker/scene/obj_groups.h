@@ -18,4 +18,9 @@ namespace stipple {
 // complex edges repaired); its errors pass through (InvalidInput / Unsupported).
 SceneReadResult read_obj_groups(const std::filesystem::path& path, const LoadParams& params = {});
 
+// How many objects read_obj_groups() would make: the distinct group names (as above) that have at
+// least one `f` line, found by a scan of the lines alone (no mesh is loaded). 0 for a file that
+// cannot be read. `stipple build` builds an OBJ with two or more as a scene, any other as one mesh.
+size_t count_obj_groups(const std::filesystem::path& path);
+
 }  // namespace stipple

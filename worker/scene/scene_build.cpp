@@ -8,7 +8,9 @@
 #include "format/hierarchy_draco.h"
 #include "mesh/mesh_loader.h"
 #include "scene/gltf_reader.h"
+#include "scene/obj_groups.h"
 #include "scene/scene_eval.h"
+#include "scene/scene_glb.h"
 #include "scene/triangle_match.h"
 
 namespace stipple {
@@ -71,32 +73,40 @@ nlohmann::json clips_json(const Scene& s) {
   return clips;
 }
 
+std::string lower_extension(const fs::path& path) {
+  std::string ext = path.extension().string();
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
+
 }  // namespace
 
 bool is_scene_file(const fs::path& path) {
-  std::string ext = path.extension().string();
-  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return ext == ".gltf" || ext == ".glb";
+  const std::string ext = lower_extension(path);
+  return ext == ".gltf" || ext == ".glb" || (ext == ".obj" && count_obj_groups(path) >= 2);
 }
 
 SceneBuildResult build_scene(const fs::path& scene_path, const fs::path& output_dir,
                              const JobOptions& options, const SceneBuildParams& params,
                              const ProgressFn& progress) {
-  const SceneReadResult read = read_gltf(scene_path);
+  const SceneReadResult read =
+      lower_extension(scene_path) == ".obj" ? read_obj_groups(scene_path) : read_gltf(scene_path);
   const Scene& s = read.scene;
   const ScenePose rest = evaluate_scene(s);
   const double total_area = std::accumulate(s.rest_area.begin(), s.rest_area.end(), 0.0);
-  if (!(total_area > 0)) throw InvalidInput(scene_path.string() + ": the scene has no area at rest");
+  if (!(total_area > 0))
+    throw InvalidInput(scene_path.string() + ": the scene has no area at rest");
   std::error_code ec;
   fs::create_directories(output_dir / "objects", ec);
   if (ec) throw Internal(output_dir.string() + ": cannot create: " + ec.message());
 
   SceneBuildResult result;
   nlohmann::json objects = nlohmann::json::array();
+  std::vector<std::vector<uint32_t>> kept(s.objects.size());
   for (size_t k = 0; k < s.objects.size(); ++k) {
     const size_t t0 = s.objects.triangle_begin[k], nt = s.objects.triangle_count[k];
-    const double area = std::accumulate(s.rest_area.begin() + long(t0),
-                                        s.rest_area.begin() + long(t0 + nt), 0.0);
+    const double area =
+        std::accumulate(s.rest_area.begin() + long(t0), s.rest_area.begin() + long(t0 + nt), 0.0);
     JobOptions o = options;
     o.points = std::max(params.min_object_points,
                         int64_t(std::llround(double(options.points) * area / total_area)));
@@ -106,12 +116,16 @@ SceneBuildResult build_scene(const fs::path& scene_path, const fs::path& output_
     write_rest_ply(s, rest, k, rest_ply);
     struct Remove {
       const fs::path& p;
-      ~Remove() { std::error_code e; fs::remove(p, e); }
+      ~Remove() {
+        std::error_code e;
+        fs::remove(p, e);
+      }
     } remove_rest_ply{rest_ply};
     PipelineResult built = run_pipeline({rest_ply, dir}, o, progress);
     // The pipeline's mesh.drc is load_mesh() of that file: match its faces to the scene's.
     const TriangleMesh loaded = load_mesh(rest_ply).mesh;
-    const auto origin = match_loaded_triangles(loaded, rest_corners(s, rest, k));
+    kept[k] = match_loaded_triangles(loaded, rest_corners(s, rest, k));
+    const auto& origin = kept[k];
     result.points += built.points;
     objects.push_back({{"name", s.objects.name[k]},
                        {"directory", "objects/" + std::to_string(k)},
@@ -123,8 +137,13 @@ SceneBuildResult build_scene(const fs::path& scene_path, const fs::path& output_
                        {"morph_targets", s.objects.morph_count[k]},
                        {"faces", face_map(s, k, origin)}});
   }
+  const std::vector<uint8_t> glb = build_scene_glb(s, kept).bytes;
+  write_file_atomically(
+      output_dir / "scene.glb",
+      std::span<const char>(reinterpret_cast<const char*>(glb.data()), glb.size()));
   result.index = {{"format", "stipple-scene"},
-                  {"version", 0},
+                  {"version", 1},
+                  {"scene", "scene.glb"},
                   {"input",
                    {{"file", scene_path.filename().string()},
                     {"primitives_read", read.stats.primitives_read},

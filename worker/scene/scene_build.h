@@ -1,7 +1,7 @@
 #pragma once
 // `stipple build scene.glb`: one point hierarchy per object of a scene, built on its rest pose by
 // the existing pipeline (worker/pipeline), with the points shared between objects by area.
-// The layout of the output folder is proto/scene-format.md (draft).
+// The layout of the output folder is proto/scene-format.md (version 1).
 #include <cstdint>
 #include <filesystem>
 
@@ -18,18 +18,21 @@ struct SceneBuildParams {
 };
 
 struct SceneBuildResult {
-  int64_t points = 0;   // over all objects
+  int64_t points = 0;    // over all objects
   nlohmann::json index;  // the content of scene.json
 };
 
-// True for the files build_scene() reads (.gltf, .glb, by extension, case-insensitive).
+// True for the files build_scene() reads: .gltf and .glb (by extension, case-insensitive), and
+// .obj files with two or more groups (count_obj_groups). Any other file is one mesh, as before.
 bool is_scene_file(const std::filesystem::path& path);
 
-// Reads the scene (read_gltf), evaluates its rest pose, and for object k runs run_pipeline() on the
-// object's rest triangles with max(min_object_points, options.points * area_k / area) points and
-// the seed options.seed + k, into output_dir/objects/<k>/ (directories are numbered, never named
-// after the untrusted object names). Writes output_dir/scene.json last.
-// Throws what read_gltf and run_pipeline throw; nothing is written before the scene is read.
+// Reads the scene (read_gltf, or read_obj_groups for an .obj), evaluates its rest pose, and for
+// object k runs run_pipeline() on the object's rest triangles with
+// max(min_object_points, options.points * area_k / area) points and the seed options.seed + k,
+// into output_dir/objects/<k>/ (directories are numbered, never named after the untrusted object
+// names). Then writes output_dir/scene.glb (scene_glb.h: the faces the hierarchies index, skins,
+// morph targets, clips) and output_dir/scene.json last.
+// Throws what the readers and run_pipeline throw; nothing is written before the scene is read.
 SceneBuildResult build_scene(const std::filesystem::path& scene_path,
                              const std::filesystem::path& output_dir, const JobOptions& options,
                              const SceneBuildParams& params = {}, const ProgressFn& progress = {});
