@@ -25,7 +25,8 @@ paths:
       description: |
         Either multipart/form-data with a file field `mesh` and an optional field `options`
         (JSON, see JobOptions), or the raw mesh file as the body with the format in ?format= or
-        the Content-Type (model/obj, model/stl, model/x-ply, model/x-off) and options in
+        the Content-Type (model/obj, model/stl, model/x-ply, model/x-off, model/gltf+json,
+        model/gltf-binary) and options in
         ?options=<JSON>. The format comes from ?format=, then the Content-Type, then the
         extension of the uploaded file name (the name is used for nothing else).
         The same mesh bytes with the same options (threads aside) return the existing queued,
@@ -34,7 +35,7 @@ paths:
         A Content-Length over --max-upload (default 512 MiB) is refused with 413 before the
         body is read.
       parameters:
-        - {name: format, in: query, schema: {type: string, enum: [obj, ply, stl, off]}}
+        - {name: format, in: query, schema: {type: string, enum: [obj, ply, stl, off, gltf, glb]}}
         - {name: options, in: query, description: JobOptions as JSON (raw-body uploads),
            schema: {type: string}}
         - {name: Idempotency-Key, in: header, schema: {type: string, maxLength: 200}}
@@ -271,6 +272,43 @@ paths:
       - $ref: "#/components/parameters/JobId"
     get:
       summary: A small rendered thumbnail (when the worker produced one)
+      responses: *result_file_responses
+  # Scene jobs (a .glb / .gltf upload; proto/scene-format.md): the index, the playable scene and
+  # each object's hierarchy files instead of the single-mesh files above.
+  /v1/jobs/{id}/scene.json:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      summary: The scene index (objects, their points and faces, clips; proto/scene-format.md)
+      responses: *result_file_responses
+  /v1/jobs/{id}/scene.glb:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      summary: The objects' faces, nodes, skins, morph targets and clips as glTF 2.0 binary
+      responses: *result_file_responses
+  /v1/jobs/{id}/objects/{object}/hierarchy.drc:
+    parameters: &scene_object_parameters
+      - $ref: "#/components/parameters/JobId"
+      - {name: object, in: path, required: true, description: the object's index in scene.json,
+         schema: {type: string, pattern: "^[0-9]{1,6}$"}}
+    get:
+      summary: Object k's point hierarchy as Draco (proto/hierarchy-format.md)
+      responses: *result_file_responses
+  /v1/jobs/{id}/objects/{object}/mesh.drc:
+    parameters: *scene_object_parameters
+    get:
+      summary: Object k's rest mesh as Draco
+      responses: *result_file_responses
+  /v1/jobs/{id}/objects/{object}/hierarchy.ply:
+    parameters: *scene_object_parameters
+    get:
+      summary: Object k's point hierarchy as binary PLY
+      responses: *result_file_responses
+  /v1/jobs/{id}/objects/{object}/stats.json:
+    parameters: *scene_object_parameters
+    get:
+      summary: Object k's build statistics
       responses: *result_file_responses
   /healthz:
     get:

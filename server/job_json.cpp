@@ -64,6 +64,7 @@ std::string result_content_type(const std::string& name) {
   if (name.ends_with(".svg")) return "image/svg+xml";
   if (name.ends_with(".pdf")) return "application/pdf";
   if (name.ends_with(".ply")) return "application/octet-stream";
+  if (name.ends_with(".glb")) return "model/gltf-binary";
   return "application/octet-stream";  // Draco has no registered type
 }
 

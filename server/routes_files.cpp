@@ -140,6 +140,9 @@ void serve_file(const Request& req, Response& res, const fs::path& path, uint64_
 void get_result_file(const Request& req, Response& res, queue::JobStore& store,
                      const ApiParams& p) {
   std::string id = req.matches[1], name = req.matches[2];
+  // A scene object's file (proto/scene-format.md): objects/<k>/<file>, k digits only.
+  if (req.matches.size() > 3)
+    name = "objects/" + std::string(req.matches[2]) + "/" + std::string(req.matches[3]);
   std::string etag;
   fs::path path = result_file(req, res, store, p, id, name, etag);
   res.set_header("ETag", etag);
@@ -163,6 +166,13 @@ void install_file_routes(httplib::Server& server, queue::JobStore& store, const 
   queue::JobStore* st = &store;
   server.Get(
       R"(/v1/jobs/([0-9a-f]{32})/(hierarchy\.drc|mesh\.drc|hierarchy\.ply|stats\.json|preview\.png|thumbnail\.png|view\.svg|view\.pdf))",
+      guarded([st, p](const Request& req, Response& res) { get_result_file(req, res, *st, p); }));
+  // Scene results: the index, the playable scene and each object's hierarchy files.
+  server.Get(
+      R"(/v1/jobs/([0-9a-f]{32})/(scene\.json|scene\.glb))",
+      guarded([st, p](const Request& req, Response& res) { get_result_file(req, res, *st, p); }));
+  server.Get(
+      R"(/v1/jobs/([0-9a-f]{32})/objects/([0-9]{1,6})/(hierarchy\.drc|mesh\.drc|hierarchy\.ply|stats\.json))",
       guarded([st, p](const Request& req, Response& res) { get_result_file(req, res, *st, p); }));
 }
 

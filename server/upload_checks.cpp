@@ -16,9 +16,9 @@ std::string lower(std::string_view s) {
   return out;
 }
 
-bool is_known(std::string_view f) { return mesh_format_named(f).has_value(); }
+bool is_known(std::string_view f) { return is_input_format(f); }
 
-const std::string kUse = " (use " + std::string(kMeshFormatNames) + ")";
+const std::string kUse = " (use " + std::string(kInputFormatNames) + ")";
 
 std::string format_of_type(std::string type) {
   // Drop parameters such as "; charset=utf-8".
@@ -34,6 +34,8 @@ std::string format_of_type(std::string type) {
     return "ply";
   }
   if (type == "model/x-off" || type == "application/x-off" || type == "text/x-off") return "off";
+  if (type == "model/gltf+json") return "gltf";
+  if (type == "model/gltf-binary") return "glb";
   return "";
 }
 
@@ -42,6 +44,35 @@ bool is_generic_type(const std::string& type) {
   return type.empty() || type.rfind("application/octet-stream", 0) == 0 ||
          type.rfind("text/plain", 0) == 0 || type.rfind("multipart/form-data", 0) == 0 ||
          type.rfind("application/x-www-form-urlencoded", 0) == 0;
+}
+
+// GLB: the 12-byte header (magic "glTF", version 2, the file's length); glTF JSON: text that opens
+// an object. The worker's reader checks everything else (proto/scene-format.md).
+void check_gltf_magic(std::string_view format, std::string_view head, uint64_t size) {
+  if (format == "glb") {
+    if (size < 20 || head.size() < 20 || !head.starts_with("glTF")) {
+      throw InvalidInput("not a GLB file: it does not start with the 'glTF' magic and header");
+    }
+    uint32_t version = 0, length = 0;
+    std::memcpy(&version, head.data() + 4, 4);
+    std::memcpy(&length, head.data() + 8, 4);
+    if (version != 2) {
+      throw InvalidInput("GLB version " + std::to_string(version) + " is not supported (only 2)");
+    }
+    if (length != size) {
+      throw InvalidInput("GLB header declares " + std::to_string(length) +
+                         " bytes but the file has " + std::to_string(size) + " bytes");
+    }
+    return;
+  }
+  if (head.find('\0') != std::string_view::npos) {
+    throw InvalidInput("not a glTF JSON file: it contains binary (NUL) bytes");
+  }
+  size_t i = head.starts_with("\xEF\xBB\xBF") ? 3 : 0;  // a UTF-8 byte order mark
+  while (i < head.size() && std::isspace(static_cast<unsigned char>(head[i]))) ++i;
+  if (i >= head.size() || head[i] != '{') {
+    throw InvalidInput("not a glTF JSON file: it does not start with '{'");
+  }
 }
 
 }  // namespace
@@ -70,7 +101,8 @@ std::string detect_format(std::string_view query_format, std::string_view conten
     throw Unsupported("file extension '." + ext + "' is not a supported mesh format" + kUse);
   }
   throw Unsupported(
-      "cannot tell the mesh format: give ?format=obj|ply|stl|off, a model/* Content-Type or a "
+      "cannot tell the mesh format: give ?format=obj|ply|stl|off|gltf|glb, a model/* Content-Type "
+      "or a "
       "file name with its extension");
 }
 
@@ -122,6 +154,10 @@ void check_mesh_magic(std::string_view format, std::string_view head, uint64_t s
   }
   if (format == "obj") {
     if (has_nul) throw InvalidInput("not an OBJ file: it contains binary (NUL) bytes");
+    return;
+  }
+  if (format == "glb" || format == "gltf") {
+    check_gltf_magic(format, head, size);
     return;
   }
   throw Unsupported("format '" + std::string(format) + "' is not supported");

@@ -178,6 +178,7 @@ endfunction()
 stipple_add_integration_test(server_api_test)
 stipple_add_integration_test(server_uploads_test)
 stipple_add_integration_test(server_resilience_test)
+stipple_add_integration_test(server_scenes_test)
 
 # Lint (label lint): the checks of the contracts and the code, no build outputs but the server.
 # api_contract: proto/openapi.yaml is valid OpenAPI 3.1 and names exactly the routes of server/,

@@ -28,7 +28,9 @@ stipple_target_defaults(stipple_engine)
 # Scenes: glTF 2.0 (tinygltf, Debian's shared build) and OBJ groups (through the engine's
 # load_mesh) into a flat Scene, and the CPU reference of its evaluation (skinning, morph targets,
 # animation).
-find_package(TinyGLTF REQUIRED)
+# tinygltf's header is compiled in under a private namespace (scene/tiny_gltf_private.h says why):
+# the header of libtinygltf-dev is used, its shared library is not linked.
+find_path(TINYGLTF_INCLUDE_DIR tiny_gltf.h REQUIRED)
 add_library(stipple_scene
   scene/gltf_container.cpp
   scene/gltf_accessors.cpp
@@ -38,10 +40,12 @@ add_library(stipple_scene
   scene/obj_groups.cpp
   scene/triangle_match.cpp
   scene/scene_glb.cpp
+  scene/tiny_gltf_impl.cpp
 )
 target_include_directories(stipple_scene PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(stipple_scene PUBLIC stipple_proto stipple_engine
-                      PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
+                      PRIVATE nlohmann_json::nlohmann_json)
+target_include_directories(stipple_scene SYSTEM PRIVATE ${TINYGLTF_INCLUDE_DIR})
 stipple_target_defaults(stipple_scene)
 
 # One pipeline for the CLI and the worker process.
@@ -142,7 +146,7 @@ add_library(stipple_worker_service
   service/worker_service.cpp
 )
 target_link_libraries(stipple_worker_service PUBLIC stipple_job_runner stipple_stores
-                      stipple_pipeline PRIVATE stipple_preview)
+                      stipple_pipeline PRIVATE stipple_preview stipple_scene_build)
 stipple_target_defaults(stipple_worker_service)
 
 add_executable(stipple-worker service/worker_main.cpp)

@@ -34,6 +34,24 @@ constexpr std::optional<MeshFormat> mesh_format_named(std::string_view name) {
   return std::nullopt;
 }
 
+// The scene formats (proto/scene-format.md): uploads and jobs take them besides the mesh formats,
+// the worker builds them with build_scene() (one hierarchy per object), never with load_mesh().
+inline constexpr std::string_view kSceneFormats[] = {"gltf", "glb"};
+
+// For messages: every format an upload may have.
+inline constexpr std::string_view kInputFormatNames = "obj, ply, stl, off, gltf or glb";
+
+constexpr bool is_scene_format(std::string_view name) {
+  for (std::string_view f : kSceneFormats)
+    if (f == name) return true;
+  return false;
+}
+
+// A mesh or scene format name (lower case): what a job's input_format may be.
+constexpr bool is_input_format(std::string_view name) {
+  return mesh_format_named(name).has_value() || is_scene_format(name);
+}
+
 // A binary STL of n triangles is exactly this many bytes (80-byte header, uint32 count, 50 bytes
 // per triangle); a file of any other size is not one.
 constexpr uint64_t binary_stl_size(uint32_t triangles) { return 84 + 50 * uint64_t(triangles); }

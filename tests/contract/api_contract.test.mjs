@@ -33,7 +33,9 @@ async function documentedRoutes() {
   return out;
 }
 
-const concrete = (template) => template.replaceAll('{id}', SAMPLE_ID);
+const SAMPLE_OBJECT = '0';
+const concrete = (template) =>
+  template.replaceAll('{id}', SAMPLE_ID).replaceAll('{object}', SAMPLE_OBJECT);
 const key = (r) => `${r.method.toUpperCase()} ${r.template}`;
 
 // A route pattern of the server made concrete: groups of literal alternatives expand, an id group
@@ -44,7 +46,9 @@ function expandPattern(pattern) {
   for (const m of pattern.matchAll(re)) {
     let alternatives;
     if (m[1] !== undefined) {
-      alternatives = m[1] === '[0-9a-f]{32}' ? [SAMPLE_ID] : m[1].split('|').map(unescapeLiteral);
+      if (m[1] === '[0-9a-f]{32}') alternatives = [SAMPLE_ID];
+      else if (m[1] === '[0-9]{1,6}') alternatives = [SAMPLE_OBJECT]; // a scene object's index
+      else alternatives = m[1].split('|').map(unescapeLiteral);
     } else {
       alternatives = [m[2] ?? unescapeLiteral(m[3])];
     }
@@ -82,7 +86,8 @@ function serverRoutes() {
 }
 
 const fullMatch = (pattern, path) => new RegExp(`^(?:${pattern})$`).test(path);
-const templateRegex = (t) => `${t.replace(/[.*+?^$()|[\]\\]/g, '\\$&').replaceAll('{id}', '[^/]+')}`;
+const templateRegex = (t) =>
+  `${t.replace(/[.*+?^$()|[\]\\]/g, '\\$&').replaceAll('{id}', '[^/]+').replaceAll('{object}', '[^/]+')}`;
 
 describe('proto/openapi.yaml', () => {
   it('is a valid OpenAPI 3.1 document', async () => {

@@ -7,7 +7,7 @@
 #include <unordered_set>
 #include <vector>
 
-#include <tiny_gltf.h>
+#include "scene/tiny_gltf_private.h"
 
 #include "errors/errors.h"
 #include "scene/gltf_reader.h"
@@ -26,8 +26,8 @@ tinygltf::Model load_model(std::span<const uint8_t> bytes, std::string_view name
 
 // What a use of an accessor accepts.
 struct AccessorUse {
-  const char* what;            // for messages, e.g. "POSITION"
-  int components;              // 1 (SCALAR), 3 (VEC3), 4 (VEC4 or quaternion), 16 (MAT4)
+  const char* what;                  // for messages, e.g. "POSITION"
+  int components;                    // 1 (SCALAR), 3 (VEC3), 4 (VEC4 or quaternion), 16 (MAT4)
   std::vector<int> component_types;  // TINYGLTF_COMPONENT_TYPE_*
 };
 

@@ -81,6 +81,11 @@ std::string lower_extension(const fs::path& path) {
 
 }  // namespace
 
+bool is_gltf_file(const fs::path& path) {
+  const std::string ext = lower_extension(path);
+  return ext == ".gltf" || ext == ".glb";
+}
+
 bool is_scene_file(const fs::path& path) {
   const std::string ext = lower_extension(path);
   return ext == ".gltf" || ext == ".glb" || (ext == ".obj" && count_obj_groups(path) >= 2);

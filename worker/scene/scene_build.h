@@ -26,6 +26,10 @@ struct SceneBuildResult {
 // .obj files with two or more groups (count_obj_groups). Any other file is one mesh, as before.
 bool is_scene_file(const std::filesystem::path& path);
 
+// True for .gltf and .glb (by extension, case-insensitive): what the worker builds as a scene.
+// (Server uploads of OBJ files stay single meshes until the viewer draws scene results.)
+bool is_gltf_file(const std::filesystem::path& path);
+
 // Reads the scene (read_gltf, or read_obj_groups for an .obj), evaluates its rest pose, and for
 // object k runs run_pipeline() on the object's rest triangles with
 // max(min_object_points, options.points * area_k / area) points and the seed options.seed + k,

@@ -6,12 +6,13 @@
 #include <cstdio>
 #include <system_error>
 
+#include "common/data_dir.h"
 #include "errors/errors.h"
 #include "job/job_options.h"
 #include "pipeline/pipeline.h"
 #include "preview/previews.h"
 #include "queue/content_hash.h"
-#include "common/data_dir.h"
+#include "scene/scene_build.h"
 
 namespace stipple::worker {
 namespace {
@@ -47,6 +48,18 @@ bool writes_refused(queue::JobStore& store, const fs::path& out, const WorkerPar
   }
 }
 
+// A .glb / .gltf upload: the CLI's build_scene() (proto/scene-format.md). Scene results have no
+// previews yet; their files sit in objects/<k>/ beside scene.json and scene.glb.
+nlohmann::json run_scene_job(const fs::path& input, const fs::path& out, const JobOptions& o,
+                             const ChildProgress& progress) {
+  SceneBuildResult r =
+      build_scene(input, out, o, {}, [&](std::string_view stage, double f) { progress(stage, f); });
+  return nlohmann::json{{"points", r.points},
+                        {"levels", 0},
+                        {"previews", false},
+                        {"objects", r.index["objects"].size()}};
+}
+
 }  // namespace
 
 ChildJob make_pipeline_job(const fs::path& input, const fs::path& out,
@@ -54,6 +67,7 @@ ChildJob make_pipeline_job(const fs::path& input, const fs::path& out,
   return [input, out, options, default_threads](const ChildProgress& progress) {
     JobOptions o = job_options_from_json(options);
     if (o.threads == 0 && default_threads > 0) o.threads = default_threads;
+    if (is_gltf_file(input)) return run_scene_job(input, out, o, progress);
     PipelineInput in{input, out};
     PipelineResult r =
         run_pipeline(in, o, [&](std::string_view stage, double f) { progress(stage, f); });
@@ -73,10 +87,11 @@ ChildJob make_pipeline_job(const fs::path& input, const fs::path& out,
 
 nlohmann::json describe_result(const fs::path& dir, const nlohmann::json& child, double seconds) {
   nlohmann::json files = nlohmann::json::object();
-  for (const auto& e : fs::directory_iterator(dir)) {
+  // Scene results keep their objects' files in objects/<k>/ (named "objects/<k>/<file>" here).
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
     if (!e.is_regular_file()) continue;
-    std::string name = e.path().filename().string();
-    if (name.ends_with(".tmp")) continue;
+    std::string name = fs::relative(e.path(), dir).generic_string();
+    if (name.ends_with(".tmp") || e.path().filename().string().starts_with(".")) continue;
     files[name] = {{"size", e.file_size()}, {"sha256", queue::sha256_file_hex(e.path())}};
   }
   nlohmann::json r = {{"points", child.value("points", int64_t(0))},
@@ -189,8 +204,8 @@ int run_worker(queue::JobStore& store, const WorkerParams& params, const std::at
       disk_suspect = false;
       job = store.claim(params.id, params.lease_ms);
     } catch (const std::exception& e) {
-      log_line(params, std::string(disk_suspect ? "waiting for writes: " : "claim failed: ") +
-                           e.what());
+      log_line(params,
+               std::string(disk_suspect ? "waiting for writes: " : "claim failed: ") + e.what());
     }
     if (!job) {
       if (params.exit_when_idle) break;
