@@ -75,7 +75,7 @@ add_library(stipple_cli
 target_include_directories(stipple_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(stipple_cli PUBLIC stipple_proto
                       PRIVATE stipple_pipeline stipple_scene_build stipple_format stipple_baseline
-                              stipple_preview)
+                              stipple_preview stipple_scene_render)
 stipple_target_defaults(stipple_cli)
 
 # The `stipple` command line tool: main() maps the commands' typed errors to exit codes.
@@ -103,6 +103,8 @@ set(STIPPLE_SHADER_SOURCES
   ${PROJECT_SOURCE_DIR}/proto/shaders/stipple.frag
   ${PROJECT_SOURCE_DIR}/proto/shaders/mesh.vert
   ${PROJECT_SOURCE_DIR}/proto/shaders/mesh.frag
+  ${PROJECT_SOURCE_DIR}/proto/shaders/deform.vert
+  ${PROJECT_SOURCE_DIR}/proto/shaders/deform.frag
 )
 set(STIPPLE_SHADER_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/preview/shader_sources.h)
 add_custom_command(
@@ -119,6 +121,7 @@ add_library(stipple_preview
   preview/edges.cpp
   preview/png_io.cpp
   preview/point_chunks.cpp
+  preview/point_deformer.cpp
   preview/renderer_gl.cpp
   preview/stipple_renderer.cpp
   preview/stipple_shapes.cpp
@@ -135,6 +138,13 @@ stipple_target_defaults(stipple_preview)
 
 # The stipple-worker process: claim from proto/queue, run the pipeline in a child process under
 # limits, heartbeat, complete fenced on (job, attempt). No HTTP here.
+# Scene results drawn at a time of a clip: the CPU pose of scene.glb, the GPU deformation pass
+# (stipple_preview's PointDeformer), for `stipple render` / `export` of a scene build folder.
+add_library(stipple_scene_render scene/scene_render.cpp)
+target_link_libraries(stipple_scene_render PUBLIC stipple_scene stipple_preview
+                      PRIVATE stipple_format nlohmann_json::nlohmann_json)
+stipple_target_defaults(stipple_scene_render)
+
 add_library(stipple_job_runner
   service/job_runner.cpp
 )

@@ -34,7 +34,13 @@ namespace stipple::preview::gl {
                                                   X(BeginTransformFeedback)                       \
                                                       X(EndTransformFeedback) X(BindBufferBase)   \
                                                           X(GetBufferSubData)                     \
-                                                              X(BindAttribLocation)
+                                                              X(BindAttribLocation)       \
+                                                                  X(GenTextures)          \
+                                                                      X(DeleteTextures)   \
+                                                                          X(BindTexture)  \
+                                                                              X(TexImage2D) \
+                                                                                  X(TexParameteri) \
+                                                                                      X(ActiveTexture)
 
 struct Api {
 // NOLINTNEXTLINE(bugprone-macro-parentheses): `name` is a declarator, it cannot be parenthesised

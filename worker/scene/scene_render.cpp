@@ -1,0 +1,160 @@
+#include "scene/scene_render.h"
+
+#include <algorithm>
+#include <fstream>
+#include <numeric>
+
+#include <nlohmann/json.hpp>
+
+#include "errors/errors.h"
+#include "format/hierarchy_draco.h"
+#include "preview/point_deformer.h"
+#include "scene/gltf_reader.h"
+
+namespace stipple {
+namespace {
+
+namespace fs = std::filesystem;
+using P3 = std::array<double, 3>;
+
+P3 cross3(const P3& a, const P3& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+P3 sub3(const P3& a, const P3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+
+nlohmann::json read_index(const fs::path& dir) {
+  const fs::path path = dir / "scene.json";
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InvalidInput(path.string() + ": cannot be read");
+  nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  if (j.is_discarded() || !j.is_object() || j.value("format", "") != "stipple-scene")
+    throw InvalidInput(path.string() + ": not a stipple scene index");
+  if (!j["version"].is_number_integer() || j["version"].get<int>() != 1)
+    throw InvalidInput(path.string() + ": scene format version " + j["version"].dump() +
+                       " is not supported (only 1)");
+  return j;
+}
+
+// +1 when the hierarchy's normal at point i agrees with its rest face's winding, else -1.
+float side_of(const Scene& s, const ScenePose& rest, size_t k, const PointHierarchy& h, size_t i) {
+  const auto& t = s.triangles[s.objects.triangle_begin[k] + size_t(h.face[i])];
+  const P3 n = cross3(sub3(rest.positions[t[1]], rest.positions[t[0]]),
+                      sub3(rest.positions[t[2]], rest.positions[t[0]]));
+  const double d = n[0] * h.normal[i][0] + n[1] * h.normal[i][1] + n[2] * h.normal[i][2];
+  return d < 0 ? -1.0f : 1.0f;
+}
+
+}  // namespace
+
+bool is_scene_result(const fs::path& dir) {
+  std::error_code ec;
+  return fs::is_regular_file(dir / "scene.json", ec);
+}
+
+SceneResult read_scene_result(const fs::path& dir) {
+  const nlohmann::json index = read_index(dir);
+  SceneResult r;
+  r.scene = read_gltf(dir / "scene.glb").scene;
+  const Scene& s = r.scene;
+  if (!index["objects"].is_array() || index["objects"].size() != s.objects.size())
+    throw InvalidInput((dir / "scene.json").string() + ": its objects differ from scene.glb's");
+  for (size_t k = 0; k < s.objects.size(); ++k) {
+    const fs::path file = dir / "objects" / std::to_string(k) / "hierarchy.drc";
+    PointHierarchy h = read_hierarchy_drc(file).points;
+    for (int32_t f : h.face)
+      if (f < 0 || uint32_t(f) >= s.objects.triangle_count[k])
+        throw InvalidInput(file.string() + ": face " + std::to_string(f) +
+                           " is not in scene.glb's object " + std::to_string(k));
+    r.objects.push_back(std::move(h));
+  }
+  return r;
+}
+
+struct SceneAnimator::Impl {
+  const SceneResult& result;
+  std::unique_ptr<preview::PointDeformer> deformer;
+  std::vector<uint32_t> point_begin, face_begin;
+  std::vector<float> twice_rest_area;
+};
+
+SceneAnimator::SceneAnimator(const SceneResult& result)
+    : impl_(std::make_unique<Impl>(Impl{result, nullptr, {}, {}, {}})) {
+  const Scene& s = result.scene;
+  const ScenePose rest = evaluate_scene(s);
+  preview::DeformPoints points;
+  Impl& m = *impl_;
+  uint32_t faces = 0;
+  for (size_t k = 0; k < result.objects.size(); ++k) {
+    const PointHierarchy& h = result.objects[k];
+    m.point_begin.push_back(uint32_t(points.face.size()));
+    m.face_begin.push_back(faces);
+    for (size_t i = 0; i < h.size(); ++i) {
+      points.face.push_back(faces + uint32_t(h.face[i]));
+      points.uv.push_back(h.uv[i]);
+      points.radius.push_back(h.radius[i]);
+      points.side.push_back(side_of(s, rest, k, h, i));
+    }
+    faces += s.objects.triangle_count[k];
+  }
+  m.point_begin.push_back(uint32_t(points.face.size()));
+  m.face_begin.push_back(faces);
+  for (double a : s.rest_area) m.twice_rest_area.push_back(float(2 * a));
+  m.deformer = std::make_unique<preview::PointDeformer>(points);
+}
+
+SceneAnimator::~SceneAnimator() = default;
+
+SceneFrame SceneAnimator::frame(const PoseParams& pose) {
+  const Impl& m = *impl_;
+  const Scene& s = m.result.scene;
+  const ScenePose now = evaluate_scene(s, pose);
+  SceneFrame f;
+  std::vector<std::array<float, 3>> corners;
+  corners.reserve(3 * s.triangles.size());
+  f.mesh.positions.reserve(now.positions.size());
+  for (const auto& p : now.positions)
+    f.mesh.positions.push_back({float(p[0]), float(p[1]), float(p[2])});
+  for (const auto& t : s.triangles) {
+    f.mesh.triangles.push_back({t[0], t[1], t[2]});
+    for (uint32_t c : t) corners.push_back(f.mesh.positions[c]);
+  }
+  const preview::DeformedPoints d = m.deformer->deform(corners, m.twice_rest_area);
+  f.point_begin = m.point_begin;
+  f.face_begin = m.face_begin;
+  f.points.position = d.position;
+  f.points.normal = d.normal;
+  f.points.radius = d.radius;
+  for (const PointHierarchy& h : m.result.objects) {
+    f.points.level.insert(f.points.level.end(), h.level.begin(), h.level.end());
+    f.points.face.insert(f.points.face.end(), h.face.begin(), h.face.end());
+    f.points.uv.insert(f.points.uv.end(), h.uv.begin(), h.uv.end());
+  }
+  return f;
+}
+
+PointHierarchy sorted_by_radius(const SceneFrame& frame, std::vector<int32_t>* object_of) {
+  const PointHierarchy& p = frame.points;
+  std::vector<uint32_t> order(p.size());
+  std::iota(order.begin(), order.end(), 0u);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](uint32_t a, uint32_t b) { return p.radius[a] > p.radius[b]; });
+  PointHierarchy out;
+  out.resize(p.size());
+  if (object_of) object_of->resize(p.size());
+  for (size_t j = 0; j < order.size(); ++j) {
+    const uint32_t i = order[j];
+    out.position[j] = p.position[i];
+    out.normal[j] = p.normal[i];
+    out.radius[j] = p.radius[i];
+    out.level[j] = p.level[i];
+    out.face[j] = p.face[i];
+    out.uv[j] = p.uv[i];
+    if (object_of) {
+      const auto it = std::upper_bound(frame.point_begin.begin(), frame.point_begin.end(), i);
+      (*object_of)[j] = int32_t(it - frame.point_begin.begin()) - 1;
+    }
+  }
+  return out;
+}
+
+}  // namespace stipple
