@@ -73,6 +73,7 @@ target_compile_definitions(scene_build_test PRIVATE STIPPLE_CLI_BIN="$<TARGET_FI
 add_dependencies(scene_build_test stipple)
 # Scene results drawn at a time: the GPU deformation pass against the CPU reference.
 stipple_add_unit_test(scene_render_test stipple_scene_render stipple_scene_build)
+stipple_add_unit_test(scene_draw_test stipple_scene_render stipple_scene_build)
 stipple_add_unit_test(sqlite_store_test stipple_stores)
 add_executable(job_store_test unit/job_store_test.cpp)
 target_link_libraries(job_store_test PRIVATE stipple_stores stipple_pg_test_support

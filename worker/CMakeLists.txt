@@ -71,6 +71,7 @@ add_library(stipple_cli
   cli/export_command.cpp
   cli/measure_command.cpp
   cli/render_command.cpp
+  cli/scene_render_command.cpp
 )
 target_include_directories(stipple_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(stipple_cli PUBLIC stipple_proto
@@ -140,7 +141,7 @@ stipple_target_defaults(stipple_preview)
 # limits, heartbeat, complete fenced on (job, attempt). No HTTP here.
 # Scene results drawn at a time of a clip: the CPU pose of scene.glb, the GPU deformation pass
 # (stipple_preview's PointDeformer), for `stipple render` / `export` of a scene build folder.
-add_library(stipple_scene_render scene/scene_render.cpp)
+add_library(stipple_scene_render scene/scene_render.cpp scene/scene_draw.cpp)
 target_link_libraries(stipple_scene_render PUBLIC stipple_scene stipple_preview
                       PRIVATE stipple_format nlohmann_json::nlohmann_json)
 stipple_target_defaults(stipple_scene_render)

@@ -96,6 +96,17 @@ GltfDoc make_heartbeat() {
   return doc;
 }
 
+GltfDoc make_inflating_sphere() {
+  GltfDoc doc;
+  const int mesh = pulsing_mesh(doc, make_icosphere(3), "ball_mesh", 0.5f);
+  const int ball = doc.add_node({{"name", "ball"}, {"mesh", mesh}});
+  json inflate = {{"name", "inflate"}};
+  doc.add_channel(inflate, ball, "weights", {0, 1}, {0, 1}, "LINEAR", "SCALAR");
+  doc.json["animations"] = json::array({inflate});
+  doc.set_scene_roots({ball});
+  return doc;
+}
+
 GltfDoc make_static_three() {
   GltfDoc doc;
   const int cube = doc.add_triangle_mesh(make_cube(2), "cube");

@@ -15,6 +15,10 @@ inline constexpr int kCylinderSegments = 16, kCylinderRings = 21;  // ring i at 
 // animates both weights (LINEAR): heart 0, 1, 0 at 0, 0.3, 0.6 s; shell 0, 1, 0 at 0, 0.5, 1 s.
 GltfDoc make_heartbeat();
 
+// "ball": a unit icosphere whose one morph target pushes every vertex out by half its radius; clip
+// "inflate" (1 s, LINEAR) takes the weight from 0 to 1, so the ball ends at 1.5x its radius.
+GltfDoc make_inflating_sphere();
+
 // Three separate static objects: node "box" (cube, at x = -3), node "box" again (cube, at x = 0),
 // and an unnamed node with mesh "ball" (icosphere, scaled 2) under a node "group" at x = 3; plus a
 // node "wire" whose mesh has only a POINTS and a LINES primitive.

@@ -214,6 +214,39 @@ TEST(SceneBuild, ObjWithThreeGroupsBuildsThreeObjectsAndOneGroupStaysOneMesh) {
   fs::remove_all(dir);
 }
 
+// `stipple render` of a scene folder: one frame at a time of a clip with per-object styles, an
+// image sequence, and an unknown object named in --style refused with the known ones (exit 2).
+TEST(SceneBuild, CliRendersFramesOfAScene) {
+  const fs::path dir = temp_dir("render");
+  test::write_bytes(dir / "heart.glb", test::make_heartbeat().to_glb());
+  std::string out(1, '\'');  // built piecewise: GCC 12 warns falsely (-Wrestrict) on "'" + s
+  out.append((dir / "out").string()).push_back('\'');
+  ASSERT_EQ(run_cli("build '" + (dir / "heart.glb").string() + "' -o " + out + " --points 3000",
+                    dir / "err.txt"),
+            0);
+  EXPECT_EQ(
+      run_cli("render " + out + " -o '" + (dir / "f.png").string() +
+                  "' --time 0.3 --clip beat --style shell=transparent,heart=shaded --width 128 "
+                  "--height 128",
+              dir / "err.txt"),
+      0);
+  EXPECT_GT(fs::file_size(dir / "f.png"), 100u);
+  EXPECT_EQ(run_cli("render " + out + " --frames 3 --fps 30 -o '" + (dir / "frames").string() +
+                        "' --width 64 --height 64",
+                    dir / "err.txt"),
+            0);
+  for (const char* f : {"frame_0000.png", "frame_0001.png", "frame_0002.png"})
+    EXPECT_TRUE(fs::exists(dir / "frames" / f)) << f;
+  EXPECT_EQ(run_cli("render " + out + " -o '" + (dir / "g.png").string() + "' --style lung=shaded",
+                    dir / "err.txt"),
+            2);
+  std::ifstream err(dir / "err.txt");
+  const std::string text((std::istreambuf_iterator<char>(err)), {});
+  EXPECT_NE(text.find("shell, heart"), std::string::npos) << text;
+  EXPECT_FALSE(fs::exists(dir / "g.png"));
+  fs::remove_all(dir);
+}
+
 // The scene.glb of every test scene passes the Khronos validator with 0 errors.
 TEST(SceneBuild, SceneGlbPassesTheKhronosValidator) {
   const std::string node = STIPPLE_NODE_BIN;

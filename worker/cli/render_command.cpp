@@ -14,10 +14,12 @@
 
 #include "cli/arg_parser.h"
 #include "cli/commands.h"
+#include "cli/scene_render_command.h"
 #include "errors/errors.h"
 #include "preview/previews.h"
 #include "preview/stipple_renderer.h"
 #include "preview/vector_output.h"
+#include "scene/scene_render.h"
 
 namespace stipple::cli {
 namespace {
@@ -30,7 +32,10 @@ constexpr const char* kRenderUsage =
     "         [--edge-angle DEG] [--transparent] [--stipple-color RRGGBB] [--paper-color RRGGBB]\n"
     "         [--stats]\n"
     "       stipple render DIR --previews [--stats]   (re)writes DIR/preview.png and "
-    "thumbnail.png\n";
+    "thumbnail.png\n"
+    "       stipple render SCENE_DIR -o OUT.png [--time SECONDS] [--clip NAME]\n"
+    "         [--style NAME=stippled|transparent|shaded|hidden,...] [view and style options]\n"
+    "       stipple render SCENE_DIR --frames N [--fps F] -o DIR/   (DIR/frame_0000.png ...)\n";
 
 std::vector<double> split_numbers(const std::string& text, const std::string& option) {
   std::vector<double> out;
@@ -176,9 +181,11 @@ nlohmann::json write_output(preview::StippleRenderer& renderer, const preview::V
 
 int run_render(const Args& args) {
   ArgParser p(args,
-              {"-o", "--width", "--height", "--azimuth", "--elevation", "--distance", "--fov",
-               "--light", "--gamma", "--max-size", "--saturation", "--edge-angle",
-               "--stipple-color", "--paper-color", "--format", "--dpi"},
+              {"-o",           "--width",      "--height",        "--azimuth",     "--elevation",
+               "--distance",   "--fov",        "--light",         "--gamma",       "--max-size",
+               "--saturation", "--edge-angle", "--stipple-color", "--paper-color", "--format",
+               "--dpi",        "--time",       "--clip",          "--style",       "--frames",
+               "--fps"},
               {"--silhouettes", "--edges", "--transparent", "--stats", "--previews", "--help"});
   if (p.has("--help")) {
     std::fputs(kRenderUsage, stdout);
@@ -207,6 +214,8 @@ int run_render(const Args& args) {
   }
 
   const double dpi = p.get_double("--dpi", 96.0, 10.0, 4800.0);
+  if (is_scene_result(p.positional()[0]))  // a scene folder: scene_render_command.cpp
+    return render_scene(p, parse_view(p), parse_style(p, dpi), *out);
   const OutputFormat format = output_format(*out, p.get("--format"));
   const preview::ViewParams view = parse_view(p);
   const preview::StippleParams style = parse_style(p, dpi);
