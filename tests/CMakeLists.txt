@@ -66,8 +66,14 @@ stipple_add_unit_test(scene_eval_test stipple_scene)
 stipple_add_unit_test(obj_groups_test stipple_scene)
 # `stipple build scene.glb` in-process and through the binary.
 stipple_add_unit_test(scene_build_test stipple_scene_build stipple_format)
-target_compile_definitions(scene_build_test PRIVATE STIPPLE_CLI_BIN="$<TARGET_FILE:stipple>")
+target_compile_definitions(scene_build_test PRIVATE STIPPLE_CLI_BIN="$<TARGET_FILE:stipple>"
+  STIPPLE_VALIDATE_GLTF="${CMAKE_CURRENT_SOURCE_DIR}/support/validate_gltf.mjs"
+  STIPPLE_NODE_BIN="$<IF:$<BOOL:${STIPPLE_NODE}>,${STIPPLE_NODE},>"
+  STIPPLE_WEB_CLIENT="${PROJECT_SOURCE_DIR}/web_client")
 add_dependencies(scene_build_test stipple)
+# Scene results drawn at a time: the GPU deformation pass against the CPU reference.
+stipple_add_unit_test(scene_render_test stipple_scene_render stipple_scene_build)
+stipple_add_unit_test(scene_draw_test stipple_scene_render stipple_scene_build)
 stipple_add_unit_test(sqlite_store_test stipple_stores)
 add_executable(job_store_test unit/job_store_test.cpp)
 target_link_libraries(job_store_test PRIVATE stipple_stores stipple_pg_test_support
@@ -184,6 +190,7 @@ stipple_target_defaults(pg_files_test)
 gtest_discover_tests(pg_files_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit
                      FIXTURES_REQUIRED pg_server)
 stipple_add_integration_test(server_topology_test)
+stipple_add_integration_test(server_scenes_test)
 
 # Lint (label lint): the checks of the contracts and the code, no build outputs but the server.
 # api_contract: proto/openapi.yaml is valid OpenAPI 3.1 and names exactly the routes of server/,

@@ -28,7 +28,9 @@ stipple_target_defaults(stipple_engine)
 # Scenes: glTF 2.0 (tinygltf, Debian's shared build) and OBJ groups (through the engine's
 # load_mesh) into a flat Scene, and the CPU reference of its evaluation (skinning, morph targets,
 # animation).
-find_package(TinyGLTF REQUIRED)
+# tinygltf's header is compiled in under a private namespace (scene/tiny_gltf_private.h says why):
+# the header of libtinygltf-dev is used, its shared library is not linked.
+find_path(TINYGLTF_INCLUDE_DIR tiny_gltf.h REQUIRED)
 add_library(stipple_scene
   scene/gltf_container.cpp
   scene/gltf_accessors.cpp
@@ -37,10 +39,13 @@ add_library(stipple_scene
   scene/scene_eval.cpp
   scene/obj_groups.cpp
   scene/triangle_match.cpp
+  scene/scene_glb.cpp
+  scene/tiny_gltf_impl.cpp
 )
 target_include_directories(stipple_scene PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(stipple_scene PUBLIC stipple_proto stipple_engine
-                      PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
+                      PRIVATE nlohmann_json::nlohmann_json)
+target_include_directories(stipple_scene SYSTEM PRIVATE ${TINYGLTF_INCLUDE_DIR})
 stipple_target_defaults(stipple_scene)
 
 # One pipeline for the CLI and the worker process.
@@ -66,11 +71,12 @@ add_library(stipple_cli
   cli/export_command.cpp
   cli/measure_command.cpp
   cli/render_command.cpp
+  cli/scene_render_command.cpp
 )
 target_include_directories(stipple_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(stipple_cli PUBLIC stipple_proto
                       PRIVATE stipple_pipeline stipple_scene_build stipple_format stipple_baseline
-                              stipple_preview)
+                              stipple_preview stipple_scene_render)
 stipple_target_defaults(stipple_cli)
 
 # The `stipple` command line tool: main() maps the commands' typed errors to exit codes.
@@ -98,6 +104,8 @@ set(STIPPLE_SHADER_SOURCES
   ${PROJECT_SOURCE_DIR}/proto/shaders/stipple.frag
   ${PROJECT_SOURCE_DIR}/proto/shaders/mesh.vert
   ${PROJECT_SOURCE_DIR}/proto/shaders/mesh.frag
+  ${PROJECT_SOURCE_DIR}/proto/shaders/deform.vert
+  ${PROJECT_SOURCE_DIR}/proto/shaders/deform.frag
 )
 set(STIPPLE_SHADER_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/preview/shader_sources.h)
 add_custom_command(
@@ -114,6 +122,7 @@ add_library(stipple_preview
   preview/edges.cpp
   preview/png_io.cpp
   preview/point_chunks.cpp
+  preview/point_deformer.cpp
   preview/renderer_gl.cpp
   preview/stipple_renderer.cpp
   preview/stipple_shapes.cpp
@@ -130,6 +139,13 @@ stipple_target_defaults(stipple_preview)
 
 # The stipple-worker process: claim from proto/queue, run the pipeline in a child process under
 # limits, heartbeat, complete fenced on (job, attempt). No HTTP here.
+# Scene results drawn at a time of a clip: the CPU pose of scene.glb, the GPU deformation pass
+# (stipple_preview's PointDeformer), for `stipple render` / `export` of a scene build folder.
+add_library(stipple_scene_render scene/scene_render.cpp scene/scene_draw.cpp)
+target_link_libraries(stipple_scene_render PUBLIC stipple_scene stipple_preview
+                      PRIVATE stipple_format nlohmann_json::nlohmann_json)
+stipple_target_defaults(stipple_scene_render)
+
 add_library(stipple_job_runner
   service/job_runner.cpp
 )
@@ -141,7 +157,7 @@ add_library(stipple_worker_service
   service/worker_service.cpp
 )
 target_link_libraries(stipple_worker_service PUBLIC stipple_job_runner stipple_stores
-                      stipple_pipeline PRIVATE stipple_preview)
+                      stipple_pipeline PRIVATE stipple_preview stipple_scene_build)
 stipple_target_defaults(stipple_worker_service)
 
 add_executable(stipple-worker service/worker_main.cpp)
