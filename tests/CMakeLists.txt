@@ -9,6 +9,11 @@ target_link_libraries(stipple_test_support PUBLIC stipple_proto)
 stipple_target_defaults(stipple_test_support)
 # The glTF writer and the scenes of the scene tests (tests/support/gltf_*).
 target_sources(stipple_test_support PRIVATE support/gltf_writer.cpp support/gltf_test_scenes.cpp)
+# Coloured and textured models and encoded images (issue 11).
+find_package(PNG REQUIRED)
+find_package(JPEG REQUIRED)
+target_sources(stipple_test_support PRIVATE support/colour_assets.cpp)
+target_link_libraries(stipple_test_support PRIVATE PNG::PNG JPEG::JPEG)
 
 # A real PostgreSQL for the store tests (tests/support/pg_test_server.h): one server per ctest
 # run, started and stopped by the pg_server fixture; its URL in ${STIPPLE_PG_TEST_DIR}/url, where
@@ -49,6 +54,9 @@ stipple_add_unit_test(mesh_loader_test stipple_engine)
 stipple_add_unit_test(mesh_importer_test stipple_engine)
 stipple_add_unit_test(ply_mesh_reader_test stipple_engine)
 stipple_add_unit_test(subdivision_test stipple_engine)
+# Colour and texture input, and the tone it drives (issue 11).
+stipple_add_unit_test(surface_colour_test stipple_engine)
+stipple_add_unit_test(hierarchy_colour_test stipple_pipeline stipple_format)
 stipple_add_unit_test(patch_fusion_test stipple_engine)
 stipple_add_unit_test(token_relaxation_test stipple_engine)
 stipple_add_unit_test(point_hierarchy_test stipple_engine)

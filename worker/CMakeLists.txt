@@ -20,9 +20,17 @@ add_library(stipple_engine
   mesh/off_prescan.cpp
   mesh/ply_mesh_reader.cpp
   mesh/subdivision.cpp
+  # Colour and texture input (issue 11).
+  mesh/asset_path.cpp
+  mesh/obj_appearance.cpp
+  mesh/surface_colour.cpp
+  mesh/texture_image.cpp
 )
+find_package(PNG REQUIRED)
+find_package(JPEG REQUIRED)
 target_include_directories(stipple_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(stipple_engine PUBLIC stipple_proto Threads::Threads PRIVATE OpenMeshCore)
+target_link_libraries(stipple_engine PUBLIC stipple_proto Threads::Threads
+                      PRIVATE OpenMeshCore PNG::PNG JPEG::JPEG)
 stipple_target_defaults(stipple_engine)
 
 # Scenes: glTF 2.0 (tinygltf, Debian's shared build) and OBJ groups (through the engine's

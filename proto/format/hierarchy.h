@@ -22,6 +22,10 @@ struct PointHierarchy {
   std::vector<int32_t> level;            // 0 = finest point level
   std::vector<int32_t> face;             // index of the input mesh triangle
   std::vector<std::array<float, 2>> uv;  // barycentrics on that triangle, u, v >= 0, u + v <= 1
+  // Optional surface colour (issue 11): each either empty (the mesh has no colour) or one entry
+  // per point, sampled at the point's surface position. Not touched by resize().
+  std::vector<uint8_t> albedo;                 // linear luminance of the albedo, x 255, rounded
+  std::vector<std::array<uint8_t, 3>> colour;  // the albedo as sRGB-encoded RGB
 
   size_t size() const { return radius.size(); }
   // Gives every array n entries (new entries value-initialised).

@@ -13,6 +13,8 @@ void check_hierarchy_arrays(const PointHierarchy& h) {
       h.uv.size() != n) {
     throw Internal("point hierarchy arrays have different lengths");
   }
+  if ((!h.albedo.empty() && h.albedo.size() != n) || (!h.colour.empty() && h.colour.size() != n))
+    throw Internal("point hierarchy colour arrays have a length other than 0 or the point count");
 }
 
 std::string find_hierarchy_problem(const PointHierarchy& h, bool check_order) {

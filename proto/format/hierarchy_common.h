@@ -18,7 +18,7 @@ inline constexpr int kHierarchyFormatVersion = 1;
 // untrusted files. The engine makes a few dozen levels at most.
 inline constexpr int32_t kMaxHierarchyLevels = 1024;
 
-// Internal unless every array of `h` has h.size() entries.
+// Internal unless every array of `h` has h.size() entries (the optional ones: 0 or h.size()).
 void check_hierarchy_arrays(const PointHierarchy& h);
 
 // The first violation of the hierarchy's value rules, as a one-line problem, or "" when none:

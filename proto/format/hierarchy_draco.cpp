@@ -36,6 +36,52 @@ const AttributeSpec kAttributes[kAttributeCount] = {
 // unknown names ignored by this reader.
 constexpr int kMaxOptionalAttributes = 8;
 
+// ---- Optional colour attributes (issue 11): `albedo` uint8 x1, `colour` uint8 x3 --------------
+
+struct OptionalAttribute {
+  const char* name;
+  int components;
+  const void* data;
+};
+
+// The optional attributes `h` carries, in the order they get unique ids 6, 7, ...
+std::vector<OptionalAttribute> colour_attributes(const PointHierarchy& h) {
+  std::vector<OptionalAttribute> out;
+  if (!h.albedo.empty()) out.push_back({"albedo", 1, h.albedo.data()});
+  if (!h.colour.empty()) out.push_back({"colour", 3, h.colour.data()});
+  return out;
+}
+
+// Fills h.albedo / h.colour from the optional attributes named so (of the right type); other
+// names are ignored.
+void read_colour_attributes(const draco::PointCloud& pc, const draco::GeometryMetadata& md,
+                            PointHierarchy& h) {
+  const size_t n = h.size();
+  for (int32_t a = 0; a < pc.num_attributes(); ++a) {
+    const draco::PointAttribute* att = pc.attribute(a);
+    if (!att || att->unique_id() < static_cast<uint32_t>(kAttributeCount)) continue;
+    const draco::AttributeMetadata* am =
+        md.GetAttributeMetadataByUniqueId(static_cast<int32_t>(att->unique_id()));
+    std::string name;
+    if (!am || !am->GetEntryString("name", &name)) continue;
+    const int comps = name == "albedo" ? 1 : name == "colour" ? 3 : 0;
+    if (comps == 0) continue;
+    if (att->data_type() != draco::DT_UINT8 || att->num_components() != comps)
+      corrupt("Draco attribute '" + name + "' is not uint8 x" + std::to_string(comps));
+    if (att->size() < n) corrupt("Draco attribute has too few values");
+    uint8_t* dst = nullptr;
+    if (comps == 1) {
+      h.albedo.resize(n);
+      dst = h.albedo.data();
+    } else {
+      h.colour.resize(n);
+      dst = h.colour.data()->data();
+    }
+    for (size_t i = 0; i < n; ++i)
+      att->GetMappedValue(draco::PointIndex(static_cast<uint32_t>(i)), dst + i * size_t(comps));
+  }
+}
+
 void precheck_point_cloud(std::span<const char> bytes) {
   ByteReader r(bytes);
   read_draco_header(r, 0);
@@ -102,9 +148,18 @@ std::vector<char> encode_hierarchy_drc(const PointHierarchy& h, const HierarchyI
   builder.SetAttributeValuesForAllPoints(ids[kLevel], h.level.data(), 0);
   builder.SetAttributeValuesForAllPoints(ids[kFace], h.face.data(), 0);
   builder.SetAttributeValuesForAllPoints(ids[kUv], h.uv.data(), 0);
+  const std::vector<OptionalAttribute> extra = colour_attributes(h);
+  std::vector<int> extra_ids;
+  for (const OptionalAttribute& o : extra) {
+    extra_ids.push_back(builder.AddAttribute(draco::GeometryAttribute::GENERIC,
+                                             static_cast<int8_t>(o.components), draco::DT_UINT8));
+    builder.SetAttributeValuesForAllPoints(extra_ids.back(), o.data, 0);
+  }
   std::unique_ptr<draco::PointCloud> pc = builder.Finalize(/*deduplicate_points=*/false);
   if (!pc) throw Internal("Draco could not build the point cloud");
   for (int a = 0; a < kAttributeCount; ++a) pc->attribute(ids[a])->set_unique_id(a);
+  for (size_t e = 0; e < extra.size(); ++e)
+    pc->attribute(extra_ids[e])->set_unique_id(static_cast<uint32_t>(kAttributeCount + e));
 
   // Geometry metadata first: AddAttributeMetadata creates an empty one otherwise, and a later
   // AddMetadata would replace it, losing the attribute names.
@@ -128,6 +183,11 @@ std::vector<char> encode_hierarchy_drc(const PointHierarchy& h, const HierarchyI
     auto am = std::make_unique<draco::AttributeMetadata>();
     am->AddEntryString("name", kAttributes[a].name);
     pc->AddAttributeMetadata(ids[a], std::move(am));
+  }
+  for (size_t e = 0; e < extra.size(); ++e) {
+    auto am = std::make_unique<draco::AttributeMetadata>();
+    am->AddEntryString("name", extra[e].name);
+    pc->AddAttributeMetadata(extra_ids[e], std::move(am));
   }
 
   draco::ExpertEncoder encoder(*pc);
@@ -198,6 +258,7 @@ DecodedHierarchy decode_hierarchy_drc(std::span<const char> bytes) {
   }
   const std::string problem = find_hierarchy_problem(h, /*check_order=*/true);
   if (!problem.empty()) corrupt("not a valid hierarchy: " + problem);
+  read_colour_attributes(*pc, *md, h);
 
   HierarchyInfo& info = d.info;
   std::vector<int32_t> counts;
@@ -250,6 +311,20 @@ std::vector<AttributeBytes> measure_hierarchy_drc(const PointHierarchy& h, const
   result.reserve(kAttributeCount);
   for (int a = 0; a < kAttributeCount; ++a)
     result.push_back({kAttributes[a].name, encoded_size(a)});
+  for (const OptionalAttribute& o : colour_attributes(h)) {
+    draco::PointCloudBuilder builder;
+    builder.Start(static_cast<draco::PointIndex::ValueType>(n));
+    const int id = builder.AddAttribute(draco::GeometryAttribute::GENERIC,
+                                        static_cast<int8_t>(o.components), draco::DT_UINT8);
+    builder.SetAttributeValuesForAllPoints(id, o.data, 0);
+    auto pc = builder.Finalize(false);
+    draco::ExpertEncoder encoder(*pc);
+    encoder.SetEncodingMethod(draco::POINT_CLOUD_SEQUENTIAL_ENCODING);
+    encoder.SetSpeedOptions(0, 0);
+    draco::EncoderBuffer out;
+    if (!encoder.EncodeToBuffer(&out).ok()) throw Internal("Draco cannot encode an attribute");
+    result.push_back({o.name, out.size()});
+  }
   return result;
 }
 // ---- Files -------------------------------------------------------------------------------------

@@ -38,6 +38,25 @@ constexpr PropertySpec kProperties[] = {
 };
 constexpr size_t kPropertyCount = sizeof(kProperties) / sizeof(kProperties[0]);
 
+// Optional trailing properties (issue 11), all uchar: `albedo`, then `red green blue`.
+struct ColourLayout {
+  bool albedo = false;
+  bool colour = false;
+  size_t bytes() const { return kBytesPerPoint + (albedo ? 1 : 0) + (colour ? 3 : 0); }
+};
+
+ColourLayout layout_of(const PointHierarchy& h) { return {!h.albedo.empty(), !h.colour.empty()}; }
+
+// Copies the optional values of point i to / from a record's tail at `p`.
+void put_colour(const PointHierarchy& h, const ColourLayout& l, size_t i, char* p) {
+  if (l.albedo) *p++ = static_cast<char>(h.albedo[i]);
+  if (l.colour) std::memcpy(p, h.colour[i].data(), 3);
+}
+void get_colour(PointHierarchy& h, const ColourLayout& l, size_t i, const char* p) {
+  if (l.albedo) h.albedo[i] = static_cast<uint8_t>(*p++);
+  if (l.colour) std::memcpy(h.colour[i].data(), p, 3);
+}
+
 // Shortest text that reads back to the same value.
 template <typename T>
 std::string number_text(T v) {
@@ -56,7 +75,8 @@ std::string one_line(const std::string& s) {
   return out;
 }
 
-std::string make_header(size_t n, const HierarchyInfo* info, const std::vector<int64_t>& counts) {
+std::string make_header(size_t n, const HierarchyInfo* info, const std::vector<int64_t>& counts,
+                        const ColourLayout& colour) {
   // Built with append only: GCC 12 warns falsely (-Wrestrict) on `"literal" + std::string&&`.
   std::string s;
   auto line = [&s](std::string_view key) { s.append("comment stipple ").append(key); };
@@ -92,6 +112,8 @@ std::string make_header(size_t n, const HierarchyInfo* info, const std::vector<i
   for (const auto& p : kProperties) {
     s.append("property ").append(p.is_float ? "float " : "int ").append(p.name).append("\n");
   }
+  if (colour.albedo) s.append("property uchar albedo\n");
+  if (colour.colour) s.append("property uchar red\nproperty uchar green\nproperty uchar blue\n");
   s.append("end_header\n");
   return s;
 }
@@ -111,11 +133,13 @@ void write_file(const PointHierarchy& h, const HierarchyInfo* info,
     }
   }
   write_atomically(path, [&](std::ostream& out) {
-    const std::string header = make_header(n, info, counts);
+    const ColourLayout colour = layout_of(h);
+    const size_t record = colour.bytes();
+    const std::string header = make_header(n, info, counts, colour);
     out.write(header.data(), static_cast<std::streamsize>(header.size()));
     // Serialize in chunks: bounded memory whatever the point count.
     constexpr size_t kChunk = 1 << 15;
-    std::vector<char> buf(kChunk * kBytesPerPoint);
+    std::vector<char> buf(kChunk * record);
     for (size_t begin = 0; begin < n; begin += kChunk) {
       const size_t end = std::min(n, begin + kChunk);
       char* p = buf.data();
@@ -126,9 +150,10 @@ void write_file(const PointHierarchy& h, const HierarchyInfo* info,
         std::memcpy(p + 28, &h.level[i], 4);
         std::memcpy(p + 32, &h.face[i], 4);
         std::memcpy(p + 36, h.uv[i].data(), 8);
-        p += kBytesPerPoint;
+        put_colour(h, colour, i, p + kBytesPerPoint);
+        p += record;
       }
-      out.write(buf.data(), static_cast<std::streamsize>((end - begin) * kBytesPerPoint));
+      out.write(buf.data(), static_cast<std::streamsize>((end - begin) * record));
     }
   });
 }
@@ -201,8 +226,29 @@ void parse_info_comment(const std::filesystem::path& path, std::string_view rest
 
 // The header, through the shared PLY header reader, checked against the one layout this format
 // has; the info comments go to `result`. Returns the declared point count.
+// The optional properties after the fixed ones; InvalidInput for anything else.
+ColourLayout read_colour_layout(const std::filesystem::path& path, const PlyElement& el) {
+  ColourLayout l;
+  size_t i = kPropertyCount;
+  auto is_uchar = [&](size_t k, const char* name) {
+    return k < el.properties.size() && !el.properties[k].is_list && el.properties[k].name == name &&
+           el.properties[k].type == PlyType::Uint8;
+  };
+  if (is_uchar(i, "albedo")) {
+    l.albedo = true;
+    ++i;
+  }
+  if (is_uchar(i, "red") && is_uchar(i + 1, "green") && is_uchar(i + 2, "blue")) {
+    l.colour = true;
+    i += 3;
+  }
+  if (el.properties.size() > i) fail(path, "PLY vertex has extra properties");
+  return l;
+}
+
 uint64_t read_header(const std::filesystem::path& path, std::string_view head,
-                     PlyHierarchyFile& result, bool& has_level_counts, size_t& header_bytes) {
+                     PlyHierarchyFile& result, bool& has_level_counts, size_t& header_bytes,
+                     ColourLayout& colour) {
   PlyHeaderParams params;
   params.max_header_bytes = kMaxHeaderBytes;
   params.allow_crlf = false;
@@ -225,7 +271,7 @@ uint64_t read_header(const std::filesystem::path& path, std::string_view head,
       fail(path, std::string("PLY property '") + spec.name + "' must be " +
                      (spec.is_float ? "float" : "int"));
   }
-  if (el.properties.size() > kPropertyCount) fail(path, "PLY vertex has extra properties");
+  colour = read_colour_layout(path, el);
   constexpr std::string_view kPrefix = "stipple ";
   for (const std::string& c : h.comments)
     if (std::string_view(c).starts_with(kPrefix))
@@ -247,16 +293,18 @@ PlyHierarchyFile read_file(const std::filesystem::path& path) {
   PlyHierarchyFile result;
   bool has_level_counts = false;
   size_t header_bytes = 0;
-  const uint64_t count = read_header(path, head, result, has_level_counts, header_bytes);
+  ColourLayout colour;
+  const uint64_t count = read_header(path, head, result, has_level_counts, header_bytes, colour);
+  const size_t record = colour.bytes();
   in.seekg(std::streamoff(header_bytes));
 
   // Check the declared count against the bytes really present before allocating anything.
   const uint64_t body = file_size >= header_bytes ? file_size - header_bytes : 0;
-  if (count > body / kBytesPerPoint) {
+  if (count > body / record) {
     fail(path, "truncated: header declares " + std::to_string(count) + " points, file holds " +
-                   std::to_string(body / kBytesPerPoint));
+                   std::to_string(body / record));
   }
-  if (body != count * kBytesPerPoint) {
+  if (body != count * record) {
     fail(path, "file is longer than its header declares (" + std::to_string(body) + " bytes for " +
                    std::to_string(count) + " points)");
   }
@@ -264,11 +312,13 @@ PlyHierarchyFile read_file(const std::filesystem::path& path) {
   PointHierarchy& h = result.points;
   const size_t n = static_cast<size_t>(count);
   h.resize(n);
+  if (colour.albedo) h.albedo.resize(n);
+  if (colour.colour) h.colour.resize(n);
   constexpr size_t kChunk = 1 << 15;
-  std::vector<char> buf(kChunk * kBytesPerPoint);
+  std::vector<char> buf(kChunk * record);
   for (size_t begin = 0; begin < n; begin += kChunk) {
     const size_t end = std::min(n, begin + kChunk);
-    const size_t bytes = (end - begin) * kBytesPerPoint;
+    const size_t bytes = (end - begin) * record;
     if (!in.read(buf.data(), static_cast<std::streamsize>(bytes))) {
       fail(path, "truncated point data");
     }
@@ -280,7 +330,8 @@ PlyHierarchyFile read_file(const std::filesystem::path& path) {
       std::memcpy(&h.level[i], p + 28, 4);
       std::memcpy(&h.face[i], p + 32, 4);
       std::memcpy(h.uv[i].data(), p + 36, 8);
-      p += kBytesPerPoint;
+      get_colour(h, colour, i, p + kBytesPerPoint);
+      p += record;
     }
   }
 

@@ -80,6 +80,11 @@ OpenMesh::FaceHandle MeshImporter::add_triangle() {
     vertices_duplicated += int64_t(mesh_.n_vertices() - before);
     triangles.push_back({uint32_t(before), uint32_t(before + 1), uint32_t(before + 2)});
   }
+  if (record_sources) {
+    source_face.push_back(faces_seen - 1);
+    source_vertex.push_back(
+        {uint32_t(tri_[0].idx()), uint32_t(tri_[1].idx()), uint32_t(tri_[2].idx())});
+  }
   return fh;
 }
 

@@ -41,6 +41,13 @@ class MeshImporter final : public OpenMesh::IO::ImporterT<LoaderPolyMesh> {
   int64_t file_vertices = 0, faces_seen = 0, polygons_triangulated = 0, faces_repaired = 0,
           vertices_duplicated = 0, degenerate_dropped = 0;
   std::vector<std::array<uint32_t, 3>> triangles;
+  // Colour input (issue 11). With record_sources set, every kept triangle also records the file
+  // face it came from (0-based among the faces handed in) and its file vertices (before a repair
+  // copied them), so per-corner colour and texture coordinates can follow it.
+  bool record_sources = false;
+  std::vector<int64_t> source_face;
+  std::vector<std::array<uint32_t, 3>> source_vertex;
+  std::vector<std::array<float, 3>> vertex_rgb;  // per file vertex, linear RGB (PLY colours)
   std::string error;  // first problem met while a reader parsed (exceptions must not cross it)
 
  private:

@@ -22,6 +22,7 @@
 #include "errors/errors.h"
 #include "mesh/mesh_importer.h"
 #include "mesh/mesh_prescan.h"
+#include "mesh/obj_appearance.h"
 #include "mesh/ply_mesh_reader.h"
 #include "format/mesh_formats.h"
 
@@ -210,8 +211,16 @@ LoadResult load_mesh(const fs::path& path, const LoadParams& params) {
   LoaderPolyMesh poly;
   MeshImporter importer(poly);
   Expected expected;
+  mesh_input::ObjAppearance appearance;
   {
     MappedFile file(path, size_t(size));
+    if (format == Format::Obj && params.read_colour) {
+      mesh_input::ObjAppearanceParams ap;
+      ap.texture = params.texture;
+      ap.max_total_pixels = params.max_texture_pixels;
+      appearance = mesh_input::read_obj_appearance(path, file.view(), ap);
+      importer.record_sources = appearance.present;
+    }
     if (format == Format::Ply) {
       const mesh_input::PlyMeshCounts c = mesh_input::read_ply_mesh(path, file.view(), importer);
       if (c.faces == 0) fail(path, "has no faces");
@@ -245,6 +254,11 @@ LoadResult load_mesh(const fs::path& path, const LoadParams& params) {
   s.degenerate_dropped = importer.degenerate_dropped + expected.skipped;
   compact(poly, std::move(importer.triangles), result.mesh);
   measure(result.mesh, s);
+  if (params.read_colour && importer.record_sources) {
+    if (format == Format::Ply) appearance.vertex_rgb = std::move(importer.vertex_rgb);
+    result.colour = mesh_input::obj_surface_colour(std::move(appearance), importer.source_face,
+                                                   importer.source_vertex);
+  }
   return result;
 }
 

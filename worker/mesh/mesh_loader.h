@@ -6,12 +6,19 @@
 #include <filesystem>
 
 #include "format/triangle_mesh.h"
+#include "mesh/surface_colour.h"
+#include "mesh/texture_image.h"
 
 namespace stipple {
 
 struct LoadParams {
   // Largest file accepted; larger files are refused before parsing (InvalidInput).
   uint64_t max_file_bytes = uint64_t(4) << 30;
+  // Colour input (issue 11): PLY vertex colours, OBJ vertex colours and MTL materials and
+  // textures. false: colour is ignored, as before.
+  bool read_colour = true;
+  TextureParams texture;                            // limits of each texture
+  uint64_t max_texture_pixels = uint64_t(1) << 25;  // all textures of one mesh together
 };
 
 struct LoadStats {
@@ -29,6 +36,8 @@ struct LoadStats {
 struct LoadResult {
   TriangleMesh mesh;  // the input mesh as the contracts see it; point `face` indices refer to it
   LoadStats stats;
+  // Per-corner colour aligned with mesh.triangles; empty when the file has no colour.
+  SurfaceColour colour;
 };
 
 // Reads OBJ, PLY (ascii + binary), STL (ascii + binary), OFF (by extension, case-insensitive).
@@ -49,6 +58,11 @@ struct LoadResult {
 // declares more than it holds fails fast without a large allocation. PLY is read by our own
 // reader (worker/mesh/ply_mesh_reader.h: face lists named vertex_indices or vertex_index, triangle
 // strips); OBJ, OFF and STL by OpenMesh's, after a prescan (worker/mesh/mesh_prescan.h).
+//
+// Colour: PLY vertex red/green/blue (any numeric type; integers over their maximum; alpha
+// ignored), OBJ `v x y z r g b` (0..1, or 0..255), OBJ `mtllib` with MTL `Kd` and `map_Kd`
+// (PNG or JPEG); files named by the mesh resolve only inside its folder (no absolute paths, no
+// `..`, no symbolic links) and a missing one is an InvalidInput naming it.
 //
 // Throws Unsupported for another extension, InvalidInput for a file that is missing, unreadable or
 // invalid. Every message is one line: "<path>: <problem>". Thread-safe (OpenMesh's readers are

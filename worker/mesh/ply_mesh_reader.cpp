@@ -1,5 +1,6 @@
 #include "mesh/ply_mesh_reader.h"
 
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <cstring>
@@ -11,6 +12,7 @@
 #include "errors/errors.h"
 #include "format/ply_header.h"
 #include "mesh/mesh_prescan.h"
+#include "mesh/surface_colour.h"
 
 namespace stipple::mesh_input {
 namespace {
@@ -190,23 +192,65 @@ class MeshBodyReader {
     for (int i : {ix, iy, iz})
       if (i < 0 || el.properties[size_t(i)].is_list)
         fail(path_, "has no x, y and z properties in its vertex element");
-    double v[3] = {0, 0, 0};
+    const std::array<int, 3> rgb = colour_properties(el);
+    const bool coloured = rgb[0] >= 0;
+    if (coloured) {
+      importer_.record_sources = true;
+      importer_.vertex_rgb.reserve(size_t(el.count));
+    }
+    double v[6] = {0, 0, 0, 1, 1, 1};
     for (uint64_t r = 0; r < el.count; ++r) {
       body_.at(el.name, r);
       for (size_t i = 0; i < el.properties.size(); ++i) {
         const PlyProperty& p = el.properties[i];
-        const int slot = int(i) == ix ? 0 : int(i) == iy ? 1 : int(i) == iz ? 2 : -1;
+        const int slot = int(i) == ix       ? 0
+                         : int(i) == iy     ? 1
+                         : int(i) == iz     ? 2
+                         : int(i) == rgb[0] ? 3
+                         : int(i) == rgb[1] ? 4
+                         : int(i) == rgb[2] ? 5
+                                            : -1;
         if (slot < 0) {
           body_.skip(p);
           continue;
         }
         v[slot] = body_.real(p.type);
-        if (!std::isfinite(v[slot]) || std::fabs(v[slot]) > std::numeric_limits<float>::max())
+        if (slot >= 3) {
+          v[slot] = colour_value(p.type, v[slot]);
+        } else if (!std::isfinite(v[slot]) ||
+                   std::fabs(v[slot]) > std::numeric_limits<float>::max()) {
           body_.fail("has a non-finite coordinate");
+        }
       }
       importer_.add_vertex(OpenMesh::Vec3f(float(v[0]), float(v[1]), float(v[2])));
+      if (coloured)
+        importer_.vertex_rgb.push_back({srgb_to_linear(uint8_t(std::lround(v[3] * 255))),
+                                        srgb_to_linear(uint8_t(std::lround(v[4] * 255))),
+                                        srgb_to_linear(uint8_t(std::lround(v[5] * 255)))});
       ++counts_.vertices;
     }
+  }
+
+  // red, green, blue (or diffuse_red, ...) scalar properties, or {-1, -1, -1}.
+  static std::array<int, 3> colour_properties(const PlyElement& el) {
+    for (const char* prefix : {"", "diffuse_"}) {
+      const std::string pre(prefix);
+      const std::array<int, 3> i{el.find(pre + "red"), el.find(pre + "green"),
+                                 el.find(pre + "blue")};
+      bool ok = true;
+      for (int k : i) ok = ok && k >= 0 && !el.properties[size_t(k)].is_list;
+      if (ok) return i;
+    }
+    return {-1, -1, -1};
+  }
+
+  // A colour value in [0, 1]: integers over their type's maximum, reals clamped (NaN: 0).
+  static double colour_value(PlyType t, double x) {
+    if (t == PlyType::Uint8 || t == PlyType::Int8) x /= 255.0;
+    if (t == PlyType::Uint16 || t == PlyType::Int16) x /= 65535.0;
+    if (t == PlyType::Uint32 || t == PlyType::Int32) x /= 4294967295.0;
+    if (!(x > 0)) return 0;
+    return x > 1 ? 1 : x;
   }
 
   void read_faces(const PlyElement& el, bool strips) {

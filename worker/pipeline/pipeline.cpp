@@ -149,6 +149,12 @@ PipelineResult run_pipeline(const PipelineInput& input, const JobOptions& option
     for (auto& n : points.normal) n = {-n[0], -n[1], -n[2]};
   }
   stats["input"]["normals_flipped"] = inward;
+  if (!loaded.colour.empty()) {
+    // Issue 11: the albedo at every point, stored as the optional albedo/colour attributes.
+    colour_points(loaded.colour, points);
+    stats["input"]["colour"] = {{"textures", loaded.colour.textures.size()},
+                                {"textured", !loaded.colour.triangle_texture.empty()}};
+  }
 
   clock.begin("output");
   HierarchyInfo info;
@@ -173,8 +179,8 @@ PipelineResult run_pipeline(const PipelineInput& input, const JobOptions& option
 
   stats["points"] = int64_t(points.size());
   stats["level_counts"] = info.level_counts;
-  stats["spacing"] = spacing_json(measure_spacing(points.position, points.level,
-                                                  loaded.stats.surface_area));
+  stats["spacing"] =
+      spacing_json(measure_spacing(points.position, points.level, loaded.stats.surface_area));
   nlohmann::json seconds = nlohmann::json::object();
   double total = 0;
   for (const auto& [stage, s] : clock.seconds()) {
