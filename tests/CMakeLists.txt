@@ -57,6 +57,7 @@ stipple_add_unit_test(subdivision_test stipple_engine)
 # Colour and texture input, and the tone it drives (issue 11).
 stipple_add_unit_test(surface_colour_test stipple_engine)
 stipple_add_unit_test(hierarchy_colour_test stipple_pipeline stipple_format)
+stipple_add_unit_test(colour_tone_test stipple_preview stipple_pipeline stipple_format)
 stipple_add_unit_test(patch_fusion_test stipple_engine)
 stipple_add_unit_test(token_relaxation_test stipple_engine)
 stipple_add_unit_test(point_hierarchy_test stipple_engine)

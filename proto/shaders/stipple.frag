@@ -2,8 +2,7 @@
 in vec2 v_offset;
 in float v_radius;
 in float v_ink;
-
-uniform vec3 u_stipple_color;
+flat in vec3 v_color;  // the ink colour (u_stipple_color, or the surface colour: stipple.vert)
 
 out vec4 frag_color;
 
@@ -11,5 +10,5 @@ void main() {
   float d = length(v_offset);
   float alpha = clamp(v_radius + 0.5 - d, 0.0, 1.0) * v_ink;
   if (alpha <= 0.0) discard;
-  frag_color = vec4(u_stipple_color, alpha);
+  frag_color = vec4(v_color, alpha);
 }

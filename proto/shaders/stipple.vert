@@ -27,6 +27,22 @@ uniform int u_silhouettes;              // 1: silhouette enhancement on
 uniform float u_silhouette_threshold;   // |N.V| below which a point is a silhouette point
 uniform int u_cull_back;                // 1: drop points whose normal faces away from the camera
 
+// ---- Tone from colour (issue 11; README "Tone and ink colour") --------------------------------
+in float a_albedo;  // linear luminance of the surface colour, [0, 1] (hosts set 1 without colour)
+in vec3 a_colour;   // sRGB-encoded surface colour, [0, 1]
+uniform int u_tone;             // 0 lighting, 1 colour, 2 both: what the target darkness follows
+uniform int u_ink_from_colour;  // 1: each stipple is drawn in its surface colour
+uniform vec3 u_stipple_color;   // ink colour otherwise
+flat out vec3 v_color;          // the stipple's ink colour
+
+// The reflectance the target darkness is the complement of: lighting, albedo, or their product.
+float tone_reflectance(float light) {
+  if (u_tone == 1) return a_albedo;
+  if (u_tone == 2) return light * a_albedo;
+  return light;
+}
+// ---- end of the tone chunk ---------------------------------------------------------------------
+
 out vec2 v_offset;   // fragment offset from the stipple centre, pixels
 out float v_radius;  // drawn stipple radius, pixels (>= 0.5)
 out float v_ink;     // ink scale: the antialiased dot carries exactly the ink of radius R
@@ -47,6 +63,7 @@ void drop() {
   v_offset = vec2(0.0);
   v_radius = 0.0;
   v_ink = 0.0;
+  v_color = u_stipple_color;
 }
 
 void main() {
@@ -66,7 +83,8 @@ void main() {
     light += u_light_intensity[i] * max(dot(n, u_light_dir[i]), 0.0);
   }
   light = clamp(light, 0.0, 1.0);
-  float desired = min(pow(1.0 - light, u_gamma), u_saturation);
+  float desired = min(pow(1.0 - tone_reflectance(light), u_gamma), u_saturation);
+  v_color = u_ink_from_colour == 1 ? a_colour : u_stipple_color;
 
   vec4 eye = u_view * vec4(a_position, 1.0);
   vec4 clip = u_projection * eye;

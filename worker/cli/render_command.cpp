@@ -28,7 +28,7 @@ constexpr const char* kRenderUsage =
     "         [--elevation DEG] [--distance RADII] [--fov DEG] [--light X,Y,Z[,I][;X,Y,Z[,I]...]]\n"
     "         [--gamma G] [--max-size PX|Npx|Nmm] [--saturation S] [--silhouettes] [--edges]\n"
     "         [--edge-angle DEG] [--transparent] [--stipple-color RRGGBB] [--paper-color RRGGBB]\n"
-    "         [--stats]\n"
+    "         [--tone lighting|colour|both] [--ink-from-colour] [--stats]\n"
     "       stipple render DIR --previews [--stats]   (re)writes DIR/preview.png and "
     "thumbnail.png\n";
 
@@ -130,6 +130,17 @@ preview::StippleParams parse_style(const ArgParser& p, double dpi) {
   style.depth_pass = !p.has("--transparent");
   if (auto c = p.get("--stipple-color")) style.stipple_color = parse_color(*c, "--stipple-color");
   if (auto c = p.get("--paper-color")) style.paper_color = parse_color(*c, "--paper-color");
+  if (auto t = p.get("--tone")) {  // issue 11; default: both with colour, lighting without
+    if (*t == "lighting")
+      style.tone = preview::Tone::Lighting;
+    else if (*t == "colour" || *t == "color")
+      style.tone = preview::Tone::Colour;
+    else if (*t == "both")
+      style.tone = preview::Tone::Both;
+    else
+      throw InvalidInput("option --tone: '" + *t + "' is not lighting, colour or both");
+  }
+  style.ink_from_colour = p.has("--ink-from-colour");
   return style;
 }
 
@@ -178,8 +189,9 @@ int run_render(const Args& args) {
   ArgParser p(args,
               {"-o", "--width", "--height", "--azimuth", "--elevation", "--distance", "--fov",
                "--light", "--gamma", "--max-size", "--saturation", "--edge-angle",
-               "--stipple-color", "--paper-color", "--format", "--dpi"},
-              {"--silhouettes", "--edges", "--transparent", "--stats", "--previews", "--help"});
+               "--stipple-color", "--paper-color", "--format", "--dpi", "--tone"},
+              {"--silhouettes", "--edges", "--transparent", "--stats", "--previews", "--help",
+               "--ink-from-colour"});
   if (p.has("--help")) {
     std::fputs(kRenderUsage, stdout);
     return 0;

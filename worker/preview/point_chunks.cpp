@@ -108,6 +108,9 @@ ChunkedPoints chunk_points(const PointHierarchy& points, const std::array<float,
     for (int k = 0; k < 3; ++k) d[k] = points.position[i][k];
     for (int k = 0; k < 3; ++k) d[3 + k] = sign * points.normal[i][k];
     d[6] = points.radius[i];
+    d[7] = points.albedo.empty() ? 1.0f : float(points.albedo[i]) / 255.0f;
+    for (int k = 0; k < 3; ++k)
+      d[8 + k] = points.colour.empty() ? 1.0f : float(points.colour[i][size_t(k)]) / 255.0f;
     out.radius[j] = points.radius[i];
   }
   for (size_t k = 0; k < keys; ++k) {

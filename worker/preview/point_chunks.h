@@ -12,7 +12,9 @@
 
 namespace stipple::preview::detail {
 
-constexpr int kStride = 7;  // floats per point: position, normal, radius
+// Floats per point: position, normal, radius, then albedo (1 without colour) and the sRGB colour
+// in [0, 1] (white without colour), issue 11.
+constexpr int kStride = 11;
 
 // A run of points that share a grid cell and a dominant normal direction, in hierarchy order.
 struct Chunk {

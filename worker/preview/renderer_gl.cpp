@@ -71,6 +71,7 @@ StippleRenderer::StippleRenderer(const PointHierarchy& points, const TriangleMes
   im.fade = points.level.size() == n ? fade_from_level_counts(level_counts_of(points)) : 4.0f;
   ChunkedPoints chunked = chunk_points(points, im.sphere.centre);
   im.flip_normals = chunked.flip_normals;
+  im.has_colour = points.albedo.size() == n;
   im.chunks = std::move(chunked.chunks);
   im.chunk_radius = std::move(chunked.radius);
 
@@ -103,7 +104,7 @@ void StippleRenderer::Impl::upload_points(const std::vector<float>& data) {
     gl.VertexAttribPointer(corner, 2, GL_FLOAT, GL_FALSE, 0, nullptr);
     gl.VertexAttribDivisor(corner, 0);
   }
-  for (const char* name : {"a_position", "a_normal", "a_radius"}) {
+  for (const char* name : {"a_position", "a_normal", "a_radius", "a_albedo", "a_colour"}) {
     GLint a = gl.GetAttribLocation(stipple_program, name);
     if (a < 0) continue;
     gl.EnableVertexAttribArray(a);

@@ -27,6 +27,7 @@ struct StippleRenderer::Impl {
   float fade = 4.0f;
   bool flip_normals = false;  // the points' normals face inwards
   bool has_mesh = false;
+  bool has_colour = false;  // the points carry albedo (issue 11): Tone::Auto means Both
   int64_t mesh_index_count = 0;
   TriangleMesh mesh;  // private copy: sharp edges are found on demand for any angle
 

@@ -84,6 +84,10 @@ void StippleRenderer::Impl::set_stipple_uniforms(GLuint program, const Camera& c
   gl.Uniform1f(loc(sp, "u_silhouette_threshold"), params.silhouette_threshold);
   gl.Uniform1i(loc(sp, "u_cull_back"), shader_cull ? 1 : 0);
   gl.Uniform3f(loc(sp, "u_stipple_color"), ink[0], ink[1], ink[2]);
+  const Tone tone =
+      params.tone == Tone::Auto ? (has_colour ? Tone::Both : Tone::Lighting) : params.tone;
+  gl.Uniform1i(loc(sp, "u_tone"), tone == Tone::Colour ? 1 : tone == Tone::Both ? 2 : 0);
+  gl.Uniform1i(loc(sp, "u_ink_from_colour"), params.ink_from_colour && has_colour ? 1 : 0);
 }
 
 // Points the instance attributes at the first point of a chunk (no baseInstance in WebGL2).
@@ -102,6 +106,14 @@ void StippleRenderer::Impl::point_pointers(GLuint program, int64_t offset) const
   if (rad >= 0)
     gl.VertexAttribPointer(rad, 1, GL_FLOAT, GL_FALSE, stride,
                            reinterpret_cast<const void*>(base + 6 * sizeof(float)));
+  const GLint alb = gl.GetAttribLocation(program, "a_albedo");
+  const GLint col = gl.GetAttribLocation(program, "a_colour");
+  if (alb >= 0)
+    gl.VertexAttribPointer(alb, 1, GL_FLOAT, GL_FALSE, stride,
+                           reinterpret_cast<const void*>(base + 7 * sizeof(float)));
+  if (col >= 0)
+    gl.VertexAttribPointer(col, 3, GL_FLOAT, GL_FALSE, stride,
+                           reinterpret_cast<const void*>(base + 8 * sizeof(float)));
 }
 
 void StippleRenderer::Impl::draw_stipples(const Camera& cam, const StippleParams& params,

@@ -33,6 +33,10 @@ struct Light {
   float intensity = 1.0f;
 };
 
+// What the target darkness follows (u_tone, issue 11): the lighting, the surface colour's albedo,
+// or their product. Auto: Both when the hierarchy has colour, Lighting otherwise.
+enum class Tone { Auto, Lighting, Colour, Both };
+
 // The look of the drawing (the uniforms of proto/shaders/README.md; defaults documented there).
 struct StippleParams {
   std::vector<Light> lights{Light{}};  // up to 4
@@ -50,6 +54,8 @@ struct StippleParams {
   bool cpu_culling = true;
   std::array<float, 3> stipple_color{0.08f, 0.08f, 0.1f};
   std::array<float, 3> paper_color{1.0f, 1.0f, 1.0f};
+  Tone tone = Tone::Auto;
+  bool ink_from_colour = false;  // draw each stipple in its surface colour (needs colour)
 };
 
 struct StippleResult {
