@@ -14,6 +14,8 @@ export interface DecodedHierarchy {
   level: Int32Array;
   face: Int32Array;
   uv: Float32Array; // 2 per point
+  albedo?: Uint8Array; // optional (issue 11): linear luminance x 255 per point
+  colour?: Uint8Array; // optional: sRGB colour, 3 per point
   metadata: Metadata; // geometry metadata (proto/hierarchy-format.md), typed by key
   levelCounts: number[]; // levelCounts[l] = points with level l (from metadata, else counted)
   bboxMin: [number, number, number];
@@ -63,6 +65,21 @@ function readAttribute(
     const heap = kind === 'float' ? M.HEAPF32 : M.HEAP32;
     const view = heap.subarray(ptr / 4, ptr / 4 + n);
     return kind === 'float' ? new Float32Array(view) : new Int32Array(view);
+  } finally {
+    M._free(ptr);
+  }
+}
+
+// The optional uint8 attribute `name` (proto/hierarchy-format.md), or undefined.
+function readOptionalBytes(M: DracoModule, decoder: any, pc: any, name: string, comps: number, what: string): Uint8Array | undefined {
+  const a = attributeByName(M, decoder, pc, name);
+  if (!a || !a.ptr) return undefined;
+  if (a.num_components() !== comps) throw new DecodeError(`${what}: attribute "${name}" has ${a.num_components()} components, expected ${comps}`);
+  const n = pc.num_points() * comps;
+  const ptr = M._malloc(n);
+  try {
+    if (!decoder.GetAttributeDataArrayForAllPoints(pc, a, M.DT_UINT8, n, ptr)) throw new DecodeError(`${what}: cannot read attribute "${name}"`);
+    return new Uint8Array(M.HEAPU8.subarray(ptr, ptr + n));
   } finally {
     M._free(ptr);
   }
@@ -172,7 +189,9 @@ export function decodeHierarchy(M: DracoModule, bytes: Uint8Array, what = 'hiera
     if (typeof metadata.point_count === 'number' && metadata.point_count !== count)
       throw new DecodeError(`${what}: point_count metadata says ${metadata.point_count}, the file has ${count} points`);
     const bb = bboxOf(position);
-    return { count, position, normal, radius, level, face, uv, metadata, levelCounts, bboxMin: bb.min, bboxMax: bb.max, sorted };
+    const albedo = readOptionalBytes(M, decoder, pc, 'albedo', 1, what);
+    const colour = readOptionalBytes(M, decoder, pc, 'colour', 3, what);
+    return { count, position, normal, radius, level, face, uv, albedo, colour, metadata, levelCounts, bboxMin: bb.min, bboxMax: bb.max, sorted };
   } finally {
     if (pc) M.destroy(pc);
     M.destroy(buffer);

@@ -30,7 +30,8 @@ self.onmessage = async (ev: MessageEvent<DecodeRequest>) => {
     const data = new Uint8Array(bytes);
     if (kind === 'hierarchy') {
       const h = decodeHierarchy(M, data, what);
-      const transfer = [h.position, h.normal, h.radius, h.level, h.face, h.uv].map((a) => a.buffer);
+      const transfer: ArrayBuffer[] = [h.position, h.normal, h.radius, h.level, h.face, h.uv].map((a) => a.buffer as ArrayBuffer);
+      for (const a of [h.albedo, h.colour]) if (a) transfer.push(a.buffer as ArrayBuffer);
       (self as unknown as Worker).postMessage({ id, ok: true, result: h } satisfies DecodeReply, transfer);
     } else {
       const m = decodeMesh(M, data, what);

@@ -7,6 +7,7 @@ import { ApiClient, ApiError, isTerminal, jobErrorMessage, overallProgress, type
 import { decodeHierarchyInWorker, decodeMeshInWorker } from '../draco/client';
 import type { DecodedHierarchy, DecodedMesh } from '../draco/decode';
 import { parseCamera, parseViewerSettings, serializeViewState, type CameraState, type ViewerSettings } from '../options';
+import { colourControls, parseColourSettings, serializeColourSettings } from '../viewer/colour';
 import { exportMenu } from '../viewer/export_menu';
 import { StippleRenderer, type FrameStats } from '../viewer/renderer';
 import { h } from './dom';
@@ -52,6 +53,7 @@ export interface LocalFiles {
 
 export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string, query: URLSearchParams, local?: LocalFiles): () => void {
   let settings = parseViewerSettings(query);
+  let colourSettings = parseColourSettings(query); // issue 11: viewer/colour.ts
   const initialCamera = parseCamera(query);
   const disposers: (() => void)[] = [];
   const status = h('p', { class: 'status', role: 'status', 'aria-live': 'polite', text: 'Loading…' });
@@ -117,7 +119,9 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
   const saveUrl = () => {
     if (urlTimer) clearTimeout(urlTimer);
     urlTimer = setTimeout(() => {
-      const hash = `#/${local ? 'local' : `jobs/${id}`}?${serializeViewState(settings, cameraState())}`;
+      const q = new URLSearchParams(serializeViewState(settings, cameraState()));
+      serializeColourSettings(colourSettings, q);
+      const hash = `#/${local ? 'local' : `jobs/${id}`}?${q.toString()}`;
       if (location.hash !== hash) history.replaceState(null, '', hash);
     }, 300);
   };
@@ -268,6 +272,12 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
     h('fieldset', {}, h('legend', { text: 'Light' }), range('lightAzimuth', 'Direction (left–right)', -180, 180, 1, deg), range('lightElevation', 'Height', -90, 90, 1, deg), range('darkness', 'Darkness', 0.2, 5, 0.05, (v) => v.toFixed(2))),
     h('fieldset', {}, h('legend', { text: 'Stipples' }), range('maxSize', 'Maximum stipple size', 0.5, 16, 0.25, (v) => `${v.toFixed(2)} px`), range('saturation', 'Saturation cap', 0, 1, 0.01, (v) => `${Math.round(v * 100)}%`), color('stippleColor', 'Stipple colour'), color('paperColor', 'Paper colour')),
     h('fieldset', {}, h('legend', { text: 'Detail' }), check('silhouettes', 'Silhouettes'), check('edges', 'Sharp edges'), range('edgeAngle', 'Edge angle', 5, 120, 1, deg), field('Layer style', layer)),
+    colourControls(colourSettings, (c) => {
+      colourSettings = c;
+      if (renderer) renderer.colourSettings = c;
+      dirty = true;
+      saveUrl();
+    }),
     exporter,
     h('div', { class: 'actions' }, resetBtn),
   );
@@ -298,6 +308,7 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
       return;
     }
     renderer.setHierarchy(hier);
+    renderer.colourSettings = colourSettings;
     // The prefix LOD needs radius order; an unsorted file is still shown, every point drawn.
     if (!hier.sorted) renderer.lod = false;
     if (mesh) renderer.setMesh(mesh);

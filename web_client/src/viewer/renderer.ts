@@ -10,6 +10,7 @@ import type { DecodedHierarchy, DecodedMesh } from '../draco/decode';
 import { buildChunks, fadeFromLevelCounts, minRadiusPx, selectRanges, totalCount, type ChunkLayout, type DrawRange } from '../lod';
 import type { ViewerSettings } from '../options';
 import { sharpEdges } from './edges';
+import { ColourLayer, colourInChunkOrder, defaultColourSettings, type ColourSettings } from './colour';
 
 const PREAMBLE = '#version 300 es\nprecision highp float;\nprecision highp int;\n';
 const SILHOUETTE_THRESHOLD = 0.3;
@@ -119,6 +120,13 @@ export class StippleRenderer {
     return b;
   }
 
+  // Colour drives the tone (issue 11): viewer/colour.ts.
+  private colourLayer = new ColourLayer();
+  colourSettings: ColourSettings = { ...defaultColourSettings };
+  get hasColour(): boolean {
+    return this.colourLayer.hasColour;
+  }
+
   get pointCount(): number {
     return this.radii.length;
   }
@@ -144,6 +152,7 @@ export class StippleRenderer {
     this.layout = layout;
     this.radii = rad;
     this.fade = fadeFromLevelCounts(h.levelCounts);
+    this.colourLayer.upload(gl, colourInChunkOrder(h.albedo, h.colour, layout.order));
     this.pointBuffers = {
       position: this.buffer(gl.ARRAY_BUFFER, pos),
       normal: this.buffer(gl.ARRAY_BUFFER, nrm),
@@ -249,6 +258,7 @@ export class StippleRenderer {
       gl.uniform1f(u('u_silhouette_threshold'), SILHOUETTE_THRESHOLD);
       gl.uniform1i(u('u_cull_back'), opaque ? 1 : 0);
       gl.uniform3fv(u('u_stipple_color'), ink);
+      this.colourLayer.setUniforms(gl, p.uniforms, this.colourSettings);
 
       const frustum = new THREE.Frustum().setFromProjectionMatrix(
         new THREE.Matrix4().multiplyMatrices(camera.projectionMatrix, camera.matrixWorldInverse),
@@ -288,6 +298,7 @@ export class StippleRenderer {
         attr('a_position', b.position, 3, r.start * 12);
         attr('a_normal', b.normal, 3, r.start * 12);
         attr('a_radius', b.radius, 1, r.start * 4);
+        this.colourLayer.bind(gl, p.attribs, r.start);
         gl.drawArraysInstanced(gl.TRIANGLE_STRIP, 0, 4, r.count);
       }
       gl.disable(gl.BLEND);
