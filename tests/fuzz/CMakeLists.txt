@@ -35,3 +35,6 @@ stipple_target_defaults(fuzz_seeds)
 add_custom_target(stipple_fuzzers DEPENDS fuzz_mesh_obj fuzz_mesh_ply fuzz_mesh_stl fuzz_mesh_off
                   fuzz_hierarchy_draco fuzz_hierarchy_ply fuzz_upload_checks fuzz_job_options
                   fuzz_seeds)
+# Issue 11: textures and MTL (tests/fuzz/run SECONDS fuzz_colour).
+stipple_add_fuzzer(fuzz_colour colour_fuzzer.cpp stipple_engine)
+add_dependencies(stipple_fuzzers fuzz_colour)
