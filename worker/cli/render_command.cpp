@@ -30,7 +30,7 @@ constexpr const char* kRenderUsage =
     "         [--elevation DEG] [--distance RADII] [--fov DEG] [--light X,Y,Z[,I][;X,Y,Z[,I]...]]\n"
     "         [--gamma G] [--max-size PX|Npx|Nmm] [--saturation S] [--silhouettes] [--edges]\n"
     "         [--edge-angle DEG] [--transparent] [--stipple-color RRGGBB] [--paper-color RRGGBB]\n"
-    "         [--stats]\n"
+    "         [--tone lighting|colour|both] [--ink-from-colour] [--stats]\n"
     "       stipple render DIR --previews [--stats]   (re)writes DIR/preview.png and "
     "thumbnail.png\n"
     "       stipple render SCENE_DIR -o OUT.png [--time SECONDS] [--clip NAME]\n"
@@ -135,6 +135,17 @@ preview::StippleParams parse_style(const ArgParser& p, double dpi) {
   style.depth_pass = !p.has("--transparent");
   if (auto c = p.get("--stipple-color")) style.stipple_color = parse_color(*c, "--stipple-color");
   if (auto c = p.get("--paper-color")) style.paper_color = parse_color(*c, "--paper-color");
+  if (auto t = p.get("--tone")) {  // issue 11; default: both with colour, lighting without
+    if (*t == "lighting")
+      style.tone = preview::Tone::Lighting;
+    else if (*t == "colour" || *t == "color")
+      style.tone = preview::Tone::Colour;
+    else if (*t == "both")
+      style.tone = preview::Tone::Both;
+    else
+      throw InvalidInput("option --tone: '" + *t + "' is not lighting, colour or both");
+  }
+  style.ink_from_colour = p.has("--ink-from-colour");
   return style;
 }
 
@@ -184,8 +195,10 @@ int run_render(const Args& args) {
               {"-o", "--width", "--height", "--azimuth", "--elevation", "--distance", "--fov",
                "--light", "--gamma", "--max-size", "--saturation", "--edge-angle",
                "--stipple-color", "--paper-color", "--format", "--dpi", "--time", "--clip",
-               "--style", "--frames", "--fps"},
-              {"--silhouettes", "--edges", "--transparent", "--stats", "--previews"}, kRenderUsage);
+               "--style", "--frames", "--fps", "--tone"},
+              {"--silhouettes", "--edges", "--transparent", "--stats", "--previews",
+               "--ink-from-colour"},
+              kRenderUsage);
   if (p.help_requested()) return 0;
   if (p.positional().size() != 1)
     throw InvalidInput("expected one build directory (see stipple render --help)");
