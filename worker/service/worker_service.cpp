@@ -67,6 +67,8 @@ RunReport run_job_child(queue::JobStore& store, const queue::JobRecord& job,
     }
   }
   return rep;
+}
+
 // A .glb / .gltf upload: the CLI's build_scene() (proto/scene-format.md). Scene results have no
 // previews yet; their files sit in objects/<k>/ beside scene.json and scene.glb.
 nlohmann::json run_scene_job(const fs::path& input, const fs::path& out, const JobOptions& o,
