@@ -184,6 +184,18 @@ stipple_target_defaults(pg_files_test)
 gtest_discover_tests(pg_files_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit
                      FIXTURES_REQUIRED pg_server)
 stipple_add_integration_test(server_topology_test)
+# Chaos on its own PostgreSQL (it restarts it): one run, whatever STIPPLE_TEST_STORE says.
+add_executable(chaos_test integration/chaos_test.cpp)
+target_include_directories(chaos_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/integration)
+target_link_libraries(chaos_test PRIVATE PkgConfig::HTTPLIB stipple_test_support
+                      stipple_pg_test_support nlohmann_json::nlohmann_json Threads::Threads
+                      GTest::gtest_main)
+target_compile_definitions(chaos_test PRIVATE STIPPLE_SERVER_BIN="$<TARGET_FILE:stipple-server>"
+  STIPPLE_WORKER_BIN="$<TARGET_FILE:stipple-worker>" STIPPLE_CLI_BIN="$<TARGET_FILE:stipple>")
+add_dependencies(chaos_test stipple-server stipple-worker stipple)
+stipple_target_defaults(chaos_test)
+gtest_discover_tests(chaos_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS integration
+                     TIMEOUT 600)
 
 # Lint (label lint): the checks of the contracts and the code, no build outputs but the server.
 # api_contract: proto/openapi.yaml is valid OpenAPI 3.1 and names exactly the routes of server/,

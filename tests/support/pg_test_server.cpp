@@ -106,8 +106,8 @@ void PgTestServer::start(const fs::path& dir) {
     }
   }
   fs::path log = dir_ / "postgres.log";
-  pid_t init = spawn_as_server_user({(bin_ / "initdb").string(), "-D", (dir_ / "db").string(),
-                                     "-U", "stipple", "--auth=trust", "--no-sync", "-E", "UTF8"},
+  pid_t init = spawn_as_server_user({(bin_ / "initdb").string(), "-D", (dir_ / "db").string(), "-U",
+                                     "stipple", "--auth=trust", "--no-sync", "-E", "UTF8"},
                                     log);
   int status = 0;
   ::waitpid(init, &status, 0);
@@ -116,23 +116,40 @@ void PgTestServer::start(const fs::path& dir) {
   }
   for (int tries = 0; tries < 5; ++tries) {
     port_ = free_port();
-    // fsync off: test data need not survive a power cut, and it keeps CREATE DATABASE fast.
-    pid_ = spawn_as_server_user(
-        {(bin_ / "postgres").string(), "-D", (dir_ / "db").string(), "-p", std::to_string(port_),
-         "-c", "listen_addresses=127.0.0.1", "-c", "unix_socket_directories=" +
-         (dir_ / "sock").string(), "-c", "fsync=off", "-c", "synchronous_commit=off", "-c",
-         "full_page_writes=off", "-c", "max_connections=200"},
-        log);
-    auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-    while (std::chrono::steady_clock::now() < deadline) {
-      if (accepts(url())) return;
-      int st = 0;
-      if (::waitpid(pid_, &st, WNOHANG) == pid_) break;  // port taken meanwhile: next port
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
+    if (launch()) return;
     stop();
   }
   throw std::runtime_error("PostgreSQL did not come up: " + slurp(log));
+}
+
+bool PgTestServer::launch() {
+  fs::path log = dir_ / "postgres.log";
+  // fsync off: test data need not survive a power cut, and it keeps CREATE DATABASE fast.
+  pid_ = spawn_as_server_user(
+      {(bin_ / "postgres").string(), "-D", (dir_ / "db").string(), "-p", std::to_string(port_),
+       "-c", "listen_addresses=127.0.0.1", "-c",
+       "unix_socket_directories=" + (dir_ / "sock").string(), "-c", "fsync=off", "-c",
+       "synchronous_commit=off", "-c", "full_page_writes=off", "-c", "max_connections=200"},
+      log);
+  auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (accepts(url())) return true;
+    int st = 0;
+    if (::waitpid(pid_, &st, WNOHANG) == pid_) {  // port taken meanwhile
+      pid_ = -1;
+      return false;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return false;
+}
+
+void PgTestServer::restart() {
+  stop();
+  if (!launch()) {
+    stop();
+    throw std::runtime_error("PostgreSQL did not come back: " + slurp(dir_ / "postgres.log"));
+  }
 }
 
 void PgTestServer::stop() {
@@ -184,7 +201,8 @@ std::string shared_pg_url(std::string* why) {
 std::string create_test_database(const std::string& server_url) {
   std::mt19937_64 rng(std::random_device{}());
   char name[32];
-  std::snprintf(name, sizeof name, "t%llu", static_cast<unsigned long long>(rng() % 1000000000000ull));
+  std::snprintf(name, sizeof name, "t%llu",
+                static_cast<unsigned long long>(rng() % 1000000000000ull));
   PGconn* c = PQconnectdb(server_url.c_str());
   if (PQstatus(c) != CONNECTION_OK) {
     std::string msg = PQerrorMessage(c);

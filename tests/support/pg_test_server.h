@@ -27,6 +27,9 @@ class PgTestServer {
   // with the server's log when it does not come up within 30 s.
   void start(const std::filesystem::path& dir);
   void stop();  // fast shutdown, waits for it
+  // stop(), then the same data folder on the same port again (a database restart as clients
+  // see it). Throws std::runtime_error when it does not come back within 30 s.
+  void restart();
   // "postgresql://stipple@127.0.0.1:PORT/postgres" (trust authentication on loopback).
   std::string url(const std::string& database = "postgres") const;
   int port() const { return port_; }
@@ -38,6 +41,8 @@ class PgTestServer {
   std::filesystem::path bin_, dir_;
   int port_ = 0;
   pid_t pid_ = -1;
+  // Starts postgres on port_; false when it exited (port taken) or did not accept in 30 s.
+  bool launch();
 };
 
 // The URL of a server for this test process: the ctest fixture's (STIPPLE_TEST_PG_DIR/url), or
