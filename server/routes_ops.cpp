@@ -15,6 +15,29 @@ namespace fs = std::filesystem;
 using httplib::Request;
 using httplib::Response;
 
+// A Prometheus label value: backslash, quote and newline escaped.
+std::string label(const std::string& v) {
+  std::string out;
+  for (char ch : v) {
+    if (ch == '\\' || ch == '"') out += '\\';
+    out += ch == '\n' ? std::string("\\n") : std::string(1, ch);
+  }
+  return out;
+}
+
+// Every worker the store heard from in the last 10 minutes, from any host (PostgreSQL).
+void worker_metrics(std::ostringstream& o, queue::JobStore& store) {
+  std::vector<queue::WorkerSeen> seen = store.seen_workers(10 * 60 * 1000);
+  if (seen.empty()) return;
+  o << "# HELP stipple_worker_heartbeat_age_seconds Since each worker's last claim or heartbeat "
+       "(job: the job it held then, empty when idle).\n"
+    << "# TYPE stipple_worker_heartbeat_age_seconds gauge\n";
+  for (const queue::WorkerSeen& w : seen) {
+    o << "stipple_worker_heartbeat_age_seconds{worker=\"" << label(w.id) << "\",job=\""
+      << label(w.job_id) << "\"} " << double(w.age_ms) / 1000.0 << "\n";
+  }
+}
+
 std::string metrics_text(queue::JobStore& store, const WorkerSupervisor* sup, const ApiParams& p) {
   queue::QueueCounts c = store.counts();
   std::ostringstream o;
@@ -31,6 +54,7 @@ std::string metrics_text(queue::JobStore& store, const WorkerSupervisor* sup, co
     << "# TYPE stipple_job_seconds summary\n"
     << "stipple_job_seconds_sum " << c.succeeded_seconds_sum << "\n"
     << "stipple_job_seconds_count " << c.succeeded_count << "\n";
+  worker_metrics(o, store);
   if (sup) {
     int alive = 0;
     for (const WorkerInfo& w : sup->workers()) alive += w.pid != 0;

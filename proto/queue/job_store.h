@@ -42,6 +42,13 @@ struct QueueCounts {
 
 enum class RemoveOutcome { NotFound, Canceled, Deleted };
 
+// A worker as the store last heard from it (a claim or a heartbeat).
+struct WorkerSeen {
+  std::string id;      // its --id (host and pid by default)
+  std::string job_id;  // the job it held then ("" : it found none)
+  int64_t age_ms = 0;  // since then
+};
+
 // Jobs announced as changed (created, claimed, progressed, ended, deleted).
 struct JobChanges {
   bool everything = false;       // announcements may have been missed: look at every job
@@ -129,6 +136,9 @@ class JobStore {
   virtual RemoveOutcome cancel_or_delete(const std::string& id) = 0;
 
   virtual QueueCounts counts() = 0;
+  // The workers heard from in the last `within_ms`, from every host (PostgreSQL); a store whose
+  // workers are one host's children (SQLite) returns none (the server's supervisor knows them).
+  virtual std::vector<WorkerSeen> seen_workers(int64_t within_ms) = 0;
 
   // Change announcements, so nobody polls the store to notice a change: PostgreSQL's
   // LISTEN/NOTIFY (from any process on the database), the SQLite store's own writes in this

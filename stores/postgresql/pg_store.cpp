@@ -78,6 +78,10 @@ END $$ LANGUAGE plpgsql;
 CREATE TRIGGER jobs_notify AFTER INSERT OR UPDATE OR DELETE ON jobs
   FOR EACH ROW EXECUTE FUNCTION stipple_job_notify();
 )sql",
+    // 4: the workers heard from (claims, heartbeats) for /metrics.
+    R"sql(
+CREATE TABLE workers(id TEXT PRIMARY KEY, seen_ms BIGINT NOT NULL, job_id TEXT NOT NULL);
+)sql",
 };
 
 // One row of a result, as job_from_row reads it.
@@ -288,17 +292,30 @@ std::optional<JobRecord> PgStore::claim(const std::string& worker_id, int64_t le
                   "ORDER BY seq LIMIT 1 FOR UPDATE SKIP LOCKED) RETURNING ") +
           kJobColumns,
       {worker_id, t0 + lease_ms, t0});
-  if (r.rows() == 0) return std::nullopt;
-  return read_job(r, 0);
+  std::optional<JobRecord> job;
+  if (r.rows() > 0) job = read_job(r, 0);
+  try {  // for /metrics only: a failure here must not lose the claimed job
+    db_->exec(
+        "INSERT INTO workers(id, seen_ms, job_id) VALUES($1, $2, $3) ON CONFLICT (id) DO "
+        "UPDATE SET seen_ms = EXCLUDED.seen_ms, job_id = EXCLUDED.job_id",
+        {worker_id, t0, job ? job->id : std::string()});
+  } catch (const Internal&) {
+  }
+  return job;
 }
 
 bool PgStore::heartbeat(const std::string& id, int attempt, int64_t lease_ms,
                         const std::string& stage, double fraction) {
   std::lock_guard lock(mu_);
+  const int64_t t = now();
+  // The job's lease and the worker's last-seen time in one statement.
   Result r = db_->exec(
-      "UPDATE jobs SET lease_expires_ms = $1, stage = $2, fraction = $3, version = version + 1 "
-      "WHERE id = $4 AND attempts = $5 AND status = 'running'",
-      {now() + lease_ms, stage, fraction, id, attempt});
+      "WITH j AS (UPDATE jobs SET lease_expires_ms = $1, stage = $2, fraction = $3, "
+      "version = version + 1 WHERE id = $4 AND attempts = $5 AND status = 'running' "
+      "RETURNING worker_id) INSERT INTO workers(id, seen_ms, job_id) SELECT worker_id, $6::BIGINT, "
+      "$4::TEXT "
+      "FROM j ON CONFLICT (id) DO UPDATE SET seen_ms = EXCLUDED.seen_ms, job_id = EXCLUDED.job_id",
+      {t + lease_ms, stage, fraction, id, attempt, t});
   return r.affected() == 1;
 }
 
@@ -395,6 +412,18 @@ QueueCounts PgStore::counts() {
   c.succeeded_seconds_sum = double(s.i64(0, 0)) / 1000.0;
   c.succeeded_count = s.i64(0, 1);
   return c;
+}
+
+std::vector<WorkerSeen> PgStore::seen_workers(int64_t within_ms) {
+  std::lock_guard lock(mu_);
+  const int64_t t = now();
+  Result r = db_->exec("SELECT id, job_id, seen_ms FROM workers WHERE seen_ms >= $1 ORDER BY id",
+                       {t - within_ms});
+  std::vector<WorkerSeen> out;
+  for (int i = 0; i < r.rows(); ++i) {
+    out.push_back({r.text(i, 0), r.text(i, 1), std::max<int64_t>(0, t - r.i64(i, 2))});
+  }
+  return out;
 }
 
 void PgStore::check_writable() {

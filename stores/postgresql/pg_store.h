@@ -62,6 +62,7 @@ class PgStore final : public FileLayoutStore {
   int requeue_expired() override;
   RemoveOutcome cancel_or_delete(const std::string& id) override;
   QueueCounts counts() override;
+  std::vector<WorkerSeen> seen_workers(int64_t within_ms) override;
   void check_writable() override;
 
   // Local copies of the database's files, fetched into the cache on first use.

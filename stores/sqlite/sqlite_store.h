@@ -65,6 +65,7 @@ class SqliteStore final : public FileLayoutStore {
   JobChanges wait_job_changes(int64_t timeout_ms) override { return hub_.wait_jobs(timeout_ms); }
   bool wait_for_queued(int64_t timeout_ms) override { return hub_.wait_queued(timeout_ms); }
   bool announces_all_processes() const override { return false; }
+  std::vector<WorkerSeen> seen_workers(int64_t) override { return {}; }
 
  private:
   int64_t now() const { return now_ms(params_.now_ms); }

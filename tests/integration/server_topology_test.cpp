@@ -120,6 +120,12 @@ TEST_F(ServerTopologyTest, HostsSharingOnlyTheDatabaseServeEachOthersFiles) {
   }
   EXPECT_FALSE(fs::exists(dir_ / "api-b" / "jobs" / id / "input.obj"))
       << "server B never needed the upload";
+  auto metrics = cb.Get("/metrics");
+  ASSERT_TRUE(metrics);
+  EXPECT_NE(metrics->body.find("stipple_worker_heartbeat_age_seconds{worker=\"worker-host\""),
+            std::string::npos)
+      << "a worker of another host shows in /metrics:\n"
+      << metrics->body;
 }
 
 TEST_F(ServerTopologyTest, WorkerPausedPastItsLeaseCannotPublishWhenResumed) {

@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <filesystem>
+#include <fstream>
 #include <thread>
 #include <vector>
 
@@ -55,14 +56,39 @@ TEST_F(PgStoreTest, ServersStartingTogetherApplyEachMigrationOnce) {
   }
   for (auto& t : servers) t.join();
   EXPECT_EQ(failures.load(), 0);
-  EXPECT_EQ(query("SELECT COUNT(*) FROM schema_migrations"), "2");
-  EXPECT_EQ(query("SELECT MAX(version) FROM schema_migrations"), "2");
+  EXPECT_EQ(query("SELECT COUNT(*) FROM schema_migrations"), "4");
+  EXPECT_EQ(query("SELECT MAX(version) FROM schema_migrations"), "4");
 }
 
 TEST_F(PgStoreTest, SchemaFromANewerProgramIsRefused) {
   { PgStore store(url_, dir_); }
   query("INSERT INTO schema_migrations(version, applied_ms) VALUES(99, 0)");
   EXPECT_THROW(PgStore(url_, dir_), Internal);
+}
+
+TEST_F(PgStoreTest, WorkersOfEveryHostAreSeenWithTheirJobAndHeartbeatAge) {
+  int64_t clock = 1'000'000;
+  PgStoreParams p;
+  p.now_ms = [&] { return clock; };
+  PgStore api(url_, dir_ / "api", p), worker(url_, dir_ / "worker", p);
+  fs::path staged = api.tmp_dir() / "upload";
+  { std::ofstream(staged) << "v 0 0 0\n"; }
+  NewJob nj{"obj", "{}", "key", "", staged};
+  std::string id = api.submit(nj).job.id;
+  worker.claim("idle-one", 60000);  // finds the job
+  worker.claim("idle-two", 60000);  // finds none
+  clock += 1500;
+  ASSERT_TRUE(worker.heartbeat(id, 1, 60000, "load", 0.5));
+  clock += 500;
+  std::vector<WorkerSeen> seen = api.seen_workers(60000);
+  ASSERT_EQ(seen.size(), 2u);
+  EXPECT_EQ(seen[0].id, "idle-one");
+  EXPECT_EQ(seen[0].job_id, id);
+  EXPECT_EQ(seen[0].age_ms, 500);
+  EXPECT_EQ(seen[1].id, "idle-two");
+  EXPECT_EQ(seen[1].job_id, "");
+  EXPECT_EQ(seen[1].age_ms, 2000);
+  EXPECT_TRUE(api.seen_workers(1000).size() == 1u) << "only those heard from within the window";
 }
 
 TEST_F(PgStoreTest, UnreachableServerIsAClearError) {

@@ -1,6 +1,7 @@
 // stipple-worker: claims jobs from the queue (SQLite in --data DIR, or --store postgresql://...)
 // and runs them, files in --data DIR. Started by
 // stipple-server (--workers N) or on its own against the same directory.
+#include <poll.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -39,6 +40,26 @@ int64_t parse_int(const std::string& flag, const std::string& v, int64_t lo, int
                                 std::to_string(hi) + "], got '" + v + "'");
   }
   return n;
+}
+
+// Opens the store; while a PostgreSQL server cannot be reached (not up yet, restarting), tries
+// again every second until it can or the worker is told to stop (nullptr). A worker on another
+// host may start before the database.
+std::unique_ptr<stipple::queue::JobStore> open_store_waiting(const std::string& url,
+                                                             const std::string& data_dir) {
+  for (bool logged = false;; logged = true) {
+    try {
+      return stipple::queue::open_store(url, data_dir);
+    } catch (const stipple::Internal& e) {
+      if (!stipple::queue::is_postgresql_url(url) ||
+          std::string(e.what()).find("cannot connect") == std::string::npos) {
+        throw;
+      }
+      if (!logged) std::fprintf(stderr, "stipple-worker: %s; trying again\n", e.what());
+    }
+    if (g_stop.load()) return nullptr;
+    ::poll(nullptr, 0, 1000);
+  }
 }
 
 }  // namespace
@@ -98,7 +119,8 @@ int main(int argc, char** argv) {
     sigaction(SIGINT, &sa, nullptr);
     signal(SIGPIPE, SIG_IGN);
 
-    std::unique_ptr<queue::JobStore> opened = queue::open_store(store_url, p.data_dir);
+    std::unique_ptr<queue::JobStore> opened = open_store_waiting(store_url, p.data_dir);
+    if (!opened) return 0;  // stopped while waiting for the database
     queue::JobStore& store = *opened;
     std::fprintf(stderr, "stipple-worker %s: ready on %s\n", p.id.c_str(), p.data_dir.c_str());
     worker::run_worker(store, p, g_stop);
