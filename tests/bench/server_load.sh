@@ -3,6 +3,8 @@
 # result download (GET /v1/jobs/{id}/hierarchy.drc, a file with a strong ETag).
 # Usage: tests/bench/server_load.sh [BUILD_DIR] [DURATION_S] [CONNECTIONS]
 #   needs wrk (scripts/install-deps.sh --bench). Prints p50/p99 latency and requests/s.
+#   STIPPLE_BENCH_STORE=postgresql: the same on the PostgreSQL store (a server started by
+#   build/tests/pg_test_server, as the tests do).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 build="${1:-${STIPPLE_BUILD_DIR:-build}}"
@@ -15,14 +17,22 @@ command -v wrk >/dev/null || { echo "wrk is missing: scripts/install-deps.sh --b
 
 tmp="$(mktemp -d)"
 server_pid=""
+store_args=()
 cleanup() {
   if [ -n "$server_pid" ]; then kill "$server_pid" 2>/dev/null || true; wait "$server_pid" || true; fi
+  if [ -d "$tmp/pg" ]; then "$build/tests/pg_test_server" stop "$tmp/pg" || true; fi
   rm -rf "$tmp"
 }
 trap cleanup EXIT
+if [ "${STIPPLE_BENCH_STORE:-sqlite}" = postgresql ]; then
+  chmod 755 "$tmp"  # the database runs as nobody when we are root
+  "$build/tests/pg_test_server" start "$tmp/pg" >/dev/null
+  [ -s "$tmp/pg/url" ] || { echo "PostgreSQL 15 is not installed" >&2; exit 1; }
+  store_args=(--store "$(cat "$tmp/pg/url")")
+fi
 
 "$server" --host 127.0.0.1 --port 0 --port-file "$tmp/port" --data "$tmp/data" --workers 1 \
-  --worker-bin "$worker" >"$tmp/server.log" 2>&1 &
+  --worker-bin "$worker" "${store_args[@]}" >"$tmp/server.log" 2>&1 &
 server_pid=$!
 for _ in $(seq 200); do [ -s "$tmp/port" ] && break; sleep 0.05; done
 port="$(cat "$tmp/port")"
@@ -58,6 +68,6 @@ run() {  # name url
   rps="$(awk '/^Requests\/sec:/ {print $2}' <<<"$out")"
   printf '%-28s p50 %-9s p99 %-9s %10s req/s\n' "$1" "$p50" "$p99" "$rps"
 }
-echo "stipple-server on $(nproc) cores, wrk -t2 -c$conns -d${duration}s"
+echo "stipple-server (${STIPPLE_BENCH_STORE:-sqlite}) on $(nproc) cores, wrk -t2 -c$conns -d${duration}s"
 run "GET /v1/jobs/{id}" "$base/v1/jobs/$id"
 run "GET hierarchy.drc ($size B)" "$base/v1/jobs/$id/hierarchy.drc"
