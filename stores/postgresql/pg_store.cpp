@@ -117,6 +117,11 @@ PgStore::PgStore(const std::string& url, const fs::path& data_dir, PgStoreParams
   pg::migrate(*db_, kMigrations);
   bulk_ = std::make_unique<pg::Connection>(url);
   url_ = url;
+  // The data folder is only this host's cache: folders of jobs the database no longer knows
+  // (deleted through another host) are dropped, not orphans to refuse.
+  for (const std::string& id : find_orphan_jobs(*this, layout_.jobs())) {
+    remove_quietly(layout_.job_dir(id));
+  }
 }
 
 PgStore::~PgStore() = default;

@@ -90,6 +90,22 @@ TEST_F(PgFilesTest, UploadAndResultTravelBetweenHostsThroughTheDatabaseOnly) {
       << "deleting a job deletes its stored files";
 }
 
+TEST_F(PgFilesTest, CachedCopiesOfJobsDeletedThroughAnotherHostAreDroppedAtStart) {
+  std::string id;
+  {
+    auto a = host("a"), b = host("b");
+    id = a->submit(staged(*a, "v 0 0 0\n")).job.id;
+    auto job = b->claim("w", 60000);
+    ASSERT_TRUE(job);
+    b->input_path(*job);  // host b caches the upload
+    ASSERT_TRUE(fs::exists(root_ / "b" / "jobs" / id));
+    EXPECT_EQ(a->cancel_or_delete(id), RemoveOutcome::Canceled);
+    EXPECT_EQ(a->cancel_or_delete(id), RemoveOutcome::Deleted);
+  }
+  auto b = host("b");  // restarted: no refusal, the stale copy goes
+  EXPECT_FALSE(fs::exists(root_ / "b" / "jobs" / id));
+}
+
 TEST_F(PgFilesTest, EmptyUploadRoundTrips) {
   auto api = host("api"), worker = host("worker");
   api->submit(staged(*api, ""));
