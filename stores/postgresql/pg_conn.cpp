@@ -155,6 +155,34 @@ void Txn::commit() {
   done_ = true;
 }
 
+ConnectionPool::Lease ConnectionPool::take() {
+  std::unique_lock lock(mu_);
+  freed_.wait(lock, [&] { return !idle_.empty() || open_ < size_; });
+  if (!idle_.empty()) {
+    std::unique_ptr<Connection> c = std::move(idle_.back());
+    idle_.pop_back();
+    return Lease(*this, std::move(c));
+  }
+  ++open_;
+  lock.unlock();
+  try {
+    return Lease(*this, std::make_unique<Connection>(url_));
+  } catch (...) {
+    std::lock_guard relock(mu_);
+    --open_;
+    freed_.notify_one();
+    throw;
+  }
+}
+
+void ConnectionPool::give_back(std::unique_ptr<Connection> c) {
+  {
+    std::lock_guard lock(mu_);
+    idle_.push_back(std::move(c));
+  }
+  freed_.notify_one();
+}
+
 void migrate(Connection& c, const std::vector<const char*>& migrations) {
   c.exec(kMigrationLock);
   try {

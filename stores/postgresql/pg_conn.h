@@ -3,8 +3,10 @@
 // parameterised statements (text format), transactions, versioned migrations under an advisory
 // lock. Every failure throws Internal with PostgreSQL's message (never the connection URL, which
 // may hold a password).
+#include <condition_variable>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -98,6 +100,37 @@ class Txn {
  private:
   Connection& c_;
   bool done_ = false;
+};
+
+// Up to `size` connections for statements that need no transaction of the caller's (reads): a
+// thread takes one for a statement or two and gives it back; connections open on first need.
+class ConnectionPool {
+ public:
+  ConnectionPool(std::string url, size_t size) : url_(std::move(url)), size_(size) {}
+  class Lease {
+   public:
+    Lease(ConnectionPool& pool, std::unique_ptr<Connection> c) : pool_(pool), c_(std::move(c)) {}
+    ~Lease() { pool_.give_back(std::move(c_)); }
+    Lease(const Lease&) = delete;
+    Lease& operator=(const Lease&) = delete;
+    Connection& operator*() const { return *c_; }
+    Connection* operator->() const { return c_.get(); }
+
+   private:
+    ConnectionPool& pool_;
+    std::unique_ptr<Connection> c_;
+  };
+  // A free connection, waiting while all `size` are taken. Throws Internal when it cannot connect.
+  Lease take();
+
+ private:
+  void give_back(std::unique_ptr<Connection> c);
+  std::string url_;
+  size_t size_;
+  std::mutex mu_;
+  std::condition_variable freed_;
+  std::vector<std::unique_ptr<Connection>> idle_;
+  size_t open_ = 0;
 };
 
 // Applies migrations[v..] (schema_migrations holds the applied versions 1..v), each in its own

@@ -116,6 +116,7 @@ PgStore::PgStore(const std::string& url, const fs::path& data_dir, PgStoreParams
   db_ = std::make_unique<pg::Connection>(url);
   pg::migrate(*db_, kMigrations);
   bulk_ = std::make_unique<pg::Connection>(url);
+  readers_ = std::make_unique<pg::ConnectionPool>(url, 4);
   url_ = url;
   // The data folder is only this host's cache: folders of jobs the database no longer knows
   // (deleted through another host) are dropped, not orphans to refuse.
@@ -214,14 +215,14 @@ SubmitResult PgStore::submit(const NewJob& nj) {
 }
 
 std::optional<JobRecord> PgStore::get(const std::string& id) {
-  std::lock_guard lock(mu_);
-  return select_job(*db_, id);
+  auto reader = readers_->take();
+  return select_job(*reader, id);
 }
 
 std::vector<JobRecord> PgStore::list(int limit, const std::string& after_id) {
-  std::lock_guard lock(mu_);
   std::vector<JobRecord> out;
   if (limit <= 0) return out;
+  auto reader = readers_->take();
   std::string sql = std::string("SELECT ") + kJobColumns + " FROM jobs ";
   std::vector<Param> args;
   if (!after_id.empty()) {
@@ -231,7 +232,7 @@ std::vector<JobRecord> PgStore::list(int limit, const std::string& after_id) {
     sql += "ORDER BY seq DESC LIMIT $1";
     args = {limit};
   }
-  Result r = db_->exec(sql, args);
+  Result r = reader->exec(sql, args);
   for (int i = 0; i < r.rows(); ++i) out.push_back(read_job(r, i));
   return out;
 }
@@ -405,13 +406,13 @@ RemoveOutcome PgStore::cancel_or_delete(const std::string& id) {
 }
 
 QueueCounts PgStore::counts() {
-  std::lock_guard lock(mu_);
+  auto reader = readers_->take();
   QueueCounts c;
-  Result r = db_->exec("SELECT status, COUNT(*) FROM jobs GROUP BY status");
+  Result r = reader->exec("SELECT status, COUNT(*) FROM jobs GROUP BY status");
   for (int i = 0; i < r.rows(); ++i) {
     c.by_status[int(job_status_from_string(r.text(i, 0)))] = r.i64(i, 1);
   }
-  Result s = db_->exec(
+  Result s = reader->exec(
       "SELECT COALESCE(SUM(finished_ms - started_ms), 0), COUNT(*) FROM jobs "
       "WHERE status = 'succeeded'");
   c.succeeded_seconds_sum = double(s.i64(0, 0)) / 1000.0;

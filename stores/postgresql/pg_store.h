@@ -25,9 +25,7 @@
 #include "postgresql/pg_files.h"
 #include "queue/job_store.h"
 
-namespace stipple::queue::pg {
-class Connection;
-}
+#include "postgresql/pg_conn.h"
 
 namespace stipple::queue {
 
@@ -95,6 +93,7 @@ class PgStore final : public FileLayoutStore {
   PgStoreParams params_;
   std::mutex mu_;  // one connection per store; a transaction is per connection
   std::unique_ptr<pg::Connection> db_;
+  std::unique_ptr<pg::ConnectionPool> readers_;  // get(), list(), counts(): no lock of ours
   mutable std::mutex bulk_mu_;  // the file-transfer connection (uploads, downloads, complete)
   std::unique_ptr<pg::Connection> bulk_;
   mutable pg::FileCache cache_;
