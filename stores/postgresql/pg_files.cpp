@@ -154,6 +154,7 @@ std::vector<std::string> list_files(Connection& db, const std::string& job_id,
       "ORDER BY name",
       {job_id, prefix});
   std::vector<std::string> out;
+  out.reserve(size_t(r.rows()));
   for (int i = 0; i < r.rows(); ++i) out.push_back(r.text(i, 0));
   return out;
 }

@@ -426,6 +426,7 @@ std::vector<WorkerSeen> PgStore::seen_workers(int64_t within_ms) {
   Result r = db_->exec("SELECT id, job_id, seen_ms FROM workers WHERE seen_ms >= $1 ORDER BY id",
                        {t - within_ms});
   std::vector<WorkerSeen> out;
+  out.reserve(size_t(r.rows()));
   for (int i = 0; i < r.rows(); ++i) {
     out.push_back({r.text(i, 0), r.text(i, 1), std::max<int64_t>(0, t - r.i64(i, 2))});
   }

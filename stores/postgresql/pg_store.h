@@ -46,7 +46,7 @@ class PgStore final : public FileLayoutStore {
   PgStore(const PgStore&) = delete;
   PgStore& operator=(const PgStore&) = delete;
 
-  SubmitResult submit(const NewJob& job) override;
+  SubmitResult submit(const NewJob& nj) override;
   std::optional<JobRecord> get(const std::string& id) override;
   std::vector<JobRecord> list(int limit, const std::string& after_id) override;
   std::optional<JobRecord> claim(const std::string& worker_id, int64_t lease_ms) override;
