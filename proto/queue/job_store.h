@@ -1,7 +1,9 @@
 #pragma once
-// The durable job queue: one interface, implemented on SQLite (sqlite_store.h).
+// The durable job queue: one interface, implemented on SQLite and PostgreSQL (stores/).
 // Interface history: fail() takes an AttemptEnd (was bool retry); check_writable() added;
-// JobRecord::failures added (attempts charged to the job, apart from interruptions). It is shaped
+// JobRecord::failures added (attempts charged to the job, apart from interruptions).
+// Issue 12: result_file(), the change announcements (wait_job_changes, wait_for_queued,
+// announces_all_processes) and seen_workers() added. It is shaped
 // so a PostgreSQL backend maps each call onto one statement or one short transaction:
 //   claim()     -> UPDATE jobs SET status='running', attempts=attempts+1, ... WHERE id =
 //                  (SELECT id FROM jobs WHERE status='queued' ORDER BY seq LIMIT 1
