@@ -1,7 +1,9 @@
 #pragma once
-// The durable job queue: one interface, implemented on SQLite (sqlite_store.h).
+// The durable job queue: one interface, implemented on SQLite and PostgreSQL (stores/).
 // Interface history: fail() takes an AttemptEnd (was bool retry); check_writable() added;
-// JobRecord::failures added (attempts charged to the job, apart from interruptions). It is shaped
+// JobRecord::failures added (attempts charged to the job, apart from interruptions).
+// Issue 12: result_file(), the change announcements (wait_job_changes, wait_for_queued,
+// announces_all_processes) and seen_workers() added. It is shaped
 // so a PostgreSQL backend maps each call onto one statement or one short transaction:
 //   claim()     -> UPDATE jobs SET status='running', attempts=attempts+1, ... WHERE id =
 //                  (SELECT id FROM jobs WHERE status='queued' ORDER BY seq LIMIT 1
@@ -41,6 +43,13 @@ struct QueueCounts {
 };
 
 enum class RemoveOutcome { NotFound, Canceled, Deleted };
+
+// A worker as the store last heard from it (a claim or a heartbeat).
+struct WorkerSeen {
+  std::string id;      // its --id (host and pid by default)
+  std::string job_id;  // the job it held then ("" : it found none)
+  int64_t age_ms = 0;  // since then
+};
 
 // Jobs announced as changed (created, claimed, progressed, ended, deleted).
 struct JobChanges {
@@ -129,6 +138,9 @@ class JobStore {
   virtual RemoveOutcome cancel_or_delete(const std::string& id) = 0;
 
   virtual QueueCounts counts() = 0;
+  // The workers heard from in the last `within_ms`, from every host (PostgreSQL); a store whose
+  // workers are one host's children (SQLite) returns none (the server's supervisor knows them).
+  virtual std::vector<WorkerSeen> seen_workers(int64_t within_ms) = 0;
 
   // Change announcements, so nobody polls the store to notice a change: PostgreSQL's
   // LISTEN/NOTIFY (from any process on the database), the SQLite store's own writes in this

@@ -25,9 +25,7 @@
 #include "postgresql/pg_files.h"
 #include "queue/job_store.h"
 
-namespace stipple::queue::pg {
-class Connection;
-}
+#include "postgresql/pg_conn.h"
 
 namespace stipple::queue {
 
@@ -48,7 +46,7 @@ class PgStore final : public FileLayoutStore {
   PgStore(const PgStore&) = delete;
   PgStore& operator=(const PgStore&) = delete;
 
-  SubmitResult submit(const NewJob& job) override;
+  SubmitResult submit(const NewJob& nj) override;
   std::optional<JobRecord> get(const std::string& id) override;
   std::vector<JobRecord> list(int limit, const std::string& after_id) override;
   std::optional<JobRecord> claim(const std::string& worker_id, int64_t lease_ms) override;
@@ -62,6 +60,7 @@ class PgStore final : public FileLayoutStore {
   int requeue_expired() override;
   RemoveOutcome cancel_or_delete(const std::string& id) override;
   QueueCounts counts() override;
+  std::vector<WorkerSeen> seen_workers(int64_t within_ms) override;
   void check_writable() override;
 
   // Local copies of the database's files, fetched into the cache on first use.
@@ -94,6 +93,7 @@ class PgStore final : public FileLayoutStore {
   PgStoreParams params_;
   std::mutex mu_;  // one connection per store; a transaction is per connection
   std::unique_ptr<pg::Connection> db_;
+  std::unique_ptr<pg::ConnectionPool> readers_;  // get(), list(), counts(): no lock of ours
   mutable std::mutex bulk_mu_;  // the file-transfer connection (uploads, downloads, complete)
   std::unique_ptr<pg::Connection> bulk_;
   mutable pg::FileCache cache_;
