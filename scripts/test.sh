@@ -16,29 +16,63 @@ cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DSTIPPLE_BUILD_TESTS
 cmake --build "$build" -j "$jobs"
 ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 900
 
-# Stages 4 and 5 (sanitizers, fuzzing) run with STIPPLE_TEST_SANITIZERS=1 (not yet in CI: see README).
-if [ "${STIPPLE_TEST_SANITIZERS:-0}" = 0 ]; then
-  echo "test.sh: sanitizer and fuzz stages skipped (run them with STIPPLE_TEST_SANITIZERS=1)"
-  exit 0
-fi
-
-# 4. Sanitizer build: the unit and integration tests (no benchmarks, web or browser tests).
-# JobRunner.MemoryLimitStopsAGreedyJob is left out: AddressSanitizer cannot run under the
-# RLIMIT_AS that test is about, so a sanitized job runner sets none (worker/service/job_runner.cpp).
-# The integration tests run on SQLite only here (their *.postgresql twins run the same server code
-# in stage 3), and the crash soak (timing of kills, not memory safety) and the load tests
-# (thousands of connections, slow under ASan) run in stage 3 only: CI stays well under 30 minutes.
-# Line tables only (-g1): whole stacks in the reports at a fraction of the compile time of -g.
-cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-      -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" -DSTIPPLE_BUILD_TESTS=ON \
-      -DSTIPPLE_BUILD_BENCHMARKS=OFF -DSTIPPLE_BUILD_WEB=OFF -DSTIPPLE_SANITIZE=address,undefined
-cmake --build build-asan -j "$jobs"
+# 4. Sanitizer build (clang, AddressSanitizer + UBSan, with libFuzzer's coverage instrumentation so
+# stage 5's fuzz targets come from the same build): the tests where memory bugs live (parsers,
+# server, stores, job runner, worker) and the programs they run. It must stay cheap (CI has 2 cores
+# and no compiler cache): -O1 with line tables only, unity builds, lld; the test executables below
+# are left out (STIPPLE_SKIP_TESTS: not built, not run), each for its reason:
+skip=(
+  subdivision_test        # engine numerics on flat arrays, run in stage 3; the integration tests
+  patch_fusion_test       #   below run the whole pipeline under the sanitizers through the worker
+  token_relaxation_test   #   (same reason)
+  point_hierarchy_test    #   (same reason)
+  spacing_test            #   (same reason)
+  coverage_test           #   (same reason)
+  hard_surfaces_test      #   (same reason)
+  scene_eval_test         # CPU scene evaluation, numerics (stage 3); the glTF reader is tested here
+  scene_build_test        # one pipeline per object: minutes of engine time under ASan (stage 3)
+  baseline_test           # the paper's RTA baseline, OpenMesh numerics, not a product path
+  pipeline_test           # the pipeline on larger meshes; the worker runs it here on small ones
+  cli_build_test          # `stipple build` end to end: the same pipeline as pipeline_test
+  preview_test            # OSMesa rendering: the work is in uninstrumented Mesa, slow under ASan
+  print_test              # SVG/PDF/poster rendering through cairo and OSMesa (same reason)
+  crash_soak_test         # timing of kills, not memory safety (stage 3)
+  server_load_test        # thousands of connections: minutes under ASan, the same code as abuse
+)
+asan="${STIPPLE_ASAN_BUILD_DIR:-build-asan}"
+cmake -S . -B "$asan" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+      -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 \
+      -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only -DNDEBUG" \
+      -DCMAKE_EXE_LINKER_FLAGS=-fuse-ld=lld -DCMAKE_UNITY_BUILD=ON \
+      -DSTIPPLE_BUILD_TESTS=ON -DSTIPPLE_BUILD_FUZZERS=ON -DSTIPPLE_BUILD_BENCHMARKS=OFF \
+      -DSTIPPLE_BUILD_WEB=OFF -DSTIPPLE_SANITIZE=address,undefined,fuzzer-no-link \
+      -DSTIPPLE_SKIP_TESTS="$(IFS=';'; echo "${skip[*]}")"
+cmake --build "$asan" -j "$jobs"
+# Left out of the run as well, each for its reason:
+not_run=(
+  # AddressSanitizer cannot run under the RLIMIT_AS this test is about (a sanitized job runner
+  # sets none: worker/service/job_runner.cpp).
+  '^JobRunner\.MemoryLimitStopsAGreedyJob$'
+  # The same server code as their SQLite runs (the PostgreSQL store itself is tested here by
+  # job_store_test and pg_store_test).
+  '\.postgresql$'
+  # Kills and restarts during jobs of 60,000-150,000 points, sized to outlast the kills: minutes
+  # of engine time each under ASan, about process lifecycles (stage 3), not memory.
+  '^ServerResilienceTest\.(KilledWorkerJobIsQueuedAgainAndSucceeds|RestartWithJobsQueuedAndRunningFinishesThemAll|GracefulStopGivesRunningJobsBackToTheQueue|FortyUploadsFromEightClientsAllSucceedExactlyOnce|ThreeServerKillsDuringOneJobDoNotFailIt)$'
+  # Renders until the view bound is reached (a minute under ASan); the bound's code runs in
+  # ViewRendererTest here.
+  '^ViewExportTest\.OneReaderCannotMakeTheServerRenderWithoutBound$'
+)
 # handle_segv=0: a job that crashes must die of its signal, as JobRunner.CrashIsReportedAsRetryable
 # checks (memory errors are still caught by the instrumentation, not by a SIGSEGV handler).
+# Leaks inside third-party libraries: scripts/lsan-suppressions.txt.
 ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1:handle_segv=0 \
+LSAN_OPTIONS="suppressions=$PWD/scripts/lsan-suppressions.txt:print_suppressions=0" \
 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --test-dir build-asan --output-on-failure -j "$jobs" --timeout 900 -L 'unit|integration' \
-        -E '^JobRunner\.MemoryLimitStopsAGreedyJob$|\.postgresql$|^CrashSoak\.|^ServerLoadTest\.'
+  ctest --test-dir "$asan" --output-on-failure -j "$jobs" --timeout 600 -L 'unit|integration' \
+        -E "$(IFS='|'; echo "${not_run[*]}")"
 
-# 5. Short fuzz run: every libFuzzer target of tests/fuzz/ (clang, build-fuzz/) for a few seconds.
-tests/fuzz/run "${STIPPLE_FUZZ_SECONDS:-20}"
+# 5. Short fuzz run: every libFuzzer target of tests/fuzz/ from the build of stage 4, a few seconds
+# each, as many at once as there are cores.
+STIPPLE_FUZZ_BUILD_DIR="$asan" STIPPLE_FUZZ_SKIP_BUILD=1 STIPPLE_FUZZ_PARALLEL="$jobs" \
+  tests/fuzz/run "${STIPPLE_FUZZ_SECONDS:-10}"

@@ -32,6 +32,17 @@ set_tests_properties(pg_server_stop PROPERTIES FIXTURES_CLEANUP pg_server LABELS
 set(STIPPLE_SHARED_MESHES "${PROJECT_SOURCE_DIR}/../shared/meshes" CACHE PATH
     "Folder of the optional public test meshes")
 
+# A test executable named in STIPPLE_SKIP_TESTS is neither built by default nor run (the sanitized
+# build of scripts/test.sh leaves out the engine's numeric tests, each with its reason there).
+set(STIPPLE_SKIP_TESTS "" CACHE STRING "Test executables left out of this build (a ; list)")
+function(stipple_discover_tests name)
+  if(name IN_LIST STIPPLE_SKIP_TESTS)
+    set_target_properties(${name} PROPERTIES EXCLUDE_FROM_ALL TRUE)
+  else()
+    gtest_discover_tests(${name} ${ARGN})
+  endif()
+endfunction()
+
 # stipple_add_unit_test(<name> <libraries...>): tests/unit/<name>.cpp as one gtest executable.
 function(stipple_add_unit_test name)
   add_executable(${name} unit/${name}.cpp)
@@ -39,7 +50,7 @@ function(stipple_add_unit_test name)
   target_compile_definitions(${name} PRIVATE
     STIPPLE_SHARED_MESHES="${STIPPLE_SHARED_MESHES}")
   stipple_target_defaults(${name})
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit)
+  stipple_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit)
 endfunction()
 
 # Unit tests, one per module (keep in the order of the architecture).
@@ -73,13 +84,13 @@ add_executable(job_store_test unit/job_store_test.cpp)
 target_link_libraries(job_store_test PRIVATE stipple_stores stipple_pg_test_support
                       GTest::gtest_main)
 stipple_target_defaults(job_store_test)
-gtest_discover_tests(job_store_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit
+stipple_discover_tests(job_store_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit
                      FIXTURES_REQUIRED pg_server)
 add_executable(pg_store_test unit/pg_store_test.cpp)
 target_link_libraries(pg_store_test PRIVATE stipple_stores stipple_pg_test_support
                       GTest::gtest_main)
 stipple_target_defaults(pg_store_test)
-gtest_discover_tests(pg_store_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit
+stipple_discover_tests(pg_store_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit
                      FIXTURES_REQUIRED pg_server)
 target_link_libraries(sqlite_store_test PRIVATE SQLite::SQLite3)
 stipple_add_unit_test(data_dir_test stipple_stores)
@@ -163,11 +174,11 @@ function(stipple_add_integration_test name)
   add_dependencies(${name} stipple-server stipple-worker stipple)
   target_link_libraries(${name} PRIVATE stipple_pg_test_support)
   stipple_target_defaults(${name})
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES LABELS integration
+  stipple_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES LABELS integration
                        TIMEOUT 300)
   # The same suite against the PostgreSQL store (one server per ctest run, the pg_server fixture).
   if(EXISTS "/usr/lib/postgresql/15/bin/initdb" OR DEFINED ENV{STIPPLE_PG_BIN})
-    gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST TEST_SUFFIX .postgresql
+    stipple_discover_tests(${name} DISCOVERY_MODE PRE_TEST TEST_SUFFIX .postgresql
                          PROPERTIES LABELS integration TIMEOUT 300 FIXTURES_REQUIRED pg_server
                          ENVIRONMENT STIPPLE_TEST_STORE=postgresql)
   endif()

@@ -87,10 +87,17 @@ SqliteStore::SqliteStore(const fs::path& data_dir, SqliteStoreParams params)
     db_ = nullptr;
     throw Internal(db_path.string() + ": cannot open database: " + msg);
   }
-  sqlite3_busy_timeout(db_, params_.busy_timeout_ms);
-  exec(db_, "PRAGMA journal_mode=WAL");
-  exec(db_, "PRAGMA foreign_keys=ON");
-  sqlite::migrate(db_, kMigrations);
+  try {
+    sqlite3_busy_timeout(db_, params_.busy_timeout_ms);
+    exec(db_, "PRAGMA journal_mode=WAL");
+    exec(db_, "PRAGMA foreign_keys=ON");
+    sqlite::migrate(db_, kMigrations);
+  } catch (...) {
+    // A refused database (newer schema, unreadable) must not keep its handle and files open.
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw;
+  }
 }
 
 SqliteStore::~SqliteStore() { sqlite3_close(db_); }

@@ -26,6 +26,9 @@ stipple_add_fuzzer(fuzz_upload_checks upload_checks_fuzzer.cpp stipple_proto)
 target_sources(fuzz_upload_checks PRIVATE ${PROJECT_SOURCE_DIR}/server/upload_checks.cpp)
 target_include_directories(fuzz_upload_checks PRIVATE ${PROJECT_SOURCE_DIR}/server)
 stipple_add_fuzzer(fuzz_job_options job_options_fuzzer.cpp stipple_proto)
+# Scenes (worker/scene/): the glTF reader on bytes, OBJ groups through a file.
+stipple_add_fuzzer(fuzz_gltf gltf_fuzzer.cpp stipple_scene)
+stipple_add_fuzzer(fuzz_obj_groups obj_groups_fuzzer.cpp stipple_scene)
 
 # The seed corpora, written from the tests' generators (nothing binary is committed).
 add_executable(fuzz_seeds make_seeds.cpp)
@@ -34,4 +37,4 @@ stipple_target_defaults(fuzz_seeds)
 
 add_custom_target(stipple_fuzzers DEPENDS fuzz_mesh_obj fuzz_mesh_ply fuzz_mesh_stl fuzz_mesh_off
                   fuzz_hierarchy_draco fuzz_hierarchy_ply fuzz_upload_checks fuzz_job_options
-                  fuzz_seeds)
+                  fuzz_gltf fuzz_obj_groups fuzz_seeds)

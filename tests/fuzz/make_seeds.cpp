@@ -6,10 +6,13 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "../unit/format_test_util.h"
 #include "format/hierarchy_draco.h"
 #include "format/hierarchy_ply.h"
+#include "gltf_test_scenes.h"
 #include "mesh_generators.h"
 
 namespace fs = std::filesystem;
@@ -87,6 +90,30 @@ void request_seeds(const fs::path& root) {
   put(o, "bad", R"({"points":-1,"extra":[1,2,{"a":null}]})");
 }
 
+// Each test scene as a .glb and as a .gltf (base64 buffer); fuzz_gltf reads both from bytes.
+void gltf_seeds(const fs::path& root) {
+  const fs::path g = root / "fuzz_gltf";
+  const std::pair<const char*, test::GltfDoc> scenes[] = {
+      {"cylinder", test::make_bending_cylinder()},
+      {"heartbeat", test::make_heartbeat()},
+      {"three", test::make_static_three()},
+      {"keyed", test::make_keyed_triangle()},
+      {"strip_fan", test::make_strip_and_fan()}};
+  for (const auto& [name, doc] : scenes) {
+    const std::vector<uint8_t> glb = doc.to_glb();
+    put(g, std::string(name) + ".glb", std::string(glb.begin(), glb.end()));
+    put(g, std::string(name) + ".gltf", doc.to_gltf());
+  }
+}
+
+void obj_group_seeds(const fs::path& root) {
+  const fs::path o = root / "fuzz_obj_groups";
+  put(o, "groups.obj",
+      "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 0 0 1\nf 1 2 3\no first\nf 2 4 3\n"
+      "g  second part \nf 1 2 5\no first\nf 1 3 5 2\ng empty\n");
+  test::write_obj(test::make_icosahedron(), o / "ico.obj");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -95,11 +122,14 @@ int main(int argc, char** argv) {
     return 2;
   }
   const fs::path root = argv[1];
-  for (const char* d : {"fuzz_mesh_obj", "fuzz_mesh_ply", "fuzz_mesh_stl", "fuzz_mesh_off",
-                        "fuzz_hierarchy_ply", "fuzz_hierarchy_draco"})
+  for (const char* d :
+       {"fuzz_mesh_obj", "fuzz_mesh_ply", "fuzz_mesh_stl", "fuzz_mesh_off", "fuzz_hierarchy_ply",
+        "fuzz_hierarchy_draco", "fuzz_gltf", "fuzz_obj_groups"})
     fs::create_directories(root / d);
   mesh_seeds(root);
   hierarchy_seeds(root);
   request_seeds(root);
+  gltf_seeds(root);
+  obj_group_seeds(root);
   return 0;
 }

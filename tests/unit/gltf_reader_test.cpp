@@ -16,6 +16,7 @@
 
 #include "errors/errors.h"
 #include "gltf_test_scenes.h"
+#include "sanitizer_factor.h"
 
 namespace stipple {
 namespace {
@@ -253,13 +254,13 @@ TEST(GltfReader, RefusesHostileFilesNamingTheFaultUnderOneSecondAnd100MB) {
     }
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    EXPECT_LT(seconds, 1.0) << c.what;
+    EXPECT_LT(seconds, 1.0 * test::kSanitizerFactor) << c.what;
     if (seconds > slowest) slowest = seconds, slowest_case = c.what;
   }
   std::printf("slowest hostile case: %s, %.3f s; peak RSS %.1f MB\n", slowest_case.c_str(),
               slowest, double(peak_rss_bytes()) / (1 << 20));
   // The whole test process, every case included, stays under 100 MB at its peak.
-  EXPECT_LT(peak_rss_bytes(), size_t(100) << 20);
+  EXPECT_LT(double(peak_rss_bytes()), double(size_t(100) << 20) * test::kSanitizerFactor);
 }
 
 TEST(GltfReader, RefusesSelfParentAndMissingChild) {

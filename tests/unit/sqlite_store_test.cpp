@@ -5,6 +5,7 @@
 #include <atomic>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <set>
 #include <thread>
 
@@ -73,6 +74,21 @@ TEST_F(SqliteStoreTest, DatabaseFromANewerProgramIsRefused) {
   ASSERT_EQ(sqlite3_exec(db, "PRAGMA user_version = 99", nullptr, nullptr, nullptr), SQLITE_OK);
   sqlite3_close(db);
   EXPECT_THROW(SqliteStore(dir_, params()), Internal);
+}
+
+// Found by LeakSanitizer: a constructor that threw after opening kept the connection open.
+TEST_F(SqliteStoreTest, RefusedDatabaseLeavesNoFileOpen) {
+  { SqliteStore store(dir_, params()); }
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open((dir_ / "stipple.db").c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db, "PRAGMA user_version = 99", nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(db);
+  const auto open_files = [] {
+    return std::distance(fs::directory_iterator("/proc/self/fd"), fs::directory_iterator());
+  };
+  const auto before = open_files();
+  for (int i = 0; i < 3; ++i) EXPECT_THROW(SqliteStore(dir_, params()), Internal);
+  EXPECT_EQ(open_files(), before);
 }
 
 }  // namespace
