@@ -13,7 +13,7 @@ pkgs=(build-essential cmake ninja-build pkg-config git
       libcairo2-dev librsvg2-bin poppler-utils
       libtinygltf-dev
       libgtest-dev libgmock-dev libbenchmark-dev
-      clang-14 libclang-rt-14-dev
+      clang-14 libclang-rt-14-dev lld  # lld: the sanitizer build links with it (scripts/test.sh)
       curl
       clang-tidy)  # the lint stage: ctest clang_tidy (scripts/clang-tidy.sh)
 # Node.js: keep a preinstalled one (it ships npm); otherwise Debian's.

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Sets up a fresh Debian 12 machine and passes every test: unit, integration, web and browser, then
 # the unit and integration tests again under AddressSanitizer and UBSan, then a short fuzz run.
-# Usage: scripts/test.sh            (build dirs: build/, build-asan/, build-fuzz/; override the
-#        first with STIPPLE_BUILD_DIR, the fuzz time per target with STIPPLE_FUZZ_SECONDS)
+# Usage: scripts/test.sh            (build dirs: build/ and build-asan/, which also holds the fuzz
+#        targets; override them with STIPPLE_BUILD_DIR and STIPPLE_ASAN_BUILD_DIR, the fuzz time
+#        per target with STIPPLE_FUZZ_SECONDS)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs="$(nproc)"

@@ -35,7 +35,12 @@ set(STIPPLE_SHARED_MESHES "${PROJECT_SOURCE_DIR}/../shared/meshes" CACHE PATH
 # A test executable named in STIPPLE_SKIP_TESTS is neither built by default nor run (the sanitized
 # build of scripts/test.sh leaves out the engine's numeric tests, each with its reason there).
 set(STIPPLE_SKIP_TESTS "" CACHE STRING "Test executables left out of this build (a ; list)")
+# Every test executable passes here. A sanitized build compiles the test code itself at -O0 (half
+# the compile time of -O1; the libraries and programs under test keep their flags).
 function(stipple_discover_tests name)
+  if(STIPPLE_SANITIZE)
+    target_compile_options(${name} PRIVATE -O0)
+  endif()
   if(name IN_LIST STIPPLE_SKIP_TESTS)
     set_target_properties(${name} PROPERTIES EXCLUDE_FROM_ALL TRUE)
   else()

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -243,7 +244,8 @@ TEST(GltfReader, RefusesHostileFilesNamingTheFaultUnderOneSecondAnd100MB) {
   std::string slowest_case;
   for (const Hostile& c : hostile_cases()) {
     const std::vector<uint8_t> bytes = c.bytes();
-    const auto start = std::chrono::steady_clock::now();
+    // CPU time, not wall time: the bound must hold on a loaded machine too.
+    const std::clock_t start = std::clock();
     try {
       read_gltf_from_bytes(bytes, "hostile.glb");
       ADD_FAILURE() << c.what << ": accepted";
@@ -252,8 +254,7 @@ TEST(GltfReader, RefusesHostileFilesNamingTheFaultUnderOneSecondAnd100MB) {
           << c.what << ": " << e.what();
       EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << c.what;
     }
-    const double seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double seconds = double(std::clock() - start) / CLOCKS_PER_SEC;
     EXPECT_LT(seconds, 1.0 * test::kSanitizerFactor) << c.what;
     if (seconds > slowest) slowest = seconds, slowest_case = c.what;
   }
