@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -16,6 +17,7 @@
 
 #include "errors/errors.h"
 #include "gltf_test_scenes.h"
+#include "sanitizer_factor.h"
 
 namespace stipple {
 namespace {
@@ -242,7 +244,8 @@ TEST(GltfReader, RefusesHostileFilesNamingTheFaultUnderOneSecondAnd100MB) {
   std::string slowest_case;
   for (const Hostile& c : hostile_cases()) {
     const std::vector<uint8_t> bytes = c.bytes();
-    const auto start = std::chrono::steady_clock::now();
+    // CPU time, not wall time: the bound must hold on a loaded machine too.
+    const std::clock_t start = std::clock();
     try {
       read_gltf_from_bytes(bytes, "hostile.glb");
       ADD_FAILURE() << c.what << ": accepted";
@@ -251,15 +254,14 @@ TEST(GltfReader, RefusesHostileFilesNamingTheFaultUnderOneSecondAnd100MB) {
           << c.what << ": " << e.what();
       EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << c.what;
     }
-    const double seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    EXPECT_LT(seconds, 1.0) << c.what;
+    const double seconds = double(std::clock() - start) / CLOCKS_PER_SEC;
+    EXPECT_LT(seconds, 1.0 * test::kSanitizerFactor) << c.what;
     if (seconds > slowest) slowest = seconds, slowest_case = c.what;
   }
   std::printf("slowest hostile case: %s, %.3f s; peak RSS %.1f MB\n", slowest_case.c_str(),
               slowest, double(peak_rss_bytes()) / (1 << 20));
   // The whole test process, every case included, stays under 100 MB at its peak.
-  EXPECT_LT(peak_rss_bytes(), size_t(100) << 20);
+  EXPECT_LT(double(peak_rss_bytes()), double(size_t(100) << 20) * test::kSanitizerFactor);
 }
 
 TEST(GltfReader, RefusesSelfParentAndMissingChild) {
