@@ -267,6 +267,8 @@ TEST_F(ServerApiTest, EveryDocumentedRouteIsServed) {
     // DELETE on an unknown id: the route answers "no job", and the real job survives.
     std::string id = method == "delete" ? std::string(32, '0') : job["id"].get<std::string>();
     std::string path = std::regex_replace(templ, std::regex("\\{id\\}"), id);
+    // A mesh job has no objects: the scene routes answer a routed 404 naming the object.
+    path = std::regex_replace(path, std::regex("\\{object\\}"), "0");
     httplib::Result r = method == "get"      ? cli.Get(path.c_str())
                         : method == "post"   ? cli.Post(path.c_str(), "", "model/obj")
                         : method == "delete" ? cli.Delete(path.c_str())

@@ -147,9 +147,13 @@ TEST_F(SurfaceColourTest, TruncatedJpegIsRefused) {
   expect_refused_fast(obj, "truncated JPEG");
 }
 
-TEST_F(SurfaceColourTest, MissingMtlIsNamed) {
+// An OBJ sent without its .mtl (the usual case for scans exported with materials) still builds:
+// the geometry, without colour. Names that leave the folder are still refused (below).
+TEST_F(SurfaceColourTest, MissingMtlLibraryLoadsTheGeometryWithoutColour) {
   const auto p = write("a.obj", "mtllib nowhere.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
-  expect_refused_fast(p, "material library 'nowhere.mtl' does not exist");
+  const LoadResult r = load_mesh(p);
+  EXPECT_EQ(r.mesh.triangles.size(), 1u);
+  EXPECT_TRUE(r.colour.empty());
 }
 
 TEST_F(SurfaceColourTest, MissingTextureIsNamed) {

@@ -9,8 +9,8 @@ namespace stipple::mesh_input {
 
 namespace fs = std::filesystem;
 
-fs::path resolve_asset(const fs::path& base, std::string_view name, std::string_view what,
-                       const std::string& source) {
+std::optional<fs::path> find_asset(const fs::path& base, std::string_view name,
+                                   std::string_view what, const std::string& source) {
   const std::string shown = excerpt(name, 200);
   auto refuse = [&](const std::string& why) {
     throw InvalidInput(source + ": " + std::string(what) + " '" + shown + "' " + why);
@@ -33,12 +33,22 @@ fs::path resolve_asset(const fs::path& base, std::string_view name, std::string_
     p /= part;
     std::error_code ec;
     const fs::file_status st = fs::symlink_status(p, ec);
-    if (ec || !fs::exists(st)) refuse("does not exist");
+    if (ec || !fs::exists(st)) return std::nullopt;
     if (fs::is_symlink(st)) refuse("is or passes through a symbolic link");
   }
   std::error_code ec;
   if (!fs::is_regular_file(fs::symlink_status(p, ec))) refuse("is not a regular file");
   return p;
+}
+
+fs::path resolve_asset(const fs::path& base, std::string_view name, std::string_view what,
+                       const std::string& source) {
+  std::optional<fs::path> p = find_asset(base, name, what, source);
+  if (!p) {
+    throw InvalidInput(source + ": " + std::string(what) + " '" + excerpt(name, 200) +
+                       "' does not exist");
+  }
+  return *p;
 }
 
 }  // namespace stipple::mesh_input

@@ -1,11 +1,13 @@
 #include "mesh/obj_appearance.h"
 
+#include <optional>
 #include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <system_error>
 
 #include "errors/errors.h"
@@ -188,7 +190,11 @@ class Reader {
     std::string_view name;
     while (next_word(rest, j, name)) {
       const std::string source = path_.string();
-      const fs::path p = resolve_asset(base_, name, "material library", source);
+      // A missing library is common (an OBJ sent without its .mtl) and costs only the colour, as
+      // in every viewer; a name that leaves the folder is still refused by find_asset.
+      const std::optional<fs::path> found = find_asset(base_, name, "material library", source);
+      if (!found) continue;
+      const fs::path& p = *found;
       const std::string text = read_text(p, p.string(), params_.max_mtl_bytes);
       read_mtl(p, text);
     }
