@@ -215,7 +215,8 @@ TEST(SceneBuild, ObjWithThreeGroupsBuildsThreeObjectsAndOneGroupStaysOneMesh) {
 }
 
 // `stipple render` of a scene folder: one frame at a time of a clip with per-object styles, an
-// image sequence, and an unknown object named in --style refused with the known ones (exit 2).
+// image sequence, `stipple export` of the points at a time, and an unknown object named in
+// --style refused with the known ones (exit 2).
 TEST(SceneBuild, CliRendersFramesOfAScene) {
   const fs::path dir = temp_dir("render");
   test::write_bytes(dir / "heart.glb", test::make_heartbeat().to_glb());
@@ -237,6 +238,14 @@ TEST(SceneBuild, CliRendersFramesOfAScene) {
             0);
   for (const char* f : {"frame_0000.png", "frame_0001.png", "frame_0002.png"})
     EXPECT_TRUE(fs::exists(dir / "frames" / f)) << f;
+  // `stipple export` of the scene: every point at that time, with its object.
+  EXPECT_EQ(run_cli("export " + out + " -o '" + (dir / "points.ply").string() + "' --time 0.3",
+                    dir / "err.txt"),
+            0);
+  std::ifstream ply(dir / "points.ply", std::ios::binary);
+  const std::string head((std::istreambuf_iterator<char>(ply)), {});
+  EXPECT_NE(head.find("property int object"), std::string::npos);
+  EXPECT_NE(head.find("element vertex 3"), std::string::npos);
   EXPECT_EQ(run_cli("render " + out + " -o '" + (dir / "g.png").string() + "' --style lung=shaded",
                     dir / "err.txt"),
             2);

@@ -52,6 +52,7 @@ void expect_points_on_deformed_faces(const test::GltfDoc& doc, const std::string
     const ScenePose ref = evaluate_scene(input, at);
     const double tol = 1e-5 * bbox_diagonal(ref);
     const SceneFrame frame = animator.frame(at);
+    const SceneFrame exported = reference_frame(result, at);
     for (size_t k = 0; k < input.objects.size(); ++k) {
       const PointHierarchy& h = result.objects[k];
       const auto& faces = built.index["objects"][k]["faces"]["triangle"];
@@ -78,6 +79,14 @@ void expect_points_on_deformed_faces(const test::GltfDoc& doc, const std::string
         ASSERT_GT(cosn * cos_rest, 0.0) << name << " side of point " << i;
         ASSERT_NEAR(frame.points.radius[j], h.radius[i] * ref.area_stretch[t], 1e-4 * h.radius[i])
             << name << " radius of point " << i;
+        // The exported points (the CPU reference frame) likewise.
+        double e2 = 0;
+        for (size_t e = 0; e < 3; ++e) {
+          const double p = (1 - u - v) * ref.positions[c[0]][e] + u * ref.positions[c[1]][e] +
+                           v * ref.positions[c[2]][e];
+          e2 += (exported.points.position[j][e] - p) * (exported.points.position[j][e] - p);
+        }
+        ASSERT_LE(std::sqrt(e2), tol) << name << " exported point " << i;
         ++checked;
       }
     }

@@ -132,6 +132,68 @@ SceneFrame SceneAnimator::frame(const PoseParams& pose) {
   return f;
 }
 
+SceneFrame reference_frame(const SceneResult& result, const PoseParams& pose) {
+  const Scene& s = result.scene;
+  const ScenePose rest = evaluate_scene(s), now = evaluate_scene(s, pose);
+  SceneFrame f;
+  for (const auto& p : now.positions)
+    f.mesh.positions.push_back({float(p[0]), float(p[1]), float(p[2])});
+  for (const auto& t : s.triangles) f.mesh.triangles.push_back({t[0], t[1], t[2]});
+  for (size_t k = 0; k < result.objects.size(); ++k) {
+    const PointHierarchy& h = result.objects[k];
+    f.point_begin.push_back(uint32_t(f.points.size()));
+    f.face_begin.push_back(s.objects.triangle_begin[k]);
+    for (size_t i = 0; i < h.size(); ++i) {
+      const size_t t = s.objects.triangle_begin[k] + size_t(h.face[i]);
+      const auto& c = s.triangles[t];
+      const double u = h.uv[i][0], v = h.uv[i][1];
+      std::array<float, 3> p, n;
+      const float side = side_of(s, rest, k, h, i);
+      for (size_t e = 0; e < 3; ++e) {
+        p[e] = float((1 - u - v) * now.positions[c[0]][e] + u * now.positions[c[1]][e] +
+                     v * now.positions[c[2]][e]);
+        n[e] = side * float(now.face_normals[t][e]);
+      }
+      f.points.position.push_back(p);
+      f.points.normal.push_back(n);
+      f.points.radius.push_back(float(h.radius[i] * now.area_stretch[t]));
+      f.points.level.push_back(h.level[i]);
+      f.points.face.push_back(h.face[i]);
+      f.points.uv.push_back(h.uv[i]);
+    }
+  }
+  f.point_begin.push_back(uint32_t(f.points.size()));
+  f.face_begin.push_back(uint32_t(s.triangles.size()));
+  return f;
+}
+
+void write_frame_ply(const SceneFrame& f, const fs::path& path, const std::string& comment) {
+  const fs::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    out << "ply\nformat binary_little_endian 1.0\ncomment " << comment << "\nelement vertex "
+        << f.points.size()
+        << "\nproperty float x\nproperty float y\nproperty float z\nproperty float nx\n"
+           "property float ny\nproperty float nz\nproperty float radius\nproperty int object\n"
+           "property int level\nproperty int face\nproperty float u\nproperty float v\n"
+           "end_header\n";
+    for (size_t k = 0; k + 1 < f.point_begin.size(); ++k)
+      for (uint32_t i = f.point_begin[k]; i < f.point_begin[k + 1]; ++i) {
+        const auto& p = f.points;
+        const float a[7] = {p.position[i][0], p.position[i][1], p.position[i][2], p.normal[i][0],
+                            p.normal[i][1],   p.normal[i][2],   p.radius[i]};
+        const int32_t b[3] = {int32_t(k), p.level[i], p.face[i]};
+        out.write(reinterpret_cast<const char*>(a), sizeof a);
+        out.write(reinterpret_cast<const char*>(b), sizeof b);
+        out.write(reinterpret_cast<const char*>(p.uv[i].data()), 2 * sizeof(float));
+      }
+    if (!out) throw Internal(path.string() + ": cannot write");
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) throw Internal(path.string() + ": cannot write: " + ec.message());
+}
+
 PointHierarchy sorted_by_radius(const SceneFrame& frame, std::vector<int32_t>* object_of) {
   const PointHierarchy& p = frame.points;
   std::vector<uint32_t> order(p.size());

@@ -54,6 +54,16 @@ class SceneAnimator {
   std::unique_ptr<Impl> impl_;
 };
 
+// The same frame computed on the CPU in double precision (scene_eval: the reference `stipple
+// export` writes); `mesh` as in SceneAnimator::frame.
+SceneFrame reference_frame(const SceneResult& result, const PoseParams& pose);
+
+// Writes `frame`'s points as a binary little-endian PLY: float x y z nx ny nz radius, int object,
+// int level, int face, float u v (`face` object-local, as in the hierarchy), with `comment` lines
+// naming the clip and time. Internal when the file cannot be written.
+void write_frame_ply(const SceneFrame& frame, const std::filesystem::path& path,
+                     const std::string& comment);
+
 // The points of `frame` sorted by radius, largest first (stable), as the stipple renderer needs
 // them; `object_of` (when given) receives each sorted point's object.
 PointHierarchy sorted_by_radius(const SceneFrame& frame, std::vector<int32_t>* object_of = nullptr);
