@@ -157,7 +157,8 @@ add_library(stipple_worker_service
   service/worker_service.cpp
 )
 target_link_libraries(stipple_worker_service PUBLIC stipple_job_runner stipple_stores
-                      stipple_pipeline PRIVATE stipple_preview stipple_scene_build)
+                      stipple_pipeline PRIVATE stipple_preview stipple_scene_build
+                                               stipple_scene_render)
 stipple_target_defaults(stipple_worker_service)
 
 add_executable(stipple-worker service/worker_main.cpp)

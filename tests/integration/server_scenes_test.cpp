@@ -37,6 +37,12 @@ TEST_F(ServerApiTest, GlbUploadsBuildAsScenesAndServeTheirFiles) {
     EXPECT_EQ(r->status, 200) << f << ": " << r->body;
     EXPECT_FALSE(r->get_header_value("ETag").empty()) << f;
   }
+  // The previews show frames of the first clip.
+  EXPECT_EQ(job["result"]["files"].count("preview.png"), 1u) << job.dump();
+  auto preview = cli.Get(base + "/preview.png");
+  ASSERT_TRUE(preview);
+  EXPECT_EQ(preview->status, 200);
+  EXPECT_EQ(preview->get_header_value("Content-Type"), "image/png");
   auto missing = cli.Get(base + "/objects/7/hierarchy.drc");
   ASSERT_TRUE(missing);
   EXPECT_EQ(missing->status, 404);

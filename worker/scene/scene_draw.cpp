@@ -196,4 +196,25 @@ Image draw_scene_frame(const SceneFrame& frame, const Box& box, const preview::V
   return out;
 }
 
+void write_scene_previews(const std::filesystem::path& dir) {
+  const SceneResult result = read_scene_result(dir);
+  const Scene& s = result.scene;
+  const int clip = s.clips.size() > 0 ? 0 : -1;
+  const Box box = clip_box(s, clip);
+  SceneAnimator animator(result);
+  const SceneDrawParams params;
+  std::vector<Image> views;
+  for (int i = 0; i < 3; ++i) {
+    preview::ViewParams v;
+    if (clip < 0) v.azimuth_deg = 45.0 * i;  // no clip: three sides of the rest pose
+    const double t = clip < 0 ? 0.0 : s.clips.duration[size_t(clip)] * i / 3.0;
+    views.push_back(draw_scene_frame(animator.frame({clip, t}), box, v, params));
+  }
+  preview::write_png(preview::side_by_side(views, {255, 255, 255}), dir / "preview.png");
+  preview::ViewParams small;
+  small.width = small.height = 256;
+  preview::write_png(draw_scene_frame(animator.frame({clip, 0.0}), box, small, params),
+                     dir / "thumbnail.png");
+}
+
 }  // namespace stipple

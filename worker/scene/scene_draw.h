@@ -4,6 +4,7 @@
 // them hidden behind opaque objects in front), shaded (grey Lambert polygons under the same
 // lights), hidden. Composed from passes of the single-mesh stipple renderer.
 #include <array>
+#include <filesystem>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -37,5 +38,11 @@ struct SceneDrawParams {
 // Throws InvalidInput for parameters out of range.
 preview::Image draw_scene_frame(const SceneFrame& frame, const Box& box,
                                 const preview::ViewParams& view, const SceneDrawParams& params);
+
+// preview.png and thumbnail.png of a scene folder (the worker's previews of a scene job): three
+// frames of the first clip at 0, 1/3 and 2/3 of its duration side by side, 3 x 512 x 512 (three
+// views of the rest pose, like a mesh's, when there is no clip), and the first frame at 256 x 256.
+// Throws what read_scene_result and the renderer throw.
+void write_scene_previews(const std::filesystem::path& dir);
 
 }  // namespace stipple

@@ -13,6 +13,7 @@
 #include "preview/previews.h"
 #include "queue/content_hash.h"
 #include "scene/scene_build.h"
+#include "scene/scene_draw.h"
 
 namespace stipple::worker {
 namespace {
@@ -48,15 +49,24 @@ bool writes_refused(queue::JobStore& store, const fs::path& out, const WorkerPar
   }
 }
 
-// A .glb / .gltf upload: the CLI's build_scene() (proto/scene-format.md). Scene results have no
-// previews yet; their files sit in objects/<k>/ beside scene.json and scene.glb.
+// A .glb / .gltf upload: the CLI's build_scene() (proto/scene-format.md); its files sit in
+// objects/<k>/ beside scene.json and scene.glb, the previews show frames of the first clip.
 nlohmann::json run_scene_job(const fs::path& input, const fs::path& out, const JobOptions& o,
                              const ChildProgress& progress) {
   SceneBuildResult r =
       build_scene(input, out, o, {}, [&](std::string_view stage, double f) { progress(stage, f); });
+  progress("preview", 0.0);
+  bool previews = true;
+  try {  // frames of the first clip (scene_draw.h)
+    write_scene_previews(out);
+  } catch (const std::exception& e) {
+    previews = false;
+    std::fprintf(stderr, "stipple-worker: previews skipped: %s\n", e.what());
+  }
+  progress("preview", 1.0);
   return nlohmann::json{{"points", r.points},
                         {"levels", 0},
-                        {"previews", false},
+                        {"previews", previews},
                         {"objects", r.index["objects"].size()}};
 }
 
