@@ -294,9 +294,10 @@ TEST(GltfAssets, PassTheKhronosValidator) {
   test::write_bytes(dir / "static_three.glb", test::make_static_three().to_glb());
   test::write_bytes(dir / "keyed_triangle.glb", test::make_keyed_triangle().to_glb());
   test::write_bytes(dir / "strip_and_fan.glb", test::make_strip_and_fan().to_glb());
+  test::write_bytes(dir / "inflating_sphere.glb", test::make_inflating_sphere().to_glb());
   std::string cmd = "'" + node + "' '" STIPPLE_VALIDATE_GLTF "' '" + web.string() + "'";
   for (const auto& f : {"cylinder.glb", "cylinder.gltf", "heartbeat.glb", "static_three.glb",
-                        "keyed_triangle.glb", "strip_and_fan.glb"})
+                        "keyed_triangle.glb", "strip_and_fan.glb", "inflating_sphere.glb"})
     cmd += " '" + (dir / f).string() + "'";
   cmd += " > '" + (dir / "report.txt").string() + "' 2>&1";
   const int status = std::system(cmd.c_str());

@@ -95,7 +95,7 @@ TEST(SceneBuild, SameInputAndSeedGiveTheSameBytes) {
     std::ifstream in(p, std::ios::binary);
     return std::string((std::istreambuf_iterator<char>(in)), {});
   };
-  for (const char* f : {"objects/0/hierarchy.drc", "objects/1/hierarchy.drc"})
+  for (const char* f : {"objects/0/hierarchy.drc", "objects/1/hierarchy.drc", "scene.glb"})
     EXPECT_EQ(bytes(dir / "a" / f), bytes(dir / "b" / f)) << f;
   fs::remove_all(dir);
 }
