@@ -10,7 +10,7 @@ pkgs=(build-essential cmake ninja-build pkg-config git
       libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev libssl-dev zlib1g-dev
       libpq-dev postgresql-15
       libosmesa6-dev libpng-dev
-      libjpeg62-turbo-dev  # textures (issue 11)
+      libjpeg62-turbo-dev libzip-dev  # textures and .zip uploads (issue 11)
       libcairo2-dev librsvg2-bin poppler-utils
       libtinygltf-dev
       libgtest-dev libgmock-dev libbenchmark-dev

@@ -13,7 +13,8 @@ target_sources(stipple_test_support PRIVATE support/gltf_writer.cpp support/gltf
 find_package(PNG REQUIRED)
 find_package(JPEG REQUIRED)
 target_sources(stipple_test_support PRIVATE support/colour_assets.cpp)
-target_link_libraries(stipple_test_support PRIVATE PNG::PNG JPEG::JPEG)
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
+target_link_libraries(stipple_test_support PRIVATE PNG::PNG JPEG::JPEG PkgConfig::LIBZIP)
 
 # A real PostgreSQL for the store tests (tests/support/pg_test_server.h): one server per ctest
 # run, started and stopped by the pg_server fixture; its URL in ${STIPPLE_PG_TEST_DIR}/url, where
@@ -58,6 +59,7 @@ stipple_add_unit_test(subdivision_test stipple_engine)
 stipple_add_unit_test(surface_colour_test stipple_engine)
 stipple_add_unit_test(hierarchy_colour_test stipple_pipeline stipple_format)
 stipple_add_unit_test(colour_tone_test stipple_preview stipple_pipeline stipple_format)
+stipple_add_unit_test(mesh_archive_test stipple_pipeline stipple_format)
 stipple_add_unit_test(patch_fusion_test stipple_engine)
 stipple_add_unit_test(token_relaxation_test stipple_engine)
 stipple_add_unit_test(point_hierarchy_test stipple_engine)

@@ -22,15 +22,17 @@ add_library(stipple_engine
   mesh/subdivision.cpp
   # Colour and texture input (issue 11).
   mesh/asset_path.cpp
+  mesh/mesh_archive.cpp
   mesh/obj_appearance.cpp
   mesh/surface_colour.cpp
   mesh/texture_image.cpp
 )
 find_package(PNG REQUIRED)
 find_package(JPEG REQUIRED)
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)  # its CMake config needs libzip-tools
 target_include_directories(stipple_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(stipple_engine PUBLIC stipple_proto Threads::Threads
-                      PRIVATE OpenMeshCore PNG::PNG JPEG::JPEG)
+                      PRIVATE OpenMeshCore PNG::PNG JPEG::JPEG PkgConfig::LIBZIP)
 stipple_target_defaults(stipple_engine)
 
 # Scenes: glTF 2.0 (tinygltf, Debian's shared build) and OBJ groups (through the engine's

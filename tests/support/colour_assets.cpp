@@ -2,11 +2,15 @@
 
 #include <jpeglib.h>
 #include <png.h>
+#include <sys/stat.h>
+#include <zip.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <stdexcept>
 
 #include "mesh_generators.h"
@@ -188,6 +192,37 @@ fs::path write_coloured_ply(const fs::path& dir, int subdivisions) {
     out.write(reinterpret_cast<const char*>(t.data()), 12);
   }
   return path;
+}
+
+void write_zip(const fs::path& path, const std::vector<ZipEntry>& entries) {
+  int err = 0;
+  zip_t* z = zip_open(path.c_str(), ZIP_CREATE | ZIP_TRUNCATE, &err);
+  if (!z) throw std::runtime_error("cannot create " + path.string());
+  for (const ZipEntry& e : entries) {
+    zip_source_t* src = zip_source_buffer(z, e.bytes.data(), e.bytes.size(), 0);
+    const zip_int64_t i = zip_file_add(z, e.name.c_str(), src, ZIP_FL_ENC_UTF_8);
+    if (i < 0) {
+      zip_source_free(src);
+      zip_discard(z);
+      throw std::runtime_error("cannot add " + e.name);
+    }
+    if (e.symlink)
+      zip_file_set_external_attributes(z, zip_uint64_t(i), 0, ZIP_OPSYS_UNIX,
+                                       zip_uint32_t(S_IFLNK | 0777) << 16);
+  }
+  if (zip_close(z) != 0) throw std::runtime_error("cannot write " + path.string());
+}
+
+std::vector<ZipEntry> folder_entries(const fs::path& dir) {
+  std::vector<ZipEntry> out;
+  for (const auto& f : fs::recursive_directory_iterator(dir)) {
+    if (!f.is_regular_file()) continue;
+    std::ifstream in(f.path(), std::ios::binary);
+    out.push_back({fs::relative(f.path(), dir).generic_string(),
+                   std::string(std::istreambuf_iterator<char>(in), {}), false});
+  }
+  std::sort(out.begin(), out.end(), [](auto& a, auto& b) { return a.name < b.name; });
+  return out;
 }
 
 }  // namespace stipple::test

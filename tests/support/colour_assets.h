@@ -35,4 +35,15 @@ bool checker_black(double x, double y, int squares);
 // The icosphere with uchar vertex colours: black where x < 0, white elsewhere (binary PLY).
 std::filesystem::path write_coloured_ply(const std::filesystem::path& dir, int subdivisions);
 
+// A .zip of `entries` (name, bytes; deflated), an entry with `symlink` set stored as a Unix
+// symbolic link to its bytes. Throws std::runtime_error.
+struct ZipEntry {
+  std::string name;
+  std::string bytes;
+  bool symlink = false;
+};
+void write_zip(const std::filesystem::path& path, const std::vector<ZipEntry>& entries);
+// Every regular file under `dir` as a zip entry named by its relative path.
+std::vector<ZipEntry> folder_entries(const std::filesystem::path& dir);
+
 }  // namespace stipple::test

@@ -202,9 +202,51 @@ void measure(const TriangleMesh& m, LoadStats& s) {
   s.surface_area = area;
 }
 
+bool is_zip(const fs::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
+  return ext == ".zip";
+}
+
+// A private temporary folder, removed with everything in it when this goes out of scope.
+class TempFolder {
+ public:
+  TempFolder() {
+    std::string tmpl = (fs::temp_directory_path() / "stipple-zip-XXXXXX").string();
+    if (!::mkdtemp(tmpl.data())) throw Internal("cannot create a temporary folder for a zip");
+    path_ = tmpl;
+  }
+  ~TempFolder() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  TempFolder(const TempFolder&) = delete;
+  TempFolder& operator=(const TempFolder&) = delete;
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
 }  // namespace
 
 LoadResult load_mesh(const fs::path& path, const LoadParams& params) {
+  if (is_zip(path)) {
+    checked_size(path, params);
+    TempFolder tmp;
+    const fs::path mesh = mesh_input::extract_mesh_archive(path, tmp.path(), params.archive);
+    try {
+      return load_mesh(mesh, params);
+    } catch (const InvalidInput& e) {
+      // Name the archive and the entry, not our temporary folder.
+      std::string m = e.what();
+      const std::string dir = tmp.path().string() + "/";
+      for (size_t at = m.find(dir); at != std::string::npos; at = m.find(dir))
+        m.replace(at, dir.size(), "");
+      throw InvalidInput(path.string() + ": " + m);
+    }
+  }
   const Format format = format_of(path);
   const uint64_t size = checked_size(path, params);
 

@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "format/triangle_mesh.h"
+#include "mesh/mesh_archive.h"
 #include "mesh/surface_colour.h"
 #include "mesh/texture_image.h"
 
@@ -19,6 +20,9 @@ struct LoadParams {
   bool read_colour = true;
   TextureParams texture;                            // limits of each texture
   uint64_t max_texture_pixels = uint64_t(1) << 25;  // all textures of one mesh together
+  // A `.zip` path: the mesh with its MTL and textures, extracted to a private temporary folder
+  // under these limits (mesh_archive.h) and loaded from there; messages name "<zip>: <entry>".
+  mesh_input::ArchiveParams archive;
 };
 
 struct LoadStats {
@@ -63,6 +67,8 @@ struct LoadResult {
 // ignored), OBJ `v x y z r g b` (0..1, or 0..255), OBJ `mtllib` with MTL `Kd` and `map_Kd`
 // (PNG or JPEG); files named by the mesh resolve only inside its folder (no absolute paths, no
 // `..`, no symbolic links) and a missing one is an InvalidInput naming it.
+//
+// A `.zip` holds one mesh and the files it names (the archive's rules: mesh_archive.h).
 //
 // Throws Unsupported for another extension, InvalidInput for a file that is missing, unreadable or
 // invalid. Every message is one line: "<path>: <problem>". Thread-safe (OpenMesh's readers are
