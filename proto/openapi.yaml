@@ -33,8 +33,14 @@ paths:
         makes retries safe: the same key returns the job it created (200).
         A Content-Length over --max-upload (default 512 MiB) is refused with 413 before the
         body is read.
+        A mesh with its files (OBJ + MTL + PNG/JPEG textures, issue 11) travels as one zip
+        archive: the raw body with Content-Type application/zip (or ?format=zip), or the `mesh`
+        part with a `.zip` file name. The worker unpacks it with limits enforced while reading
+        (1000 entries, 2 GiB, an entry expanding over 200 times); absolute names, `..`, symbolic
+        links and duplicate names are refused, and so are names in the mesh or MTL that leave the
+        archive. Such refusals fail the job with fault "input" (nothing is written).
       parameters:
-        - {name: format, in: query, schema: {type: string, enum: [obj, ply, stl, off]}}
+        - {name: format, in: query, schema: {type: string, enum: [obj, ply, stl, off, zip]}}
         - {name: options, in: query, description: JobOptions as JSON (raw-body uploads),
            schema: {type: string}}
         - {name: Idempotency-Key, in: header, schema: {type: string, maxLength: 200}}
@@ -49,6 +55,8 @@ paths:
                 mesh: {type: string, format: binary}
                 options: {type: string, description: JobOptions as JSON}
           application/octet-stream:
+            schema: {type: string, format: binary}
+          application/zip:
             schema: {type: string, format: binary}
       responses:
         "202":

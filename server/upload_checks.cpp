@@ -16,7 +16,9 @@ std::string lower(std::string_view s) {
   return out;
 }
 
-bool is_known(std::string_view f) { return mesh_format_named(f).has_value(); }
+// A mesh format of the table, or "zip": a mesh with its MTL and textures (issue 11), unpacked and
+// checked by the worker's loader (worker/mesh/mesh_archive.h).
+bool is_known(std::string_view f) { return mesh_format_named(f).has_value() || f == "zip"; }
 
 const std::string kUse = " (use " + std::string(kMeshFormatNames) + ")";
 
@@ -34,6 +36,7 @@ std::string format_of_type(std::string type) {
     return "ply";
   }
   if (type == "model/x-off" || type == "application/x-off" || type == "text/x-off") return "off";
+  if (type == "application/zip" || type == "application/x-zip-compressed") return "zip";
   return "";
 }
 
@@ -122,6 +125,13 @@ void check_mesh_magic(std::string_view format, std::string_view head, uint64_t s
   }
   if (format == "obj") {
     if (has_nul) throw InvalidInput("not an OBJ file: it contains binary (NUL) bytes");
+    return;
+  }
+  if (format == "zip") {
+    if (head.starts_with(std::string_view("PK\x05\x06", 4)))
+      throw InvalidInput("the zip archive is empty");
+    if (!head.starts_with(std::string_view("PK\x03\x04", 4)))
+      throw InvalidInput("not a zip archive (no local file header at its start)");
     return;
   }
   throw Unsupported("format '" + std::string(format) + "' is not supported");

@@ -78,7 +78,7 @@ JobRecord new_job_record(const NewJob& nj, int64_t now_ms) {
 }
 
 void check_input_format(const std::string& f) {
-  if (!mesh_format_named(f)) {
+  if (!mesh_format_named(f) && f != "zip") {  // zip: a mesh with its files (issue 11)
     throw Internal("job store: unexpected input format '" + f + "'");
   }
 }

@@ -1,0 +1,64 @@
+// Issue 11 over real HTTP: a checkerboard-textured sphere (OBJ + MTL + PNG) uploaded as one .zip,
+// as the raw body (application/zip) and as the multipart `mesh` part, builds a hierarchy with
+// per-point colour; a zip bomb and an escaping entry fail their jobs with fault "input".
+#include <gtest/gtest.h>
+
+#include "api_fixture.h"
+#include "colour_assets.h"
+
+namespace stipple::test {
+namespace {
+
+// The optional attribute names of hierarchy.drc appear in its metadata.
+bool has_colour_attributes(const std::string& drc) {
+  return drc.find("albedo") != std::string::npos && drc.find("colour") != std::string::npos;
+}
+
+class ServerColourTest : public ServerApiTest {
+ protected:
+  std::string sphere_zip() {
+    write_checker_sphere(dir_ / "src", 3, 4);
+    write_zip(dir_ / "sphere.zip", folder_entries(dir_ / "src"));
+    return read_file(dir_ / "sphere.zip");
+  }
+};
+
+TEST_F(ServerColourTest, ZipAsRawBodyAndAsMeshPartBuildsWithColour) {
+  ServerProcess& s = start();
+  auto cli = s.client();
+  const std::string zip = sphere_zip();
+  auto r = cli.Post("/v1/jobs?options=%7B%22points%22%3A2000%7D", zip, "application/zip");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 202) << r->body;
+  nlohmann::json job = wait_for_job(s, parse_json(r)["id"]);
+  ASSERT_EQ(job["status"], "succeeded") << job.dump();
+  auto f = cli.Get("/v1/jobs/" + job["id"].get<std::string>() + "/hierarchy.drc");
+  ASSERT_TRUE(f);
+  EXPECT_TRUE(has_colour_attributes(f->body));
+
+  nlohmann::json part = build(zip, "sphere.zip", R"({"points":2100})");
+  ASSERT_EQ(part["status"], "succeeded") << part.dump();
+  auto g = cli.Get("/v1/jobs/" + part["id"].get<std::string>() + "/hierarchy.drc");
+  ASSERT_TRUE(g);
+  EXPECT_TRUE(has_colour_attributes(g->body));
+}
+
+TEST_F(ServerColourTest, ZipBombAndEscapingEntryFailTheirJobsAsInputFaults) {
+  ServerProcess& s = start();
+  const std::string obj = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+  write_zip(dir_ / "bomb.zip", {{"p.obj", obj}, {"m.mtl", std::string(64 << 20, ' ')}});
+  write_zip(dir_ / "up.zip", {{"p.obj", obj}, {"../m.mtl", "newmtl a\n"}});
+  for (const char* name : {"bomb.zip", "up.zip"}) {
+    nlohmann::json job = build(read_file(dir_ / name), name, R"({"points":2000})");
+    EXPECT_EQ(job["status"], "failed") << name << ": " << job.dump();
+    EXPECT_EQ(job["error"]["fault"], "input") << name << ": " << job.dump();
+    EXPECT_EQ(job["error"].value("detail", "").find(dir_.string()), std::string::npos) << name;
+  }
+  auto cli = s.client();
+  auto bad = cli.Post("/v1/jobs", std::string("not a zip"), "application/zip");
+  ASSERT_TRUE(bad);
+  EXPECT_EQ(bad->status, 422) << bad->body;
+}
+
+}  // namespace
+}  // namespace stipple::test
