@@ -14,6 +14,7 @@ add_library(stipple_server_lib
   routes_files.cpp
   routes_jobs.cpp
   routes_ops.cpp
+  upload_bundle.cpp  # multipart `files` packed into a zip (issue 11)
   data_checks.cpp
   job_json.cpp
   problem.cpp
@@ -22,8 +23,9 @@ add_library(stipple_server_lib
   view_renderer.cpp
 )
 target_include_directories(stipple_server_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 target_link_libraries(stipple_server_lib PUBLIC stipple_stores stipple_proto Threads::Threads
-                      PRIVATE PkgConfig::HTTPLIB)
+                      PRIVATE PkgConfig::HTTPLIB PkgConfig::LIBZIP)
 stipple_target_defaults(stipple_server_lib)
 
 add_executable(stipple-server main.cpp)

@@ -3,12 +3,14 @@
 #include <httplib.h>
 
 #include <fstream>
+#include <vector>
 
 #include "errors/errors.h"
 #include "job/job_options.h"
 #include "job_json.h"
 #include "queue/content_hash.h"
 #include "routes.h"
+#include "upload_bundle.h"
 #include "upload_checks.h"
 #include "view_renderer.h"
 
@@ -74,6 +76,26 @@ struct Upload {
   std::string content_type;  // of the body or of the multipart "mesh" part
   std::string filename;      // the client's name: only its extension is looked at
   bool have_mesh = false;
+  std::string files_problem;  // a refused `files` part (issue 11), for a 400
+};
+
+// The SHA-256 of a file's bytes.
+std::string file_hash(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  queue::Sha256 h;
+  std::vector<char> buf(1 << 16);
+  while (in.read(buf.data(), std::streamsize(buf.size())) || in.gcount() > 0)
+    h.update(buf.data(), size_t(in.gcount()));
+  return h.hex_digest();
+}
+
+// Removes a file unless the store took it.
+struct RemoveFile {
+  fs::path path;
+  ~RemoveFile() {
+    std::error_code ec;
+    if (!path.empty()) fs::remove(path, ec);
+  }
 };
 
 JobOptions parse_options(const std::string& text) {
@@ -85,8 +107,8 @@ JobOptions parse_options(const std::string& text) {
 
 // Everything after the body is in: validate, dedupe, queue, answer.
 void submit_upload(const Request& req, Response& res, queue::JobStore& store, UploadSink& sink,
-                   const Upload& up, uint64_t max_upload) {
-  if (sink.too_large()) {
+                   const Upload& up, uint64_t max_upload, UploadBundle& bundle) {
+  if (sink.too_large() || bundle.too_large()) {
     // We stopped reading mid-body; the connection ends after this answer.
     send_problem(res, make_problem(413, "the mesh is larger than the limit of " +
                                             std::to_string(max_upload) + " bytes"));
@@ -106,6 +128,17 @@ void submit_upload(const Request& req, Response& res, queue::JobStore& store, Up
   std::string format = detect_format(req.get_param_value("format"), up.content_type, up.filename);
   check_mesh_magic(format, sink.head(), sink.size());
   std::string mesh_hash = sink.finish();
+  RemoveFile packed;
+  fs::path staged = sink.path();
+  if (!bundle.empty()) {
+    // The mesh with its `files` parts becomes one zip, unpacked by the worker (issue 11).
+    if (format == "zip") raise(400, "a zip upload cannot have 'files' parts");
+    packed.path = sink.path().string() + ".zip";
+    bundle.pack(sink.path(), mesh_entry_name(up.filename, format), packed.path);
+    format = "zip";
+    mesh_hash = file_hash(packed.path);
+    staged = packed.path;
+  }
 
   nlohmann::json canonical = to_json(options);
   canonical.erase("threads");  // never changes the output, so it does not split the cache
@@ -117,7 +150,7 @@ void submit_upload(const Request& req, Response& res, queue::JobStore& store, Up
   if (nj.idempotency_key.size() > kMaxIdempotencyKey) {
     raise(400, "Idempotency-Key is longer than " + std::to_string(kMaxIdempotencyKey) + " bytes");
   }
-  nj.staged_input = sink.path();
+  nj.staged_input = staged;
   queue::SubmitResult r = store.submit(nj);
   res.set_header("Location", "/v1/jobs/" + r.job.id);
   send_json(res, r.created ? 202 : 200, job_to_json(r.job));
@@ -130,7 +163,7 @@ enum class BodyRead { Complete, OptionsTooLong, TwoMeshes, Incomplete };
 // body arrived: Content-Length reached, or the chunked terminator and, for a form, its closing
 // boundary seen (httplib's reader says so); a client cut off midway gets no job.
 BodyRead read_upload(const Request& req, const httplib::ContentReader& reader, UploadSink& sink,
-                     Upload& up) {
+                     Upload& up, UploadBundle& bundle) {
   BodyRead refused = BodyRead::Complete;
   bool whole = false;
   if (req.is_multipart_form_data()) {
@@ -147,10 +180,15 @@ BodyRead read_upload(const Request& req, const httplib::ContentReader& reader, U
             up.filename = f.filename;
             up.content_type = f.content_type;
           }
+          if (part == "files") {
+            up.files_problem = bundle.begin(f.filename);
+            if (!up.files_problem.empty()) return false;
+          }
           return true;
         },
         [&](const char* data, size_t n) {
           if (part == "mesh") return sink.write(data, n);
+          if (part == "files") return bundle.write(data, n);
           if (part == "options") {
             if (up.options_text.size() + n > kMaxOptionsBytes) {
               refused = BodyRead::OptionsTooLong;
@@ -167,15 +205,17 @@ BodyRead read_upload(const Request& req, const httplib::ContentReader& reader, U
     whole = reader([&](const char* data, size_t n) { return sink.write(data, n); });
   }
   if (refused != BodyRead::Complete) return refused;
-  return whole || sink.too_large() ? BodyRead::Complete : BodyRead::Incomplete;
+  if (!up.files_problem.empty()) return BodyRead::Complete;
+  return whole || sink.too_large() || bundle.too_large() ? BodyRead::Complete : BodyRead::Incomplete;
 }
 
 void post_job(const Request& req, Response& res, const httplib::ContentReader& reader,
               queue::JobStore& store, const ApiParams& p) {
   try {
     UploadSink sink(store.tmp_dir(), p.max_upload_bytes);
+    UploadBundle bundle(store.tmp_dir(), p.max_upload_bytes);
     Upload up;
-    switch (read_upload(req, reader, sink, up)) {
+    switch (read_upload(req, reader, sink, up, bundle)) {
       case BodyRead::OptionsTooLong:
         raise(400, "the options field is over 64 KiB");
       case BodyRead::TwoMeshes:
@@ -185,7 +225,8 @@ void post_job(const Request& req, Response& res, const httplib::ContentReader& r
       case BodyRead::Complete:
         break;
     }
-    submit_upload(req, res, store, sink, up, p.max_upload_bytes);
+    if (!up.files_problem.empty()) raise(400, up.files_problem);
+    submit_upload(req, res, store, sink, up, p.max_upload_bytes, bundle);
   } catch (const std::exception& e) {
     send_problem(res, problem_from_exception(e));
   }
@@ -199,7 +240,8 @@ void post_job_without_body(const Request& req, Response& res, queue::JobStore& s
   up.content_type = req.get_header_value("Content-Type");
   up.options_text = req.get_param_value("options");
   up.have_mesh = !req.is_multipart_form_data();
-  submit_upload(req, res, store, sink, up, p.max_upload_bytes);
+  UploadBundle bundle(store.tmp_dir(), p.max_upload_bytes);
+  submit_upload(req, res, store, sink, up, p.max_upload_bytes, bundle);
 }
 
 void list_jobs(const Request& req, Response& res, queue::JobStore& store) {

@@ -60,5 +60,54 @@ TEST_F(ServerColourTest, ZipBombAndEscapingEntryFailTheirJobsAsInputFaults) {
   EXPECT_EQ(bad->status, 422) << bad->body;
 }
 
+TEST_F(ServerColourTest, MeshWithItsFilesAsMultipartPartsBuildsWithColour) {
+  ServerProcess& s = start();
+  auto cli = s.client();
+  write_checker_sphere(dir_ / "src", 3, 4);
+  const auto part = [&](const char* file) {
+    return httplib::MultipartFormData{"files", read_file(dir_ / "src" / file), file,
+                                      "application/octet-stream"};
+  };
+  httplib::MultipartFormDataItems items = {
+      {"mesh", read_file(dir_ / "src" / "sphere.obj"), "sphere.obj", "model/obj"},
+      part("sphere.mtl"),
+      part("checker.png"),
+      {"options", R"({"points":2000})", "", ""}};
+  auto r = cli.Post("/v1/jobs", items);
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 202) << r->body;
+  nlohmann::json job = wait_for_job(s, parse_json(r)["id"]);
+  ASSERT_EQ(job["status"], "succeeded") << job.dump();
+  auto f = cli.Get("/v1/jobs/" + job["id"].get<std::string>() + "/hierarchy.drc");
+  ASSERT_TRUE(f);
+  EXPECT_TRUE(has_colour_attributes(f->body));
+
+  // Names that leave the upload, absolute names and duplicates are refused before any job.
+  for (const char* bad : {"../checker.png", "/etc/checker.png", "sphere.mtl"}) {
+    httplib::MultipartFormDataItems b = {
+        {"mesh", read_file(dir_ / "src" / "sphere.obj"), "sphere.obj", "model/obj"},
+        part("sphere.mtl"),
+        {"files", "x", bad, "application/octet-stream"}};
+    auto e = cli.Post("/v1/jobs", b);
+    ASSERT_TRUE(e) << bad;
+    EXPECT_EQ(e->status, 400) << bad << ": " << e->body;
+    EXPECT_EQ(e->get_header_value("Content-Type"), "application/problem+json") << bad;
+  }
+  // A missing texture fails the job, naming it.
+  httplib::MultipartFormDataItems missing = {
+      {"mesh", read_file(dir_ / "src" / "sphere.obj"), "sphere.obj", "model/obj"},
+      part("sphere.mtl"),
+      {"options", R"({"points":2200})", "", ""}};
+  auto m = cli.Post("/v1/jobs", missing);
+  ASSERT_TRUE(m);
+  ASSERT_EQ(m->status, 202) << m->body;
+  nlohmann::json failed = wait_for_job(s, parse_json(m)["id"]);
+  EXPECT_EQ(failed["status"], "failed") << failed.dump();
+  EXPECT_NE(failed["error"].value("detail", "").find("texture 'checker.png' does not exist"),
+            std::string::npos)
+      << failed.dump();
+  EXPECT_TRUE(fs::is_empty(dir_ / "data" / "tmp")) << "uploads left behind";
+}
+
 }  // namespace
 }  // namespace stipple::test
