@@ -54,6 +54,14 @@ paths:
               properties:
                 mesh: {type: string, format: binary}
                 options: {type: string, description: JobOptions as JSON}
+                files:
+                  type: array
+                  items: {type: string, format: binary}
+                  description: |
+                    Files the mesh names (its MTL, the textures), each a part named `files` whose
+                    file name is its path relative to the mesh (at most 256 parts, 255-byte names).
+                    An absolute name, a `..` component, a backslash or a duplicate is refused with
+                    400. The mesh and its files become one zip archive, the job's input.
           application/octet-stream:
             schema: {type: string, format: binary}
           application/zip:
@@ -73,7 +81,8 @@ paths:
             application/json: {schema: {$ref: "#/components/schemas/Job"}}
         "400":
           description: |
-            Bad options, a form without or with more than one 'mesh' field, or an upload that
+            Bad options, a form without or with more than one 'mesh' field, a refused 'files'
+            part name, 'files' beside a zip mesh, or an upload that
             ended before its declared end (Content-Length, chunked terminator, closing
             boundary): no job is created from a partial body.
           content:
