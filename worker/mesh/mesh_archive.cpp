@@ -57,7 +57,7 @@ class Extractor {
 
   // The entry's name as a relative path, or a refusal.
   std::string checked_name(const char* raw) {
-    const std::string name = raw ? raw : "";
+    std::string name = raw ? raw : "";
     const std::string shown = "entry '" + excerpt(name, 120) + "' ";
     if (name.empty()) refuse("has an entry without a name");
     if (name.find('\\') != std::string::npos || name.find('\0') != std::string::npos)
