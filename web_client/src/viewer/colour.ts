@@ -114,9 +114,9 @@ export function colourControls(initial: ColourSettings, onChange: (s: ColourSett
   const tone = h(
     'select',
     { name: 'tone' },
-    h('option', { value: 'auto', text: 'Automatic (lighting × colour when coloured)' }),
-    h('option', { value: 'lighting', text: 'Lighting only' }),
-    h('option', { value: 'colour', text: 'Colour only' }),
+    h('option', { value: 'auto', text: 'Automatic' }),
+    h('option', { value: 'lighting', text: 'Lighting' }),
+    h('option', { value: 'colour', text: 'Colour' }),
     h('option', { value: 'both', text: 'Lighting × colour' }),
   );
   tone.value = s.tone;
@@ -135,6 +135,6 @@ export function colourControls(initial: ColourSettings, onChange: (s: ColourSett
     {},
     h('legend', { text: 'Colour' }),
     h('label', { class: 'field' }, h('span', { text: 'Tone follows' }), tone),
-    h('label', { class: 'check' }, ink, h('span', { text: 'Ink in the surface colour' })),
+    h('label', { class: 'check' }, ink, h('span', { text: 'Coloured ink' })),
   );
 }
