@@ -34,8 +34,14 @@ paths:
         makes retries safe: the same key returns the job it created (200).
         A Content-Length over --max-upload (default 512 MiB) is refused with 413 before the
         body is read.
+        A mesh with its files (OBJ + MTL + PNG/JPEG textures, issue 11) travels as one zip
+        archive: the raw body with Content-Type application/zip (or ?format=zip), or the `mesh`
+        part with a `.zip` file name. The worker unpacks it with limits enforced while reading
+        (1000 entries, 2 GiB, an entry expanding over 200 times); absolute names, `..`, symbolic
+        links and duplicate names are refused, and so are names in the mesh or MTL that leave the
+        archive. Such refusals fail the job with fault "input" (nothing is written).
       parameters:
-        - {name: format, in: query, schema: {type: string, enum: [obj, ply, stl, off, gltf, glb]}}
+        - {name: format, in: query, schema: {type: string, enum: [obj, ply, stl, off, gltf, glb, zip]}}
         - {name: options, in: query, description: JobOptions as JSON (raw-body uploads),
            schema: {type: string}}
         - {name: Idempotency-Key, in: header, schema: {type: string, maxLength: 200}}
@@ -49,7 +55,17 @@ paths:
               properties:
                 mesh: {type: string, format: binary}
                 options: {type: string, description: JobOptions as JSON}
+                files:
+                  type: array
+                  items: {type: string, format: binary}
+                  description: |
+                    Files the mesh names (its MTL, the textures), each a part named `files` whose
+                    file name is its path relative to the mesh (at most 256 parts, 255-byte names).
+                    An absolute name, a `..` component, a backslash or a duplicate is refused with
+                    400. The mesh and its files become one zip archive, the job's input.
           application/octet-stream:
+            schema: {type: string, format: binary}
+          application/zip:
             schema: {type: string, format: binary}
       responses:
         "202":
@@ -66,7 +82,8 @@ paths:
             application/json: {schema: {$ref: "#/components/schemas/Job"}}
         "400":
           description: |
-            Bad options, a form without or with more than one 'mesh' field, or an upload that
+            Bad options, a form without or with more than one 'mesh' field, a refused 'files'
+            part name, 'files' beside a zip mesh, or an upload that
             ended before its declared end (Content-Length, chunked terminator, closing
             boundary): no job is created from a partial body.
           content:

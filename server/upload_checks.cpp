@@ -36,6 +36,7 @@ std::string format_of_type(std::string type) {
   if (type == "model/x-off" || type == "application/x-off" || type == "text/x-off") return "off";
   if (type == "model/gltf+json") return "gltf";
   if (type == "model/gltf-binary") return "glb";
+  if (type == "application/zip" || type == "application/x-zip-compressed") return "zip";
   return "";
 }
 
@@ -158,6 +159,13 @@ void check_mesh_magic(std::string_view format, std::string_view head, uint64_t s
   }
   if (format == "glb" || format == "gltf") {
     check_gltf_magic(format, head, size);
+    return;
+  }
+  if (format == "zip") {
+    if (head.starts_with(std::string_view("PK\x05\x06", 4)))
+      throw InvalidInput("the zip archive is empty");
+    if (!head.starts_with(std::string_view("PK\x03\x04", 4)))
+      throw InvalidInput("not a zip archive (no local file header at its start)");
     return;
   }
   throw Unsupported("format '" + std::string(format) + "' is not supported");

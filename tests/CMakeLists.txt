@@ -13,7 +13,8 @@ target_sources(stipple_test_support PRIVATE support/gltf_writer.cpp support/gltf
 find_package(PNG REQUIRED)
 find_package(JPEG REQUIRED)
 target_sources(stipple_test_support PRIVATE support/colour_assets.cpp)
-target_link_libraries(stipple_test_support PRIVATE PNG::PNG JPEG::JPEG)
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
+target_link_libraries(stipple_test_support PRIVATE PNG::PNG JPEG::JPEG PkgConfig::LIBZIP)
 
 # A real PostgreSQL for the store tests (tests/support/pg_test_server.h): one server per ctest
 # run, started and stopped by the pg_server fixture; its URL in ${STIPPLE_PG_TEST_DIR}/url, where
@@ -74,6 +75,7 @@ stipple_add_unit_test(subdivision_test stipple_engine)
 stipple_add_unit_test(surface_colour_test stipple_engine)
 stipple_add_unit_test(hierarchy_colour_test stipple_pipeline stipple_format)
 stipple_add_unit_test(colour_tone_test stipple_preview stipple_pipeline stipple_format)
+stipple_add_unit_test(mesh_archive_test stipple_pipeline stipple_format)
 stipple_add_unit_test(patch_fusion_test stipple_engine)
 stipple_add_unit_test(token_relaxation_test stipple_engine)
 stipple_add_unit_test(point_hierarchy_test stipple_engine)
@@ -258,6 +260,7 @@ if(STIPPLE_BUILD_FUZZERS)
   add_subdirectory(fuzz)
 endif()
 stipple_add_integration_test(view_export_test)  # print (issue 17)
+stipple_add_integration_test(server_colour_test)  # colour and .zip uploads (issue 11)
 stipple_add_integration_test(crash_soak_test)
 # Shape (issue 16): the one argument parser (proto/cli/flags.h), in-process and in the programs.
 stipple_add_unit_test(flags_test stipple_proto)

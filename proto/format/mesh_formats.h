@@ -38,8 +38,12 @@ constexpr std::optional<MeshFormat> mesh_format_named(std::string_view name) {
 // the worker builds them with build_scene() (one hierarchy per object), never with load_mesh().
 inline constexpr std::string_view kSceneFormats[] = {"gltf", "glb"};
 
+// A mesh with its MTL and textures in one archive (issue 11): unpacked and checked by the
+// worker's loader (worker/mesh/mesh_archive.h), which then loads the mesh inside.
+inline constexpr std::string_view kArchiveFormat = "zip";
+
 // For messages: every format an upload may have.
-inline constexpr std::string_view kInputFormatNames = "obj, ply, stl, off, gltf or glb";
+inline constexpr std::string_view kInputFormatNames = "obj, ply, stl, off, gltf, glb or zip";
 
 constexpr bool is_scene_format(std::string_view name) {
   for (std::string_view f : kSceneFormats)
@@ -47,9 +51,9 @@ constexpr bool is_scene_format(std::string_view name) {
   return false;
 }
 
-// A mesh or scene format name (lower case): what a job's input_format may be.
+// A mesh, scene or archive format name (lower case): what a job's input_format may be.
 constexpr bool is_input_format(std::string_view name) {
-  return mesh_format_named(name).has_value() || is_scene_format(name);
+  return mesh_format_named(name).has_value() || is_scene_format(name) || name == kArchiveFormat;
 }
 
 // A binary STL of n triangles is exactly this many bytes (80-byte header, uint32 count, 50 bytes
