@@ -39,6 +39,11 @@ skip=(
   print_test              # SVG/PDF/poster rendering through cairo and OSMesa (same reason)
   crash_soak_test         # timing of kills, not memory safety (stage 3)
   server_load_test        # thousands of connections: minutes under ASan, the same code as abuse
+  scene_render_test       # GPU deformation through OSMesa (uninstrumented Mesa, as preview_test)
+  scene_draw_test         # scene frames and layers through OSMesa (same reason)
+  colour_tone_test        # ink measured on OSMesa renders (same reason); colour parsers run here
+  chaos_test              # kills and a database restart: process lifecycles (stage 3), not memory
+  server_topology_test    # RSS bounds of a 200 MB upload and lease timing: not ASan's numbers
 )
 asan="${STIPPLE_ASAN_BUILD_DIR:-build-asan}"
 cmake -S . -B "$asan" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
