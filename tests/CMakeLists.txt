@@ -214,7 +214,7 @@ add_executable(pg_files_test unit/pg_files_test.cpp)
 target_link_libraries(pg_files_test PRIVATE stipple_stores stipple_pg_test_support
                       GTest::gtest_main)
 stipple_target_defaults(pg_files_test)
-gtest_discover_tests(pg_files_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit
+stipple_discover_tests(pg_files_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit
                      FIXTURES_REQUIRED pg_server)
 stipple_add_integration_test(server_topology_test)
 stipple_add_integration_test(server_scenes_test)
@@ -228,7 +228,7 @@ target_compile_definitions(chaos_test PRIVATE STIPPLE_SERVER_BIN="$<TARGET_FILE:
   STIPPLE_WORKER_BIN="$<TARGET_FILE:stipple-worker>" STIPPLE_CLI_BIN="$<TARGET_FILE:stipple>")
 add_dependencies(chaos_test stipple-server stipple-worker stipple)
 stipple_target_defaults(chaos_test)
-gtest_discover_tests(chaos_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS integration
+stipple_discover_tests(chaos_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS integration
                      TIMEOUT 600)
 
 # Lint (label lint): the checks of the contracts and the code, no build outputs but the server.
