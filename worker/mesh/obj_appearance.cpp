@@ -264,7 +264,10 @@ ObjAppearance read_obj_appearance(const fs::path& path, std::string_view data,
                                   const ObjAppearanceParams& params) {
   if (!has_colour(data)) return {};
   try {
-    return Reader(path, params).read(data);
+    ObjAppearance a = Reader(path, params).read(data);
+    // Only missing libraries and no vertex colours: no colour at all (the bytes of before).
+    if (a.vertex_rgb.empty() && a.materials.empty()) return {};
+    return a;
   } catch (const InvalidInput& e) {
     // Problems of a MTL file or texture are named by that file; lead with the mesh.
     const std::string m = e.what();
