@@ -17,7 +17,9 @@ set(STIPPLE_UNITY_ALONE
     worker/hierarchy/token_relaxation.cpp
     worker/hierarchy/coverage.cpp
     worker/hierarchy/point_radii.cpp
-    worker/hierarchy/point_mapping.cpp)
+    worker/hierarchy/point_mapping.cpp
+    worker/scene/scene_glb.cpp              # kFloat, kUshort, kUint (as gltf_reader.cpp)
+    tests/support/colour_assets.cpp)        # put_u32, write_bytes (as gltf_writer.cpp)
 
 function(stipple_target_defaults target)
   if(CMAKE_UNITY_BUILD)
