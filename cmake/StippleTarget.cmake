@@ -19,6 +19,7 @@ set(STIPPLE_UNITY_ALONE
     worker/hierarchy/point_radii.cpp
     worker/hierarchy/point_mapping.cpp
     worker/scene/scene_glb.cpp              # kFloat, kUshort, kUint (as gltf_reader.cpp)
+    worker/scene/tiny_gltf_impl.cpp         # TINYGLTF_IMPLEMENTATION: must be its own unit
     tests/support/colour_assets.cpp)        # put_u32, write_bytes (as gltf_writer.cpp)
 
 function(stipple_target_defaults target)

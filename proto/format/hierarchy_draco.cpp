@@ -111,6 +111,28 @@ std::unique_ptr<draco::PointCloud> decode_point_cloud(std::span<const char> byte
   }
 }
 
+// The geometry metadata of hierarchy.drc (proto/hierarchy-format.md).
+std::unique_ptr<draco::GeometryMetadata> geometry_metadata(const HierarchyInfo& info,
+                                                           const std::vector<int64_t>& counts,
+                                                           size_t n, bool lossless) {
+  auto md = std::make_unique<draco::GeometryMetadata>();
+  md->AddEntryString("format", std::string(kHierarchyFormatName));
+  md->AddEntryInt("version", kHierarchyFormatVersion);
+  md->AddEntryInt("point_count", static_cast<int32_t>(n));
+  md->AddEntryIntArray("level_counts", std::vector<int32_t>(counts.begin(), counts.end()));
+  md->AddEntryDouble("surface_area", info.surface_area);
+  // Scalar entries: draco3d's JavaScript MetadataQuerier has no double-array getter.
+  for (int k = 0; k < 3; ++k) {
+    md->AddEntryDouble(std::string("bbox_min_") + "xyz"[k], info.bbox_min[k]);
+    md->AddEntryDouble(std::string("bbox_max_") + "xyz"[k], info.bbox_max[k]);
+  }
+  // Draco refuses empty values; "{}" stands for "no options".
+  md->AddEntryString("options_json", info.options_json.empty() ? "{}" : info.options_json);
+  md->AddEntryString("seed", std::to_string(info.seed));
+  md->AddEntryInt("lossless", lossless ? 1 : 0);
+  return md;
+}
+
 }  // namespace
 
 // ---- hierarchy.drc -----------------------------------------------------------------------------
@@ -163,22 +185,7 @@ std::vector<char> encode_hierarchy_drc(const PointHierarchy& h, const HierarchyI
 
   // Geometry metadata first: AddAttributeMetadata creates an empty one otherwise, and a later
   // AddMetadata would replace it, losing the attribute names.
-  auto md = std::make_unique<draco::GeometryMetadata>();
-  md->AddEntryString("format", std::string(kHierarchyFormatName));
-  md->AddEntryInt("version", kHierarchyFormatVersion);
-  md->AddEntryInt("point_count", static_cast<int32_t>(n));
-  md->AddEntryIntArray("level_counts", std::vector<int32_t>(counts.begin(), counts.end()));
-  md->AddEntryDouble("surface_area", info.surface_area);
-  // Scalar entries: draco3d's JavaScript MetadataQuerier has no double-array getter.
-  for (int k = 0; k < 3; ++k) {
-    md->AddEntryDouble(std::string("bbox_min_") + "xyz"[k], info.bbox_min[k]);
-    md->AddEntryDouble(std::string("bbox_max_") + "xyz"[k], info.bbox_max[k]);
-  }
-  // Draco refuses empty values; "{}" stands for "no options".
-  md->AddEntryString("options_json", info.options_json.empty() ? "{}" : info.options_json);
-  md->AddEntryString("seed", std::to_string(info.seed));
-  md->AddEntryInt("lossless", p.lossless ? 1 : 0);
-  pc->AddMetadata(std::move(md));
+  pc->AddMetadata(geometry_metadata(info, counts, n, p.lossless));
   for (int a = 0; a < kAttributeCount; ++a) {
     auto am = std::make_unique<draco::AttributeMetadata>();
     am->AddEntryString("name", kAttributes[a].name);

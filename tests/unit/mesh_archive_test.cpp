@@ -102,9 +102,10 @@ TEST_F(MeshArchiveTest, EscapingAbsoluteLinkedAndDuplicateEntriesAreRefused) {
 }
 
 TEST_F(MeshArchiveTest, ProblemsInsideTheArchiveNameTheEntry) {
-  write_zip(file("m.zip"), {{"p.obj", plane_obj()}});
+  // (A missing MTL is skipped, as outside archives; a missing texture it names is an error.)
+  write_zip(file("m.zip"), {{"p.obj", plane_obj()}, {"m.mtl", "newmtl a\nmap_Kd gone.png\n"}});
   const std::string m = invalid_message(file("m.zip"));
-  EXPECT_NE(m.find("m.zip: p.obj: material library 'm.mtl' does not exist"), std::string::npos)
+  EXPECT_NE(m.find("m.zip: p.obj: m.mtl: texture 'gone.png' does not exist"), std::string::npos)
       << m;
   EXPECT_EQ(m.find("stipple-zip-"), std::string::npos) << m;
 }
