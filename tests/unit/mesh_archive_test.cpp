@@ -5,6 +5,8 @@
 #include <sys/resource.h>
 
 #include <chrono>
+#include <cstdlib>
+#include <string>
 
 #include "colour_assets.h"
 #include "format/hierarchy_draco.h"
@@ -16,7 +18,27 @@ namespace stipple::test {
 namespace {
 
 namespace fs = std::filesystem;
-using MeshArchiveTest = MeshFileTest;
+// Extraction folders go to a temporary folder of the test's own (TMPDIR), so counting them is
+// not disturbed by other tests extracting at the same time.
+class MeshArchiveTest : public MeshFileTest {
+ protected:
+  void SetUp() override {
+    MeshFileTest::SetUp();
+    const char* old = std::getenv("TMPDIR");
+    old_tmpdir_ = old ? old : "";
+    fs::create_directories(dir_ / "tmp");
+    ::setenv("TMPDIR", (dir_ / "tmp").c_str(), 1);
+  }
+  void TearDown() override {
+    if (old_tmpdir_.empty()) {
+      ::unsetenv("TMPDIR");
+    } else {
+      ::setenv("TMPDIR", old_tmpdir_.c_str(), 1);
+    }
+    MeshFileTest::TearDown();
+  }
+  std::string old_tmpdir_;
+};
 
 long peak_rss_kib() {
   rusage u{};

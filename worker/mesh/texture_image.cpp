@@ -52,7 +52,8 @@ TextureImage decode_png(std::string_view bytes, const std::string& source, const
     refuse(source, "is a corrupt or truncated PNG: " + message);
   }
   png_image_free(&image);
-  for (size_t i = 0; i < px; ++i) std::memcpy(&out.rgb[i * 3], &out.rgb[i * 4], 3);
+  // RGBA to RGB in place: the ranges overlap (memmove, not memcpy; found by AddressSanitizer).
+  for (size_t i = 0; i < px; ++i) std::memmove(&out.rgb[i * 3], &out.rgb[i * 4], 3);
   out.rgb.resize(px * 3);
   out.rgb.shrink_to_fit();
   return out;
