@@ -7,6 +7,7 @@
 #include <string_view>
 
 #include "errors/errors.h"
+#include "format/mesh_formats.h"
 #include "upload_checks.h"
 
 namespace {
@@ -27,11 +28,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::string format;
   try {
     format = stipple::server::detect_format(query, type, name);
-    if (format != "obj" && format != "ply" && format != "stl" && format != "off") std::abort();
+    // Only formats of the one table (meshes, scenes, archives) may come out.
+    if (!stipple::is_input_format(format)) std::abort();
   } catch (const stipple::Unsupported&) {
     format = "obj";
   }
-  for (const char* f : {format.c_str(), "ply", "stl", "off"}) {
+  for (const char* f : {format.c_str(), "ply", "stl", "off", "glb", "gltf", "zip"}) {
     try {
       stipple::server::check_mesh_magic(f, in.substr(0, 4096), in.size());
     } catch (const stipple::InvalidInput&) {
