@@ -1,6 +1,5 @@
 #include "mesh/obj_appearance.h"
 
-#include <optional>
 #include <algorithm>
 #include <charconv>
 #include <cmath>
