@@ -119,4 +119,22 @@ GLuint build_program(const Api& gl, const char* vertex_source, const char* fragm
   return program;
 }
 
+void capture_points(const Api& gl, std::vector<float>& out, const std::function<void()>& draw) {
+  const auto bytes = GLsizeiptr(out.size() * sizeof(float));
+  GLuint buffer = 0;
+  gl.GenBuffers(1, &buffer);
+  gl.BindBuffer(GL_TRANSFORM_FEEDBACK_BUFFER, buffer);
+  gl.BufferData(GL_TRANSFORM_FEEDBACK_BUFFER, bytes, nullptr, GL_STATIC_READ);
+  gl.BindBufferBase(GL_TRANSFORM_FEEDBACK_BUFFER, 0, buffer);
+  gl.Enable(GL_RASTERIZER_DISCARD);
+  gl.BeginTransformFeedback(GL_POINTS);
+  draw();
+  gl.EndTransformFeedback();
+  gl.Disable(GL_RASTERIZER_DISCARD);
+  gl.GetBufferSubData(GL_TRANSFORM_FEEDBACK_BUFFER, 0, bytes, out.data());
+  gl.BindBufferBase(GL_TRANSFORM_FEEDBACK_BUFFER, 0, 0);
+  gl.DeleteBuffers(1, &buffer);
+  gl.BindVertexArray(0);
+}
+
 }  // namespace stipple::preview::gl

@@ -5,6 +5,7 @@
 #include <GL/osmesa.h>
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <utility>
@@ -19,28 +20,21 @@ namespace stipple::preview::gl {
   X(ClearColor)                                                                                   \
   X(Clear)                                                                                        \
   X(Enable)                                                                                       \
-  X(Disable) X(DepthFunc) X(DepthMask) X(BlendFunc) X(PolygonOffset) X(Finish) X(CreateShader)    \
-      X(ShaderSource) X(CompileShader) X(GetShaderiv) X(GetShaderInfoLog) X(CreateProgram)        \
-          X(AttachShader) X(LinkProgram) X(GetProgramiv) X(GetProgramInfoLog) X(DeleteShader)     \
-              X(DeleteProgram) X(UseProgram) X(GetAttribLocation) X(GetUniformLocation)           \
-                  X(Uniform1i) X(Uniform1f) X(Uniform2f) X(Uniform3f) X(Uniform3fv) X(Uniform1fv) \
-                      X(UniformMatrix4fv) X(GenBuffers) X(DeleteBuffers) X(BindBuffer)            \
-                          X(BufferData) X(GenVertexArrays) X(DeleteVertexArrays)                  \
-                              X(BindVertexArray) X(EnableVertexAttribArray)                       \
-                                  X(DisableVertexAttribArray) X(VertexAttribPointer)              \
-                                      X(VertexAttribDivisor) X(VertexAttrib3f) X(DrawArrays)      \
-                                          X(DrawArraysInstanced) X(DrawElements) X(ReadPixels)    \
-                                              X(GetIntegerv) X(TransformFeedbackVaryings)         \
-                                                  X(BeginTransformFeedback)                       \
-                                                      X(EndTransformFeedback) X(BindBufferBase)   \
-                                                          X(GetBufferSubData)                     \
-                                                              X(BindAttribLocation)       \
-                                                                  X(GenTextures)          \
-                                                                      X(DeleteTextures)   \
-                                                                          X(BindTexture)  \
-                                                                              X(TexImage2D) \
-                                                                                  X(TexParameteri) \
-                                                                                      X(ActiveTexture)
+  X(Disable)                                                                                      \
+  X(DepthFunc) X(DepthMask) X(BlendFunc) X(PolygonOffset) X(Finish) X(CreateShader) X(            \
+      ShaderSource) X(CompileShader) X(GetShaderiv) X(GetShaderInfoLog) X(CreateProgram)          \
+      X(AttachShader) X(LinkProgram) X(GetProgramiv) X(GetProgramInfoLog) X(DeleteShader) X(      \
+          DeleteProgram) X(UseProgram) X(GetAttribLocation) X(GetUniformLocation) X(Uniform1i)    \
+          X(Uniform1f) X(Uniform2f) X(Uniform3f) X(Uniform3fv) X(Uniform1fv) X(UniformMatrix4fv)  \
+              X(GenBuffers) X(DeleteBuffers) X(BindBuffer) X(BufferData) X(GenVertexArrays)       \
+                  X(DeleteVertexArrays) X(BindVertexArray) X(EnableVertexAttribArray)             \
+                      X(DisableVertexAttribArray) X(VertexAttribPointer) X(VertexAttribDivisor)   \
+                          X(VertexAttrib3f) X(DrawArrays) X(DrawArraysInstanced) X(DrawElements)  \
+                              X(ReadPixels) X(GetIntegerv) X(TransformFeedbackVaryings)           \
+                                  X(BeginTransformFeedback) X(EndTransformFeedback)               \
+                                      X(BindBufferBase) X(GetBufferSubData) X(BindAttribLocation) \
+                                          X(GenTextures) X(DeleteTextures) X(BindTexture)         \
+                                              X(TexImage2D) X(TexParameteri) X(ActiveTexture)
 
 struct Api {
 // NOLINTNEXTLINE(bugprone-macro-parentheses): `name` is a declarator, it cannot be parenthesised
@@ -91,5 +85,10 @@ struct ProgramOptions {
 GLuint build_program(const Api& gl, const char* vertex_source, const char* fragment_source,
                      const char* name, const char* preamble = kDesktopPreamble,
                      const ProgramOptions& options = {});
+
+// Captures the varyings of the points `draw` issues into `out` by transform feedback (rasterizer
+// off), reading exactly out.size() floats back. The caller binds its program and vertex array in
+// `draw` (unbound afterwards). Used by the vector export and the deformation pass.
+void capture_points(const Api& gl, std::vector<float>& out, const std::function<void()>& draw);
 
 }  // namespace stipple::preview::gl

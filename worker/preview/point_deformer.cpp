@@ -101,23 +101,10 @@ DeformedPoints PointDeformer::deform(const std::vector<std::array<float, 3>>& co
   std::vector<float> out(m.count * kOutputFloats);
   DeformedPoints result;
   if (m.count > 0) {
-    GLuint buffer = 0;
-    gl.GenBuffers(1, &buffer);
-    gl.BindBuffer(GL_TRANSFORM_FEEDBACK_BUFFER, buffer);
-    gl.BufferData(GL_TRANSFORM_FEEDBACK_BUFFER, GLsizeiptr(out.size() * sizeof(float)), nullptr,
-                  GL_STATIC_READ);
-    gl.BindBufferBase(GL_TRANSFORM_FEEDBACK_BUFFER, 0, buffer);
-    gl.Enable(GL_RASTERIZER_DISCARD);
-    gl.BindVertexArray(m.vao);
-    gl.BeginTransformFeedback(GL_POINTS);
-    gl.DrawArrays(GL_POINTS, 0, GLsizei(m.count));
-    gl.EndTransformFeedback();
-    gl.Disable(GL_RASTERIZER_DISCARD);
-    gl.GetBufferSubData(GL_TRANSFORM_FEEDBACK_BUFFER, 0, GLsizeiptr(out.size() * sizeof(float)),
-                        out.data());
-    gl.BindBufferBase(GL_TRANSFORM_FEEDBACK_BUFFER, 0, 0);
-    gl.DeleteBuffers(1, &buffer);
-    gl.BindVertexArray(0);
+    gl::capture_points(gl, out, [&] {
+      gl.BindVertexArray(m.vao);
+      gl.DrawArrays(GL_POINTS, 0, GLsizei(m.count));
+    });
   }
   if (GLenum err = gl.GetError(); err != GL_NO_ERROR)
     throw Internal("GL error " + std::to_string(err) + " while deforming points");

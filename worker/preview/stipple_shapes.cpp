@@ -96,29 +96,16 @@ std::vector<float> StippleRenderer::Impl::capture(const Camera& cam, const Stipp
   for (const PrefixDraw& d : draws) total += d.count;
   std::vector<float> out(static_cast<size_t>(total) * kFeedbackFloats);
   if (total == 0) return out;
-  GLuint buffer = 0;
-  gl.GenBuffers(1, &buffer);
-  gl.BindBuffer(GL_TRANSFORM_FEEDBACK_BUFFER, buffer);
-  gl.BufferData(GL_TRANSFORM_FEEDBACK_BUFFER, GLsizeiptr(out.size() * sizeof(float)), nullptr,
-                GL_STATIC_READ);
-  gl.BindBufferBase(GL_TRANSFORM_FEEDBACK_BUFFER, 0, buffer);
   set_stipple_uniforms(feedback_program, cam, params, q);
-  gl.Enable(GL_RASTERIZER_DISCARD);
-  gl.BindVertexArray(stipple_vao);
-  gl.BindBuffer(GL_ARRAY_BUFFER, point_vbo);
-  gl.BeginTransformFeedback(GL_POINTS);
-  // One vertex (corner (-1, -1)) per instance: one record per point, in draw order.
-  for (const PrefixDraw& d : draws) {
-    point_pointers(feedback_program, d.offset);
-    gl.DrawArraysInstanced(GL_POINTS, 0, 1, static_cast<GLsizei>(d.count));
-  }
-  gl.EndTransformFeedback();
-  gl.Disable(GL_RASTERIZER_DISCARD);
-  gl.GetBufferSubData(GL_TRANSFORM_FEEDBACK_BUFFER, 0, GLsizeiptr(out.size() * sizeof(float)),
-                      out.data());
-  gl.BindBufferBase(GL_TRANSFORM_FEEDBACK_BUFFER, 0, 0);
-  gl.DeleteBuffers(1, &buffer);
-  gl.BindVertexArray(0);
+  gl::capture_points(gl, out, [&] {
+    gl.BindVertexArray(stipple_vao);
+    gl.BindBuffer(GL_ARRAY_BUFFER, point_vbo);
+    // One vertex (corner (-1, -1)) per instance: one record per point, in draw order.
+    for (const PrefixDraw& d : draws) {
+      point_pointers(feedback_program, d.offset);
+      gl.DrawArraysInstanced(GL_POINTS, 0, 1, static_cast<GLsizei>(d.count));
+    }
+  });
   if (GLenum err = gl.GetError(); err != GL_NO_ERROR)
     throw Internal("GL error " + std::to_string(err) + " while capturing stipples");
   return out;
