@@ -38,6 +38,9 @@ void mesh_seeds(const fs::path& root) {
   put(root / "fuzz_mesh_obj", "quads.obj",
       "# quads and a pentagon\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nvt 0 0\nvn 0 0 1\n"
       "f 1/1/1 2/1/1 3/1/1 4/1/1\nf -4 -3 -1\nf 2 5 3 4 1\n");
+  // Every space character OpenMesh splits a keyword at (CI's fuzz run found "f\f" unchecked).
+  put(root / "fuzz_mesh_obj", "spaces.obj",
+      "v 0 0 0\nv\f1 0 0\n\rv 0 1 0\r\nvt 0 0\nvn 0 0 1\nf\f1/1/1\v2//1\t3/1\n\ff 1 2 3\n");
   test::write_ply_ascii(ico, root / "fuzz_mesh_ply" / "ascii.ply");
   test::write_ply_binary(ico, root / "fuzz_mesh_ply" / "binary.ply");
   put(root / "fuzz_mesh_ply", "strips.ply",

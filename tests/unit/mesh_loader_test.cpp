@@ -222,6 +222,24 @@ TEST_F(MeshLoader, RejectsObjFaceCornerWithoutVertexIndex) {
   EXPECT_EQ(load_mesh(write("ok.obj", verts + refs)).stats.faces_read, 2);
 }
 
+// Found by fuzz_mesh_obj in CI: OpenMesh ends an OBJ keyword at any space character and trims
+// '\r' in front of it, so "f\f..." and "\rf ..." are faces to it; the prescan used to skip them,
+// and their corner "/1" reached the same assertion.
+TEST_F(MeshLoader, ChecksObjLinesThatOpenMeshReadsAsFaces) {
+  const std::string verts = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+  for (const char* face : {"f\f/1 2 3\n", "\rf /1 2 3\n", "f\v1 2 /1\n", " \t f 1 2 /1\n"}) {
+    std::string m = invalid_message(write("ff.obj", verts + face));
+    EXPECT_TRUE(contains(m, "line 5: face corner '/1' has no vertex index")) << m;
+  }
+  // A vertex written "v\f" counts, so relative indices agree with OpenMesh's.
+  EXPECT_EQ(load_mesh(write("fv.obj", verts + "v\f1 1 0\nf -1 -3 -2\n")).stats.faces_read, 2);
+  std::string m = invalid_message(write("nan.obj", verts + "v\fnan 1 0\n"));
+  EXPECT_TRUE(contains(m, "line 5: vertex has a missing")) << m;
+  // A line starting with another space character is no face to OpenMesh either.
+  EXPECT_EQ(load_mesh(write("skip.obj", verts + "\ff /1\n")).stats.faces_read, 1);
+  invalid_message(write("big.obj", verts + "f 1 2 4294967299\n"));
+}
+
 TEST_F(MeshLoader, RejectsFileWithoutFaces) {
   std::string m = invalid_message(write("points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n"));
   EXPECT_TRUE(contains(m, "no faces")) << m;

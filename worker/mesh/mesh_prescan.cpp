@@ -81,32 +81,42 @@ void require_bytes(const fs::path& path, uint64_t count, uint64_t per, uint64_t&
   remaining -= count * per;
 }
 
+bool obj_keyword(std::string_view line, std::string_view& key, std::string_view& rest) {
+  constexpr std::string_view kTrimmed = " \t\r\n";
+  const size_t first = line.find_first_not_of(kTrimmed);
+  if (first == std::string_view::npos) return false;
+  line = line.substr(first, line.find_last_not_of(kTrimmed) - first + 1);
+  if (line[0] == '#' || is_space(line[0])) return false;
+  size_t end = 0;
+  while (end < line.size() && !is_space(line[end])) ++end;
+  key = line.substr(0, end);
+  rest = line.substr(end);
+  return true;
+}
+
 // OBJ: count vertex and face lines and check every vertex coordinate is a finite number (OpenMesh
 // skips a vertex it cannot parse, which would silently renumber every later vertex).
 Expected prescan_obj(const fs::path& path, std::string_view d) {
   Expected e{0, 0};
   size_t pos = 0;
   int64_t line_no = 0;
-  std::string_view tok[4];
+  std::string_view tok[4], key, rest;
   std::vector<int64_t> corners;  // reused: no allocation per face
   while (pos < d.size()) {
     std::string_view line = next_line(d, pos);
     ++line_no;
-    size_t i = 0;
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
-    if (i + 1 >= line.size() || (line[i + 1] != ' ' && line[i + 1] != '\t')) continue;
-    if (line[i] == 'v') {
+    if (!obj_keyword(line, key, rest)) continue;
+    if (key == "v") {
       ++e.vertices;
-      int n = tokenize(line.substr(i + 1), tok, 3);
+      int n = tokenize(rest, tok, 3);
       if (n < 3 || !finite_float_token(tok[0]) || !finite_float_token(tok[1]) ||
           !finite_float_token(tok[2]))
         fail(path, "line " + std::to_string(line_no) +
                        ": vertex has a missing, malformed or non-finite coordinate");
-    } else if (line[i] == 'f') {
+    } else if (key == "f") {
       // OpenMesh's reader removes repeated corners and passes on faces with three or more left;
       // the others count as degenerate. Corners are "v", "v/t", "v//n" or "v/t/n", v < 0 relative.
       corners.clear();
-      std::string_view rest = line.substr(i + 1);
       size_t j = 0;
       std::string_view word;
       while (next_word(rest, j, word)) {
@@ -115,8 +125,12 @@ Expected prescan_obj(const fs::path& path, std::string_view d) {
         int64_t v = 0;
         const auto r = std::from_chars(word.data(), word.data() + word.size(), v);
         if (r.ec != std::errc() || (r.ptr != word.data() + word.size() && *r.ptr != '/'))
-          fail(path, "line " + std::to_string(line_no) + ": face corner '" +
-                         excerpt(word, 20) + "' has no vertex index");
+          fail(path, "line " + std::to_string(line_no) + ": face corner '" + excerpt(word, 20) +
+                         "' has no vertex index");
+        // OpenMesh reads the index into an int; a larger one cannot name a vertex.
+        if (v > std::numeric_limits<int32_t>::max() || v < -std::numeric_limits<int32_t>::max())
+          fail(path, "line " + std::to_string(line_no) + ": face corner '" + excerpt(word, 20) +
+                         "' has a vertex index out of range");
         corners.push_back(v < 0 ? e.vertices + 1 + v : v);
       }
       std::sort(corners.begin(), corners.end());

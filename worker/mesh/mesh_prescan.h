@@ -30,6 +30,11 @@ bool is_space(char c);
 bool next_word(std::string_view s, size_t& i, std::string_view& word);
 // Splits `s` into whitespace-separated tokens, at most `max` of them (the rest is ignored).
 int tokenize(std::string_view s, std::string_view* out, int max);
+// The keyword of an OBJ or MTL line and the rest after it, split as OpenMesh's OBJ reader splits
+// (so that every check sees the lines OpenMesh acts on): the line trimmed of " \t\r\n"; false
+// when nothing is left, for a comment, or when it starts with another space character (\f, \v);
+// the keyword runs to the first space character of any kind ("f\f1 2 3" is a face).
+bool obj_keyword(std::string_view line, std::string_view& key, std::string_view& rest);
 // Next line of `d` from `pos` (without the line break); advances `pos` past the break.
 std::string_view next_line(std::string_view d, size_t& pos);
 // At most `max` bytes of `s` for a message, every byte outside printable ASCII as '?' (messages

@@ -24,14 +24,6 @@ bool parse_float(std::string_view tok, float& out) {
   return r.ec == std::errc() && r.ptr == tok.data() + tok.size() && std::isfinite(out);
 }
 
-// The keyword of an OBJ/MTL line and the rest after it; false for blank and comment lines.
-bool split_keyword(std::string_view line, std::string_view& key, std::string_view& rest) {
-  size_t i = 0;
-  if (!next_word(line, i, key) || key.starts_with('#')) return false;
-  rest = line.substr(std::min(i, line.size()));
-  return true;
-}
-
 std::string line_at(const fs::path& path, int64_t line_no) {
   return path.string() + ": line " + std::to_string(line_no);
 }
@@ -43,7 +35,7 @@ bool has_colour(std::string_view d) {
   std::string_view tok[8], key, rest;
   while (pos < d.size()) {
     const std::string_view line = next_line(d, pos);
-    if (!split_keyword(line, key, rest) || key != "v") continue;
+    if (!obj_keyword(line, key, rest) || key != "v") continue;
     return tokenize(rest, tok, 8) >= 6;  // vertex colours come on every vertex or none
   }
   return false;
@@ -78,7 +70,7 @@ class Reader {
     while (pos < d.size()) {
       const std::string_view line = next_line(d, pos);
       ++line_no_;
-      if (!split_keyword(line, key, rest)) continue;
+      if (!obj_keyword(line, key, rest)) continue;
       if (key == "v") {
         vertex(rest);
       } else if (key == "vt") {
@@ -207,7 +199,7 @@ class Reader {
     while (pos < d.size()) {
       const std::string_view line = next_line(d, pos);
       ++line_no;
-      if (!split_keyword(line, key, rest)) continue;
+      if (!obj_keyword(line, key, rest)) continue;
       if (key == "newmtl") {
         size_t j = 0;
         std::string_view name;

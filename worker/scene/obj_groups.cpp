@@ -10,6 +10,7 @@
 #include <unordered_map>
 
 #include "errors/errors.h"
+#include "mesh/mesh_prescan.h"
 #include "scene/scene_eval.h"
 #include "scene/triangle_match.h"
 
@@ -30,9 +31,8 @@ struct ObjScan {
 };
 
 std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
-    s.remove_suffix(1);
+  while (!s.empty() && mesh_input::is_space(s.front())) s.remove_prefix(1);
+  while (!s.empty() && mesh_input::is_space(s.back())) s.remove_suffix(1);
   return s;
 }
 
@@ -40,18 +40,15 @@ std::string_view trim(std::string_view s) {
 void scan_face(std::string_view rest, uint32_t group, uint32_t face, ObjScan& scan) {
   std::vector<uint32_t> c;
   size_t j = 0;
-  while (j < rest.size()) {
-    while (j < rest.size() && (rest[j] == ' ' || rest[j] == '\t')) ++j;
-    size_t k = j;
-    while (k < rest.size() && rest[k] != ' ' && rest[k] != '\t') ++k;
+  std::string_view word;
+  while (mesh_input::next_word(rest, j, word)) {
     int64_t v = 0;
-    if (k > j && std::from_chars(rest.data() + j, rest.data() + k, v).ec == std::errc()) {
+    if (std::from_chars(word.data(), word.data() + word.size(), v).ec == std::errc()) {
       v = v < 0 ? int64_t(scan.vertices.size()) + v : v - 1;
       if (v >= 0 && v < int64_t(scan.vertices.size()) &&
           std::find(c.begin(), c.end(), uint32_t(v)) == c.end())
         c.push_back(uint32_t(v));
     }
-    j = k;
   }
   for (size_t i = 1; i + 1 < c.size(); ++i)
     scan.fans.push_back({{c[0], c[i], c[i + 1]}, group, face, uint32_t(i - 1)});
@@ -63,23 +60,22 @@ ObjScan scan_obj(const std::filesystem::path& path) {
   std::unordered_map<std::string, uint32_t> index{{"default", 0}};
   uint32_t group = 0, face = 0;
   std::string line;
+  std::string_view key, rest;
   while (std::getline(in, line)) {
-    const std::string_view l = trim(line);
-    if (l.size() < 2 || (l[1] != ' ' && l[1] != '\t')) continue;
-    const std::string_view rest = l.substr(2);
-    if (l[0] == 'v') {
+    if (!mesh_input::obj_keyword(line, key, rest)) continue;
+    if (key == "v") {
       P3f p{};
       const char* s = rest.data();
       const char* end = rest.data() + rest.size();
       for (float& c : p) {
-        while (s < end && (*s == ' ' || *s == '\t')) ++s;
+        while (s < end && mesh_input::is_space(*s)) ++s;
         if (s < end && *s == '+') ++s;  // from_chars takes no '+'; OpenMesh's stream does
         s = std::from_chars(s, end, c).ptr;
       }
       scan.vertices.push_back(p);
-    } else if (l[0] == 'f') {
+    } else if (key == "f") {
       scan_face(rest, group, face++, scan);
-    } else if (l[0] == 'o' || l[0] == 'g') {
+    } else if (key == "o" || key == "g") {
       const std::string name(trim(rest));
       auto [it, added] =
           index.emplace(name.empty() ? "default" : name, uint32_t(scan.groups.size()));
@@ -143,13 +139,13 @@ size_t count_obj_groups(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   std::unordered_map<std::string, bool> has_faces{{"default", false}};
   std::string group = "default", line;
+  std::string_view key, rest;
   while (std::getline(in, line)) {
-    const std::string_view l = trim(line);
-    if (l.size() < 2 || (l[1] != ' ' && l[1] != '\t')) continue;
-    if (l[0] == 'f') {
+    if (!mesh_input::obj_keyword(line, key, rest)) continue;
+    if (key == "f") {
       has_faces[group] = true;
-    } else if (l[0] == 'o' || l[0] == 'g') {
-      const std::string_view name = trim(l.substr(2));
+    } else if (key == "o" || key == "g") {
+      const std::string_view name = trim(rest);
       group = name.empty() ? "default" : std::string(name);
       has_faces.emplace(group, false);
     }
