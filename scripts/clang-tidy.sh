@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# clang-tidy (checks in .clang-tidy) over every C++ source of worker/, server/, proto/ and tests/
+# clang-tidy (checks in .clang-tidy) over every C++ source of worker/, server/, proto/ and stores/
 # in the compile database, in parallel; exits non-zero on any finding. ctest clang_tidy (label
-# lint) runs it after the build.
+# lint) runs it after the build. tests/ is left out by default: its 66 files took 40% of the
+# lint's 8 CPU-minutes in CI for checks aimed at product code (the tests' own .clang-tidy turns the
+# size rule off); STIPPLE_TIDY_TESTS=1 includes them.
 # Usage: scripts/clang-tidy.sh [BUILD_DIR]   (default build/; jobs: STIPPLE_TIDY_JOBS or nproc)
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -10,14 +12,15 @@ tidy="$(command -v clang-tidy-14 || command -v clang-tidy)"
 db="$build/compile_commands.json"
 [ -f "$db" ] || { echo "clang-tidy.sh: no $db (configure with CMake first)" >&2; exit 2; }
 # Each source once, ours only (not the build folder's generated files).
-mapfile -t files < <(python3 - "$db" "$root" "$build" <<'PY'
+mapfile -t files < <(python3 - "$db" "$root" "$build" "${STIPPLE_TIDY_TESTS:-0}" <<'PY'
 import json, sys
-db, root, build = sys.argv[1:]
+db, root, build, tests = sys.argv[1:]
+folders = ("worker", "server", "proto", "stores") + (("tests",) if tests == "1" else ())
 seen = set()
 for e in json.load(open(db)):
     f = e["file"]
     if f.startswith(root + "/") and not f.startswith(build + "/") and f not in seen:
-        if f[len(root) + 1:].split("/")[0] in ("worker", "server", "proto", "tests"):
+        if f[len(root) + 1:].split("/")[0] in folders:
             seen.add(f)
             print(f)
 PY

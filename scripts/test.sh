@@ -79,6 +79,8 @@ UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
         -E "$(IFS='|'; echo "${not_run[*]}")"
 
 # 5. Short fuzz run: every libFuzzer target of tests/fuzz/ from the build of stage 4, a few seconds
-# each, as many at once as there are cores.
+# each, as many at once as there are cores, with a fixed seed (a gate must not pass or fail by
+# chance; the campaigns of docs/BENCHMARKS.md "Fuzzing" use fresh seeds to find new inputs).
 STIPPLE_FUZZ_BUILD_DIR="$asan" STIPPLE_FUZZ_SKIP_BUILD=1 STIPPLE_FUZZ_PARALLEL="$jobs" \
+STIPPLE_FUZZ_SEED="${STIPPLE_FUZZ_SEED:-1}" \
   tests/fuzz/run "${STIPPLE_FUZZ_SECONDS:-10}"

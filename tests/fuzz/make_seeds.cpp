@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "../unit/format_test_util.h"
+#include "colour_assets.h"
 #include "format/hierarchy_draco.h"
 #include "format/hierarchy_ply.h"
 #include "gltf_test_scenes.h"
@@ -117,6 +118,17 @@ void obj_group_seeds(const fs::path& root) {
   test::write_obj(test::make_icosahedron(), o / "ico.obj");
 }
 
+// fuzz_colour: byte 0 even, an image for the texture decoder; odd, the MTL of a fixed textured OBJ.
+void colour_seeds(const fs::path& root) {
+  const fs::path c = root / "fuzz_colour";
+  const std::vector<uint8_t> px =
+      test::make_pixels(8, 8, [](int x, int y) { return (x + y) % 2 ? 0xffffffu : 0u; });
+  put(c, "png", std::string(1, '\0') + test::encode_png(8, 8, px));
+  put(c, "jpeg", std::string(1, '\2') + test::encode_jpeg(8, 8, px));
+  put(c, "kd.mtl", "\1# diffuse only\nnewmtl a\nKd 0.5 0.2 0.1\n");
+  put(c, "map.mtl", "\1newmtl a\nKd 1 1 1\nmap_Kd -s 1 1 1 missing.png\nnewmtl b\nKd 0 0 0\n");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -127,12 +139,13 @@ int main(int argc, char** argv) {
   const fs::path root = argv[1];
   for (const char* d :
        {"fuzz_mesh_obj", "fuzz_mesh_ply", "fuzz_mesh_stl", "fuzz_mesh_off", "fuzz_hierarchy_ply",
-        "fuzz_hierarchy_draco", "fuzz_gltf", "fuzz_obj_groups"})
+        "fuzz_hierarchy_draco", "fuzz_gltf", "fuzz_obj_groups", "fuzz_colour"})
     fs::create_directories(root / d);
   mesh_seeds(root);
   hierarchy_seeds(root);
   request_seeds(root);
   gltf_seeds(root);
   obj_group_seeds(root);
+  colour_seeds(root);
   return 0;
 }
