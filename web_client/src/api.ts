@@ -80,6 +80,12 @@ export function jobErrorMessage(job: Job): string {
   return job.status === 'canceled' ? 'the job was canceled' : 'the job failed';
 }
 
+// A scene job (proto/scene-format.md): its result lists scene.json.
+export function isSceneJob(job: Job): boolean {
+  const files = job.result?.files;
+  return !!files && typeof files === 'object' && Object.prototype.hasOwnProperty.call(files, 'scene.json');
+}
+
 export function isTerminal(s: JobStatus): boolean {
   return s === 'succeeded' || s === 'failed' || s === 'canceled';
 }
@@ -152,6 +158,15 @@ export class ApiClient {
   }
 
   async fetchResult(id: string, file: ResultFile): Promise<ArrayBuffer> {
+    const res = await this.request(`/v1/jobs/${encodeURIComponent(id)}/${file}`);
+    return res.arrayBuffer();
+  }
+
+  // A file of a scene result (proto/scene-format.md): scene.json, scene.glb or
+  // objects/<k>/<hierarchy.drc|mesh.drc|...>; k is the object's index, never its name.
+  async fetchSceneFile(id: string, file: string): Promise<ArrayBuffer> {
+    if (!/^(scene\.json|scene\.glb|objects\/[0-9]{1,6}\/(hierarchy\.drc|mesh\.drc|hierarchy\.ply|stats\.json))$/.test(file))
+      throw new ApiError(0, 'Bad request', `${file} is not a scene result file`);
     const res = await this.request(`/v1/jobs/${encodeURIComponent(id)}/${file}`);
     return res.arrayBuffer();
   }

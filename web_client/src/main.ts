@@ -6,6 +6,7 @@ import { jobsPage } from './pages/jobs';
 import { uploadPage } from './pages/upload';
 import { viewerPage } from './pages/viewer';
 import { localPage } from './pages/local';
+import { sceneViewerPage } from './pages/scene_viewer';
 import { h } from './pages/dom';
 
 const api = new ApiClient('');
@@ -30,7 +31,11 @@ function route(): void {
       dispose = jobsPage(root, api);
       break;
     case 'viewer':
-      dispose = viewerPage(root, api, r.id, r.query);
+      dispose = viewerPage(root, api, r.id, r.query, undefined, () => {
+        // A scene job: the scene viewer takes over the page.
+        dispose?.();
+        dispose = sceneViewerPage(root, api, r.id, r.query);
+      });
       break;
     case 'local':
       dispose = localPage(root, r.query);

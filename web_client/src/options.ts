@@ -35,7 +35,7 @@ export function parseJobOptions(fields: { points: string; seed: string }): Parse
   return { ok: true, value: { points: p.value, seed: s.value } };
 }
 
-export const MESH_EXTENSIONS = ['obj', 'ply', 'stl', 'off'] as const;
+export const MESH_EXTENSIONS = ['obj', 'ply', 'stl', 'off', 'gltf', 'glb'] as const;
 export type MeshFormat = (typeof MESH_EXTENSIONS)[number];
 
 // File name → mesh format by extension (case-insensitive); an error names the file.
@@ -43,7 +43,7 @@ export function meshFormatOf(fileName: string): Parsed<MeshFormat> {
   const m = /\.([A-Za-z0-9]+)$/.exec(fileName);
   const ext = m ? m[1].toLowerCase() : '';
   if ((MESH_EXTENSIONS as readonly string[]).includes(ext)) return { ok: true, value: ext as MeshFormat };
-  return { ok: false, error: `${fileName}: unsupported file type (use OBJ, PLY, STL or OFF)` };
+  return { ok: false, error: `${fileName}: unsupported file type (use OBJ, PLY, STL, OFF, glTF or GLB)` };
 }
 
 // ---- Routes ---------------------------------------------------------------------------------

@@ -14,7 +14,7 @@ export function uploadPage(root: HTMLElement, api: ApiClient): () => void {
     'label',
     { class: 'drop', for: 'mesh-file', tabindex: 0 },
     h('strong', { text: 'Drop a mesh here' }),
-    h('span', { text: ' or click to choose one (OBJ, PLY, STL, OFF)' }),
+    h('span', { text: ' or click to choose one (OBJ, PLY, STL, OFF, or a glTF / GLB scene)' }),
     h('br'),
     chosen,
   );

@@ -3,7 +3,7 @@
 // in the URL (replaceState) so the address is a shareable link to this exact picture.
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
-import { ApiClient, ApiError, isTerminal, jobErrorMessage, overallProgress, type Job } from '../api';
+import { ApiClient, ApiError, isSceneJob, isTerminal, jobErrorMessage, overallProgress, type Job } from '../api';
 import { decodeHierarchyInWorker, decodeMeshInWorker } from '../draco/client';
 import type { DecodedHierarchy, DecodedMesh } from '../draco/decode';
 import { parseCamera, parseViewerSettings, serializeViewState, type CameraState, type ViewerSettings } from '../options';
@@ -11,6 +11,7 @@ import { colourControls, parseColourSettings, serializeColourSettings } from '..
 import { exportMenu } from '../viewer/export_menu';
 import { StippleRenderer, type FrameStats } from '../viewer/renderer';
 import { h } from './dom';
+import type { SceneHook } from './scene_viewer';
 
 // Test and automation hook (window.stippler): what a browser test needs to read back.
 export interface ViewerHook {
@@ -25,6 +26,7 @@ export interface ViewerHook {
   set: (patch: Partial<ViewerSettings>) => void;
   frameTime: (frames: number) => number;
   setLod: (enabled: boolean) => void;
+  scene?: SceneHook; // the scene viewer only (pages/scene_viewer.ts)
 }
 
 declare global {
@@ -51,7 +53,8 @@ export interface LocalFiles {
   mesh: ArrayBuffer | null;
 }
 
-export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string, query: URLSearchParams, local?: LocalFiles): () => void {
+// onScene: called instead of loading hierarchy.drc when the job is a scene (scene_viewer.ts).
+export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string, query: URLSearchParams, local?: LocalFiles, onScene?: (job: Job) => void): () => void {
   let settings = parseViewerSettings(query);
   let colourSettings = parseColourSettings(query); // issue 11: viewer/colour.ts
   const initialCamera = parseCamera(query);
@@ -287,6 +290,7 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
   let stopWatch: (() => void) | null = null;
   let cancelled = false;
   const start = async (job: Job) => {
+    if (onScene && isSceneJob(job)) return onScene(job);
     status.textContent = 'Loading the stipple hierarchy…';
     bar.hidden = true;
     try {

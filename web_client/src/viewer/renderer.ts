@@ -23,7 +23,11 @@ export interface FrameStats {
 
 type Program = { program: WebGLProgram; uniforms: Map<string, WebGLUniformLocation>; attribs: Map<string, number> };
 
-function compile(gl: WebGL2RenderingContext, vs: string, fs: string, what: string): Program {
+export type { Program };
+
+// Compiles and links vs + fs with the WebGL2 preamble; `varyings`: outputs captured by transform
+// feedback (one buffer each), bound before linking.
+export function compile(gl: WebGL2RenderingContext, vs: string, fs: string, what: string, varyings: string[] = []): Program {
   const shader = (type: number, src: string) => {
     const s = gl.createShader(type)!;
     gl.shaderSource(s, PREAMBLE + src);
@@ -35,6 +39,7 @@ function compile(gl: WebGL2RenderingContext, vs: string, fs: string, what: strin
   const program = gl.createProgram();
   gl.attachShader(program, shader(gl.VERTEX_SHADER, vs));
   gl.attachShader(program, shader(gl.FRAGMENT_SHADER, fs));
+  if (varyings.length > 0) gl.transformFeedbackVaryings(program, varyings, gl.SEPARATE_ATTRIBS);
   gl.linkProgram(program);
   if (!gl.getProgramParameter(program, gl.LINK_STATUS))
     throw new Error(`${what}: link failed: ${gl.getProgramInfoLog(program) ?? ''}`);

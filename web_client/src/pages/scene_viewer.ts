@@ -1,0 +1,319 @@
+// The scene viewer (#/jobs/{id} of a scene job, proto/scene-format.md): every object from its own
+// hierarchy, deformed on the GPU by deform.vert, a style per object, a clip list, play/pause,
+// a time slider and the speed. Clip, time, playing, speed, styles, camera and drawing settings
+// live in the URL (replaceState), so the address is a shareable link.
+import * as THREE from 'three';
+import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
+import type { ApiClient } from '../api';
+import { decodeHierarchyInWorker } from '../draco/client';
+import { parseCamera, parseViewerSettings, serializeViewState, type CameraState, type ViewerSettings } from '../options';
+import { readSceneGlb, type SceneGlb } from '../scene/gltf';
+import { evaluatePose } from '../scene/pose';
+import { OBJECT_STYLES, SceneRenderer, type ObjectStyle, type SceneFrameStats } from '../scene/scene_renderer';
+import { advance, parseSceneState, serializeSceneState, type SceneInfo, type SceneState } from '../scene/scene_state';
+import { hexToRgb } from '../viewer/renderer';
+import { h } from './dom';
+
+const FOV = 35;
+const BOX_SAMPLES = 33; // as the C++ clip_box: the camera frames the scene at every time
+
+// Test and automation hook of the scene viewer (window.stippler.scene).
+export interface SceneHook {
+  info: SceneInfo;
+  state: () => SceneState;
+  setStyle: (object: number, style: ObjectStyle) => void;
+  setTime: (seconds: number) => void;
+  play: () => void;
+  pause: () => void;
+  // The GPU's deformed points at the current time, read back from transform feedback.
+  deformed: () => { objects: { face: number[]; uv: number[]; position: number[]; radius: number[] }[] };
+  // Fractions of a framebuffer rectangle (origin top-left) that are paper, and ink-dark.
+  pixels: (x: number, y: number, w: number, h: number) => { paper: number; dark: number };
+  // Mean frame time (ms) over `frames` frames, with the clip playing (animated) or frozen.
+  frameTime: (frames: number, animated: boolean) => number;
+}
+
+interface SceneJson extends SceneInfo {
+  format?: string;
+  version?: number;
+}
+
+function parseSceneJson(bytes: ArrayBuffer): SceneJson {
+  const j = JSON.parse(new TextDecoder().decode(bytes)) as SceneJson;
+  if (!j || j.format !== 'stipple-scene' || j.version !== 1) throw new Error('scene.json: not a version-1 stipple-scene');
+  if (!Array.isArray(j.objects) || j.objects.length === 0 || j.objects.length > 100000) throw new Error('scene.json: no objects');
+  const clips = Array.isArray(j.clips) ? j.clips : [];
+  return {
+    objects: j.objects.map((o, k) => ({ name: typeof o?.name === 'string' ? o.name : `object${k}` })),
+    clips: clips.map((c, i) => ({ name: typeof c?.name === 'string' ? c.name : `clip${i}`, duration: Number.isFinite(c?.duration) && c.duration > 0 ? c.duration : 0 })),
+  };
+}
+
+// The box of every vertex at BOX_SAMPLES times of every clip (the rest pose without clips).
+function sceneBox(s: SceneGlb): THREE.Box3 {
+  const box = new THREE.Box3();
+  const v = new THREE.Vector3();
+  const times: [number, number][] = s.clips.length === 0 ? [[-1, 0]] : s.clips.flatMap((c, i) => Array.from({ length: BOX_SAMPLES }, (_, k) => [i, (c.duration * k) / (BOX_SAMPLES - 1)] as [number, number]));
+  for (const [clip, t] of times)
+    for (const p of evaluatePose(s, clip, t).positions) for (let i = 0; i < p.length; i += 3) box.expandByPoint(v.set(p[i], p[i + 1], p[i + 2]));
+  return box;
+}
+
+export function sceneViewerPage(root: HTMLElement, api: ApiClient, id: string, query: URLSearchParams): () => void {
+  let settings: ViewerSettings = parseViewerSettings(query);
+  const initialCamera = parseCamera(query);
+  const status = h('p', { class: 'status', role: 'status', 'aria-live': 'polite', text: 'Loading the scene…' });
+  const errorBox = h('p', { class: 'error', role: 'alert', hidden: true });
+  const canvas = h('canvas', { class: 'view', tabindex: 0, 'aria-label': 'Animated stipple scene: drag to orbit, right-drag or arrow keys to pan, wheel to zoom' });
+  const readout = h('output', { class: 'readout', 'aria-live': 'off', text: '' });
+  const panel = h('form', { class: 'panel', 'aria-label': 'Scene controls' });
+  root.replaceChildren(h('section', { class: 'viewer' }, h('h1', { class: 'sr-only', text: `Scene job ${id}` }), status, errorBox, h('div', { class: 'viewer-body' }, h('div', { class: 'stage' }, canvas, readout), panel)));
+
+  let renderer: SceneRenderer | null = null;
+  let info: SceneInfo = { objects: [], clips: [] };
+  let state: SceneState = { clip: -1, time: 0, playing: false, speed: 1, styles: [] };
+  const camera = new THREE.PerspectiveCamera(FOV, 1, 0.01, 100);
+  const target = new THREE.Vector3();
+  let radius = 1;
+  let controls: OrbitControls | null = null;
+  let dirty = true;
+  let raf = 0;
+  let last = 0;
+  let stats: SceneFrameStats = { points: 0, total: 0, deformMs: 0 };
+  let cancelled = false;
+  const syncers: (() => void)[] = [];
+  const disposers: (() => void)[] = [];
+
+  const fail = (msg: string) => {
+    errorBox.textContent = msg;
+    errorBox.hidden = false;
+    status.textContent = 'Cannot show this scene.';
+    if (window.stippler) window.stippler.error = msg;
+  };
+  const cameraState = (): CameraState => {
+    const off = camera.position.clone().sub(target);
+    const d = off.length();
+    return { azimuth: (Math.atan2(off.x, off.z) * 180) / Math.PI, elevation: (Math.asin(Math.max(-1, Math.min(1, off.y / Math.max(d, 1e-12)))) * 180) / Math.PI, distance: d / radius };
+  };
+  const applyCamera = (c: CameraState) => {
+    const az = (c.azimuth * Math.PI) / 180;
+    const el = (c.elevation * Math.PI) / 180;
+    const d = c.distance * radius;
+    camera.position.set(target.x + d * Math.cos(el) * Math.sin(az), target.y + d * Math.sin(el), target.z + d * Math.cos(el) * Math.cos(az));
+    camera.lookAt(target);
+    controls?.update();
+    dirty = true;
+  };
+  let urlTimer: ReturnType<typeof setTimeout> | null = null;
+  const saveUrl = () => {
+    if (urlTimer) clearTimeout(urlTimer);
+    urlTimer = setTimeout(() => {
+      const q = new URLSearchParams(serializeViewState(settings, cameraState()));
+      serializeSceneState({ ...state, time: state.playing ? 0 : state.time }, info, q);
+      const hash = `#/jobs/${id}?${q.toString()}`;
+      if (location.hash !== hash) history.replaceState(null, '', hash);
+    }, 300);
+  };
+  const update = (patch: Partial<SceneState>) => {
+    state = { ...state, ...patch };
+    syncers.forEach((f) => f());
+    dirty = true;
+    saveUrl();
+  };
+  const draw = (): SceneFrameStats => {
+    if (!renderer) return stats;
+    const dpr = Math.min(window.devicePixelRatio || 1, 2);
+    const w = Math.max(1, Math.round(canvas.clientWidth * dpr));
+    const hh = Math.max(1, Math.round(canvas.clientHeight * dpr));
+    if (canvas.width !== w || canvas.height !== hh) {
+      canvas.width = w;
+      canvas.height = hh;
+      camera.aspect = w / hh;
+    }
+    const d = camera.position.distanceTo(target);
+    camera.near = Math.max(radius * 1e-3, (d - radius) * 0.5);
+    camera.far = d + radius * 2;
+    renderer.setTime(state.clip, state.time);
+    stats = renderer.render(camera, settings, state.styles);
+    return stats;
+  };
+  const duration = () => (state.clip >= 0 ? info.clips[state.clip].duration : 0);
+  const loop = (t: number) => {
+    raf = requestAnimationFrame(loop);
+    if (!renderer) return;
+    if (state.playing) {
+      state.time = advance(state.time, last > 0 ? Math.min(0.25, (t - last) / 1000) : 0, state.speed, duration());
+      syncers.forEach((f) => f());
+      dirty = true;
+    }
+    last = t;
+    if (!dirty) return;
+    dirty = false;
+    draw();
+    readout.textContent = `${stats.points.toLocaleString('en-US')} of ${stats.total.toLocaleString('en-US')} points · t = ${state.time.toFixed(2)} s`;
+  };
+
+  const hook: SceneHook = {
+    get info() {
+      return info;
+    },
+    state: () => ({ ...state, styles: [...state.styles] }),
+    setStyle: (k, st) => update({ styles: state.styles.map((s, i) => (i === k ? st : s)) }),
+    setTime: (t) => update({ time: Math.min(Math.max(t, 0), duration()), playing: false }),
+    play: () => update({ playing: state.clip >= 0 }),
+    pause: () => update({ playing: false }),
+    deformed: () => {
+      if (!renderer) return { objects: [] };
+      draw();
+      const g = renderer.readDeformed();
+      const r = renderer;
+      return {
+        objects: info.objects.map((_, k) => {
+          const b = r.pointBegin[k], e = r.pointBegin[k + 1];
+          return { face: Array.from(faces[k]), uv: Array.from(uvs[k]), position: Array.from(g.position.subarray(3 * b, 3 * e)), radius: Array.from(g.radius.subarray(b, e)) };
+        }),
+      };
+    },
+    pixels: (x, y, w, hh) => {
+      const gl = renderer!.gl;
+      const px = new Uint8Array(w * hh * 4);
+      gl.readPixels(x, canvas.height - y - hh, w, hh, gl.RGBA, gl.UNSIGNED_BYTE, px);
+      const paper = hexToRgb(settings.paperColor).map((c) => c * 255);
+      let p = 0, dark = 0;
+      for (let i = 0; i < px.length; i += 4) {
+        if (Math.abs(px[i] - paper[0]) <= 2 && Math.abs(px[i + 1] - paper[1]) <= 2 && Math.abs(px[i + 2] - paper[2]) <= 2) ++p;
+        if (0.2126 * px[i] + 0.7152 * px[i + 1] + 0.0722 * px[i + 2] < 110) ++dark;
+      }
+      return { paper: p / (w * hh), dark: dark / (w * hh) };
+    },
+    frameTime: (frames, animated) => {
+      if (!renderer) return 0;
+      const r = renderer;
+      const t0 = state.time;
+      draw();
+      r.finish();
+      const start = performance.now();
+      for (let i = 0; i < frames; ++i) {
+        if (animated) state.time = advance(state.time, 1 / 60, 1, duration());
+        draw();
+      }
+      r.finish();
+      const ms = (performance.now() - start) / frames;
+      state.time = t0;
+      return ms;
+    },
+  };
+  const faces: Int32Array[] = [];
+  const uvs: Float32Array[] = [];
+  window.stippler = {
+    ready: false,
+    error: null,
+    stats: () => ({ points: stats.points, ranges: info.objects.length, total: stats.total, fps: 0, width: canvas.width, height: canvas.height }),
+    renderNow: () => {
+      const s = draw();
+      return { points: s.points, ranges: info.objects.length, total: s.total };
+    },
+    coverage: () => 0,
+    camera: () => cameraState(),
+    setCamera: (c) => {
+      applyCamera({ ...cameraState(), ...c });
+      saveUrl();
+    },
+    settings: () => ({ ...settings }),
+    set: (patch) => {
+      settings = { ...settings, ...patch };
+      dirty = true;
+      saveUrl();
+    },
+    frameTime: (frames) => hook.frameTime(frames, state.playing),
+    setLod: () => undefined,
+    scene: hook,
+  };
+
+  const buildPanel = () => {
+    const clipSel = h('select', { name: 'clip' }, ...(info.clips.length === 0 ? [h('option', { value: '-1', text: 'No clips (rest pose)' })] : info.clips.map((c, i) => h('option', { value: String(i), text: `${c.name} (${c.duration.toFixed(2)} s)` }))));
+    clipSel.value = String(state.clip);
+    clipSel.addEventListener('change', () => update({ clip: Number(clipSel.value), time: 0 }));
+    const playBtn = h('button', { type: 'button', name: 'play', text: 'Play' });
+    playBtn.addEventListener('click', () => update({ playing: !state.playing && state.clip >= 0 }));
+    const slider = h('input', { type: 'range', name: 'time', min: 0, max: 1, step: 0.001, value: '0', 'aria-label': 'Time' });
+    const timeOut = h('output', { text: '' });
+    slider.addEventListener('input', () => update({ time: Number(slider.value) * duration(), playing: false }));
+    const speedSel = h('select', { name: 'speed' }, ...[0.25, 0.5, 1, 2].map((v) => h('option', { value: String(v), text: `${v}×` })));
+    speedSel.addEventListener('change', () => update({ speed: Number(speedSel.value) }));
+    syncers.push(() => {
+      clipSel.value = String(state.clip);
+      playBtn.textContent = state.playing ? 'Pause' : 'Play';
+      playBtn.setAttribute('aria-pressed', String(state.playing));
+      playBtn.disabled = state.clip < 0;
+      slider.disabled = state.clip < 0;
+      slider.value = String(duration() > 0 ? state.time / duration() : 0);
+      timeOut.textContent = `${state.time.toFixed(2)} s`;
+      if ([...speedSel.options].some((o) => Number(o.value) === state.speed)) speedSel.value = String(state.speed);
+    });
+    const field = (label: string, input: HTMLElement, extra?: HTMLElement) => h('label', { class: 'field' }, h('span', { text: label }), input, extra ?? null);
+    const objectFields = info.objects.map((o, k) => {
+      const sel = h('select', { name: `style-${k}` }, ...OBJECT_STYLES.map((st) => h('option', { value: st, text: st })));
+      sel.addEventListener('change', () => hook.setStyle(k, sel.value as ObjectStyle));
+      syncers.push(() => (sel.value = state.styles[k]));
+      return field(o.name, sel);
+    });
+    const range = (key: 'maxSize' | 'darkness' | 'lightAzimuth', label: string, min: number, max: number, step: number) => {
+      const input = h('input', { type: 'range', min, max, step, name: key, value: String(settings[key]) });
+      input.addEventListener('input', () => window.stippler?.set({ [key]: Number(input.value) }));
+      return field(label, input);
+    };
+    panel.append(
+      h('fieldset', {}, h('legend', { text: 'Animation' }), field('Clip', clipSel), h('div', { class: 'actions' }, playBtn), field('Time', slider, timeOut), field('Speed', speedSel)),
+      h('fieldset', {}, h('legend', { text: 'Objects' }), ...objectFields),
+      h('fieldset', {}, h('legend', { text: 'Drawing' }), range('lightAzimuth', 'Light direction', -180, 180, 1), range('darkness', 'Darkness', 0.2, 5, 0.05), range('maxSize', 'Maximum stipple size', 0.5, 16, 0.25)),
+    );
+    panel.addEventListener('submit', (e) => e.preventDefault());
+    syncers.forEach((f) => f());
+  };
+
+  void (async () => {
+    try {
+      const [sj, glb] = await Promise.all([api.fetchSceneFile(id, 'scene.json'), api.fetchSceneFile(id, 'scene.glb')]);
+      info = parseSceneJson(sj);
+      const scene = readSceneGlb(new Uint8Array(glb));
+      if (scene.meshes.length !== info.objects.length) throw new Error(`scene.glb has ${scene.meshes.length} meshes for ${info.objects.length} objects`);
+      const hier = await Promise.all(info.objects.map(async (_, k) => decodeHierarchyInWorker(await api.fetchSceneFile(id, `objects/${k}/hierarchy.drc`), `objects/${k}/hierarchy.drc`)));
+      if (cancelled) return;
+      hier.forEach((hh) => (faces.push(hh.face), uvs.push(hh.uv)));
+      state = parseSceneState(query, info);
+      renderer = new SceneRenderer(canvas, scene, hier);
+      const box = sceneBox(scene);
+      box.getCenter(target);
+      radius = Math.max(box.max.distanceTo(box.min) / 2, 1e-6);
+      controls = new OrbitControls(camera, canvas);
+      controls.target.copy(target);
+      controls.listenToKeyEvents(canvas);
+      controls.addEventListener('change', () => {
+        dirty = true;
+        saveUrl();
+      });
+      buildPanel();
+      applyCamera(initialCamera);
+      const ro = new ResizeObserver(() => (dirty = true));
+      ro.observe(canvas);
+      disposers.push(() => ro.disconnect());
+      status.textContent = `Scene job ${id}: ${info.objects.length} objects (${info.objects.map((o) => o.name).join(', ')}), ${renderer.pointCount.toLocaleString('en-US')} points, ${info.clips.length} clips.`;
+      draw();
+      raf = requestAnimationFrame(loop);
+      if (window.stippler) window.stippler.ready = true;
+    } catch (e) {
+      fail(e instanceof Error ? e.message : String(e));
+    }
+  })();
+
+  return () => {
+    cancelled = true;
+    cancelAnimationFrame(raf);
+    if (urlTimer) clearTimeout(urlTimer);
+    controls?.dispose();
+    renderer?.dispose();
+    disposers.forEach((f) => f());
+    if (window.stippler) delete window.stippler;
+  };
+}
