@@ -27,8 +27,9 @@ export interface SceneHook {
   pause: () => void;
   // The GPU's deformed points at the current time, read back from transform feedback.
   deformed: () => { objects: { face: number[]; uv: number[]; position: number[]; radius: number[] }[] };
-  // Fractions of a framebuffer rectangle (origin top-left) that are paper, and ink-dark.
-  pixels: (x: number, y: number, w: number, h: number) => { paper: number; dark: number };
+  // Fractions of a framebuffer rectangle (origin top-left) that are paper and ink-dark, and the
+  // luminance (Rec. 709, 0..255) of each of its pixels, rows top to bottom.
+  pixels: (x: number, y: number, w: number, h: number) => { paper: number; dark: number; lum: number[] };
   // Mean frame time (ms) over `frames` frames, with the clip playing (animated) or frozen.
   frameTime: (frames: number, animated: boolean) => number;
 }
@@ -138,8 +139,11 @@ export function sceneViewerPage(root: HTMLElement, api: ApiClient, id: string, q
     return stats;
   };
   const duration = () => (state.clip >= 0 ? info.clips[state.clip].duration : 0);
-  const loop = (t: number) => {
+  const loop = () => {
     raf = requestAnimationFrame(loop);
+    // Wall time, not the frame's timestamp (headless browsers may tick those at a fixed rate);
+    // a step is capped at 0.25 s so a stalled tab does not jump.
+    const t = performance.now();
     if (!renderer) return;
     if (state.playing) {
       state.time = advance(state.time, last > 0 ? Math.min(0.25, (t - last) / 1000) : 0, state.speed, duration());
@@ -180,11 +184,15 @@ export function sceneViewerPage(root: HTMLElement, api: ApiClient, id: string, q
       gl.readPixels(x, canvas.height - y - hh, w, hh, gl.RGBA, gl.UNSIGNED_BYTE, px);
       const paper = hexToRgb(settings.paperColor).map((c) => c * 255);
       let p = 0, dark = 0;
+      const lum: number[] = new Array<number>(w * hh);
       for (let i = 0; i < px.length; i += 4) {
         if (Math.abs(px[i] - paper[0]) <= 2 && Math.abs(px[i + 1] - paper[1]) <= 2 && Math.abs(px[i + 2] - paper[2]) <= 2) ++p;
-        if (0.2126 * px[i] + 0.7152 * px[i + 1] + 0.0722 * px[i + 2] < 110) ++dark;
+        const l = 0.2126 * px[i] + 0.7152 * px[i + 1] + 0.0722 * px[i + 2];
+        if (l < 110) ++dark;
+        const row = hh - 1 - Math.floor(i / 4 / w); // readPixels rows run bottom to top
+        lum[row * w + ((i / 4) % w)] = l;
       }
-      return { paper: p / (w * hh), dark: dark / (w * hh) };
+      return { paper: p / (w * hh), dark: dark / (w * hh), lum };
     },
     frameTime: (frames, animated) => {
       if (!renderer) return 0;
@@ -253,7 +261,7 @@ export function sceneViewerPage(root: HTMLElement, api: ApiClient, id: string, q
     });
     const field = (label: string, input: HTMLElement, extra?: HTMLElement) => h('label', { class: 'field' }, h('span', { text: label }), input, extra ?? null);
     const objectFields = info.objects.map((o, k) => {
-      const sel = h('select', { name: `style-${k}` }, ...OBJECT_STYLES.map((st) => h('option', { value: st, text: st })));
+      const sel = h('select', { name: `style-${k}`, 'aria-label': `Style of ${o.name}` }, ...OBJECT_STYLES.map((st) => h('option', { value: st, text: st })));
       sel.addEventListener('change', () => hook.setStyle(k, sel.value as ObjectStyle));
       syncers.push(() => (sel.value = state.styles[k]));
       return field(o.name, sel);
