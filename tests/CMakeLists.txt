@@ -179,6 +179,11 @@ if(TARGET stipple_web)
   add_test(NAME browser_viewer COMMAND ${STIPPLE_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/viewer.test.mjs)
   set_tests_properties(browser_viewer PROPERTIES LABELS browser ENVIRONMENT "${browser_env}"
                        SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
+  # Scene viewer (issue 10): the heartbeat uploaded through the page, played, read back from the GPU.
+  add_test(NAME browser_scene_viewer
+           COMMAND ${STIPPLE_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/scene_viewer.test.mjs)
+  set_tests_properties(browser_scene_viewer PROPERTIES LABELS browser ENVIRONMENT "${browser_env}"
+                       SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
 endif()
 
 # Integration tests: the built stipple-server, stipple-worker and stipple over real HTTP on

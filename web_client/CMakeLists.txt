@@ -50,10 +50,17 @@ set(web_sources
   src/viewer/edges.ts
   src/viewer/renderer.ts
   src/viewer/export_menu.ts
+  src/scene/gltf.ts
+  src/scene/pose.ts
+  src/scene/scene_renderer.ts
+  src/scene/scene_state.ts
+  src/pages/scene_viewer.ts
   ${PROJECT_SOURCE_DIR}/proto/shaders/stipple.vert
   ${PROJECT_SOURCE_DIR}/proto/shaders/stipple.frag
   ${PROJECT_SOURCE_DIR}/proto/shaders/mesh.vert
   ${PROJECT_SOURCE_DIR}/proto/shaders/mesh.frag
+  ${PROJECT_SOURCE_DIR}/proto/shaders/deform.vert
+  ${PROJECT_SOURCE_DIR}/proto/shaders/deform.frag
 )
 list(TRANSFORM web_sources PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/ REGEX "^[^/]")
 
