@@ -20,10 +20,12 @@ add_library(stipple_format
   format/hierarchy_common.cpp
   format/hierarchy_draco.cpp
   format/hierarchy_ply.cpp
+  format/hierarchy_tiles.cpp
+  format/hierarchy_tiles_read.cpp
   format/mesh_draco.cpp
 )
 target_include_directories(stipple_format PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(stipple_format PUBLIC stipple_proto PRIVATE draco::draco)
+target_link_libraries(stipple_format PUBLIC stipple_proto PRIVATE draco::draco stipple_queue)
 stipple_target_defaults(stipple_format)
 
 # The contract of the durable job queue (JobStore, records, the attempt rules), the protocol

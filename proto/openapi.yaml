@@ -327,6 +327,28 @@ paths:
     get:
       summary: Object k's build statistics
       responses: *result_file_responses
+  /v1/jobs/{id}/tiles/index.json:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      summary: The index of the tiled hierarchy (proto/hierarchy-format.md, "Tiles")
+      description: |
+        Every tile's id, level range, point count, hierarchy index range, bounding box, radius
+        range, error bounds, byte size and SHA-256. Immutable like every result file (strong
+        ETag, 304, Range).
+      responses: *result_file_responses
+  /v1/jobs/{id}/tiles/{tile}:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+      - {name: tile, in: path, required: true,
+         description: "a tile's file as listed in index.json: root.drc or L<level>-k<kd path>.drc",
+         schema: {type: string, pattern: "^[A-Za-z0-9-]{1,80}\\.drc$"}}
+    get:
+      summary: One tile, a Draco point cloud (proto/hierarchy-format.md, "Tiles")
+      description: |
+        A name the job's index does not list answers 404 (problem+json); a name outside the
+        pattern is no route (404). The ETag is the tile's SHA-256, the same as in index.json.
+      responses: *result_file_responses
   /healthz:
     get:
       summary: Liveness and the supervised workers
@@ -461,6 +483,9 @@ components:
             seconds: {type: number}
             files:
               type: object
+              description: |
+                Every result file by its path in the result folder: hierarchy.drc, ...,
+                tiles/index.json and tiles/<tile>.drc (the tiled hierarchy).
               additionalProperties:
                 type: object
                 properties:
@@ -472,5 +497,5 @@ components:
             - {$ref: "#/components/schemas/Problem"}
         links:
           type: object
-          description: self, events, and one link per result file once succeeded
+          description: self, events, and one link per result file once succeeded (`tiles`: tiles/index.json)
           additionalProperties: {type: string}

@@ -38,6 +38,7 @@ nlohmann::json job_to_json(const queue::JobRecord& job) {
         for (const char* name : kResultFiles) {
           if (r["files"].contains(name)) links[name] = self + "/" + name;
         }
+        if (r["files"].contains("tiles/index.json")) links["tiles"] = self + "/tiles/index.json";
       }
       j["result"] = std::move(r);
     }

@@ -1,5 +1,6 @@
 // GET /v1/jobs/{id}/<file>: the result files of a succeeded job, with strong ETags, immutable
-// caching and byte ranges; preview.png with query parameters is an on-demand view.
+// caching and byte ranges; preview.png with query parameters is an on-demand view; the tiles of
+// tiles/ (index.json and <tile>.drc) the same way.
 #include <httplib.h>
 
 #include <fstream>
@@ -138,12 +139,8 @@ void serve_file(const Request& req, Response& res, const fs::path& path, uint64_
   serve_pieces(res, path, std::move(pieces), "multipart/byteranges; boundary=" + boundary);
 }
 
-void get_result_file(const Request& req, Response& res, queue::JobStore& store,
-                     const ApiParams& p) {
-  std::string id = req.matches[1], name = req.matches[2];
-  // A scene object's file (proto/scene-format.md): objects/<k>/<file>, k digits only.
-  if (req.matches.size() > 3)
-    name = "objects/" + std::string(req.matches[2]) + "/" + std::string(req.matches[3]);
+void serve_result(const Request& req, Response& res, queue::JobStore& store, const ApiParams& p,
+                  const std::string& id, const std::string& name) {
   std::string etag;
   fs::path path = result_file(req, res, store, p, id, name, etag);
   res.set_header("ETag", etag);
@@ -161,6 +158,23 @@ void get_result_file(const Request& req, Response& res, queue::JobStore& store,
   serve_file(req, res, path, size, name, etag);
 }
 
+void get_result_file(const Request& req, Response& res, queue::JobStore& store,
+                     const ApiParams& p) {
+  std::string id = req.matches[1], name = req.matches[2];
+  // A scene object's file (proto/scene-format.md): objects/<k>/<file>, k digits only.
+  if (req.matches.size() > 3)
+    name = "objects/" + std::string(req.matches[2]) + "/" + std::string(req.matches[3]);
+  serve_result(req, res, store, p, id, name);
+}
+
+// tiles/index.json and tiles/<tile>.drc (proto/hierarchy-format.md "Tiles"). The route admits
+// only letters, digits and '-' before ".drc"; a name the job's result does not list is a 404
+// before any path is built from it.
+void get_tile_file(const Request& req, Response& res, queue::JobStore& store,
+                   const ApiParams& p) {
+  serve_result(req, res, store, p, req.matches[1], "tiles/" + std::string(req.matches[2]));
+}
+
 }  // namespace
 
 void install_file_routes(httplib::Server& server, queue::JobStore& store, const ApiParams& p) {
@@ -175,6 +189,13 @@ void install_file_routes(httplib::Server& server, queue::JobStore& store, const 
   server.Get(
       R"(/v1/jobs/([0-9a-f]{32})/objects/([0-9]{1,6})/(hierarchy\.drc|mesh\.drc|hierarchy\.ply|stats\.json))",
       guarded([st, p](const Request& req, Response& res) { get_result_file(req, res, *st, p); }));
+  // The tiled hierarchy (issue 13): the index and one Draco point cloud per tile.
+  server.Get(
+      R"(/v1/jobs/([0-9a-f]{32})/tiles/(index\.json))",
+      guarded([st, p](const Request& req, Response& res) { get_tile_file(req, res, *st, p); }));
+  server.Get(
+      R"(/v1/jobs/([0-9a-f]{32})/tiles/([A-Za-z0-9-]{1,80}\.drc))",
+      guarded([st, p](const Request& req, Response& res) { get_tile_file(req, res, *st, p); }));
 }
 
 }  // namespace stipple::server

@@ -126,6 +126,8 @@ stipple_add_unit_test(worker_service_test stipple_worker_service)
 stipple_add_unit_test(ply_header_test stipple_proto)
 stipple_add_unit_test(hierarchy_ply_test stipple_format)
 stipple_add_unit_test(hierarchy_draco_test stipple_format draco::draco)
+# Tiles of a hierarchy (issue 13): format/hierarchy_tiles.h, written by the pipeline.
+stipple_add_unit_test(hierarchy_tiles_test stipple_format stipple_pipeline)
 # `stipple info` / `stipple export` in-process (stipple_cli).
 stipple_add_unit_test(cli_format_test stipple_cli stipple_format)
 # baseline_test also runs `stipple measure` in-process.
@@ -218,6 +220,8 @@ stipple_discover_tests(pg_files_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS u
                      FIXTURES_REQUIRED pg_server)
 stipple_add_integration_test(server_topology_test)
 stipple_add_integration_test(server_scenes_test)
+# Issue 13: the tiles of a job over HTTP (index, ETag per tile, hostile names).
+stipple_add_integration_test(server_tiles_test)
 # Chaos on its own PostgreSQL (it restarts it): one run, whatever STIPPLE_TEST_STORE says.
 add_executable(chaos_test integration/chaos_test.cpp)
 target_include_directories(chaos_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/integration)

@@ -82,6 +82,7 @@ add_library(stipple_cli
   cli/measure_command.cpp
   cli/render_command.cpp
   cli/scene_render_command.cpp
+  cli/tiles_command.cpp
 )
 target_include_directories(stipple_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(stipple_cli PUBLIC stipple_proto

@@ -84,7 +84,7 @@ void collect_copies(const fs::path& job_dir, std::vector<CachedCopy>& out) {
   if (!running_here) {
     for (const auto& p : inputs) out.push_back({p, fs::file_size(p, ec), mtime_ms(p, ec)});
   }
-  for (const auto& e : fs::directory_iterator(job_dir / "result", ec)) {
+  for (const auto& e : fs::recursive_directory_iterator(job_dir / "result", ec)) {
     if (!e.is_regular_file(ec) || e.path().extension() == ".tmp") continue;
     out.push_back({e.path(), e.file_size(ec), mtime_ms(e.path(), ec)});
   }

@@ -339,9 +339,12 @@ bool PgStore::complete(const std::string& id, int attempt, const std::string& re
     // attempt's files never become visible, and no other attempt passes the fence meanwhile.
     pg::delete_files(*bulk_, id, "result/");
     std::error_code ec;
-    for (const auto& e : fs::directory_iterator(staged)) {
-      std::string name = e.path().filename().string();
-      if (!e.is_regular_file(ec) || name.ends_with(".tmp")) continue;
+    // Subfolders too (tiles/, a scene's objects/<k>/): named by their relative path.
+    for (const auto& e : fs::recursive_directory_iterator(staged)) {
+      std::string name = fs::relative(e.path(), staged).generic_string();
+      if (!e.is_regular_file(ec) || name.ends_with(".tmp") ||
+          e.path().filename().string().starts_with("."))
+        continue;
       pg::store_file(*bulk_, id, "result/" + name, e.path());
       bytes += e.file_size(ec);
     }

@@ -39,6 +39,20 @@ std::vector<std::string> wait_on(std::unique_ptr<pg::Connection>& conn, const st
   }
 }
 
+// A name the worker can have published: relative path parts (tiles/x.drc, objects/0/mesh.drc),
+// none empty, none starting with '.' (so no "..").
+bool is_result_name(const std::string& name) {
+  if (name.empty()) return false;
+  size_t start = 0;
+  while (true) {
+    const size_t slash = name.find('/', start);
+    const std::string part = name.substr(start, slash == std::string::npos ? slash : slash - start);
+    if (part.empty() || part[0] == '.') return false;
+    if (slash == std::string::npos) return true;
+    start = slash + 1;
+  }
+}
+
 }  // namespace
 
 void PgStore::store_upload(const JobRecord& job, const fs::path& staged) {
@@ -74,7 +88,7 @@ fs::path PgStore::input_path(const JobRecord& job) const {
 
 fs::path PgStore::result_file(const std::string& id, const std::string& name) const {
   fs::path p = layout_.result(id) / name;
-  if (name.find('/') == std::string::npos && !name.empty() && name[0] != '.') {
+  if (is_result_name(name)) {
     cached_copy(id, "result/" + name, p);  // none: the caller finds no file
   }
   return p;

@@ -34,8 +34,9 @@ async function documentedRoutes() {
 }
 
 const SAMPLE_OBJECT = '0';
+const SAMPLE_TILE = 'root.drc';
 const concrete = (template) =>
-  template.replaceAll('{id}', SAMPLE_ID).replaceAll('{object}', SAMPLE_OBJECT);
+  template.replaceAll('{id}', SAMPLE_ID).replaceAll('{object}', SAMPLE_OBJECT).replaceAll('{tile}', SAMPLE_TILE);
 const key = (r) => `${r.method.toUpperCase()} ${r.template}`;
 
 // A route pattern of the server made concrete: groups of literal alternatives expand, an id group
@@ -48,6 +49,7 @@ function expandPattern(pattern) {
     if (m[1] !== undefined) {
       if (m[1] === '[0-9a-f]{32}') alternatives = [SAMPLE_ID];
       else if (m[1] === '[0-9]{1,6}') alternatives = [SAMPLE_OBJECT]; // a scene object's index
+      else if (m[1] === '[A-Za-z0-9-]{1,80}\\.drc') alternatives = [SAMPLE_TILE]; // a tile's file
       else alternatives = m[1].split('|').map(unescapeLiteral);
     } else {
       alternatives = [m[2] ?? unescapeLiteral(m[3])];
@@ -87,7 +89,7 @@ function serverRoutes() {
 
 const fullMatch = (pattern, path) => new RegExp(`^(?:${pattern})$`).test(path);
 const templateRegex = (t) =>
-  `${t.replace(/[.*+?^$()|[\]\\]/g, '\\$&').replaceAll('{id}', '[^/]+').replaceAll('{object}', '[^/]+')}`;
+  `${t.replace(/[.*+?^$()|[\]\\]/g, '\\$&').replaceAll('{id}', '[^/]+').replaceAll('{object}', '[^/]+').replaceAll('{tile}', '[^/]+')}`;
 
 describe('proto/openapi.yaml', () => {
   it('is a valid OpenAPI 3.1 document', async () => {

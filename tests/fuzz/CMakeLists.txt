@@ -20,6 +20,8 @@ foreach(format obj ply stl off)
 endforeach()
 stipple_add_fuzzer(fuzz_hierarchy_draco hierarchy_draco_fuzzer.cpp stipple_format)
 stipple_add_fuzzer(fuzz_hierarchy_ply hierarchy_ply_fuzzer.cpp stipple_format)
+# Issue 13: a tile and tiles/index.json.
+stipple_add_fuzzer(fuzz_hierarchy_tiles hierarchy_tiles_fuzzer.cpp stipple_format)
 # Read-only use of the server's checks (server/upload_checks.*): the one source the server compiles,
 # without the rest of the server library (HTTP, supervisor), which these checks do not call.
 stipple_add_fuzzer(fuzz_upload_checks upload_checks_fuzzer.cpp stipple_proto)
@@ -37,7 +39,7 @@ stipple_target_defaults(fuzz_seeds)
 
 add_custom_target(stipple_fuzzers DEPENDS fuzz_mesh_obj fuzz_mesh_ply fuzz_mesh_stl fuzz_mesh_off
                   fuzz_hierarchy_draco fuzz_hierarchy_ply fuzz_upload_checks fuzz_job_options
-                  fuzz_gltf fuzz_obj_groups fuzz_seeds)
+                  fuzz_gltf fuzz_obj_groups fuzz_hierarchy_tiles fuzz_seeds)
 # Issue 11: textures and MTL (tests/fuzz/run SECONDS fuzz_colour).
 stipple_add_fuzzer(fuzz_colour colour_fuzzer.cpp stipple_engine)
 add_dependencies(stipple_fuzzers fuzz_colour)

@@ -12,6 +12,7 @@
 #include "../unit/format_test_util.h"
 #include "format/hierarchy_draco.h"
 #include "format/hierarchy_ply.h"
+#include "format/hierarchy_tiles.h"
 #include "gltf_test_scenes.h"
 #include "mesh_generators.h"
 
@@ -74,6 +75,11 @@ void hierarchy_seeds(const fs::path& root) {
   write_hierarchy_ply(h, root / "fuzz_hierarchy_ply" / "bare.ply");
   write_hierarchy_drc(h, info, root / "fuzz_hierarchy_draco" / "hierarchy.drc");
   write_mesh_drc(sphere, root / "fuzz_hierarchy_draco" / "mesh.drc");
+  // Tiles (issue 13): small root and tile sizes so a few tiles and their index come out.
+  TileParams tp;
+  tp.root_points = 6;
+  tp.tile_points = 5;
+  write_tiles(build_tiles(h, info, tp), root / "fuzz_hierarchy_tiles");
 }
 
 void request_seeds(const fs::path& root) {
@@ -127,7 +133,7 @@ int main(int argc, char** argv) {
   const fs::path root = argv[1];
   for (const char* d :
        {"fuzz_mesh_obj", "fuzz_mesh_ply", "fuzz_mesh_stl", "fuzz_mesh_off", "fuzz_hierarchy_ply",
-        "fuzz_hierarchy_draco", "fuzz_gltf", "fuzz_obj_groups"})
+        "fuzz_hierarchy_draco", "fuzz_gltf", "fuzz_obj_groups", "fuzz_hierarchy_tiles"})
     fs::create_directories(root / d);
   mesh_seeds(root);
   hierarchy_seeds(root);

@@ -1,5 +1,5 @@
 // `stipple build MESH -o DIR [--points N] [--seed S] [--threads T] [--method M]
-//  [--relaxation ours|paper] [--lossless]`
+//  [--relaxation ours|paper] [--lossless] [--no-tiles]`
 #include <unistd.h>
 
 #include <chrono>
@@ -48,10 +48,10 @@ class TerminalProgress {
 int run_build(const Args& args) {
   constexpr const char* kUsage =
       "usage: stipple build MESH -o DIR [--points N] [--seed S] [--threads T] "
-      "[--method graph|simplification] [--relaxation ours|paper] [--lossless]";
+      "[--method graph|simplification] [--relaxation ours|paper] [--lossless] [--no-tiles]";
   ArgParser p(args,
               {"-o", "--output", "--points", "--seed", "--threads", "--method", "--relaxation"},
-              {"--lossless"}, kUsage);
+              {"--lossless", "--no-tiles"}, kUsage);
   if (p.help_requested()) return 0;
   if (p.positional().size() != 1) throw InvalidInput(kUsage);
   auto out = p.get("-o") ? p.get("-o") : p.get("--output");
@@ -74,7 +74,9 @@ int run_build(const Args& args) {
                 r.index["objects"].size(), out->c_str());
     return 0;
   }
-  PipelineResult r = run_pipeline({p.positional()[0], *out}, options,
+  PipelineInput input{p.positional()[0], *out};
+  input.tiles = !p.has("--no-tiles");
+  PipelineResult r = run_pipeline(input, options,
                                   [&](std::string_view s, double f) { progress(s, f); });
   std::printf("%lld points in %d levels written to %s\n", static_cast<long long>(r.points),
               r.levels, out->c_str());

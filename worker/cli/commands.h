@@ -14,5 +14,6 @@ int run_info(const Args& args);       // info_command.cpp
 int run_export(const Args& args);     // export_command.cpp
 int run_render(const Args& args);     // render_command.cpp
 int run_measure(const Args& args);    // measure_command.cpp
+int run_tiles(const Args& args);      // tiles_command.cpp
 
 }  // namespace stipple::cli

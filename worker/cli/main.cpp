@@ -13,11 +13,12 @@ constexpr const char* kUsage =
     "usage: stipple <command> [options]\n"
     "commands:\n"
     "  build MESH -o DIR [--points N] [--seed S] [--threads T] [--method graph|simplification]\n"
-    "        [--lossless]      build the point hierarchy of a mesh (OBJ, PLY, STL, OFF)\n"
+    "        [--lossless] [--no-tiles]   build the point hierarchy of a mesh (OBJ, PLY, STL, OFF)\n"
     "  info FILE.drc [--json]  print a hierarchy file's metadata and per-level counts\n"
     "  export FILE.drc -o FILE.ply   convert a hierarchy file to PLY\n"
     "  render DIR -o OUT.png [view options]   render a stipple drawing of a build directory\n"
-    "  measure POINTS.ply --mesh MESH [--json]   spacing of every level prefix of a point set\n";
+    "  measure POINTS.ply --mesh MESH [--json]   spacing of every level prefix of a point set\n"
+    "  tiles DIR [--check]     (re)write DIR/tiles/ from DIR's hierarchy; --check verifies them\n";
 
 struct Command {
   const char* name;
@@ -30,6 +31,7 @@ constexpr Command kCommands[] = {
     {"export", stipple::cli::run_export},
     {"render", stipple::cli::run_render},
     {"measure", stipple::cli::run_measure},
+    {"tiles", stipple::cli::run_tiles},
 };
 
 }  // namespace

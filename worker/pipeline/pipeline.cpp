@@ -9,6 +9,7 @@
 #include "format/hierarchy_common.h"
 #include "format/hierarchy_draco.h"
 #include "format/hierarchy_ply.h"
+#include "format/hierarchy_tiles.h"
 #include "hierarchy/patch_fusion.h"
 #include "hierarchy/point_hierarchy.h"
 #include "hierarchy/spacing.h"
@@ -175,6 +176,10 @@ PipelineResult run_pipeline(const PipelineInput& input, const JobOptions& option
   dp.lossless = options.lossless;
   write_file_atomically(input.output_dir / "hierarchy.drc", encode_hierarchy_drc(points, info, dp));
   write_file_atomically(input.output_dir / "mesh.drc", encode_mesh_drc(loaded.mesh, dp));
+  if (input.tiles) {  // issue 13: the tiled hierarchy, its own stage so its cost shows
+    clock.begin("tiles");
+    write_tiles(build_tiles(points, info), input.output_dir / "tiles");
+  }
   clock.end();
 
   stats["points"] = int64_t(points.size());

@@ -1,7 +1,7 @@
 #pragma once
 // One pipeline for the `stipple` CLI and the `stipple-worker`: mesh file in, build directory out.
 //   load + validate + repair -> subdivide -> patch hierarchy -> token relaxation -> point hierarchy
-//   -> write hierarchy.ply, hierarchy.drc, mesh.drc, stats.json (and previews where built)
+//   -> write hierarchy.ply, hierarchy.drc, mesh.drc, tiles/, stats.json (and previews where built)
 #include <filesystem>
 #include <functional>
 #include <string_view>
@@ -16,6 +16,7 @@ struct PipelineInput {
   std::filesystem::path mesh_path;   // OBJ, PLY, STL or OFF
   std::filesystem::path output_dir;  // created if missing; files are written to temporary names
                                      // and renamed into place
+  bool tiles = true;  // also write tiles/ (format/hierarchy_tiles.h); `stipple build --no-tiles`
 };
 
 // Called with the stage name ("load", "subdivide", "patch_hierarchy", "relaxation", "output",

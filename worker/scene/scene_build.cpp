@@ -126,7 +126,10 @@ SceneBuildResult build_scene(const fs::path& scene_path, const fs::path& output_
         fs::remove(p, e);
       }
     } remove_rest_ply{rest_ply};
-    PipelineResult built = run_pipeline({rest_ply, dir}, o, progress);
+    // Scene objects keep their files as before (no tiles: proto/scene-format.md has none yet).
+    PipelineInput input{rest_ply, dir};
+    input.tiles = false;
+    PipelineResult built = run_pipeline(input, o, progress);
     // The pipeline's mesh.drc is load_mesh() of that file: match its faces to the scene's.
     const TriangleMesh loaded = load_mesh(rest_ply).mesh;
     kept[k] = match_loaded_triangles(loaded, rest_corners(s, rest, k));

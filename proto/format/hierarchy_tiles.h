@@ -1,0 +1,106 @@
+#pragma once
+// `tiles/`: a built hierarchy cut into small self-describing Draco point clouds plus an index, so a
+// renderer fetches only what it sees at the density it needs (issue 13; proto/hierarchy-format.md,
+// section "Tiles").
+//
+// The root tile holds the coarsest whole levels (a prefix of the hierarchy). Every finer point is
+// in exactly one tile that holds points of one level only: the points of that level inside one
+// node of a kd-tree over the finer points (median splits on the longest axis), at the shallowest
+// node where they are at most `tile_points`. Coarse levels therefore get few large-area tiles and
+// fine levels many small-area tiles, all nested in the same tree. Each tile keeps its points in
+// hierarchy order and stores every point's global hierarchy index, so merging all tiles by that
+// index gives back the hierarchy in order.
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "format/hierarchy.h"
+
+namespace stipple {
+
+struct TileParams {
+  // The root tile: the coarsest whole levels while they total at most this many points (when the
+  // coarsest level alone is larger, its first root_points points).
+  int64_t root_points = 4096;
+  // A finer tile holds at most this many points (of one level).
+  int64_t tile_points = 4096;
+  // Per-axis position error bound as a fraction of the tile's smallest radius (1/16: a stipple is
+  // never off by more than 1/16 of its own radius along any axis).
+  double position_error = 1.0 / 16.0;
+  int normal_bits = 8;   // octahedral normal quantization bits
+  int radius_bits = 8;   // radius quantization bits over the tile's radius range
+};
+
+// The largest point count a tile may have (readers refuse more; bounds allocation).
+inline constexpr int64_t kMaxTilePoints = int64_t{1} << 20;
+
+// One line of tiles/index.json.
+struct TileEntry {
+  std::string id;                // "root" or "L<level>-k<kd path of 0/1>"
+  int level_min = 0, level_max = 0;
+  int64_t points = 0;
+  int64_t first = 0, last = 0;   // smallest and largest hierarchy index the tile holds
+  std::array<float, 3> bbox_min{}, bbox_max{};  // of the tile's (exact) points
+  float radius_min = 0, radius_max = 0;
+  double position_error = 0;     // per-axis bound of this tile's decoded positions
+  double radius_error = 0;       // bound of this tile's decoded radii
+  uint64_t bytes = 0;            // size of <id>.drc
+  std::string sha256;            // of <id>.drc, lowercase hex
+  std::string file() const { return id + ".drc"; }
+};
+
+struct TileIndex {
+  int64_t point_count = 0;
+  std::vector<int64_t> level_counts;
+  HierarchyInfo info;            // surface area, bbox, seed, options (level_counts unused)
+  double normal_error_deg = 0;   // bound of every decoded normal's angle error
+  std::vector<TileEntry> tiles;  // root first, then by level (coarse first), then kd path
+};
+
+struct TileFile {
+  std::string name;  // "<id>.drc"
+  std::vector<char> bytes;
+};
+
+struct TileSetResult {
+  TileIndex index;
+  std::vector<TileFile> files;  // same order as index.tiles
+  std::string index_json;       // the content of index.json
+};
+
+// Cuts `h` into tiles. Deterministic: the same hierarchy and params give the same bytes.
+// Errors: InvalidInput for params out of range; Internal for an empty or invalid hierarchy.
+TileSetResult build_tiles(const PointHierarchy& h, const HierarchyInfo& info,
+                          const TileParams& p = {});
+
+struct DecodedTile {
+  std::string id;
+  PointHierarchy points;       // position, normal, radius, level (+ albedo/colour); no face/uv
+  std::vector<int64_t> index;  // hierarchy index of every point, strictly increasing
+  double position_error = 0, radius_error = 0;
+};
+
+// Decodes one tile. Errors: InvalidInput for anything truncated, corrupt or not a tile.
+DecodedTile decode_tile(std::span<const char> bytes);
+
+// index.json text <-> TileIndex. parse: InvalidInput "<problem>" for anything malformed or
+// inconsistent (ids, counts, ranges, level_counts against the tiles).
+std::string tile_index_json(const TileIndex& index);
+TileIndex parse_tile_index(std::string_view json);
+
+// True for a tile id a writer can produce ("root", "L<0..1023>-k<0/1 x 0..64>").
+bool is_valid_tile_id(std::string_view id);
+
+// Writes `dir`/index.json and `dir`/<id>.drc (each through a temporary name, index.json last) and
+// removes other *.drc files there. Internal on I/O failure.
+void write_tiles(const TileSetResult& tiles, const std::filesystem::path& dir);
+
+// Reads `dir`/index.json and every tile, checks sizes and hashes against the index and merges
+// the points by hierarchy index. InvalidInput "<path>: <problem>" on any mismatch.
+PointHierarchy read_tiles_merged(const std::filesystem::path& dir, TileIndex* index = nullptr);
+
+}  // namespace stipple

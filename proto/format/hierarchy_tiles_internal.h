@@ -1,0 +1,29 @@
+#pragma once
+// Internal to the tile codec (hierarchy_tiles.cpp, hierarchy_tiles_read.cpp): the attribute layout
+// of a tile and the constants both sides share.
+#include "format/draco_codec.h"
+
+namespace stipple {
+
+inline constexpr const char* kTileFormatName = "stipple-tile";
+inline constexpr const char* kTileIndexFormatName = "stipple-tiles";
+inline constexpr int kTileFormatVersion = 1;
+inline constexpr int kMaxTileLevel = 1023;
+// Float rounding in Draco's dequantization (float32 arithmetic), relative to the range.
+inline constexpr double kFloatSlack = 1e-6;
+
+// Unique id = index. Optional albedo (uint8 x1) and colour (uint8 x3) follow, as in hierarchy.drc.
+inline constexpr int kTileAttributeCount = 5;
+inline const draco_codec::AttributeSpec kTileAttributes[kTileAttributeCount] = {
+    {draco::GeometryAttribute::POSITION, draco::DT_FLOAT32, 3, "position"},
+    {draco::GeometryAttribute::NORMAL, draco::DT_FLOAT32, 3, "normal"},
+    {draco::GeometryAttribute::GENERIC, draco::DT_FLOAT32, 1, "radius"},
+    {draco::GeometryAttribute::GENERIC, draco::DT_INT32, 1, "level"},
+    {draco::GeometryAttribute::GENERIC, draco::DT_INT32, 1, "index"},
+};
+
+// The stated angle bound of Draco's octahedral normals with `bits` (measured 0.235 degrees at 10
+// bits; the error halves with every further bit), with a margin.
+inline double normal_error_bound_deg(int bits) { return 0.3 * double(1 << 10) / double(1 << bits); }
+
+}  // namespace stipple
