@@ -28,9 +28,9 @@ struct TileParams {
   int64_t root_points = 4096;
   // A finer tile holds at most this many points (of one level).
   int64_t tile_points = 4096;
-  // Per-axis position error bound as a fraction of the tile's smallest radius (1/16: a stipple is
-  // never off by more than 1/16 of its own radius along any axis).
-  double position_error = 1.0 / 16.0;
+  // Per-axis position error bound as a fraction of the tile's smallest radius (1/8: a stipple is
+  // never off by more than 1/8 of its own radius along any axis). 1/16 costs 0.37 B/point more.
+  double position_error = 1.0 / 8.0;
   int normal_bits = 8;   // octahedral normal quantization bits
   int radius_bits = 8;   // radius quantization bits over the tile's radius range
 };

@@ -83,8 +83,8 @@ TEST(HierarchyTiles, BuildWritesTilesWhoseMergeIsTheHierarchyInOrderWithinTheSta
     for (int k = 0; k < 3; ++k)
       ASSERT_LE(std::abs(m.position[i][k] - ply.position[i][k]), pos_err[i]) << i;
     ASSERT_LE(std::abs(m.radius[i] - ply.radius[i]), rad_err[i]) << i;
-    // The stated position bound is at most 1/16 of the point's radius.
-    ASSERT_LE(pos_err[i], ply.radius[i] / 16.0 * 1.0001) << i;
+    // The stated position bound is at most 1/8 of the point's radius.
+    ASSERT_LE(pos_err[i], ply.radius[i] / 8.0 * 1.0001) << i;
     worst_angle = std::max(worst_angle, angle_deg(m.normal[i], ply.normal[i]));
   }
   EXPECT_LE(worst_angle, ix.normal_error_deg);
