@@ -53,7 +53,8 @@ TEST_F(ServerTilesTest, TilesAreServedImmutableWithTheirHashAsEtagAndEqualTheCli
     ASSERT_EQ(r->status, 200) << url << ": " << r->body;
     EXPECT_EQ(r->body.size(), t["bytes"].get<size_t>()) << url;
     EXPECT_TRUE(r->body == read_file(cli_out / "tiles" / t["file"].get<std::string>())) << url;
-    const std::string etag = "\"" + t["sha256"].get<std::string>() + "\"";
+    std::string etag(1, '"');  // appended piecewise: GCC 12 warns falsely (-Wrestrict)
+    etag.append(t["sha256"].get<std::string>()).push_back('"');
     EXPECT_EQ(r->get_header_value("ETag"), etag) << url;
     EXPECT_NE(r->get_header_value("Cache-Control").find("immutable"), std::string::npos);
     auto again = cli.Get(url.c_str(), {{"If-None-Match", etag}});

@@ -2,6 +2,7 @@
 // proto/hierarchy-format.md "Tiles") from the build in DIR: from hierarchy.ply when present (the
 // exact values, so the bytes equal those `stipple build` wrote), else from hierarchy.drc.
 // --check instead reads DIR/tiles/, verifies sizes, hashes and every tile, and prints a summary.
+// The TileParams flags (for measurements) write other tiles than the build's defaults.
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -16,8 +17,13 @@
 namespace stipple::cli {
 
 int run_tiles(const Args& args) {
-  constexpr const char* kUsage = "usage: stipple tiles DIR [--check]";
-  ArgParser p(args, {}, {"--check"}, kUsage);
+  constexpr const char* kUsage =
+      "usage: stipple tiles DIR [--check] [--tile-points N] [--root-points N] "
+      "[--position-error F] [--normal-bits B] [--radius-bits B]";
+  ArgParser p(args,
+              {"--tile-points", "--root-points", "--position-error", "--normal-bits",
+               "--radius-bits"},
+              {"--check"}, kUsage);
   if (p.help_requested()) return 0;
   if (p.positional().size() != 1) throw InvalidInput(kUsage);
   const std::filesystem::path dir = p.positional()[0];
@@ -48,7 +54,13 @@ int run_tiles(const Args& args) {
     info = std::move(d.info);
   }
   if (points.size() == 0) throw InvalidInput(dir.string() + ": the hierarchy has no points");
-  const TileSetResult tiles = build_tiles(points, info);
+  TileParams tp;  // the defaults are what `stipple build` writes
+  tp.tile_points = p.get_int("--tile-points", tp.tile_points, 1, kMaxTilePoints);
+  tp.root_points = p.get_int("--root-points", tp.root_points, 1, kMaxTilePoints);
+  tp.position_error = p.get_double("--position-error", tp.position_error, 1e-6, 1.0);
+  tp.normal_bits = int(p.get_int("--normal-bits", tp.normal_bits, 2, 24));
+  tp.radius_bits = int(p.get_int("--radius-bits", tp.radius_bits, 2, 24));
+  const TileSetResult tiles = build_tiles(points, info, tp);
   write_tiles(tiles, dir / "tiles");
   uint64_t bytes = 0;
   for (const TileFile& f : tiles.files) bytes += f.bytes.size();
