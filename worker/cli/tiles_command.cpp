@@ -1,0 +1,73 @@
+// `stipple tiles DIR [--check]`: (re)writes DIR/tiles/ (index.json and one Draco file per tile,
+// proto/hierarchy-format.md "Tiles") from the build in DIR: from hierarchy.ply when present (the
+// exact values, so the bytes equal those `stipple build` wrote), else from hierarchy.drc.
+// --check instead reads DIR/tiles/, verifies sizes, hashes and every tile, and prints a summary.
+// The TileParams flags (for measurements) write other tiles than the build's defaults.
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "cli/arg_parser.h"
+#include "cli/commands.h"
+#include "errors/errors.h"
+#include "format/hierarchy_draco.h"
+#include "format/hierarchy_ply.h"
+#include "format/hierarchy_tiles.h"
+
+namespace stipple::cli {
+
+int run_tiles(const Args& args) {
+  constexpr const char* kUsage =
+      "usage: stipple tiles DIR [--check] [--tile-points N] [--root-points N] "
+      "[--position-error F] [--normal-bits B] [--radius-bits B]";
+  ArgParser p(args,
+              {"--tile-points", "--root-points", "--position-error", "--normal-bits",
+               "--radius-bits"},
+              {"--check"}, kUsage);
+  if (p.help_requested()) return 0;
+  if (p.positional().size() != 1) throw InvalidInput(kUsage);
+  const std::filesystem::path dir = p.positional()[0];
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec)) {
+    throw InvalidInput(dir.string() + ": not a build directory");
+  }
+  if (p.has("--check")) {
+    TileIndex ix;
+    const PointHierarchy merged = read_tiles_merged(dir / "tiles", &ix);
+    uint64_t bytes = 0;
+    for (const TileEntry& e : ix.tiles) bytes += e.bytes;
+    std::printf("%zu tiles, %zu points, %llu bytes (%.2f bytes/point), root %llu bytes\n",
+                ix.tiles.size(), merged.size(), static_cast<unsigned long long>(bytes),
+                double(bytes) / double(merged.size()),
+                static_cast<unsigned long long>(ix.tiles[0].bytes));
+    return 0;
+  }
+  PointHierarchy points;
+  HierarchyInfo info;
+  if (std::filesystem::exists(dir / "hierarchy.ply", ec)) {
+    PlyHierarchyFile f = read_hierarchy_ply_file(dir / "hierarchy.ply");
+    points = std::move(f.points);
+    info = std::move(f.info);
+  } else {
+    DecodedHierarchy d = read_hierarchy_drc(dir / "hierarchy.drc");
+    points = std::move(d.points);
+    info = std::move(d.info);
+  }
+  if (points.size() == 0) throw InvalidInput(dir.string() + ": the hierarchy has no points");
+  TileParams tp;  // the defaults are what `stipple build` writes
+  tp.tile_points = p.get_int("--tile-points", tp.tile_points, 1, kMaxTilePoints);
+  tp.root_points = p.get_int("--root-points", tp.root_points, 1, kMaxTilePoints);
+  tp.position_error = p.get_double("--position-error", tp.position_error, 1e-6, 1.0);
+  tp.normal_bits = int(p.get_int("--normal-bits", tp.normal_bits, 2, 24));
+  tp.radius_bits = int(p.get_int("--radius-bits", tp.radius_bits, 2, 24));
+  const TileSetResult tiles = build_tiles(points, info, tp);
+  write_tiles(tiles, dir / "tiles");
+  uint64_t bytes = 0;
+  for (const TileFile& f : tiles.files) bytes += f.bytes.size();
+  std::printf("%zu tiles, %zu points, %.2f bytes/point written to %s\n", tiles.files.size(),
+              points.size(), double(bytes) / double(points.size()),
+              (dir / "tiles").string().c_str());
+  return 0;
+}
+
+}  // namespace stipple::cli
