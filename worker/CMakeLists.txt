@@ -2,6 +2,7 @@
 # Hot loops run on flat arrays; OpenMesh is used for input only.
 add_library(stipple_engine
   mesh/surface_mesh.cpp
+  hierarchy/centroidal.cpp
   hierarchy/coverage.cpp
   hierarchy/parallel.cpp
   hierarchy/patch_fusion.cpp

@@ -37,8 +37,8 @@ std::vector<Vec3> make_probes(const TriangleMesh& mesh, const std::vector<double
     double a = r.uniform(), b = r.uniform();
     if (a + b > 1) a = 1 - a, b = 1 - b;
     const Vec3 p0 = corner(mesh, uint32_t(t), 0);
-    probes[size_t(k)] = p0 + (corner(mesh, uint32_t(t), 1) - p0) * a +
-                        (corner(mesh, uint32_t(t), 2) - p0) * b;
+    probes[size_t(k)] =
+        p0 + (corner(mesh, uint32_t(t), 1) - p0) * a + (corner(mesh, uint32_t(t), 2) - p0) * b;
   }
   return probes;
 }
@@ -162,8 +162,8 @@ CoverageReport measure_coverage(const std::vector<std::array<float, 3>>& positio
   std::vector<double> cum(mesh.triangles.size() + 1, 0.0);
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
     const Vec3 a = corner(mesh, uint32_t(t), 0);
-    cum[t + 1] =
-        cum[t] + 0.5 * norm(cross(corner(mesh, uint32_t(t), 1) - a, corner(mesh, uint32_t(t), 2) - a));
+    cum[t + 1] = cum[t] + 0.5 * norm(cross(corner(mesh, uint32_t(t), 1) - a,
+                                           corner(mesh, uint32_t(t), 2) - a));
   }
   if (!(cum.back() > 0)) throw InvalidInput("measure_coverage: the mesh has no area");
   std::vector<Vec3> pts(positions.size());
@@ -178,8 +178,8 @@ CoverageReport measure_coverage(const std::vector<std::array<float, 3>>& positio
     while (end < pts.size() && level[end] == L) ++end;
     PrefixCoverage c = measure_prefix(pts, end, mesh, cum, seg, p, pool);
     c.level = L;
-    report.probes = std::max(report.probes, int64_t(std::min<int64_t>(
-                                                p.max_probes, p.probes_per_point * int64_t(end))));
+    report.probes = std::max(
+        report.probes, int64_t(std::min<int64_t>(p.max_probes, p.probes_per_point * int64_t(end))));
     report.prefixes.push_back(c);
   }
   return report;

@@ -11,12 +11,12 @@
 namespace stipple {
 
 struct CoverageParams {
-  int probes_per_point = 64;        // dense surface probes per point of a prefix ...
-  int64_t max_probes = 4'000'000;   // ... at most this many (caps the finest prefixes)
-  double band = 0.1;                // boundary band width, in d_hex of the prefix
-  int64_t min_points = 20;          // prefixes below this get no boundary figure
-  uint64_t seed = 1;                // probe positions
-  int threads = 0;                  // 0 = all cores; the result is the same for any count
+  int probes_per_point = 64;       // dense surface probes per point of a prefix ...
+  int64_t max_probes = 4'000'000;  // ... at most this many (caps the finest prefixes)
+  double band = 0.1;               // boundary band width, in d_hex of the prefix
+  int64_t min_points = 20;         // prefixes below this get no boundary figure
+  uint64_t seed = 1;               // probe positions
+  int threads = 0;                 // 0 = all cores; the result is the same for any count
 };
 
 struct PrefixCoverage {
@@ -30,7 +30,7 @@ struct PrefixCoverage {
   // points per unit area elsewhere; 1 = as dense as the interior. -1 when the mesh has no
   // boundary, the prefix is below min_points, or the band holds no probe.
   double band_density = -1;
-  int64_t band_points = 0;       // points in the band
+  int64_t band_points = 0;        // points in the band
   double band_area_fraction = 0;  // share of the surface in the band (from the probes)
 };
 

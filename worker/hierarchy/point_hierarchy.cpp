@@ -148,6 +148,29 @@ std::vector<SurfaceLocation> start_locations(const LevelContext& c,
   return loc;
 }
 
+// Closing holes (our addition): Lloyd steps towards the centroids of the points' cells, then a few
+// local polish iterations that part the pairs the Lloyd steps brought close (docs/ALGORITHM.md,
+// "Closing holes"). Coarse levels get coarse_factor times the steps of both.
+void close_holes(const LevelContext& c, const PolishRequest& rq,
+                 std::vector<SurfaceLocation>& loc) {
+  CentroidalParams cp = c.p.centroidal;
+  if (cp.iterations <= 0) return;
+  const int factor = rq.coarse ? std::max(1, cp.coarse_factor) : 1;
+  cp.iterations *= factor;
+  CentroidalRequest cr;
+  cr.d_hex = c.dh;
+  cr.walls = c.walls;
+  centroidal_points(c.walker, loc, c.fixed.pos, cr, cp, c.pool);
+  if (cp.polish_after <= 0 || c.p.polish.iterations <= 0) return;
+  PolishParams pp = c.p.polish;
+  pp.iterations = cp.polish_after * factor;
+  pp.wide_fraction = pp.fine_wide_fraction = 0;  // local radius only
+  PolishRequest after = rq;
+  after.coarse = false;  // the factor is applied above
+  after.iteration_factor = 1;
+  polish_points(c.walker, loc, c.fixed.pos, after, pp, c.pool);
+}
+
 // One build of a level: placement (4.1), token relaxation (4.2-4.5) where it applies, polish.
 Attempt run_attempt(const LevelContext& c, int attempt, PhaseClock& clock) {
   PlacementRequest pr;
@@ -182,6 +205,7 @@ Attempt run_attempt(const LevelContext& c, int attempt, PhaseClock& clock) {
   rq.seed = c.seed_for(kPurposeJitter, attempt);
   rq.walls = c.walls;
   polish_points(c.walker, a.loc, c.fixed.pos, rq, c.p.polish, c.pool);
+  close_holes(c, rq, a.loc);
   clock.lap(3);
   return a;
 }
@@ -221,8 +245,8 @@ Attempt build_level(const LevelContext& c, PhaseClock& clock) {
 
 LevelContext level_context(const PointHierarchyParams& p, const PatchHierarchy& patches,
                            const SurfaceWalker& walker, const FixedPoints& fixed,
-                           const BoundaryWalls* walls, ThreadPool& pool,
-                           const LevelPlan& plan, int j, double area) {
+                           const BoundaryWalls* walls, ThreadPool& pool, const LevelPlan& plan,
+                           int j, double area) {
   LevelContext c{p, patches, walker, fixed, walls, pool, 0, 0, 0, 0, 0, 0, 0, false, {}};
   c.j = j;
   c.h = plan.k + j;
@@ -262,6 +286,7 @@ double target_face_area(double surface_area, int64_t target_points, double faces
 PointHierarchyParams paper_point_hierarchy_params(PointHierarchyParams p) {
   p.relaxation.every_level = true;
   p.polish.iterations = 0;
+  p.centroidal.iterations = 0;
   p.tiny.attempts = 1;
   return p;
 }

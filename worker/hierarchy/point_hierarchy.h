@@ -11,6 +11,7 @@
 
 #include "format/hierarchy.h"
 #include "format/triangle_mesh.h"
+#include "hierarchy/centroidal.h"
 #include "hierarchy/patch_fusion.h"
 #include "hierarchy/point_placement.h"
 #include "hierarchy/point_radii.h"
@@ -23,18 +24,19 @@ namespace stipple {
 // Tiny levels (the coarse prefixes, where one close pair decides the prefix's minimum distance)
 // are built several times and the attempt with the largest minimum distance kept (our addition).
 struct TinyLevelParams {
-  int attempts = 8;        // builds of each tiny level, the best kept
-  int64_t points = 256;    // levels with at most this many new points are tiny
-  int polish_factor = 1;   // extra polish-iteration multiplier for tiny levels
+  int attempts = 8;       // builds of each tiny level, the best kept
+  int64_t points = 256;   // levels with at most this many new points are tiny
+  int polish_factor = 1;  // extra polish-iteration multiplier for tiny levels
 };
 
 struct PointHierarchyParams {
   int64_t target_points = 100000;  // total points, >= 1 (exact unless below the level count)
   uint64_t seed = 1;
-  int threads = 0;  // 0 = all cores; never changes the output
+  int threads = 0;              // 0 = all cores; never changes the output
   PlacementParams placement;    // 4.1 (the paper's n)
   RelaxationParams relaxation;  // 4.2-4.5: where the token rule runs
   PolishParams polish;          // our addition
+  CentroidalParams centroidal;  // our addition (closes holes after the polish)
   TinyLevelParams tiny;         // our addition
   RadiusParams radii;           // 4.6
 };

@@ -30,8 +30,8 @@ void descendants(const PatchHierarchy& h, uint32_t patch, int from, int to,
 
 // Systematic split of the integer `total` over n items by weight wt[idx[i]] (wt[i] if idx is
 // null; uniform if all are zero): one random offset, and the parts sum to total exactly.
-void systematic_split(const double* wt, const uint32_t* idx, size_t n, int64_t total,
-                      int64_t* out, Rng& rng) {
+void systematic_split(const double* wt, const uint32_t* idx, size_t n, int64_t total, int64_t* out,
+                      Rng& rng) {
   double W = 0;
   for (size_t i = 0; i < n; ++i) W += wt[idx ? idx[i] : i];
   const bool uniform = !(W > 0);

@@ -35,9 +35,9 @@ OccupiedPatches occupied_patches(const PatchHierarchy& patches,
 
 // One level's placement request.
 struct PlacementRequest {
-  int patch_level = 0;  // h: the patch level the point level stands for
-  int graph_level = 0;  // g = graph_level_for(h)
-  int64_t tokens = 0;   // new tokens of the level, >= 0
+  int patch_level = 0;      // h: the patch level the point level stands for
+  int graph_level = 0;      // g = graph_level_for(h)
+  int64_t tokens = 0;       // new tokens of the level, >= 0
   uint64_t order_seed = 0;  // stratification offsets
   uint64_t place_seed = 0;  // choice of descendants
   double order_cell = 0;    // cell of the space-filling curve that numbers the tokens, > 0

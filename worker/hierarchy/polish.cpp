@@ -84,9 +84,9 @@ Vec3 push_on(size_t i, const uint32_t* list, uint32_t begin, uint32_t end,
 // rebuilt every few iterations): a pair must approach by more than the skin between rebuilds to
 // be missed.
 void repel(const SurfaceWalker& walker, std::vector<SurfaceLocation>& loc,
-           const std::vector<Vec3>& fixed, const SpatialHash& fixed_grid, double R,
-           int iterations, double step, uint64_t seed, const BoundaryWalls* walls,
-           double wall_radius, ThreadPool& pool) {
+           const std::vector<Vec3>& fixed, const SpatialHash& fixed_grid, double R, int iterations,
+           double step, uint64_t seed, const BoundaryWalls* walls, double wall_radius,
+           ThreadPool& pool) {
   if (walls && walls->empty()) walls = nullptr;
   const size_t n = loc.size();
   if (n == 0 || iterations <= 0) return;
@@ -126,7 +126,8 @@ BoundaryWalls::BoundaryWalls(const SurfaceMesh& mesh, const std::vector<uint32_t
     for (int i = 0; i < 3; ++i) {
       if (edge_nb[3 * t + size_t(i)] != kNoTriangle) continue;
       const auto& tr = mesh.triangles[t];
-      const Vec3 a = mesh.positions[tr[size_t((i + 1) % 3)]], b = mesh.positions[tr[size_t((i + 2) % 3)]];
+      const Vec3 a = mesh.positions[tr[size_t((i + 1) % 3)]],
+                 b = mesh.positions[tr[size_t((i + 2) % 3)]];
       const Vec3 c = mesh.positions[tr[size_t(i)]], e = b - a;
       const double l2 = sqnorm(e);
       if (!(l2 > 0)) continue;
@@ -139,22 +140,33 @@ BoundaryWalls::BoundaryWalls(const SurfaceMesh& mesh, const std::vector<uint32_t
   if (!seg_.empty()) mid_.build(mid, std::max(4 * half_length_, 1e-12));
 }
 
-Vec3 BoundaryWalls::push(const Vec3& q, double R) const {
-  if (seg_.empty()) return {};
-  double best = 0.25 * R * R;  // squared: walls within R/2 only
+bool BoundaryWalls::nearest(const Vec3& q, double r, Vec3& foot, Vec3& inward) const {
+  if (seg_.empty()) return false;
+  double best = r * r;  // squared
   const Wall* near = nullptr;
-  mid_.for_each_within(q, 0.5 * R + half_length_, [&](uint32_t k, double) {
+  Vec3 near_foot;
+  mid_.for_each_within(q, r + half_length_, [&](uint32_t k, double) {
     const Wall& w = seg_[k];
     const Vec3 e = w.b - w.a;
     const double t = std::clamp(dot(q - w.a, e) / sqnorm(e), 0.0, 1.0);
-    const double d2 = sqnorm(q - (w.a + e * t));
+    const Vec3 f = w.a + e * t;
+    const double d2 = sqnorm(q - f);
     if (d2 < best || (d2 == best && near && &w < near)) {
       best = d2;
       near = &w;
+      near_foot = f;
     }
   });
-  if (!near) return {};
-  return near->inward * (kWallShare * (R - 2 * std::sqrt(best)));
+  if (!near) return false;
+  foot = near_foot;
+  inward = near->inward;
+  return true;
+}
+
+Vec3 BoundaryWalls::push(const Vec3& q, double R) const {
+  Vec3 foot, inward;
+  if (!nearest(q, 0.5 * R, foot, inward)) return {};
+  return inward * (kWallShare * (R - 2 * norm(q - foot)));
 }
 
 PolishResult polish_points(const SurfaceWalker& walker, std::vector<SurfaceLocation>& loc,
@@ -176,8 +188,7 @@ PolishResult polish_points(const SurfaceWalker& walker, std::vector<SurfaceLocat
     repel(walker, loc, fixed, fixed_grid, Rw, wide, p.step, rq.seed, rq.walls, Rw, pool);
   }
   fixed_grid.build(fixed, 3 * Rp);
-  repel(walker, loc, fixed, fixed_grid, Rp, iters - wide, p.step, rq.seed, rq.walls, Rp,
-        pool);
+  repel(walker, loc, fixed, fixed_grid, Rp, iters - wide, p.step, rq.seed, rq.walls, Rp, pool);
   result.iterations = std::max(0, iters);
   return result;
 }

@@ -14,9 +14,9 @@
 namespace stipple {
 
 struct PolishParams {
-  int iterations = 12;    // per level (0 = no polish); coarse levels get coarse_factor times this
-  double radius = 0.8;    // interaction radius, in units of d_hex of the level's prefix
-  double step = 0.8;      // fraction of the summed overlap moved per iteration
+  int iterations = 12;  // per level (0 = no polish); coarse levels get coarse_factor times this
+  double radius = 0.8;  // interaction radius, in units of d_hex of the level's prefix
+  double step = 0.8;    // fraction of the summed overlap moved per iteration
   double wide_radius = 1.5;          // radius of the first, wide iterations (units of d_hex)
   double wide_fraction = 0.5;        // share of wide iterations on coarse levels
   double fine_wide_fraction = 0.25;  // ... on the other levels
@@ -35,6 +35,9 @@ class BoundaryWalls {
   // The mirror push on a point at q for interaction radius R (zero far from every wall): from the
   // nearest wall within R/2, (R - 2 delta) along its inward normal.
   Vec3 push(const Vec3& q, double R) const;
+  // The nearest wall closer than r to q: its nearest point `foot` and its inward unit normal.
+  // False (outputs untouched) if there is none. Ties by wall order.
+  bool nearest(const Vec3& q, double r, Vec3& foot, Vec3& inward) const;
 
  private:
   struct Wall {
@@ -47,8 +50,8 @@ class BoundaryWalls {
 
 // One level's polish.
 struct PolishRequest {
-  double d_hex = 0;       // spacing of the level's prefix (hex_spacing(area, prefix)), > 0
-  bool coarse = false;    // the level holds at most 1/16 of all points
+  double d_hex = 0;          // spacing of the level's prefix (hex_spacing(area, prefix)), > 0
+  bool coarse = false;       // the level holds at most 1/16 of all points
   int iteration_factor = 1;  // extra multiplier (tiny levels)
   uint64_t seed = 0;         // directions for coincident pairs
   const BoundaryWalls* walls = nullptr;  // reflecting walls (null or empty: none)
