@@ -240,6 +240,25 @@ TEST_F(MeshLoader, ChecksObjLinesThatOpenMeshReadsAsFaces) {
   invalid_message(write("big.obj", verts + "f 1 2 4294967299\n"));
 }
 
+// Found by a fuzz_mesh_obj/off campaign: OpenMesh reads an ASCII OFF after its first line as one
+// stream of numbers, so vertex data may follow the counts on their line; the prescan started the
+// vertices one line later, checked the wrong tokens as corner counts, and OpenMesh then read
+// "-50787" as a face of four billion corners (minutes of CPU for a 359-byte file).
+TEST_F(MeshLoader, ReadsOffInOpenMeshsTokenOrder) {
+  LoadResult r = load_mesh(write("same_line.off", "OFF\n3 1 0 0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"));
+  EXPECT_EQ(r.stats.faces_read, 1);
+  r = load_mesh(write("split.off", "OFF\n3\n1\n0\n0 0\n0\n1 0 0\n0 1 0\n3 0 1 2\n"));
+  EXPECT_EQ(r.stats.faces_read, 1);
+  std::string m =
+      invalid_message(write("neg.off", "OFF\n3 1 0 0 0\n0\n1 0 0\n0 1 0\n-50787 0 1\n"));
+  EXPECT_TRUE(contains(m, "face 1 has a malformed corner count")) << m;
+  m = invalid_message(write("keyword.off", "OFF 3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"));
+  EXPECT_TRUE(contains(m, "more than the OFF keyword on its first line")) << m;
+  m = invalid_message(write("comment.off", "OFF\n3 1 0\n# a\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"));
+  EXPECT_TRUE(contains(m, "line 3: has a comment")) << m;
+  invalid_message(write("late.off", "# first\nOFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"));
+}
+
 TEST_F(MeshLoader, RejectsFileWithoutFaces) {
   std::string m = invalid_message(write("points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n"));
   EXPECT_TRUE(contains(m, "no faces")) << m;

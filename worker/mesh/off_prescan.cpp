@@ -18,22 +18,26 @@ struct OffLayout {
 };
 
 // ASCII OFF bodies hold numbers only; OpenMesh's stream parsing goes astray on "nan" or "inf"
-// (later values shift into the wrong fields), so refuse any other token up front.
+// (later values shift into the wrong fields) and on comments (it has no comment syntax after the
+// first line), so refuse any other token up front.
 void check_ascii_numbers(const fs::path& path, std::string_view d, size_t pos, int64_t line_no) {
   while (pos < d.size()) {
     std::string_view line = next_line(d, pos);
     ++line_no;
-    line = line.substr(0, std::min(line.size(), line.find('#')));
     size_t i = 0;
     std::string_view word;
-    while (next_word(line, i, word))
+    while (next_word(line, i, word)) {
+      if (word.starts_with('#'))
+        fail(path, "line " + std::to_string(line_no) +
+                       ": has a comment, which OpenMesh's OFF reader reads as a number");
       if (!finite_float_token(word))
         fail(path, "line " + std::to_string(line_no) + ": '" + excerpt(word, 20) +
                        "' is not a finite number");
+    }
   }
 }
 
-// Whitespace-separated tokens of an ASCII OFF body, line by line ('#' starts a comment).
+// Whitespace-separated tokens of an ASCII OFF body in OpenMesh's order: one stream across lines.
 class TokenCursor {
  public:
   TokenCursor(std::string_view d, size_t pos) : d_(d), pos_(pos) {}
@@ -44,7 +48,6 @@ class TokenCursor {
       if (!line_.empty()) break;
       if (pos_ >= d_.size()) return false;
       line_ = next_line(d_, pos_);
-      line_ = line_.substr(0, std::min(line_.size(), line_.find('#')));
     }
     size_t j = 0;
     while (j < line_.size() && !is_space(line_[j])) ++j;
@@ -69,9 +72,8 @@ class TokenCursor {
                  " corners but only " + std::to_string(left) + " bytes follow");
 }
 
-void walk_ascii(const fs::path& path, std::string_view d, size_t pos, const OffLayout& layout,
-                uint64_t vertices, uint64_t faces) {
-  TokenCursor cur(d, pos);
+void walk_ascii(const fs::path& path, TokenCursor& cur, const OffLayout& layout, uint64_t vertices,
+                uint64_t faces) {
   std::string_view tok;
   const int coords = layout.normals ? 6 : 3;
   for (uint64_t v = 0; v < vertices; ++v) {
@@ -102,8 +104,8 @@ uint32_t read_u32(std::string_view d, size_t at) {
 void walk_binary(const fs::path& path, std::string_view d, size_t pos, const OffLayout& layout,
                  uint64_t vertices, uint64_t faces) {
   // Coordinates, then normals, colours (three ints: the loader asks for no alpha) and texcoords.
-  const uint64_t record = 12 + (layout.normals ? 12 : 0) + (layout.colors ? 12 : 0) +
-                          (layout.texcoords ? 8 : 0);
+  const uint64_t record =
+      12 + (layout.normals ? 12 : 0) + (layout.colors ? 12 : 0) + (layout.texcoords ? 8 : 0);
   uint64_t left = d.size() - pos;
   require_bytes(path, vertices, record, left, "vertices");
   pos += size_t(vertices * record);
@@ -138,61 +140,56 @@ OffLayout parse_keyword(const fs::path& path, std::string_view keyword, int n,
     prefix.remove_prefix(1);
   }
   if (!prefix.empty())
-    fail(path, "has an OFF variant OpenMesh cannot read ('" + excerpt(keyword, 20) +
-                   "')");
+    fail(path, "has an OFF variant OpenMesh cannot read ('" + excerpt(keyword, 20) + "')");
   layout.binary = n >= 2 && tok[1] == "BINARY";
   return layout;
 }
 
 }  // namespace
 
+// OpenMesh's reader takes the keyword from the first line only (its format check reads that line)
+// and then reads the rest as one stream of numbers: the three counts wherever the line breaks
+// fall, each vertex's coordinates and then the rest of that line, each face's corner count and
+// corners. The walk follows the same order, so every count it checks is the one OpenMesh uses (a
+// walk that started the vertices on the line after the counts once let OpenMesh read "-50787" as
+// a corner count of four billion).
 Expected prescan_off(const fs::path& path, std::string_view d) {
   size_t pos = 0;
   std::string_view tok[4];
-  std::string_view line;
-  int n = 0;
-  int64_t line_no = 0;
-  while (pos < d.size()) {
-    line = next_line(d, pos);
-    ++line_no;
-    n = tokenize(line, tok, 4);
-    if (n > 0 && tok[0][0] != '#') break;
-    n = 0;
-  }
-  if (n == 0) fail(path, "is not an OFF file (no OFF header)");
+  const int n = tokenize(next_line(d, pos), tok, 4);
+  if (n == 0) fail(path, "is not an OFF file (no OFF keyword on its first line)");
   const OffLayout layout = parse_keyword(path, tok[0], n, tok);
+  if (n > (layout.binary ? 2 : 1))
+    fail(path,
+         "has more than the OFF keyword on its first line (OpenMesh's reader skips that "
+         "line: put the counts on the next one)");
   uint64_t counts[2] = {0, 0};
   if (layout.binary) {
     if (d.size() - pos < 12) fail(path, "ends inside its OFF header");
     counts[0] = read_u32(d, pos);
     counts[1] = read_u32(d, pos + 4);
     pos += 12;
-  } else {
-    // The counts may follow the keyword on its line or come on the next non-comment line.
-    std::string_view nums[3];
-    int have = 0;
-    for (int k = 1; k < n && have < 3; ++k) nums[have++] = tok[k];
-    while (have < 2 && pos < d.size()) {
-      line = next_line(d, pos);
-      ++line_no;
-      int m = tokenize(line, tok, 3);
-      if (m == 0 || tok[0][0] == '#') continue;
-      for (int k = 0; k < m && have < 3; ++k) nums[have++] = tok[k];
-    }
-    if (have < 2 || !parse_u64(nums[0], counts[0]) || !parse_u64(nums[1], counts[1]))
-      fail(path, "has malformed vertex/face counts in its OFF header");
-  }
-  uint64_t remaining = uint64_t(d.size() - pos) + (layout.binary ? 0 : 1);
-  // Smallest records: three coordinates ("0 0 0\n" or 12 bytes), a triangle ("3 0 1 2\n", 16
-  // bytes): refuses absurd counts before walking anything.
-  require_bytes(path, counts[0], layout.binary ? 12 : 6, remaining, "vertices");
-  require_bytes(path, counts[1], layout.binary ? 16 : 8, remaining, "faces");
-  if (layout.binary) {
+    uint64_t remaining = uint64_t(d.size() - pos);
+    // Smallest records: three coordinates (12 bytes), a triangle (16 bytes).
+    require_bytes(path, counts[0], 12, remaining, "vertices");
+    require_bytes(path, counts[1], 16, remaining, "faces");
     walk_binary(path, d, pos, layout, counts[0], counts[1]);
-  } else {
-    check_ascii_numbers(path, d, pos, line_no);
-    walk_ascii(path, d, pos, layout, counts[0], counts[1]);
+    return {int64_t(counts[0]), int64_t(counts[1])};
   }
+  check_ascii_numbers(path, d, pos, 1);
+  TokenCursor cur(d, pos);
+  std::string_view nums[3];
+  for (auto& num : nums)
+    if (!cur.next(num)) fail(path, "ends inside its OFF header (vertex, face and edge counts)");
+  uint64_t edges = 0;
+  if (!parse_u64(nums[0], counts[0]) || !parse_u64(nums[1], counts[1]) ||
+      !parse_u64(nums[2], edges))
+    fail(path, "has malformed vertex/face/edge counts in its OFF header");
+  uint64_t remaining = cur.left() + 1;
+  // Smallest records: "0 0 0\n", "3 0 1 2\n": refuses absurd counts before walking anything.
+  require_bytes(path, counts[0], 6, remaining, "vertices");
+  require_bytes(path, counts[1], 8, remaining, "faces");
+  walk_ascii(path, cur, layout, counts[0], counts[1]);
   return {int64_t(counts[0]), int64_t(counts[1])};
 }
 
