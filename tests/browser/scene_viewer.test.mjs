@@ -166,6 +166,45 @@ describe('scene viewer against a real stipple-server', () => {
     }
   });
 
+  it('frame coherence at 30 fps: stipples ride the surface, the ink of a region changes smoothly', async () => {
+    await page.goto(`${stack.base}/#/jobs/${jobId}?az=0&el=0&dist=3.5&style=transparent,stippled`);
+    await sceneReady(page);
+    const frames = await page.evaluate(() => {
+      const s = window.stippler.scene;
+      const out = [];
+      for (let i = 0; i <= 30; ++i) {
+        s.setTime(i / 30);
+        const d = s.deformed();
+        const st = window.stippler.stats();
+        const side = Math.round(st.height / 5);
+        out.push({
+          xy: s.project(d.objects.flatMap((o) => o.position)),
+          ink: window.stippler.coverage(Math.round(st.width / 2 - side / 2), Math.round(st.height / 2 - side / 2), side, side),
+          height: st.height,
+        });
+      }
+      return out;
+    });
+    let jump = 0;
+    const steps = [];
+    for (let i = 1; i < frames.length; ++i) {
+      const [a, b] = [frames[i - 1].xy, frames[i].xy];
+      for (let p = 0; p < a.length; p += 2) jump = Math.max(jump, Math.hypot(b[p] - a[p], b[p + 1] - a[p + 1]));
+      steps.push(Math.abs(frames[i].ink - frames[i - 1].ink));
+    }
+    const sorted = [...steps].sort((x, y) => x - y);
+    const median = sorted[Math.floor(sorted.length / 2)];
+    const largest = sorted[sorted.length - 1];
+    // The C++ bound is 2 px at a 256 px picture (scene_draw_test): scaled to this canvas's height.
+    const jumpPer256 = (jump * 256) / frames[0].height;
+    measurements.coherence = { largestJumpPx: jump, height: frames[0].height, jumpPer256, inkStepLargest: largest, inkStepMedian: median };
+    console.log('coherence:', JSON.stringify(measurements.coherence));
+    assert.ok(jumpPer256 <= 2, JSON.stringify(measurements.coherence));
+    assert.ok(largest <= 3 * median, JSON.stringify(measurements.coherence));
+    await page.close();
+    page = await newPage(stack.browser);
+  });
+
   it('layers: transparent shell shows the heart, stippled shell hides it, shaded heart is grey', async () => {
     await page.goto(`${stack.base}/#/jobs/${jobId}?az=0&el=0&dist=3.5&t=0.3`);
     await sceneReady(page);

@@ -30,6 +30,8 @@ export interface SceneHook {
   // Fractions of a framebuffer rectangle (origin top-left) that are paper and ink-dark, and the
   // luminance (Rec. 709, 0..255) of each of its pixels, rows top to bottom.
   pixels: (x: number, y: number, w: number, h: number) => { paper: number; dark: number; lum: number[] };
+  // World points (xyz triples) -> framebuffer pixels (x, y pairs, origin top-left) with the camera.
+  project: (xyz: number[]) => number[];
   // Mean frame time (ms) over `frames` frames, with the clip playing (animated) or frozen.
   frameTime: (frames: number, animated: boolean) => number;
 }
@@ -194,6 +196,16 @@ export function sceneViewerPage(root: HTMLElement, api: ApiClient, id: string, q
       }
       return { paper: p / (w * hh), dark: dark / (w * hh), lum };
     },
+    project: (xyz) => {
+      camera.updateMatrixWorld();
+      const v = new THREE.Vector3();
+      const out: number[] = [];
+      for (let i = 0; i + 2 < xyz.length; i += 3) {
+        v.set(xyz[i], xyz[i + 1], xyz[i + 2]).project(camera);
+        out.push(((v.x + 1) / 2) * canvas.width, ((1 - v.y) / 2) * canvas.height);
+      }
+      return out;
+    },
     frameTime: (frames, animated) => {
       if (!renderer) return 0;
       const r = renderer;
@@ -221,7 +233,15 @@ export function sceneViewerPage(root: HTMLElement, api: ApiClient, id: string, q
       const s = draw();
       return { points: s.points, ranges: info.objects.length, total: s.total };
     },
-    coverage: () => 0,
+    // Ink coverage as the single-mesh viewer measures it: (paper − pixel) / (paper − ink) in luminance.
+    coverage: (x, y, w, hh) => {
+      if (!renderer) return 0;
+      const lum = (c: number[]) => 255 * (0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]);
+      const lp = lum(hexToRgb(settings.paperColor));
+      const span = lp - lum(hexToRgb(settings.stippleColor));
+      const px = hook.pixels(x, y, w, hh).lum;
+      return Math.abs(span) > 1 ? px.reduce((a, l) => a + Math.min(1, Math.max(0, (lp - l) / span)), 0) / px.length : 0;
+    },
     camera: () => cameraState(),
     setCamera: (c) => {
       applyCamera({ ...cameraState(), ...c });
