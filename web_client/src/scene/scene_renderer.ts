@@ -177,7 +177,7 @@ export class SceneRenderer {
     const gl = this.gl;
     this.pose = evaluatePose(this.scene, clip, time);
     fillCorners(this.scene, this.pose, this.restTwice, this.corners);
-    this.flatNormals();
+    this.smoothNormals();
     gl.bindTexture(gl.TEXTURE_2D, this.cornerTex);
     gl.texSubImage2D(gl.TEXTURE_2D, 0, 0, 0, 3 * CORNER_COLUMNS, this.corners.length / (12 * CORNER_COLUMNS), gl.RGBA, gl.FLOAT, this.corners);
     gl.bindBuffer(gl.ARRAY_BUFFER, this.cornerBuf);
@@ -204,20 +204,27 @@ export class SceneRenderer {
     this.deformMs = performance.now() - t0;
   }
 
-  private flatNormals(): void {
-    const c = this.corners;
-    const faces = this.faceBegin[this.faceBegin.length - 1];
-    for (let f = 0; f < faces; ++f) {
-      const o = 12 * f;
-      const ux = c[o + 4] - c[o], uy = c[o + 5] - c[o + 1], uz = c[o + 6] - c[o + 2];
-      const vx = c[o + 8] - c[o], vy = c[o + 9] - c[o + 1], vz = c[o + 10] - c[o + 2];
-      let nx = uy * vz - uz * vy, ny = uz * vx - ux * vz, nz = ux * vy - uy * vx;
-      const l = Math.hypot(nx, ny, nz) || 1;
-      nx /= l;
-      ny /= l;
-      nz /= l;
-      for (let k = 0; k < 3; ++k) this.normals.set([nx, ny, nz], 9 * f + 3 * k);
-    }
+  // Smooth vertex normals of the deformed polygons (area-weighted face normals summed per vertex,
+  // as the C++ shaded view), written per corner for the shaded style.
+  private smoothNormals(): void {
+    let f = 0;
+    this.scene.meshes.forEach((m, k) => {
+      const p = this.pose.positions[k];
+      const vn = new Float64Array(p.length);
+      for (let t = 0; t < m.index.length; t += 3) {
+        const [a, b, c] = [3 * m.index[t], 3 * m.index[t + 1], 3 * m.index[t + 2]];
+        const ux = p[b] - p[a], uy = p[b + 1] - p[a + 1], uz = p[b + 2] - p[a + 2];
+        const vx = p[c] - p[a], vy = p[c + 1] - p[a + 1], vz = p[c + 2] - p[a + 2];
+        const n = [uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx];
+        for (const v of [a, b, c]) for (let e = 0; e < 3; ++e) vn[v + e] += n[e];
+      }
+      for (let t = 0; t < m.index.length; t += 3, ++f)
+        for (let c = 0; c < 3; ++c) {
+          const v = 3 * m.index[t + c];
+          const l = Math.hypot(vn[v], vn[v + 1], vn[v + 2]) || 1;
+          for (let e = 0; e < 3; ++e) this.normals[9 * f + 3 * c + e] = vn[v + e] / l;
+        }
+    });
   }
 
   // The deformed points as the GPU computed them (transform feedback read back).
