@@ -290,7 +290,12 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
   let stopWatch: (() => void) | null = null;
   let cancelled = false;
   const start = async (job: Job) => {
-    if (onScene && isSceneJob(job)) return onScene(job);
+    if (onScene && api && !local) {
+      // An event stream's job may carry no result: read it once to tell a scene job.
+      const full = job.result?.files ? job : await api.getJob(id).catch(() => job);
+      if (cancelled) return;
+      if (isSceneJob(full)) return onScene(full);
+    }
     status.textContent = 'Loading the stipple hierarchy…';
     bar.hidden = true;
     try {
