@@ -3,6 +3,7 @@
 // served like any result; hostile glTF gets a problem naming the fault and the server goes on.
 #include "api_fixture.h"
 #include "gltf_test_scenes.h"
+#include "mesh_generators.h"
 
 namespace stipple::test {
 namespace {
@@ -50,6 +51,45 @@ TEST_F(ServerApiTest, GlbUploadsBuildAsScenesAndServeTheirFiles) {
   auto none = cli.Get(base + "/hierarchy.drc");
   ASSERT_TRUE(none);
   EXPECT_EQ(none->status, 404);
+}
+
+// An OBJ of `count` groups (an icosphere each, side by side), or of none when count is 0.
+std::string grouped_obj(int count) {
+  const TriangleMesh ball = make_icosphere(2);
+  std::string obj;
+  for (int g = 0; g < std::max(count, 1); ++g) {
+    if (count > 0) obj += "o ball" + std::to_string(g) + "\n";
+    for (const auto& p : ball.positions)
+      obj += "v " + std::to_string(p[0] + 3.0 * g) + " " + std::to_string(p[1]) + " " +
+             std::to_string(p[2]) + "\n";
+    const size_t base = size_t(g) * ball.positions.size() + 1;
+    for (const auto& t : ball.triangles)
+      obj += "f " + std::to_string(base + t[0]) + " " + std::to_string(base + t[1]) + " " +
+             std::to_string(base + t[2]) + "\n";
+  }
+  return obj;
+}
+
+TEST_F(ServerApiTest, ObjUploadsOfSeveralGroupsBuildAsScenesAsInTheCli) {
+  ServerProcess& s = start();
+  auto cli = s.client();
+  nlohmann::json job = build(grouped_obj(3), "three.obj", R"({"points":1500})");
+  ASSERT_EQ(job["status"], "succeeded") << job.dump();
+  const std::string base = "/v1/jobs/" + job["id"].get<std::string>();
+  auto index = cli.Get(base + "/scene.json");
+  ASSERT_TRUE(index);
+  ASSERT_EQ(index->status, 200) << index->body;
+  const nlohmann::json scene = nlohmann::json::parse(index->body);
+  ASSERT_EQ(scene["objects"].size(), 3u);
+  EXPECT_EQ(scene["objects"][2]["name"], "ball2");
+  auto obj1 = cli.Get(base + "/objects/1/hierarchy.drc");
+  ASSERT_TRUE(obj1);
+  EXPECT_EQ(obj1->status, 200);
+  // One group (or none) stays one mesh.
+  nlohmann::json one = build(grouped_obj(1), "one.obj", R"({"points":500})");
+  ASSERT_EQ(one["status"], "succeeded") << one.dump();
+  EXPECT_EQ(one["result"]["files"].count("hierarchy.drc"), 1u) << one.dump();
+  EXPECT_EQ(one["result"]["files"].count("scene.json"), 0u) << one.dump();
 }
 
 TEST_F(ServerApiTest, RawGltfBodiesTakeTheFormatFromTheGltfContentType) {

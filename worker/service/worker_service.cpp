@@ -70,7 +70,7 @@ RunReport run_job_child(queue::JobStore& store, const queue::JobRecord& job,
   return rep;
 }
 
-// A .glb / .gltf upload: the CLI's build_scene() (proto/scene-format.md); its files sit in
+// A .glb / .gltf upload, or an OBJ of two or more groups: the CLI's build_scene() (proto/scene-format.md); its files sit in
 // objects/<k>/ beside scene.json and scene.glb, the previews show frames of the first clip.
 nlohmann::json run_scene_job(const fs::path& input, const fs::path& out, const JobOptions& o,
                              const ChildProgress& progress) {
@@ -98,7 +98,7 @@ ChildJob make_pipeline_job(const fs::path& input, const fs::path& out,
   return [input, out, options, default_threads](const ChildProgress& progress) {
     JobOptions o = job_options_from_json(options);
     if (o.threads == 0 && default_threads > 0) o.threads = default_threads;
-    if (is_gltf_file(input)) return run_scene_job(input, out, o, progress);
+    if (is_scene_file(input)) return run_scene_job(input, out, o, progress);
     PipelineInput in{input, out};
     PipelineResult r =
         run_pipeline(in, o, [&](std::string_view stage, double f) { progress(stage, f); });
