@@ -59,15 +59,59 @@ TEST(HardSurfaces, OpenHemisphereHasEvenPrefixesAndNoCrowdedRim) {
 }
 
 TEST(HardSurfaces, OpenCylinderHasEvenPrefixesAndNoCrowdedRims) {
-  expect_even("open cylinder", build_and_measure(test::make_open_cylinder(0.5, 2.0, 96, 64), kPoints));
+  expect_even("open cylinder",
+              build_and_measure(test::make_open_cylinder(0.5, 2.0, 96, 64), kPoints));
+}
+
+// Interpenetrating parts: a part whose share of a prefix is below one point gets no point there
+// (before that rule: p1 0.305 / CV 0.172 at 65 points, 0.509 at 247).
+TEST(HardSurfaces, BodyWithSunkSpheresHasEvenPrefixes) {
+  expect_even("body with sunk spheres",
+              build_and_measure(test::make_body_with_sunk_spheres(), kPoints));
+}
+
+TEST(HardSurfaces, APartBelowOnePointsShareHasNoPointInThatPrefix) {
+  const TriangleMesh input = test::make_body_with_sunk_spheres();
+  const size_t body_faces = test::make_icosphere(4).triangles.size();
+  const double sphere_share =
+      test::surface_area(test::make_icosphere(2)) * 0.15 * 0.15 / test::surface_area(input);
+  SubdivisionParams sp;
+  sp.max_face_area = target_face_area(test::surface_area(input), kPoints);
+  const SubdivisionResult sub = subdivide(input, sp);
+  const PatchHierarchy patches = build_patch_hierarchy(sub.mesh, {.seed = 1});
+  PointHierarchyParams hp;
+  hp.target_points = kPoints;
+  const PointHierarchy h = build_point_hierarchy(sub.mesh, patches, input, hp).points;
+  // Prefix by prefix (coarse first): points on the small spheres only once a sphere's share of
+  // the prefix reaches one point; then every sphere has its share within one point a level.
+  int levels_without = 0, levels_with = 0;
+  for (int lvl = h.level.front(); lvl >= 0; --lvl) {
+    int64_t n = 0;
+    std::vector<int> on_sphere(20, 0);
+    for (size_t i = 0; i < h.size() && h.level[i] >= lvl; ++i, ++n)
+      if (size_t(h.face[i]) >= body_faces) ++on_sphere[(size_t(h.face[i]) - body_faces) / 320];
+    const double share = sphere_share * double(n);
+    for (int k = 0; k < 20; ++k) {
+      if (share < 1) {
+        EXPECT_EQ(on_sphere[size_t(k)], 0) << "sphere " << k << ", prefix of " << n;
+      } else {
+        // Each level gives a part its share of the level's points +-1 by free area (patches
+        // without a fixed point), which is not exactly the share of the whole area: measured
+        // 299-303 of 305.5 at 20,000 points.
+        const double slack = 1 + (h.level.front() - lvl + 1) + 0.03 * share;
+        EXPECT_GE(on_sphere[size_t(k)], share - slack) << "sphere " << k << ", " << n;
+        EXPECT_LE(on_sphere[size_t(k)], share + slack) << "sphere " << k << ", " << n;
+      }
+    }
+    (share < 1 ? levels_without : levels_with) += 1;
+  }
+  EXPECT_GE(levels_without, 1);  // the case is exercised on both sides
+  EXPECT_GE(levels_with, 2);
 }
 
 // Not reached yet (issue 14; docs/ALGORITHM.md "Hard surfaces" has the figures): parts lying on
 // one another and sheets thinner than the spacing put points close in 3D that the tangential
 // polish cannot separate. Disabled, not weakened: run with --gtest_also_run_disabled_tests.
-TEST(HardSurfaces, DISABLED_BodyWithSunkSpheresHasEvenPrefixes) {
-  expect_even("body with sunk spheres", build_and_measure(test::make_body_with_sunk_spheres(), kPoints));
-}
 
 TEST(HardSurfaces, DISABLED_TouchingBoxesHaveEvenPrefixes) {
   expect_even("touching boxes", build_and_measure(test::make_touching_boxes(), kPoints));

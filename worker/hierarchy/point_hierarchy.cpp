@@ -68,7 +68,41 @@ void validate(const SurfaceMesh& mesh, const PatchHierarchy& patches, const Tria
 struct LevelPlan {
   int k = 0;                    // patch level of point level 0
   std::vector<int64_t> prefix;  // prefix[j]: points of levels >= j
+  // Per top-level patch: the share of the surface area of its part (the edge-connected piece of
+  // the working mesh it lies on; fusion never crosses parts, so each top patch is in one).
+  std::vector<double> part_fraction;
 };
+
+// part_fraction of the plan: parts are the connected pieces of the top level's patch graph.
+std::vector<double> part_fractions(const PatchHierarchy& patches) {
+  const PatchLevel& top = patches.levels.back();
+  const size_t n = top.size();
+  std::vector<uint32_t> part(n, UINT32_MAX), stack;
+  std::vector<double> part_area;
+  double total = 0;
+  for (size_t s = 0; s < n; ++s) {
+    if (part[s] != UINT32_MAX) continue;
+    const auto id = uint32_t(part_area.size());
+    part_area.push_back(0);
+    part[s] = id;
+    stack.assign(1, uint32_t(s));
+    while (!stack.empty()) {
+      const uint32_t q = stack.back();
+      stack.pop_back();
+      part_area[id] += top.area[q];
+      for (uint32_t e = top.neighbour_offset[q]; e < top.neighbour_offset[q + 1]; ++e)
+        if (part[top.neighbour[e]] == UINT32_MAX) {
+          part[top.neighbour[e]] = id;
+          stack.push_back(top.neighbour[e]);
+        }
+    }
+  }
+  for (double a : part_area) total += a;
+  std::vector<double> fraction(n, 1.0);
+  if (total > 0)
+    for (size_t q = 0; q < n; ++q) fraction[q] = part_area[part[q]] / total;
+  return fraction;
+}
 
 LevelPlan plan_levels(const PatchHierarchy& patches, int64_t target) {
   const int top = int(patches.levels.size()) - 1;
@@ -112,6 +146,7 @@ struct LevelContext {
   double R = 0, dh = 0;  // repRadius and d_hex of the prefix
   bool tiny = false;
   OccupiedPatches occupied;
+  std::vector<uint8_t> excluded_top;  // top patches of parts below one point's share
 
   // Attempt 0 uses the level's own seeds; restarts of tiny levels use derived ones.
   uint64_t seed_for(uint64_t purpose, int attempt) const {
@@ -180,6 +215,7 @@ Attempt run_attempt(const LevelContext& c, int attempt, PhaseClock& clock) {
   pr.order_seed = c.seed_for(kPurposeOrder, attempt);
   pr.place_seed = c.seed_for(kPurposePlace, attempt);
   pr.order_cell = c.R;
+  pr.excluded_top = &c.excluded_top;
   PlacementResult placed = place_tokens(c.patches, c.occupied, pr, c.pool);
   clock.lap(1);
 
@@ -247,7 +283,7 @@ LevelContext level_context(const PointHierarchyParams& p, const PatchHierarchy& 
                            const SurfaceWalker& walker, const FixedPoints& fixed,
                            const BoundaryWalls* walls, ThreadPool& pool, const LevelPlan& plan,
                            int j, double area) {
-  LevelContext c{p, patches, walker, fixed, walls, pool, 0, 0, 0, 0, 0, 0, 0, false, {}};
+  LevelContext c{p, patches, walker, fixed, walls, pool, 0, 0, 0, 0, 0, 0, 0, false, {}, {}};
   c.j = j;
   c.h = plan.k + j;
   c.g = graph_level_for(c.h, p.placement);
@@ -260,6 +296,11 @@ LevelContext level_context(const PointHierarchyParams& p, const PatchHierarchy& 
   for (size_t i = 0; i < fixed.loc.size(); ++i)
     fixed_triangles[i] = walker.external(fixed.loc[i].tri);
   c.occupied = occupied_patches(patches, fixed_triangles, c.h, c.g);
+  if (p.part_share_rule) {
+    c.excluded_top.resize(plan.part_fraction.size());
+    for (size_t q = 0; q < plan.part_fraction.size(); ++q)
+      c.excluded_top[q] = plan.part_fraction[q] * double(c.prefix) < 1.0;
+  }
   return c;
 }
 
@@ -287,6 +328,7 @@ PointHierarchyParams paper_point_hierarchy_params(PointHierarchyParams p) {
   p.relaxation.every_level = true;
   p.polish.iterations = 0;
   p.centroidal.iterations = 0;
+  p.part_share_rule = false;
   p.tiny.attempts = 1;
   return p;
 }
@@ -302,7 +344,8 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
   PhaseClock clock;
   ThreadPool pool(p.threads);
   const SurfaceWalker walker(mesh, &patches.edge_neighbour);
-  const LevelPlan plan = plan_levels(patches, p.target_points);
+  LevelPlan plan = plan_levels(patches, p.target_points);
+  plan.part_fraction = part_fractions(patches);
   const BoundaryWalls walls(mesh, patches.edge_neighbour);
   const int J = int(plan.prefix.size()) - 1;
   FixedPoints fixed;

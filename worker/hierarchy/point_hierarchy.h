@@ -38,7 +38,11 @@ struct PointHierarchyParams {
   PolishParams polish;          // our addition
   CentroidalParams centroidal;  // our addition (closes holes after the polish)
   TinyLevelParams tiny;         // our addition
-  RadiusParams radii;           // 4.6
+  // Our addition (issue 14): a part (edge-connected piece of the surface) whose share of a
+  // prefix is below one point gets no point in it; it appears at the level where its share
+  // reaches one.
+  bool part_share_rule = true;
+  RadiusParams radii;  // 4.6
 };
 
 struct LevelStats {

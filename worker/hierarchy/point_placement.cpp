@@ -51,7 +51,8 @@ void systematic_split(const double* wt, const uint32_t* idx, size_t n, int64_t t
 // w[l][q]: area of the free level-h patches below patch q of level l (all patches if none is
 // free). Area, not count: working faces differ in size (subdivision splits only large ones).
 std::vector<std::vector<double>> free_area_below(const PatchHierarchy& ph, int h,
-                                                 const std::vector<uint8_t>& has_fixed) {
+                                                 const std::vector<uint8_t>& has_fixed,
+                                                 const std::vector<uint8_t>* excluded_top) {
   const int top = int(ph.levels.size()) - 1;
   std::vector<std::vector<double>> w(size_t(top + 1));
   auto& wh = w[size_t(h)];
@@ -65,6 +66,14 @@ std::vector<std::vector<double>> free_area_below(const PatchHierarchy& ph, int h
     w[size_t(l + 1)].assign(ph.levels[size_t(l + 1)].size(), 0.0);
     for (size_t q = 0; q < L.size(); ++q) w[size_t(l + 1)][L.parent[q]] += w[size_t(l)][q];
   }
+  if (excluded_top && excluded_top->size() == w[size_t(top)].size()) {
+    std::vector<double>& wt = w[size_t(top)];
+    bool any_left = false;
+    for (size_t q = 0; q < wt.size(); ++q) any_left |= !(*excluded_top)[q] && wt[q] > 0;
+    if (any_left)
+      for (size_t q = 0; q < wt.size(); ++q)
+        if ((*excluded_top)[q]) wt[q] = 0;
+  }
   return w;
 }
 
@@ -74,9 +83,9 @@ std::vector<std::vector<double>> free_area_below(const PatchHierarchy& ph, int h
 // would leave Poisson-like clumps and holes for the polish). Entries of one patch are consecutive.
 std::vector<uint32_t> stratified_patches(const PatchHierarchy& ph, int h,
                                          const std::vector<uint8_t>& has_fixed, int64_t count,
-                                         Rng& rng) {
+                                         const std::vector<uint8_t>* excluded_top, Rng& rng) {
   const int top = int(ph.levels.size()) - 1;
-  const std::vector<std::vector<double>> w = free_area_below(ph, h, has_fixed);
+  const std::vector<std::vector<double>> w = free_area_below(ph, h, has_fixed, excluded_top);
   std::vector<int64_t> quota(ph.levels[size_t(top)].size()), part;
   systematic_split(w[size_t(top)].data(), nullptr, quota.size(), count, quota.data(), rng);
   for (int l = top; l > h; --l) {
@@ -143,8 +152,8 @@ OccupiedPatches occupied_patches(const PatchHierarchy& patches,
 PlacementResult place_tokens(const PatchHierarchy& patches, const OccupiedPatches& occupied,
                              const PlacementRequest& rq, ThreadPool& pool) {
   Rng order_rng(rq.order_seed);
-  const std::vector<uint32_t> order =
-      stratified_patches(patches, rq.patch_level, occupied.patch, rq.tokens, order_rng);
+  const std::vector<uint32_t> order = stratified_patches(patches, rq.patch_level, occupied.patch,
+                                                         rq.tokens, rq.excluded_top, order_rng);
   // Runs of one patch are independent (disjoint descendants): placed in parallel.
   std::vector<uint32_t> tokens(static_cast<size_t>(rq.tokens));
   std::vector<uint32_t> run_start;

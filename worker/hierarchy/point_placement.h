@@ -41,6 +41,9 @@ struct PlacementRequest {
   uint64_t order_seed = 0;  // stratification offsets
   uint64_t place_seed = 0;  // choice of descendants
   double order_cell = 0;    // cell of the space-filling curve that numbers the tokens, > 0
+  // Top-level patches that get no token (parts whose share of the prefix is below one point;
+  // null or empty: none). Ignored when it would exclude every top-level patch.
+  const std::vector<uint8_t>* excluded_top = nullptr;
 };
 
 struct PlacementResult {
