@@ -15,6 +15,7 @@ add_library(stipple_engine
   hierarchy/spatial_hash.cpp
   hierarchy/surface_walk.cpp
   hierarchy/token_relaxation.cpp
+  hierarchy/visibility.cpp
   mesh/mesh_importer.cpp
   mesh/mesh_loader.cpp
   mesh/mesh_prescan.cpp

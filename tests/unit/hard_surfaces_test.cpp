@@ -9,6 +9,7 @@
 #include "hierarchy/patch_fusion.h"
 #include "hierarchy/point_hierarchy.h"
 #include "hierarchy/spacing.h"
+#include "hierarchy/visibility.h"
 #include "mesh/subdivision.h"
 #include "mesh_generators.h"
 
@@ -20,18 +21,25 @@ struct Measured {
   CoverageReport coverage;
 };
 
+// As the pipeline does: faces hidden by another closed part get no points, and spacing and
+// coverage are measured over the visible union (docs/ALGORITHM.md, "Touching and interpenetrating
+// parts").
 Measured build_and_measure(const TriangleMesh& input, int64_t points) {
   SubdivisionParams sp;
   sp.max_face_area = target_face_area(test::surface_area(input), points);
   const SubdivisionResult sub = subdivide(input, sp);
-  const PatchHierarchy patches = build_patch_hierarchy(sub.mesh, {.seed = 1});
+  const VisibilityResult vis = find_hidden_faces(input);
+  const SurfaceMesh working = visible_part(sub.mesh, vis.hidden);
+  const PatchHierarchy patches = build_patch_hierarchy(working, {.seed = 1});
   PointHierarchyParams hp;
   hp.target_points = points;
-  const PointHierarchyResult r = build_point_hierarchy(sub.mesh, patches, input, hp);
+  const PointHierarchyResult r = build_point_hierarchy(working, patches, input, hp);
   CoverageParams cp;
   cp.probes_per_point = 16;
-  return {measure_spacing(r.points.position, r.points.level, test::surface_area(input)),
-          measure_coverage(r.points.position, r.points.level, input, cp)};
+  cp.boundary_mesh = &input;  // open boundaries of the input; seams are none
+  const double area = vis.hidden.empty() ? test::surface_area(input) : vis.visible_area;
+  return {measure_spacing(r.points.position, r.points.level, area),
+          measure_coverage(r.points.position, r.points.level, visible_part(input, vis.hidden), cp)};
 }
 
 void expect_even(const char* name, const Measured& m) {
@@ -109,13 +117,15 @@ TEST(HardSurfaces, APartBelowOnePointsShareHasNoPointInThatPrefix) {
   EXPECT_GE(levels_with, 2);
 }
 
-// Not reached yet (issue 14; docs/ALGORITHM.md "Hard surfaces" has the figures): parts lying on
-// one another and sheets thinner than the spacing put points close in 3D that the tangential
-// polish cannot separate. Disabled, not weakened: run with --gtest_also_run_disabled_tests.
-
-TEST(HardSurfaces, DISABLED_TouchingBoxesHaveEvenPrefixes) {
+// Touching parts: the faces against each other are hidden (visibility.h) and get no points; before,
+// both boxes' points lay on the coincident faces (p1 0.538 at 20,000 points, 0.578 at 4,789).
+TEST(HardSurfaces, TouchingBoxesHaveEvenPrefixes) {
   expect_even("touching boxes", build_and_measure(test::make_touching_boxes(), kPoints));
 }
+
+// Not reached yet (issue 14; docs/ALGORITHM.md "Hard surfaces" has the figures): sheets thinner
+// than the spacing put points close in 3D that the tangential polish cannot separate. Disabled,
+// not weakened: run with --gtest_also_run_disabled_tests.
 
 TEST(HardSurfaces, DISABLED_ThinPlateHasEvenPrefixes) {
   expect_even("thin plate", build_and_measure(test::make_thin_plate(), kPoints));

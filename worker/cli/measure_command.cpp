@@ -1,8 +1,9 @@
 // `stipple measure POINTS.ply --mesh MESH [--json]`: the spacing and coverage (largest hole,
 // boundary band density; hierarchy/coverage.h) of every level prefix of any PLY point set, in
-// file order. Points with a `level` property use it (it must be non-increasing in
-// file order, as in our hierarchy files); points without one are measured at the halving prefixes
-// n, n/2, n/4, ... so peers' outputs give tables of the same shape.
+// file order, over the visible union of the mesh's parts (hierarchy/visibility.h). Points with a
+// `level` property use it (it must be non-increasing in file order, as in our hierarchy files);
+// points without one are measured at the halving prefixes n, n/2, n/4, ... so peers' outputs give
+// tables of the same shape.
 #include <cstdio>
 #include <string>
 
@@ -14,6 +15,7 @@
 #include "errors/errors.h"
 #include "hierarchy/coverage.h"
 #include "hierarchy/spacing.h"
+#include "hierarchy/visibility.h"
 #include "mesh/mesh_loader.h"
 
 namespace stipple::cli {
@@ -39,9 +41,15 @@ int run_measure(const Args& args) {
     cloud.level = halving_prefix_levels(cloud.position.size());
   }
   const LoadResult mesh = load_mesh(*mesh_path);
-  const double area = mesh.stats.surface_area;
+  // Over the visible union: faces hidden inside or against another closed part are left out, as
+  // the engine leaves them out (hierarchy/visibility.h); seams are not open boundaries.
+  const VisibilityResult vis = find_hidden_faces(mesh.mesh);
+  const double area = vis.hidden.empty() ? mesh.stats.surface_area : vis.visible_area;
   const SpacingReport report = measure_spacing(cloud.position, cloud.level, area);
-  const CoverageReport cover = measure_coverage(cloud.position, cloud.level, mesh.mesh);
+  CoverageParams cp;
+  cp.boundary_mesh = &mesh.mesh;
+  const CoverageReport cover =
+      measure_coverage(cloud.position, cloud.level, visible_part(mesh.mesh, vis.hidden), cp);
 
   if (parser.has("--json")) {
     nlohmann::json j;
@@ -49,6 +57,7 @@ int run_measure(const Args& args) {
     j["mesh"] = *mesh_path;
     j["points"] = cloud.position.size();
     j["surface_area"] = area;
+    j["hidden_faces"] = vis.hidden_faces;
     j["levels"] = levels_from_file ? "file" : "halving";
     j["boundary_edges"] = cover.boundary_edges;
     j["prefixes"] = nlohmann::json::array();
@@ -71,6 +80,9 @@ int run_measure(const Args& args) {
     std::printf("%s: %zu points, surface area %.6g, %s\n", points_path.c_str(),
                 cloud.position.size(), area,
                 levels_from_file ? "levels from the file" : "halving prefixes of the file order");
+    if (vis.hidden_faces > 0)
+      std::printf("%lld faces hidden by other parts left out (visible area)\n",
+                  static_cast<long long>(vis.hidden_faces));
     std::printf("%6s %10s %8s %8s %8s %8s %8s %8s\n", "level", "points", "rho", "p1", "mean", "cv",
                 "hole", "band");
     for (size_t i = 0; i < report.prefixes.size(); ++i) {

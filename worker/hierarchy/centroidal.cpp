@@ -95,7 +95,7 @@ Vec3 to_centroid(const SurfaceWalker& walker, const SurfaceLocation& l, uint32_t
   cell.disc(H);
   if (walls) {
     Vec3 foot, inward;
-    if (walls->nearest(q, H, foot, inward)) {
+    if (walls->nearest(q, H, foot, inward, &n)) {
       const double fx = dot(foot - q, u), fy = dot(foot - q, v);
       const double mx = dot(inward, u), my = dot(inward, v);
       cell.clip(-mx, -my, -(mx * fx + my * fy));  // keep (x - f) . m >= 0

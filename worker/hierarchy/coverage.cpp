@@ -169,7 +169,7 @@ CoverageReport measure_coverage(const std::vector<std::array<float, 3>>& positio
   std::vector<Vec3> pts(positions.size());
   for (size_t i = 0; i < pts.size(); ++i)
     pts[i] = {positions[i][0], positions[i][1], positions[i][2]};
-  const std::vector<Segment> seg = boundary_segments(mesh);
+  const std::vector<Segment> seg = boundary_segments(p.boundary_mesh ? *p.boundary_mesh : mesh);
   ThreadPool pool(p.threads);
   CoverageReport report;
   report.boundary_edges = int64_t(seg.size());

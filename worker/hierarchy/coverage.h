@@ -17,6 +17,10 @@ struct CoverageParams {
   int64_t min_points = 20;         // prefixes below this get no boundary figure
   uint64_t seed = 1;               // probe positions
   int threads = 0;                 // 0 = all cores; the result is the same for any count
+  // The mesh whose boundary edges make the band (null: the measured mesh). When measuring the
+  // visible union (visibility.h), pass the whole input: seams where hidden faces were cut away
+  // are not open boundaries.
+  const TriangleMesh* boundary_mesh = nullptr;
 };
 
 struct PrefixCoverage {

@@ -14,6 +14,7 @@
 #include "hierarchy/spacing.h"
 #include "hierarchy/spatial_hash.h"
 #include "hierarchy/surface_walk.h"
+#include "hierarchy/visibility.h"
 
 namespace stipple {
 namespace {
@@ -346,7 +347,8 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
   const SurfaceWalker walker(mesh, &patches.edge_neighbour);
   LevelPlan plan = plan_levels(patches, p.target_points);
   plan.part_fraction = part_fractions(patches);
-  const BoundaryWalls walls(mesh, patches.edge_neighbour);
+  const std::vector<uint8_t> seams = seams_of_hidden_faces(mesh, input, patches.edge_neighbour);
+  const BoundaryWalls walls(mesh, patches.edge_neighbour, &seams);
   const int J = int(plan.prefix.size()) - 1;
   FixedPoints fixed;
   fixed.loc.reserve(size_t(p.target_points));

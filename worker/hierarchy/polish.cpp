@@ -106,7 +106,10 @@ void repel(const SurfaceWalker& walker, std::vector<SurfaceLocation>& loc,
         if (i + 8 < e) walker.prefetch_around(loc[size_t(i) + 8].tri);
         Vec3 d = push_on(size_t(i), list.data(), off[size_t(i - b)], off[size_t(i - b) + 1], pos,
                          fixed, R, seed);
-        if (walls) d += walls->push(pos[size_t(i)], wall_radius);
+        if (walls) {
+          const Vec3 n = walker.normal(loc[size_t(i)].tri);
+          d += walls->push(pos[size_t(i)], wall_radius, &n);
+        }
         d *= step;
         const double len = norm(d);
         if (len > cap) d *= cap / len;
@@ -120,11 +123,14 @@ void repel(const SurfaceWalker& walker, std::vector<SurfaceLocation>& loc,
 
 }  // namespace
 
-BoundaryWalls::BoundaryWalls(const SurfaceMesh& mesh, const std::vector<uint32_t>& edge_nb) {
+BoundaryWalls::BoundaryWalls(const SurfaceMesh& mesh, const std::vector<uint32_t>& edge_nb,
+                             const std::vector<uint8_t>* skip) {
+  if (skip && skip->size() != edge_nb.size()) skip = nullptr;
   std::vector<Vec3> mid;
   for (size_t t = 0; t < mesh.triangles.size(); ++t)
     for (int i = 0; i < 3; ++i) {
       if (edge_nb[3 * t + size_t(i)] != kNoTriangle) continue;
+      if (skip && (*skip)[3 * t + size_t(i)]) continue;
       const auto& tr = mesh.triangles[t];
       const Vec3 a = mesh.positions[tr[size_t((i + 1) % 3)]],
                  b = mesh.positions[tr[size_t((i + 2) % 3)]];
@@ -140,13 +146,15 @@ BoundaryWalls::BoundaryWalls(const SurfaceMesh& mesh, const std::vector<uint32_t
   if (!seg_.empty()) mid_.build(mid, std::max(4 * half_length_, 1e-12));
 }
 
-bool BoundaryWalls::nearest(const Vec3& q, double r, Vec3& foot, Vec3& inward) const {
+bool BoundaryWalls::nearest(const Vec3& q, double r, Vec3& foot, Vec3& inward,
+                            const Vec3* normal) const {
   if (seg_.empty()) return false;
   double best = r * r;  // squared
   const Wall* near = nullptr;
   Vec3 near_foot;
   mid_.for_each_within(q, r + half_length_, [&](uint32_t k, double) {
     const Wall& w = seg_[k];
+    if (normal && std::fabs(dot(w.inward, *normal)) > 0.5) return;
     const Vec3 e = w.b - w.a;
     const double t = std::clamp(dot(q - w.a, e) / sqnorm(e), 0.0, 1.0);
     const Vec3 f = w.a + e * t;
@@ -163,9 +171,9 @@ bool BoundaryWalls::nearest(const Vec3& q, double r, Vec3& foot, Vec3& inward) c
   return true;
 }
 
-Vec3 BoundaryWalls::push(const Vec3& q, double R) const {
+Vec3 BoundaryWalls::push(const Vec3& q, double R, const Vec3* normal) const {
   Vec3 foot, inward;
-  if (!nearest(q, 0.5 * R, foot, inward)) return {};
+  if (!nearest(q, 0.5 * R, foot, inward, normal)) return {};
   return inward * (kWallShare * (R - 2 * norm(q - foot)));
 }
 

@@ -30,14 +30,22 @@ struct PolishParams {
 class BoundaryWalls {
  public:
   // edge_nb: edge_neighbours(mesh) (kNoTriangle marks a boundary or non-manifold edge).
-  BoundaryWalls(const SurfaceMesh& mesh, const std::vector<uint32_t>& edge_nb);
+  // skip (3 per triangle, optional): boundary edges that are no walls (seams_of_hidden_faces()).
+  BoundaryWalls(const SurfaceMesh& mesh, const std::vector<uint32_t>& edge_nb,
+                const std::vector<uint8_t>* skip = nullptr);
   bool empty() const { return seg_.empty(); }
   // The mirror push on a point at q for interaction radius R (zero far from every wall): from the
   // nearest wall within R/2, (R - 2 delta) along its inward normal.
-  Vec3 push(const Vec3& q, double R) const;
-  // The nearest wall closer than r to q: its nearest point `foot` and its inward unit normal.
-  // False (outputs untouched) if there is none. Ties by wall order.
-  bool nearest(const Vec3& q, double r, Vec3& foot, Vec3& inward) const;
+  // normal: the unit normal of q's triangle; walls whose inward normal leaves that plane by more
+  // than 30 degrees (|inward . normal| > 0.5) are ignored: the rim of another part on the same
+  // line (where a touching part's hidden face was cut away) pushes out of the plane, i.e. not at
+  // all, and hid the point's own rim. Null: no filter.
+  Vec3 push(const Vec3& q, double R, const Vec3* normal = nullptr) const;
+  // The nearest wall closer than r to q (filtered by normal as in push): its nearest point
+  // `foot` and its inward unit normal. False (outputs untouched) if there is none. Ties by wall
+  // order.
+  bool nearest(const Vec3& q, double r, Vec3& foot, Vec3& inward,
+               const Vec3* normal = nullptr) const;
 
  private:
   struct Wall {

@@ -12,6 +12,7 @@
 #include "hierarchy/patch_fusion.h"
 #include "hierarchy/point_hierarchy.h"
 #include "hierarchy/spacing.h"
+#include "hierarchy/visibility.h"
 #include "mesh/mesh_loader.h"
 #include "mesh/subdivision.h"
 #include "pipeline/progress_reporter.h"
@@ -86,6 +87,16 @@ PointHierarchy run_graph_method(const LoadResult& loaded, const JobOptions& opti
                           {"faces_out", sub.faces_out},
                           {"rounds", sub.rounds},
                           {"max_face_area", sp.max_face_area}};
+  // Parts lying on one another: faces hidden inside or against another closed part get no points
+  // (not in the paper's mode; docs/ALGORITHM.md "Touching and interpenetrating parts").
+  if (!paper) {
+    const VisibilityResult vis = find_hidden_faces(loaded.mesh);
+    if (!vis.hidden.empty()) sub.mesh = visible_part(sub.mesh, vis.hidden);
+    stats["visibility"] = {{"parts", vis.parts},
+                           {"closed_parts", vis.closed_parts},
+                           {"hidden_faces", vis.hidden_faces},
+                           {"visible_area", vis.visible_area}};
+  }
 
   clock.begin("patch_hierarchy");
   PatchHierarchyParams pp;
@@ -101,8 +112,8 @@ PointHierarchy run_graph_method(const LoadResult& loaded, const JobOptions& opti
   hp.seed = options.seed;
   hp.threads = options.threads;
   if (paper) hp = paper_point_hierarchy_params(hp);
-  PointHierarchyResult built = build_point_hierarchy(sub.mesh, patches, loaded.mesh, hp,
-                                                     [&](double f) { clock.report(f); });
+  PointHierarchyResult built =
+      build_point_hierarchy(sub.mesh, patches, loaded.mesh, hp, [&](double f) { clock.report(f); });
   nlohmann::json levels = nlohmann::json::array();
   for (const LevelStats& l : built.levels) {
     levels.push_back({{"level", l.level},
