@@ -8,7 +8,9 @@
 #include <climits>
 #include <cstdlib>
 #include <cstring>
+#include <string_view>
 #include <system_error>
+#include <utility>
 
 #include "errors/errors.h"
 #include "format/mesh_formats.h"
@@ -143,6 +145,40 @@ void remove_attempt_dirs(const fs::path& job_dir, int up_to) {
     if (n >= 1 && n <= up_to) doomed.push_back(e.path());
   }
   for (const auto& p : doomed) fs::remove_all(p, ec);
+}
+
+std::string jobs_v1_columns(const SqlTypes& types) {
+  std::string sql = R"sql(
+  id TEXT NOT NULL UNIQUE,
+  status TEXT NOT NULL,
+  input_format TEXT NOT NULL,
+  options_json TEXT NOT NULL,
+  content_key TEXT NOT NULL,
+  stage TEXT NOT NULL DEFAULT 'queued',
+  fraction {f64} NOT NULL DEFAULT 0,
+  created_ms {i64} NOT NULL,
+  started_ms {i64} NOT NULL DEFAULT 0,
+  finished_ms {i64} NOT NULL DEFAULT 0,
+  attempts {i32} NOT NULL DEFAULT 0,
+  worker_id TEXT NOT NULL DEFAULT '',
+  lease_expires_ms {i64} NOT NULL DEFAULT 0,
+  result_json TEXT NOT NULL DEFAULT '',
+  error_json TEXT NOT NULL DEFAULT '',
+  version {i64} NOT NULL DEFAULT 0)sql";
+  for (auto [key, type] :
+       {std::pair{"{i64}", types.i64}, {"{i32}", types.i32}, {"{f64}", types.f64}}) {
+    for (size_t at = sql.find(key); at != std::string::npos; at = sql.find(key, at)) {
+      sql.replace(at, std::string_view(key).size(), type);
+    }
+  }
+  return sql;
+}
+
+void check_schema_version(int64_t have, size_t known) {
+  if (have > int64_t(known)) {
+    throw Internal("job store: the database has schema version " + std::to_string(have) +
+                   ", newer than this program's " + std::to_string(known));
+  }
 }
 
 }  // namespace stipple::queue

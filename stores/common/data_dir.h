@@ -1,5 +1,6 @@
 #pragma once
 // Checks of a store's data directory that do not depend on the database engine.
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -56,35 +57,52 @@ class FileLayoutStore : public JobStore {
   DataLayout layout_;
 };
 
-// The job columns both stores select, in this order; job_from_row reads them from a row with
+// The job columns both stores select, in this order (status and fraction, then the columns of
+// kJobTextFields, kJobInt64Fields and kJobIntFields); job_from_row reads them from a row with
 // text(col), i64(col) and f64(col).
 inline constexpr const char* kJobColumns =
-    "id, status, input_format, options_json, content_key, stage, fraction, created_ms, "
-    "started_ms, finished_ms, attempts, worker_id, lease_expires_ms, result_json, error_json, "
-    "version, failures";
+    "status, fraction, id, input_format, options_json, content_key, stage, worker_id, "
+    "result_json, error_json, created_ms, started_ms, finished_ms, lease_expires_ms, version, "
+    "attempts, failures";
+inline constexpr std::array kJobTextFields = {
+    &JobRecord::id,    &JobRecord::input_format, &JobRecord::options_json, &JobRecord::content_key,
+    &JobRecord::stage, &JobRecord::worker_id,    &JobRecord::result_json,  &JobRecord::error_json};
+inline constexpr std::array kJobInt64Fields = {&JobRecord::created_ms, &JobRecord::started_ms,
+                                               &JobRecord::finished_ms,
+                                               &JobRecord::lease_expires_ms, &JobRecord::version};
+inline constexpr std::array kJobIntFields = {&JobRecord::attempts, &JobRecord::failures};
 
 template <class Row>
 JobRecord job_from_row(const Row& r) {
   JobRecord j;
-  j.id = r.text(0);
-  j.status = job_status_from_string(r.text(1));
-  j.input_format = r.text(2);
-  j.options_json = r.text(3);
-  j.content_key = r.text(4);
-  j.stage = r.text(5);
-  j.fraction = r.f64(6);
-  j.created_ms = r.i64(7);
-  j.started_ms = r.i64(8);
-  j.finished_ms = r.i64(9);
-  j.attempts = int(r.i64(10));
-  j.worker_id = r.text(11);
-  j.lease_expires_ms = r.i64(12);
-  j.result_json = r.text(13);
-  j.error_json = r.text(14);
-  j.version = r.i64(15);
-  j.failures = int(r.i64(16));
+  j.status = job_status_from_string(r.text(0));
+  j.fraction = r.f64(1);
+  int col = 2;
+  for (auto field : kJobTextFields) j.*field = r.text(col++);
+  for (auto field : kJobInt64Fields) j.*field = r.i64(col++);
+  for (auto field : kJobIntFields) j.*field = int(r.i64(col++));
   return j;
 }
+
+// Schema versions in order: migrations[n] takes a database from version n to n + 1. Each
+// store's migrate() applies the ones its database lacks.
+using Migrations = std::vector<std::string>;
+
+// The types of one SQL dialect, for the table texts both stores share.
+struct SqlTypes {
+  const char* i64;  // 64-bit integer
+  const char* i32;  // 32-bit integer
+  const char* f64;  // double
+};
+
+// The columns of the first jobs table after its key, id to version, in the dialect of `types`
+// (no comma after the last). Part of schema version 1 of both stores: never edit it (a schema
+// change is a new migration).
+std::string jobs_v1_columns(const SqlTypes& types);
+
+// Throws Internal when a database at schema version `have` is newer than the `known` versions
+// of this program.
+void check_schema_version(int64_t have, size_t known);
 
 // A fresh queued job for `nj` (random id, created at now_ms, version 1). Throws Internal on an
 // input format the stores do not accept.

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include "common/data_dir.h"
 #include "errors/errors.h"
 
 namespace stipple::queue::pg {
@@ -183,17 +184,14 @@ void ConnectionPool::give_back(std::unique_ptr<Connection> c) {
   freed_.notify_one();
 }
 
-void migrate(Connection& c, const std::vector<const char*>& migrations) {
+void migrate(Connection& c, const std::vector<std::string>& migrations) {
   c.exec(kMigrationLock);
   try {
     c.exec(
         "CREATE TABLE IF NOT EXISTS schema_migrations(version INT PRIMARY KEY, "
         "applied_ms BIGINT NOT NULL)");
     int64_t have = c.exec("SELECT COALESCE(MAX(version), 0) FROM schema_migrations").i64(0, 0);
-    if (have > int64_t(migrations.size())) {
-      throw Internal("job store: the database has schema version " + std::to_string(have) +
-                     ", newer than this program's " + std::to_string(migrations.size()));
-    }
+    check_schema_version(have, migrations.size());
     for (size_t v = size_t(have); v < migrations.size(); ++v) {
       Txn t(c);
       c.exec(migrations[v]);

@@ -136,6 +136,6 @@ class ConnectionPool {
 // Applies migrations[v..] (schema_migrations holds the applied versions 1..v), each in its own
 // transaction, all under a session advisory lock so servers starting together apply each once.
 // Throws Internal when the database is newer than this program.
-void migrate(Connection& c, const std::vector<const char*>& migrations);
+void migrate(Connection& c, const std::vector<std::string>& migrations);
 
 }  // namespace stipple::queue::pg

@@ -12,32 +12,14 @@ namespace stipple::queue {
 namespace {
 
 namespace fs = std::filesystem;
-using pg::Param;
 using pg::Result;
 using pg::Txn;
 
 // Schema versions in order (schema_migrations records the applied ones).
-const std::vector<const char*> kMigrations = {
-    R"sql(
-CREATE TABLE jobs(
-  seq BIGSERIAL PRIMARY KEY,
-  id TEXT NOT NULL UNIQUE,
-  status TEXT NOT NULL,
-  input_format TEXT NOT NULL,
-  options_json TEXT NOT NULL,
-  content_key TEXT NOT NULL,
-  stage TEXT NOT NULL DEFAULT 'queued',
-  fraction DOUBLE PRECISION NOT NULL DEFAULT 0,
-  created_ms BIGINT NOT NULL,
-  started_ms BIGINT NOT NULL DEFAULT 0,
-  finished_ms BIGINT NOT NULL DEFAULT 0,
-  attempts INT NOT NULL DEFAULT 0,
-  failures INT NOT NULL DEFAULT 0,
-  worker_id TEXT NOT NULL DEFAULT '',
-  lease_expires_ms BIGINT NOT NULL DEFAULT 0,
-  result_json TEXT NOT NULL DEFAULT '',
-  error_json TEXT NOT NULL DEFAULT '',
-  version BIGINT NOT NULL DEFAULT 0);
+const Migrations kMigrations = {
+    "CREATE TABLE jobs(\n  seq BIGSERIAL PRIMARY KEY," +
+        jobs_v1_columns({.i64 = "BIGINT", .i32 = "INT", .f64 = "DOUBLE PRECISION"}) + R"sql(,
+  failures INT NOT NULL DEFAULT 0);
 CREATE INDEX jobs_queued ON jobs(seq) WHERE status = 'queued';
 CREATE INDEX jobs_running ON jobs(lease_expires_ms) WHERE status = 'running';
 CREATE INDEX jobs_by_content ON jobs(content_key);
@@ -224,7 +206,7 @@ std::vector<JobRecord> PgStore::list(int limit, const std::string& after_id) {
   if (limit <= 0) return out;
   auto reader = readers_->take();
   std::string sql = std::string("SELECT ") + kJobColumns + " FROM jobs ";
-  std::vector<Param> args;
+  std::vector<pg::Param> args;
   if (!after_id.empty()) {
     sql += "WHERE seq < (SELECT seq FROM jobs WHERE id = $1) ORDER BY seq DESC LIMIT $2";
     args = {after_id, limit};

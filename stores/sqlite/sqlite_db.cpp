@@ -2,6 +2,7 @@
 
 #include <sqlite3.h>
 
+#include "common/data_dir.h"
 #include "errors/errors.h"
 
 namespace stipple::queue::sqlite {
@@ -71,7 +72,7 @@ void WriteTxn::commit() {
   done_ = true;
 }
 
-void migrate(sqlite3* db, const std::vector<const char*>& migrations) {
+void migrate(sqlite3* db, const std::vector<std::string>& migrations) {
   for (;;) {
     WriteTxn t(db, true);
     int64_t version = 0;
@@ -79,12 +80,9 @@ void migrate(sqlite3* db, const std::vector<const char*>& migrations) {
       Stmt s(db, "PRAGMA user_version");
       if (s.step()) version = s.i64(0);
     }
-    if (version > int64_t(migrations.size())) {
-      throw Internal("job store: the database has schema version " + std::to_string(version) +
-                     ", newer than this program's " + std::to_string(migrations.size()));
-    }
+    check_schema_version(version, migrations.size());
     if (version == int64_t(migrations.size())) return;  // rolled back: nothing to do
-    exec(db, migrations[size_t(version)]);
+    exec(db, migrations[size_t(version)].c_str());
     exec(db, ("PRAGMA user_version = " + std::to_string(version + 1)).c_str());
     t.commit();
   }

@@ -58,7 +58,7 @@ class WriteTxn {
 // Applies migrations[v..] to a database at PRAGMA user_version v, each in its own write
 // transaction that also sets user_version to its index + 1. Throws Internal when the database is
 // newer than this program (user_version > migrations.size()).
-void migrate(sqlite3* db, const std::vector<const char*>& migrations);
+void migrate(sqlite3* db, const std::vector<std::string>& migrations);
 
 // Rows changed by the last statement of this connection.
 int changes(sqlite3* db);

@@ -26,26 +26,9 @@ using sqlite::WriteTxn;
 // Schema versions in order (PRAGMA user_version = how many are applied). Version 1 is the
 // schema of the first release, written IF NOT EXISTS so databases from before versioning
 // (user_version 0, tables present) pass through it unchanged.
-const std::vector<const char*> kMigrations = {
-    R"sql(
-CREATE TABLE IF NOT EXISTS jobs(
-  seq INTEGER PRIMARY KEY AUTOINCREMENT,
-  id TEXT NOT NULL UNIQUE,
-  status TEXT NOT NULL,
-  input_format TEXT NOT NULL,
-  options_json TEXT NOT NULL,
-  content_key TEXT NOT NULL,
-  stage TEXT NOT NULL DEFAULT 'queued',
-  fraction REAL NOT NULL DEFAULT 0,
-  created_ms INTEGER NOT NULL,
-  started_ms INTEGER NOT NULL DEFAULT 0,
-  finished_ms INTEGER NOT NULL DEFAULT 0,
-  attempts INTEGER NOT NULL DEFAULT 0,
-  worker_id TEXT NOT NULL DEFAULT '',
-  lease_expires_ms INTEGER NOT NULL DEFAULT 0,
-  result_json TEXT NOT NULL DEFAULT '',
-  error_json TEXT NOT NULL DEFAULT '',
-  version INTEGER NOT NULL DEFAULT 0);
+const Migrations kMigrations = {
+    "CREATE TABLE IF NOT EXISTS jobs(\n  seq INTEGER PRIMARY KEY AUTOINCREMENT," +
+        jobs_v1_columns({.i64 = "INTEGER", .i32 = "INTEGER", .f64 = "REAL"}) + R"sql();
 CREATE INDEX IF NOT EXISTS jobs_by_status ON jobs(status, seq);
 CREATE INDEX IF NOT EXISTS jobs_by_content ON jobs(content_key);
 CREATE TABLE IF NOT EXISTS idempotency(

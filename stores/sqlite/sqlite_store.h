@@ -47,21 +47,7 @@ class SqliteStore final : public FileLayoutStore {
   SqliteStore(const SqliteStore&) = delete;
   SqliteStore& operator=(const SqliteStore&) = delete;
 
-  SubmitResult submit(const NewJob& nj) override;
-  std::optional<JobRecord> get(const std::string& id) override;
-  std::vector<JobRecord> list(int limit, const std::string& after_id) override;
-  std::optional<JobRecord> claim(const std::string& worker_id, int64_t lease_ms) override;
-  bool heartbeat(const std::string& id, int attempt, int64_t lease_ms, const std::string& stage,
-                 double fraction) override;
-  bool complete(const std::string& id, int attempt, const std::string& result_json) override;
-  bool fail(const std::string& id, int attempt, const std::string& problem_json,
-            AttemptEnd end) override;
-  bool release(const std::string& id, int attempt) override;
-  int release_worker(const std::string& worker_id) override;
-  int requeue_expired() override;
-  RemoveOutcome cancel_or_delete(const std::string& id) override;
-  QueueCounts counts() override;
-  void check_writable() override;
+#include "common/queue_operations.inc"  // submit() ... counts(), check_writable()
   JobChanges wait_job_changes(int64_t timeout_ms) override { return hub_.wait_jobs(timeout_ms); }
   bool wait_for_queued(int64_t timeout_ms) override { return hub_.wait_queued(timeout_ms); }
   bool announces_all_processes() const override { return false; }
