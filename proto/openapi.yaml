@@ -349,7 +349,20 @@ paths:
                         id: {type: string}
                         pid: {type: integer, description: 0 while being restarted}
                         restarts: {type: integer}
-        "503": {description: "The job store cannot be read or written now (read-only database, full disk, I/O error)."}
+        "503":
+          description: |
+            The job store cannot be read or written now (read-only database, full disk, I/O
+            error; `status: unavailable`), or the server is starting and has not opened it yet
+            (`status: starting`, `Retry-After: 1`: a PostgreSQL store that cannot be reached is
+            tried again with a growing pause for `--store-wait-seconds`). While starting, every
+            other route answers 503 `application/problem+json` with `Retry-After: 1`.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  status: {type: string, enum: [unavailable, starting]}
+                  detail: {type: string}
   /metrics:
     get:
       summary: Prometheus metrics

@@ -4,10 +4,12 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <mutex>
 #include <string>
@@ -23,6 +25,7 @@
 #include "format/file_io.h"
 #include "http/connection_server.h"
 #include "open_store.h"
+#include "problem.h"
 #include "supervisor.h"
 #include "view_renderer.h"
 
@@ -55,6 +58,7 @@ struct Flags {
   bool quarantine_orphans = false;  // move job folders the store does not know aside
   std::string store;                // --store: "" (SQLite in --data) or a postgresql:// URL
   bool migrate_only = false;        // apply the store's schema migrations and exit
+  int store_wait_seconds = 60;      // how long to wait for an unreachable store at start
 };
 
 // The flag table: one line per flag (name, target, range, help); defaults are the Flags above.
@@ -85,6 +89,8 @@ void add_flags(CLI::App& app, Flags& f) {
   app.add_flag("--quarantine-orphans", f.quarantine_orphans, "move unknown job folders aside");
   app.add_option("--store", f.store, "sqlite (default, in --data) or postgresql://...");
   app.add_flag("--migrate-only", f.migrate_only, "migrate the store's schema and exit");
+  flags::add_int(app, "--store-wait-seconds", f.store_wait_seconds, 0, 86400,
+                 "wait this long for an unreachable store at start (0: one try)");
 }
 
 // Returns false when --help was printed.
@@ -239,18 +245,57 @@ void serve_until_signal(server::http::ConnectionServer& http, queue::JobStore& s
   reaper.join();
 }
 
+// Every answer while the store is being opened: /healthz says "starting", the rest 503.
+server::http::RawAnswer starting_answer(const std::string&, const std::string& target) {
+  const std::string retry = "Retry-After: 1\r\nCache-Control: no-store\r\n";
+  if (target.substr(0, target.find('?')) == "/healthz") {
+    nlohmann::json h = {{"status", "starting"}, {"detail", "the job store is not open yet"}};
+    return {503, "application/json", h.dump(), retry};
+  }
+  server::Problem p =
+      server::make_problem(503, "the server is starting: the job store is not open yet");
+  return {503, "application/problem+json", server::to_json(p).dump(), retry};
+}
+
+// From bind to the routes: answers every client with starting_answer() on a thread of its own.
+class StartingGate {
+ public:
+  explicit StartingGate(server::http::ConnectionServer& http)
+      : thread_([this, &http] { http.answer_until(done_, starting_answer); }) {}
+  ~StartingGate() { open(); }
+  StartingGate(const StartingGate&) = delete;
+  StartingGate& operator=(const StartingGate&) = delete;
+  // Stops answering; the routes answer the clients from here on (listen_after_bind).
+  void open() {
+    done_ = true;
+    if (thread_.joinable()) thread_.join();
+  }
+
+ private:
+  std::atomic<bool> done_{false};
+  std::thread thread_;
+};
+
+// Opens (and migrates) the store, waiting --store-wait-seconds for one that cannot be reached
+// yet; null when SIGTERM or SIGINT came meanwhile. Throws when it gives up.
+std::unique_ptr<queue::JobStore> open_store_waiting(const Flags& f, const sigset_t& sigs) {
+  queue::StoreWait w;
+  w.give_up_ms = int64_t(f.store_wait_seconds) * 1000;
+  w.program = "stipple-server";
+  w.pause = [&sigs](int64_t ms) {
+    timespec ts{time_t(ms / 1000), long(ms % 1000) * 1000000};
+    return sigtimedwait(&sigs, nullptr, &ts) < 0;  // a signal: stop
+  };
+  return queue::open_store_waiting(f.store, f.data, w);
+}
+
 int run(int argc, char** argv) {
   Flags f;
   if (!parse_flags(argc, argv, f)) return 0;
   int cores = int(std::max(1u, std::thread::hardware_concurrency()));
   if (f.workers < 0) f.workers = cores;
-  std::unique_ptr<queue::JobStore> opened = queue::open_store(f.store, f.data);  // migrates
-  if (f.migrate_only) return 0;
-  queue::JobStore& store = *opened;
-  server::refuse_orphan_jobs(store, f.data, f.quarantine_orphans);
-  remove_stale_uploads(store);
-
   sigset_t sigs = block_signals();
+  if (f.migrate_only) return open_store_waiting(f, sigs) ? 0 : 1;
   raise_open_file_limit(f.max_connections);
   server::http::ConnectionParams cp;
   cp.max_connections = f.max_connections;
@@ -259,6 +304,15 @@ int run(int argc, char** argv) {
   server::http::ConnectionServer http(cp);
   http.set_write_timeout(60, 0);  // SO_SNDTIMEO: a client that stops reading costs at most this
   int port = bind_port(http, f);  // before any worker starts: a taken port starts nothing
+  StartingGate gate(http);        // /healthz: 503 "starting" until the routes are in place
+  std::unique_ptr<queue::JobStore> opened = open_store_waiting(f, sigs);  // migrates
+  if (!opened) {
+    std::printf("stipple-server: stopped before the job store was open\n");
+    return 0;
+  }
+  queue::JobStore& store = *opened;
+  server::refuse_orphan_jobs(store, f.data, f.quarantine_orphans);
+  remove_stale_uploads(store);
   std::unique_ptr<server::WorkerSupervisor> sup = start_supervisor(f, store, cores);
 
   server::ApiParams ap;
@@ -282,6 +336,7 @@ int run(int argc, char** argv) {
               ap.web_dir.empty() ? "(not built)" : ap.web_dir.c_str());
   std::fflush(stdout);
 
+  gate.open();
   serve_until_signal(http, store, sigs, f.lease_seconds);
   if (sup) sup->stop();
   std::printf("stipple-server: stopped\n");

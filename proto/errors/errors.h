@@ -31,6 +31,13 @@ class Internal : public Error {
   using Error::Error;
 };
 
+// A service we depend on cannot be reached now (the database is down or still starting); the
+// same call may succeed later. A kind of Internal: CLI exit 1, HTTP 500.
+class Unavailable : public Internal {
+ public:
+  using Internal::Internal;
+};
+
 // The exit status of a program that stops on `e`: 2 when the input is at fault (InvalidInput,
 // Unsupported), 1 when we are. Every main() maps errors through this one function.
 inline int exit_status(const std::exception& e) noexcept {

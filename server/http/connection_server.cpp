@@ -7,6 +7,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstring>
 #include <memory>
 #include <thread>
@@ -52,6 +53,14 @@ HeadWait read_head(Connection& c, const ConnectionParams& p, size_t& end) {
     }
   }
   return HeadWait::Ready;
+}
+
+// The target of a checked head's request line (METHOD SP TARGET SP VERSION).
+std::string request_target(const std::string& forwarded) {
+  size_t from = forwarded.find(' ');
+  if (from == std::string::npos) return "";
+  size_t to = forwarded.find(' ', from + 1);
+  return forwarded.substr(from + 1, to == std::string::npos ? to : to - from - 1);
 }
 
 int listen_socket(const addrinfo& ai, int backlog, std::string& error) {
@@ -206,6 +215,36 @@ void ConnectionServer::serve(int fd) {
       if (!stream.body_consumed() || stream.chunked()) linger_close(fd);
       return;
     }
+  }
+}
+
+void ConnectionServer::answer_until(
+    const std::atomic<bool>& done,
+    const std::function<RawAnswer(const std::string&, const std::string&)>& answer) {
+  ConnectionParams p = params_;
+  p.idle_timeout_ms = p.head_timeout_ms = std::min(p.head_timeout_ms, 1000);
+  while (!done.load()) {
+    int lfd = svr_sock_;
+    if (lfd == INVALID_SOCKET) return;  // shut down
+    pollfd pf{lfd, POLLIN, 0};
+    if (poll(&pf, 1, 50) <= 0) continue;
+    int fd = accept4(lfd, nullptr, nullptr, SOCK_CLOEXEC);
+    if (fd < 0) continue;
+    timeval send_timeout{1, 0};  // the answer is small; a client that does not read loses it
+    setsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &send_timeout, sizeof send_timeout);
+    Connection c{fd, {}};
+    size_t end = 0;
+    if (read_head(c, p, end) == HeadWait::Ready) {
+      std::string_view text = std::string_view(c.buf).substr(0, end);
+      RequestHead head = parse_request_head(text, p.head);
+      if (head.status != 0) {
+        write_refusal(fd, head.status, head.detail);
+      } else {
+        write_answer(fd, answer(head.method, request_target(head.forwarded)));
+      }
+    }
+    linger_close(fd);
+    ::close(fd);
   }
 }
 

@@ -12,11 +12,13 @@
 
 #include <atomic>
 #include <condition_variable>
+#include <functional>
 #include <mutex>
 #include <set>
 #include <string>
 
 #include "http/request_head.h"
+#include "http/socket_stream.h"
 
 namespace stipple::server::http {
 
@@ -38,6 +40,13 @@ class ConnectionServer : public httplib::Server {
   // Binds and listens on host:port (0: a free port) with SO_REUSEADDR only, so a second server
   // on a port in use fails here. Returns the port, or -1 with `error` set.
   int bind_exclusive(const std::string& host, int port, std::string& error);
+  // Before the routes exist (the store is still being opened): until `done` holds (looked at
+  // every 50 ms) or shutdown_all(), accepts on the bound socket one client at a time, reads its
+  // request head (the head limits, at most 1 s) and writes `answer(method, target)`, then closes
+  // the connection. Clients that connect meanwhile are served by listen_after_bind() after it.
+  void answer_until(
+      const std::atomic<bool>& done,
+      const std::function<RawAnswer(const std::string& method, const std::string& target)>& answer);
   // Stops accepting, ends every open connection (a blocked read or SSE wait returns), and
   // makes listen_after_bind() return once the connection threads are gone.
   void shutdown_all();

@@ -78,12 +78,17 @@ bool write_all(int fd, const char* data, size_t n) {
   return true;
 }
 
-void write_refusal(int fd, int status, const std::string& detail) {
-  std::string body = to_json(make_problem(status, detail)).dump();
-  std::string out = "HTTP/1.1 " + std::to_string(status) + " " + reason(status) +
-                    "\r\nContent-Type: application/problem+json\r\nContent-Length: " +
-                    std::to_string(body.size()) + "\r\nConnection: close\r\n\r\n" + body;
+void write_answer(int fd, const RawAnswer& a) {
+  std::string out = "HTTP/1.1 " + std::to_string(a.status) + " " + reason(a.status) +
+                    "\r\nContent-Type: " + a.content_type +
+                    "\r\nContent-Length: " + std::to_string(a.body.size()) + "\r\n" + a.headers +
+                    "Connection: close\r\n\r\n" + a.body;
   write_all(fd, out.data(), out.size());
+}
+
+void write_refusal(int fd, int status, const std::string& detail) {
+  write_answer(
+      fd, {status, "application/problem+json", to_json(make_problem(status, detail)).dump(), ""});
 }
 
 void linger_close(int fd) {

@@ -24,6 +24,15 @@ bool wait_readable(int fd, Clock::time_point deadline);
 ssize_t fill(Connection& c, size_t cap);
 // Writes a whole buffer (the socket's SO_SNDTIMEO bounds each send). False when it could not.
 bool write_all(int fd, const char* data, size_t n);
+// A whole answer written by the connection layer itself, with "Connection: close". `headers`
+// are further header lines, each ending in CRLF.
+struct RawAnswer {
+  int status = 503;
+  std::string content_type;
+  std::string body;
+  std::string headers;
+};
+void write_answer(int fd, const RawAnswer& a);
 // A problem+json answer written by the connection layer itself, with "Connection: close".
 void write_refusal(int fd, int status, const std::string& detail);
 // Half-closes after the answer and discards what the client still sends for a moment, so it can

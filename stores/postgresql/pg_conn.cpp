@@ -53,7 +53,7 @@ Connection::Connection(const std::string& url) : url_(url) {
     std::string m = message_of(c_);
     PQfinish(c_);
     c_ = nullptr;
-    throw Internal("job store: cannot connect to PostgreSQL: " + m);
+    throw Unavailable("job store: cannot connect to PostgreSQL: " + m);
   }
   // NOTICEs ("relation already exists, skipping") are not for our users' logs.
   PQsetNoticeProcessor(

@@ -2,6 +2,9 @@
 
 #include <sqlite3.h>
 
+#include <algorithm>
+#include <utility>
+
 #include "common/data_dir.h"
 #include "errors/errors.h"
 
@@ -89,5 +92,44 @@ void migrate(sqlite3* db, const std::vector<std::string>& migrations) {
 }
 
 int changes(sqlite3* db) { return sqlite3_changes(db); }
+
+ReaderPool::ReaderPool(std::string path, int size, int busy_timeout_ms)
+    : path_(std::move(path)), size_(std::max(1, size)), busy_timeout_ms_(busy_timeout_ms) {}
+
+ReaderPool::~ReaderPool() {
+  for (sqlite3* db : idle_) sqlite3_close(db);
+}
+
+sqlite3* ReaderPool::borrow() {
+  std::unique_lock lock(mu_);
+  freed_.wait(lock, [&] { return !idle_.empty() || opened_ < size_; });
+  if (!idle_.empty()) {
+    sqlite3* db = idle_.back();
+    idle_.pop_back();
+    return db;
+  }
+  ++opened_;
+  lock.unlock();
+  sqlite3* db = nullptr;
+  if (sqlite3_open_v2(path_.c_str(), &db, SQLITE_OPEN_READONLY | SQLITE_OPEN_NOMUTEX, nullptr) !=
+      SQLITE_OK) {
+    std::string msg = db ? sqlite3_errmsg(db) : "out of memory";
+    sqlite3_close(db);
+    lock.lock();
+    --opened_;
+    freed_.notify_one();
+    throw Internal(path_ + ": cannot open database: " + msg);
+  }
+  sqlite3_busy_timeout(db, busy_timeout_ms_);
+  return db;
+}
+
+void ReaderPool::give_back(sqlite3* db) {
+  {
+    std::lock_guard lock(mu_);
+    idle_.push_back(db);
+  }
+  freed_.notify_one();
+}
 
 }  // namespace stipple::queue::sqlite

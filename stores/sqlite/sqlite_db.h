@@ -2,7 +2,9 @@
 // Thin RAII helpers over the SQLite C API for the SQLite job store: statements with positional
 // binding, write transactions, versioned migrations. Every failure throws Internal naming the
 // statement and SQLite's message.
+#include <condition_variable>
 #include <cstdint>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -62,5 +64,39 @@ void migrate(sqlite3* db, const std::vector<std::string>& migrations);
 
 // Rows changed by the last statement of this connection.
 int changes(sqlite3* db);
+
+// Read-only connections to one database, for the reads of many threads at once: in WAL mode a
+// reader neither waits for the store's write lock nor for a writer's fsync. At most `size` are
+// opened (on demand); each serves one thread at a time.
+class ReaderPool {
+ public:
+  ReaderPool(std::string path, int size, int busy_timeout_ms);
+  ~ReaderPool();
+  ReaderPool(const ReaderPool&) = delete;
+  ReaderPool& operator=(const ReaderPool&) = delete;
+
+  // Runs f(db) on a connection of the pool (waiting for one when all are busy).
+  template <class F>
+  auto with_reader(F&& f) {
+    sqlite3* db = borrow();
+    struct GiveBack {
+      ReaderPool* pool;
+      sqlite3* db;
+      ~GiveBack() { pool->give_back(db); }
+    } back{this, db};
+    return f(db);
+  }
+
+ private:
+  sqlite3* borrow();
+  void give_back(sqlite3* db);
+
+  std::string path_;
+  int size_, busy_timeout_ms_;
+  std::mutex mu_;
+  std::condition_variable freed_;
+  std::vector<sqlite3*> idle_;
+  int opened_ = 0;
+};
 
 }  // namespace stipple::queue::sqlite

@@ -75,6 +75,7 @@ SqliteStore::SqliteStore(const fs::path& data_dir, SqliteStoreParams params)
     exec(db_, "PRAGMA journal_mode=WAL");
     exec(db_, "PRAGMA foreign_keys=ON");
     sqlite::migrate(db_, kMigrations);
+    readers_ = std::make_unique<sqlite::ReaderPool>(db_path.string(), 4, params_.busy_timeout_ms);
   } catch (...) {
     // A refused database (newer schema, unreadable) must not keep its handle and files open.
     sqlite3_close(db_);
@@ -142,21 +143,21 @@ SubmitResult SqliteStore::submit(const NewJob& nj) {
 }
 
 std::optional<JobRecord> SqliteStore::get(const std::string& id) {
-  std::lock_guard lock(mu_);
-  return select_job(db_, id);
+  return readers_->with_reader([&](sqlite3* db) { return select_job(db, id); });
 }
 
 std::vector<JobRecord> SqliteStore::list(int limit, const std::string& after_id) {
-  std::lock_guard lock(mu_);
   std::vector<JobRecord> out;
   if (limit <= 0) return out;
   std::string sql = std::string("SELECT ") + kJobColumns + " FROM jobs ";
   if (!after_id.empty()) sql += "WHERE seq < (SELECT seq FROM jobs WHERE id = ?) ";
   sql += "ORDER BY seq DESC LIMIT ?";
-  Stmt s(db_, sql);
-  if (!after_id.empty()) s.bind(after_id);
-  s.bind(limit);
-  while (s.step()) out.push_back(read_job(s));
+  readers_->with_reader([&](sqlite3* db) {
+    Stmt s(db, sql);
+    if (!after_id.empty()) s.bind(after_id);
+    s.bind(limit);
+    while (s.step()) out.push_back(read_job(s));
+  });
   return out;
 }
 
@@ -346,19 +347,20 @@ RemoveOutcome SqliteStore::cancel_or_delete(const std::string& id) {
 }
 
 QueueCounts SqliteStore::counts() {
-  std::lock_guard lock(mu_);
   QueueCounts c;
-  {
-    Stmt s(db_, "SELECT status, COUNT(*) FROM jobs GROUP BY status");
-    while (s.step()) c.by_status[int(job_status_from_string(s.text(0)))] = s.i64(1);
-  }
-  Stmt s(db_,
-         "SELECT COALESCE(SUM(finished_ms - started_ms), 0), COUNT(*) FROM jobs "
-         "WHERE status = 'succeeded'");
-  if (s.step()) {
-    c.succeeded_seconds_sum = double(s.i64(0)) / 1000.0;
-    c.succeeded_count = s.i64(1);
-  }
+  readers_->with_reader([&](sqlite3* db) {
+    {
+      Stmt s(db, "SELECT status, COUNT(*) FROM jobs GROUP BY status");
+      while (s.step()) c.by_status[int(job_status_from_string(s.text(0)))] = s.i64(1);
+    }
+    Stmt s(db,
+           "SELECT COALESCE(SUM(finished_ms - started_ms), 0), COUNT(*) FROM jobs "
+           "WHERE status = 'succeeded'");
+    if (s.step()) {
+      c.succeeded_seconds_sum = double(s.i64(0)) / 1000.0;
+      c.succeeded_count = s.i64(1);
+    }
+  });
   return c;
 }
 

@@ -24,8 +24,7 @@
 #include "common/change_hub.h"
 #include "common/data_dir.h"
 #include "queue/job_store.h"
-
-struct sqlite3;
+#include "sqlite/sqlite_db.h"
 
 namespace stipple::queue {
 
@@ -70,6 +69,7 @@ class SqliteStore final : public FileLayoutStore {
   SqliteStoreParams params_;
   std::mutex mu_;  // one connection per store; SQLite transactions are per connection
   sqlite3* db_ = nullptr;
+  std::unique_ptr<sqlite::ReaderPool> readers_;  // get(), list(), counts(): no lock of ours
   ChangeHub hub_;  // this process's writes, announced (JobStore::wait_job_changes)
 };
 

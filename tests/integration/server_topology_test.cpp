@@ -1,8 +1,11 @@
 // Many hosts on one queue (issue 12), over real processes: a 200 MB upload streams through the
 // server in bounded memory; with PostgreSQL, API servers and workers that share nothing but the
 // database URL (each its own data folder) serve each other's uploads and results, byte-identical
-// to `stipple build`; a worker paused past its lease (SIGSTOP) cannot publish when it resumes.
+// to `stipple build`; a worker paused past its lease (SIGSTOP) cannot publish when it resumes;
+// a server started before its database says "starting" until it can reach it, or gives up.
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 
 #include <fstream>
 
@@ -167,6 +170,122 @@ TEST_F(ServerTopologyTest, WorkerPausedPastItsLeaseCannotPublishWhenResumed) {
   EXPECT_EQ(after["result"].dump(), result_before) << "the late attempt changed the result";
   EXPECT_EQ(read_file(log).find("attempt " + std::to_string(first_attempt) + " succeeded"),
             std::string::npos);
+}
+
+// A stipple-server on `store_url` with no workers, whatever its store does; its pid.
+pid_t spawn_server(const fs::path& dir, const std::string& store_url,
+                   const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> args = {STIPPLE_SERVER_BIN,
+                                   "--port",
+                                   "0",
+                                   "--port-file",
+                                   (dir / "port").string(),
+                                   "--data",
+                                   (dir / "data").string(),
+                                   "--workers",
+                                   "0",
+                                   "--store",
+                                   store_url};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return spawn_logged(args, dir / "server.log");
+}
+
+// The port of a stipple-server once it has bound it (its --port-file); 0 after 15 s.
+int port_of(const fs::path& dir) {
+  int port = 0;
+  wait_until([&] { return bool(std::ifstream(dir / "port") >> port); }, std::chrono::seconds(15));
+  return port;
+}
+
+// A loopback port nobody listens on (bound and closed again).
+int closed_port() {
+  int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof a;
+  bind(fd, reinterpret_cast<sockaddr*>(&a), len);
+  getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+  close(fd);
+  return ntohs(a.sin_port);
+}
+
+int count_lines_with(const std::string& text, const std::string& part) {
+  std::istringstream in(text);
+  int n = 0;
+  for (std::string line; std::getline(in, line);) n += line.find(part) != std::string::npos;
+  return n;
+}
+
+TEST_F(ServerTopologyTest, ServerStartedBeforeItsDatabaseSaysStartingUntilItIsUp) {
+  if (!testing_postgresql()) GTEST_SKIP() << "runs in the PostgreSQL pass (its own server)";
+  PgTestServer pg;
+  if (!pg.available()) GTEST_SKIP() << "PostgreSQL is not installed";
+  pg.start(dir_ / "pg");  // initdb and a port of its own, then down until the server waits
+  pg.stop();
+  pid_t pid = spawn_server(dir_, pg.url());
+  workers_.push_back(pid);  // killed at the end whatever happens
+  httplib::Client cli("127.0.0.1", port_of(dir_));
+  cli.set_read_timeout(5, 0);
+  auto h = cli.Get("/healthz");
+  ASSERT_TRUE(h) << read_file(dir_ / "server.log");
+  EXPECT_EQ(h->status, 503);
+  EXPECT_EQ(nlohmann::json::parse(h->body, nullptr, false).value("status", ""), "starting");
+  EXPECT_EQ(h->get_header_value("Retry-After"), "1");
+  auto jobs = cli.Get("/v1/jobs");
+  ASSERT_TRUE(jobs);
+  EXPECT_EQ(jobs->status, 503);
+  EXPECT_EQ(jobs->get_header_value("Content-Type"), "application/problem+json");
+  ASSERT_TRUE(wait_until(
+      [&] { return count_lines_with(read_file(dir_ / "server.log"), "not reachable") >= 2; },
+      std::chrono::seconds(10)));
+
+  pg.restart();  // the same port: the database comes up late
+  ASSERT_TRUE(wait_until(
+      [&] {
+        auto r = cli.Get("/healthz");
+        return r && r->status == 200;
+      },
+      std::chrono::seconds(30)))
+      << read_file(dir_ / "server.log");
+  auto listed = cli.Get("/v1/jobs");
+  ASSERT_TRUE(listed);
+  EXPECT_EQ(listed->status, 200);
+  const std::string log = read_file(dir_ / "server.log");
+  EXPECT_GE(count_lines_with(log, "stipple-server: job store not reachable (attempt 1; next in"), 1)
+      << log;
+  EXPECT_EQ(count_lines_with(log, "gave up"), 0) << log;
+}
+
+TEST_F(ServerTopologyTest, ServerGivesUpOnAnUnreachableDatabaseWithOneLineAndStatus1) {
+  const std::string url = "postgresql://stipple@127.0.0.1:" + std::to_string(closed_port()) +
+                          "/postgres?connect_timeout=2";
+  const auto t0 = Clock::now();
+  pid_t pid = spawn_server(dir_, url, {"--store-wait-seconds", "2"});
+  int status = 0;
+  waitpid(pid, &status, 0);
+  const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  const std::string log = read_file(dir_ / "server.log");
+  ASSERT_TRUE(WIFEXITED(status)) << log;
+  EXPECT_EQ(WEXITSTATUS(status), 1) << log;
+  EXPECT_GE(seconds, 2.0);
+  EXPECT_LT(seconds, 10.0);
+  EXPECT_EQ(count_lines_with(log, "stipple-server: gave up on the job store after"), 1) << log;
+  EXPECT_GE(count_lines_with(log, "not reachable (attempt"), 2) << log;
+}
+
+TEST_F(ServerTopologyTest, ServerWaitingForItsDatabaseStopsAtOnceOnSigterm) {
+  const std::string url =
+      "postgresql://stipple@127.0.0.1:" + std::to_string(closed_port()) + "/postgres";
+  pid_t pid = spawn_server(dir_, url);
+  ASSERT_GT(port_of(dir_), 0);
+  const auto t0 = Clock::now();
+  kill(pid, SIGTERM);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  EXPECT_LT(std::chrono::duration<double>(Clock::now() - t0).count(), 5.0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << read_file(dir_ / "server.log");
 }
 
 }  // namespace

@@ -11,19 +11,16 @@
 #include "queue/content_hash.h"
 #include "sqlite/sqlite_store.h"
 #include "scoped_mount.h"
+#include "store_test_fixture.h"
 
 namespace stipple::queue {
 namespace {
 
 namespace fs = std::filesystem;
 
-class DataDirTest : public ::testing::Test {
+class DataDirTest : public test::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("stipple_data_dir_test_" + random_id().substr(0, 12));
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  DataDirTest() : TempDirTest("data_dir_test") {}
   std::string submit(SqliteStore& store) {
     fs::path p = store.tmp_dir() / ("upload-" + random_id());
     std::ofstream(p) << "v 0 0 0\n";
@@ -34,7 +31,6 @@ class DataDirTest : public ::testing::Test {
     j.staged_input = p;
     return store.submit(j).job.id;
   }
-  fs::path dir_;
 };
 
 TEST_F(DataDirTest, HealthyStoreIsWritable) {

@@ -11,6 +11,7 @@
 #include <set>
 
 #include "pg_test_server.h"
+#include "store_test_fixture.h"
 #include "postgresql/pg_conn.h"
 #include "postgresql/pg_store.h"
 #include "queue/content_hash.h"
@@ -33,19 +34,13 @@ std::string random_bytes(size_t n, unsigned seed) {
   return s;
 }
 
-class PgFilesTest : public ::testing::Test {
+class PgFilesTest : public test::PgDatabaseTest {
  protected:
-  void SetUp() override {
-    std::string why, server = test::shared_pg_url(&why);
-    if (server.empty()) GTEST_SKIP() << why;
-    url_ = test::create_test_database(server);
-    root_ = fs::temp_directory_path() / ("stipple_pg_files_test_" + random_id().substr(0, 12));
-  }
-  void TearDown() override { fs::remove_all(root_); }
+  PgFilesTest() : PgDatabaseTest("pg_files_test") {}
   // A store as one host sees it: its own data folder, the shared database.
   std::unique_ptr<PgStore> host(const std::string& name, PgStoreParams p = {}) {
     if (!p.now_ms) p.now_ms = [this] { return clock_; };
-    return std::make_unique<PgStore>(url_, root_ / name, std::move(p));
+    return std::make_unique<PgStore>(url_, dir_ / name, std::move(p));
   }
   NewJob staged(JobStore& store, const std::string& bytes) {
     fs::path p = store.tmp_dir() / ("upload-" + random_id());
@@ -57,8 +52,6 @@ class PgFilesTest : public ::testing::Test {
     j.staged_input = p;
     return j;
   }
-  std::string url_;
-  fs::path root_;
   int64_t clock_ = 1'000'000;
 };
 
@@ -69,7 +62,7 @@ TEST_F(PgFilesTest, UploadAndResultTravelBetweenHostsThroughTheDatabaseOnly) {
   auto job = worker->claim("w1", 60000);
   ASSERT_TRUE(job);
   EXPECT_EQ(read_all(worker->input_path(*job)), mesh) << "the worker host fetched the upload";
-  EXPECT_TRUE(worker->input_path(*job).string().starts_with((root_ / "worker").string()));
+  EXPECT_TRUE(worker->input_path(*job).string().starts_with((dir_ / "worker").string()));
 
   fs::path out = worker->staging_dir(job->id, job->attempts);
   fs::create_directories(out);
@@ -79,7 +72,7 @@ TEST_F(PgFilesTest, UploadAndResultTravelBetweenHostsThroughTheDatabaseOnly) {
   ASSERT_TRUE(worker->complete(job->id, job->attempts, R"({"files":{}})"));
 
   fs::path served = other_api->result_file(s.job.id, "hierarchy.drc");
-  EXPECT_TRUE(served.string().starts_with((root_ / "other").string()));
+  EXPECT_TRUE(served.string().starts_with((dir_ / "other").string()));
   EXPECT_EQ(read_all(served), drc);
   EXPECT_EQ(read_all(other_api->result_dir(s.job.id) / "stats.json"), "{}");
   EXPECT_FALSE(fs::exists(other_api->result_file(s.job.id, "mesh.drc")));
@@ -98,12 +91,12 @@ TEST_F(PgFilesTest, CachedCopiesOfJobsDeletedThroughAnotherHostAreDroppedAtStart
     auto job = b->claim("w", 60000);
     ASSERT_TRUE(job);
     b->input_path(*job);  // host b caches the upload
-    ASSERT_TRUE(fs::exists(root_ / "b" / "jobs" / id));
+    ASSERT_TRUE(fs::exists(dir_ / "b" / "jobs" / id));
     EXPECT_EQ(a->cancel_or_delete(id), RemoveOutcome::Canceled);
     EXPECT_EQ(a->cancel_or_delete(id), RemoveOutcome::Deleted);
   }
   auto b = host("b");  // restarted: no refusal, the stale copy goes
-  EXPECT_FALSE(fs::exists(root_ / "b" / "jobs" / id));
+  EXPECT_FALSE(fs::exists(dir_ / "b" / "jobs" / id));
 }
 
 TEST_F(PgFilesTest, EmptyUploadRoundTrips) {
@@ -148,10 +141,10 @@ TEST_F(PgFilesTest, CacheStaysWithinItsBoundAndRefetchesEvictedFiles) {
   for (int i = 0; i < 6; ++i)
     ids.push_back(api->submit(staged(*api, random_bytes(1000, 10 + i))).job.id);
   // A reader host with a 3 KB cache and no grace period.
-  pg::FileCache cache(root_ / "api" / "jobs", 3 * 1000, 0);
+  pg::FileCache cache(dir_ / "api" / "jobs", 3 * 1000, 0);
   EXPECT_LE(cache.trim(), 3000u);
   int present = 0;
-  for (const auto& id : ids) present += fs::exists(root_ / "api" / "jobs" / id / "input.obj");
+  for (const auto& id : ids) present += fs::exists(dir_ / "api" / "jobs" / id / "input.obj");
   EXPECT_EQ(present, 3);
   auto reader = host("reader", small);
   for (const auto& id : ids) {
@@ -181,19 +174,19 @@ TEST_F(PgFilesTest, AnnouncementsReachOtherHostsWithoutPolling) {
 TEST_F(PgFilesTest, StoreAndFetchStreamOneChunkAtATime) {
   pg::Connection db(url_);
   host("init");  // migrations
-  fs::create_directories(root_);
+  fs::create_directories(dir_);
   const std::string bytes = random_bytes(2 * pg::kChunkBytes, 3);  // exactly two chunks
-  std::ofstream(root_ / "src", std::ios::binary) << bytes;
+  std::ofstream(dir_ / "src", std::ios::binary) << bytes;
   pg::Txn t(db);
-  pg::store_file(db, random_id(), "input.obj", root_ / "src");
+  pg::store_file(db, random_id(), "input.obj", dir_ / "src");
   t.commit();
   auto r = db.exec("SELECT COUNT(*), MAX(octet_length(data)) FROM job_file_chunks");
   EXPECT_EQ(r.i64(0, 0), 2);
   EXPECT_EQ(r.i64(0, 1), int64_t(pg::kChunkBytes));
   auto name = db.exec("SELECT job_id FROM job_files").text(0, 0);
-  ASSERT_TRUE(pg::fetch_file(db, name, "input.obj", root_ / "copy"));
-  EXPECT_EQ(read_all(root_ / "copy"), bytes);
-  EXPECT_FALSE(pg::fetch_file(db, name, "input.ply", root_ / "none"));
+  ASSERT_TRUE(pg::fetch_file(db, name, "input.obj", dir_ / "copy"));
+  EXPECT_EQ(read_all(dir_ / "copy"), bytes);
+  EXPECT_FALSE(pg::fetch_file(db, name, "input.ply", dir_ / "none"));
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 
 #include "errors/errors.h"
 #include "pg_test_server.h"
+#include "store_test_fixture.h"
 #include "queue/content_hash.h"
 
 namespace stipple::queue {
@@ -20,15 +21,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class PgStoreTest : public ::testing::Test {
+class PgStoreTest : public test::PgDatabaseTest {
  protected:
-  void SetUp() override {
-    std::string why, server = test::shared_pg_url(&why);
-    if (server.empty()) GTEST_SKIP() << why;
-    url_ = test::create_test_database(server);
-    dir_ = fs::temp_directory_path() / ("stipple_pg_store_test_" + random_id().substr(0, 12));
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  PgStoreTest() : PgDatabaseTest("pg_store_test") {}
   // The single value of `sql` on the test database.
   std::string query(const std::string& sql) {
     PGconn* c = PQconnectdb(url_.c_str());
@@ -38,8 +33,6 @@ class PgStoreTest : public ::testing::Test {
     PQfinish(c);
     return v;
   }
-  std::string url_;
-  fs::path dir_;
 };
 
 TEST_F(PgStoreTest, ServersStartingTogetherApplyEachMigrationOnce) {

@@ -15,19 +15,16 @@
 
 #include "errors/errors.h"
 #include "queue/content_hash.h"
+#include "store_test_fixture.h"
 
 namespace stipple::queue {
 namespace {
 
 namespace fs = std::filesystem;
 
-class SqliteStoreTest : public ::testing::Test {
+class SqliteStoreTest : public test::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("stipple_store_test_" + random_id().substr(0, 12));
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  SqliteStoreTest() : TempDirTest("store_test") {}
 
   SqliteStoreParams params() {
     SqliteStoreParams p;
@@ -35,7 +32,6 @@ class SqliteStoreTest : public ::testing::Test {
     return p;
   }
 
-  fs::path dir_;
   std::atomic<int64_t> clock_{1'000'000};
 };
 

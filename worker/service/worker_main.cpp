@@ -40,24 +40,17 @@ void add_flags(CLI::App& app, stipple::worker::WorkerParams& p, std::string& sto
   app.add_flag("--supervised")->description("marks processes started by stipple-server");
 }
 
-// Opens the store; while a PostgreSQL server cannot be reached (not up yet, restarting), tries
-// again every second until it can or the worker is told to stop (nullptr). A worker on another
-// host may start before the database.
-std::unique_ptr<stipple::queue::JobStore> open_store_waiting(const std::string& url,
-                                                             const std::string& data_dir) {
-  for (bool logged = false;; logged = true) {
-    try {
-      return stipple::queue::open_store(url, data_dir);
-    } catch (const stipple::Internal& e) {
-      if (!stipple::queue::is_postgresql_url(url) ||
-          std::string(e.what()).find("cannot connect") == std::string::npos) {
-        throw;
-      }
-      if (!logged) std::fprintf(stderr, "stipple-worker: %s; trying again\n", e.what());
-    }
-    if (g_stop.load()) return nullptr;
-    ::poll(nullptr, 0, 1000);
-  }
+// A worker on another host may start before the database: it waits for it, however long, until
+// it is told to stop (open_store_waiting then returns null).
+stipple::queue::StoreWait store_wait() {
+  stipple::queue::StoreWait w;
+  w.give_up_ms = -1;
+  w.program = "stipple-worker";
+  w.pause = [](int64_t ms) {
+    if (!g_stop.load()) ::poll(nullptr, 0, int(ms));  // a signal cuts it short
+    return !g_stop.load();
+  };
+  return w;
 }
 
 }  // namespace
@@ -86,7 +79,8 @@ int main(int argc, char** argv) {
     sigaction(SIGINT, &sa, nullptr);
     signal(SIGPIPE, SIG_IGN);
 
-    std::unique_ptr<queue::JobStore> opened = open_store_waiting(store_url, p.data_dir);
+    std::unique_ptr<queue::JobStore> opened =
+        queue::open_store_waiting(store_url, p.data_dir, store_wait());
     if (!opened) return 0;  // stopped while waiting for the database
     queue::JobStore& store = *opened;
     std::fprintf(stderr, "stipple-worker %s: ready on %s\n", p.id.c_str(), p.data_dir.c_str());
