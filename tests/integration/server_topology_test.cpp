@@ -221,6 +221,8 @@ TEST_F(ServerTopologyTest, ServerStartedBeforeItsDatabaseSaysStartingUntilItIsUp
   if (!testing_postgresql()) GTEST_SKIP() << "runs in the PostgreSQL pass (its own server)";
   PgTestServer pg;
   if (!pg.available()) GTEST_SKIP() << "PostgreSQL is not installed";
+  // The database runs as nobody when the tests run as root: it must reach its folder.
+  fs::permissions(dir_, fs::perms::others_exec | fs::perms::group_exec, fs::perm_options::add);
   pg.start(dir_ / "pg");  // initdb and a port of its own, then down until the server waits
   pg.stop();
   pid_t pid = spawn_server(dir_, pg.url());
