@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -85,6 +87,43 @@ TEST_F(SqliteStoreTest, RefusedDatabaseLeavesNoFileOpen) {
   const auto before = open_files();
   for (int i = 0; i < 3; ++i) EXPECT_THROW(SqliteStore(dir_, params()), Internal);
   EXPECT_EQ(open_files(), before);
+}
+
+// Status reads take a read-only connection of their own: a write of this store that waits for
+// another process's write lock (here a raw connection holding BEGIN IMMEDIATE) does not hold
+// them up.
+TEST_F(SqliteStoreTest, ReadsDoNotWaitForAWriteThatWaitsForTheLock) {
+  SqliteStoreParams p = params();
+  p.busy_timeout_ms = 3000;
+  SqliteStore store(dir_, p);
+  fs::path staged = store.tmp_dir() / "upload";
+  std::ofstream(staged) << "v 0 0 0\n";
+  const std::string id = store.submit({"obj", "{}", "", "", staged}).job.id;
+
+  sqlite3* other = nullptr;
+  ASSERT_EQ(sqlite3_open((dir_ / "stipple.db").c_str(), &other), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(other, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr), SQLITE_OK);
+  std::atomic<bool> writing{true};
+  std::thread writer([&] {
+    EXPECT_THROW(store.check_writable(), Internal);  // waits out busy_timeout_ms, then fails
+    writing = false;
+  });
+  // Reads all through the writer's 3 s wait: none may wait for it.
+  double slowest = 0;
+  int reads = 0;
+  while (writing) {
+    const auto t0 = std::chrono::steady_clock::now();
+    ASSERT_TRUE(store.get(id).has_value());
+    EXPECT_EQ(store.list(10, "").size(), 1u);
+    slowest = std::max(
+        slowest, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    ++reads;
+  }
+  writer.join();
+  sqlite3_exec(other, "ROLLBACK", nullptr, nullptr, nullptr);
+  sqlite3_close(other);
+  EXPECT_GT(reads, 10);
+  EXPECT_LT(slowest, 1.0);
 }
 
 }  // namespace
