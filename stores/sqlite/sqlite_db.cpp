@@ -2,6 +2,10 @@
 
 #include <sqlite3.h>
 
+#include <algorithm>
+#include <utility>
+
+#include "common/data_dir.h"
 #include "errors/errors.h"
 
 namespace stipple::queue::sqlite {
@@ -71,7 +75,7 @@ void WriteTxn::commit() {
   done_ = true;
 }
 
-void migrate(sqlite3* db, const std::vector<const char*>& migrations) {
+void migrate(sqlite3* db, const std::vector<std::string>& migrations) {
   for (;;) {
     WriteTxn t(db, true);
     int64_t version = 0;
@@ -79,17 +83,53 @@ void migrate(sqlite3* db, const std::vector<const char*>& migrations) {
       Stmt s(db, "PRAGMA user_version");
       if (s.step()) version = s.i64(0);
     }
-    if (version > int64_t(migrations.size())) {
-      throw Internal("job store: the database has schema version " + std::to_string(version) +
-                     ", newer than this program's " + std::to_string(migrations.size()));
-    }
+    check_schema_version(version, migrations.size());
     if (version == int64_t(migrations.size())) return;  // rolled back: nothing to do
-    exec(db, migrations[size_t(version)]);
+    exec(db, migrations[size_t(version)].c_str());
     exec(db, ("PRAGMA user_version = " + std::to_string(version + 1)).c_str());
     t.commit();
   }
 }
 
 int changes(sqlite3* db) { return sqlite3_changes(db); }
+
+ReaderPool::ReaderPool(std::string path, int size, int busy_timeout_ms)
+    : path_(std::move(path)), size_(std::max(1, size)), busy_timeout_ms_(busy_timeout_ms) {}
+
+ReaderPool::~ReaderPool() {
+  for (sqlite3* db : idle_) sqlite3_close(db);
+}
+
+sqlite3* ReaderPool::borrow() {
+  std::unique_lock lock(mu_);
+  freed_.wait(lock, [&] { return !idle_.empty() || opened_ < size_; });
+  if (!idle_.empty()) {
+    sqlite3* db = idle_.back();
+    idle_.pop_back();
+    return db;
+  }
+  ++opened_;
+  lock.unlock();
+  sqlite3* db = nullptr;
+  if (sqlite3_open_v2(path_.c_str(), &db, SQLITE_OPEN_READONLY | SQLITE_OPEN_NOMUTEX, nullptr) !=
+      SQLITE_OK) {
+    std::string msg = db ? sqlite3_errmsg(db) : "out of memory";
+    sqlite3_close(db);
+    lock.lock();
+    --opened_;
+    freed_.notify_one();
+    throw Internal(path_ + ": cannot open database: " + msg);
+  }
+  sqlite3_busy_timeout(db, busy_timeout_ms_);
+  return db;
+}
+
+void ReaderPool::give_back(sqlite3* db) {
+  {
+    std::lock_guard lock(mu_);
+    idle_.push_back(db);
+  }
+  freed_.notify_one();
+}
 
 }  // namespace stipple::queue::sqlite
