@@ -46,6 +46,7 @@ add_library(stipple_scene
   scene/gltf_accessors.cpp
   scene/gltf_reader.cpp
   scene/gltf_animation.cpp
+  scene/gltf_colour.cpp
   scene/scene_eval.cpp
   scene/obj_groups.cpp
   scene/triangle_match.cpp

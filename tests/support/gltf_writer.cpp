@@ -119,6 +119,22 @@ void GltfDoc::add_channel(nlohmann::json& animation, int node, const std::string
 
 void GltfDoc::set_scene_roots(const std::vector<int>& roots) { json["scenes"][0]["nodes"] = roots; }
 
+int GltfDoc::add_image(const std::string& bytes, const std::string& mime_type) {
+  while (bin.size() % 4 != 0) bin.push_back(0);
+  json["bufferViews"].push_back(
+      {{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", bytes.size()}});
+  bin.insert(bin.end(), bytes.begin(), bytes.end());
+  if (!json.contains("images")) json["images"] = nlohmann::json::array();
+  json["images"].push_back(
+      {{"bufferView", json["bufferViews"].size() - 1}, {"mimeType", mime_type}});
+  return int(json["images"].size()) - 1;
+}
+
+std::string data_uri(const std::string& mime_type, const std::string& bytes) {
+  return "data:" + mime_type + ";base64," +
+         base64(std::vector<uint8_t>(bytes.begin(), bytes.end()));
+}
+
 std::vector<uint8_t> GltfDoc::to_glb() const {
   nlohmann::json j = json;
   std::vector<uint8_t> data = bin;

@@ -39,10 +39,16 @@ struct GltfDoc {
                    const std::vector<float>& times, const std::vector<float>& values,
                    const std::string& interpolation, const std::string& value_type);
   void set_scene_roots(const std::vector<int>& roots);
+  // An image held in the buffer (a buffer view without target) with its MIME type; returns the
+  // image index.
+  int add_image(const std::string& bytes, const std::string& mime_type);
 
   std::vector<uint8_t> to_glb() const;
   std::string to_gltf() const;  // the buffer as a base64 data: URI
 };
+
+// "data:<mime_type>;base64,..." of `bytes`.
+std::string data_uri(const std::string& mime_type, const std::string& bytes);
 
 void write_bytes(const std::filesystem::path& path, const std::vector<uint8_t>& bytes);
 void write_text(const std::filesystem::path& path, const std::string& text);

@@ -125,6 +125,7 @@ PipelineResult run_pipeline(const PipelineInput& input, const JobOptions& option
 
   clock.begin("load");
   LoadResult loaded = load_mesh(input.mesh_path);
+  if (input.colour_of) loaded.colour = input.colour_of(loaded.mesh);
   stats["input"] = load_stats_json(loaded.stats, input.mesh_path);
 
   PointHierarchy points;

@@ -8,7 +8,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "format/triangle_mesh.h"
 #include "job/job_options.h"
+#include "mesh/surface_colour.h"
 
 namespace stipple {
 
@@ -16,6 +18,9 @@ struct PipelineInput {
   std::filesystem::path mesh_path;   // OBJ, PLY, STL or OFF
   std::filesystem::path output_dir;  // created if missing; files are written to temporary names
                                      // and renamed into place
+  // When set, the colour of the loaded mesh (aligned with its triangles) comes from here instead
+  // of the file: the scene build's objects, whose colour is the glTF's, not the rest PLY's.
+  std::function<SurfaceColour(const TriangleMesh& loaded)> colour_of = {};
 };
 
 // Called with the stage name ("load", "subdivide", "patch_hierarchy", "relaxation", "output",

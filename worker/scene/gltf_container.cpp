@@ -113,8 +113,9 @@ void check_references(const nlohmann::json& doc, std::string_view name, SceneRea
   }
 }
 
-// File system callbacks that open nothing: every URI tinygltf would read is refused, images are
-// accepted unread. check_references() has already refused external buffers with a clear message.
+// File system callbacks that open nothing: every URI tinygltf would read is refused (external
+// images are not read by tinygltf at all: TINYGLTF_NO_EXTERNAL_IMAGE). check_references() has
+// already refused external buffers with a clear message.
 bool no_file_exists(const std::string&, void*) { return false; }
 std::string same_path(const std::string& path, void*) { return path; }
 bool no_read(std::vector<unsigned char>*, std::string* err, const std::string&, void*) {
@@ -124,8 +125,15 @@ bool no_read(std::vector<unsigned char>*, std::string* err, const std::string&, 
 bool no_write(std::string*, const std::string&, const std::vector<unsigned char>&, void*) {
   return false;
 }
-bool ignore_image(tinygltf::Image*, const int, std::string*, std::string*, int, int,
-                  const unsigned char*, int, void*) {
+// Images are decoded later, only those a base colour uses (gltf_colour.cpp). The bytes of a
+// data: URI exist only here, so they are kept as is; a buffer view's bytes are left where they are
+// (tinygltf passes them unchecked against their buffer) and read later with checks.
+bool keep_image(tinygltf::Image* image, const int, std::string*, std::string*, int, int,
+                const unsigned char* bytes, int size, void* read_colour) {
+  if (*static_cast<const bool*>(read_colour) && image->bufferView < 0 && bytes && size > 0) {
+    image->image.assign(bytes, bytes + size);
+    image->as_is = true;
+  }
   return true;
 }
 
@@ -154,7 +162,7 @@ tinygltf::Model load_model(std::span<const uint8_t> bytes, std::string_view name
 
   tinygltf::TinyGLTF loader;
   loader.SetFsCallbacks({&no_file_exists, &same_path, &no_read, &no_write, nullptr});
-  loader.SetImageLoader(&ignore_image, nullptr);
+  loader.SetImageLoader(&keep_image, const_cast<bool*>(&params.read_colour));
   tinygltf::Model model;
   std::string err, warn;
   const bool ok =

@@ -108,6 +108,7 @@ struct ObjectBuilder {
   const GltfReadParams& params;
   Scene& s;
   SceneReadStats& stats;
+  ColourReader* colour;                                   // null: colour is not read
   std::vector<std::vector<std::array<float, 3>>> deltas;  // per morph target, object vertices
 
   void add_primitive(const tinygltf::Primitive& p, uint32_t index, int mesh, int skin);
@@ -154,14 +155,19 @@ void ObjectBuilder::add_primitive(const tinygltf::Primitive& p, uint32_t index, 
   else std::iota(idx.begin(), idx.end(), 0u);
   for (uint32_t i : idx)
     if (i >= n) fail(name, at + " has index " + std::to_string(i) + " of " + std::to_string(n) + " vertices");
-  const auto tris = primitive_triangles(idx, p.mode);
+  auto tris = primitive_triangles(idx, p.mode);
+  const size_t triangles_before = s.triangles.size();
+  size_t kept = 0;
   for (uint32_t k = 0; k < tris.size(); ++k) {
     const auto& t = tris[k];
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) { ++stats.degenerate_dropped; continue; }
     s.triangles.push_back({uint32_t(base + t[0]), uint32_t(base + t[1]), uint32_t(base + t[2])});
     s.source_primitive.push_back(index);
     s.source_triangle.push_back(k);
+    tris[kept++] = t;
   }
+  tris.resize(kept);
+  if (colour) colour->add_primitive(p, at, n, tris, triangles_before, s.colour);
   if (s.triangles.size() > params.max_triangles)
     fail(name, "more than " + std::to_string(params.max_triangles) + " triangles");
   for (size_t v = 0; v < n; ++v) s.positions.push_back({pos[3 * v], pos[3 * v + 1], pos[3 * v + 2]});
@@ -180,15 +186,16 @@ void ObjectBuilder::add_primitive(const tinygltf::Primitive& p, uint32_t index, 
 }
 
 // The object of node `ni`, if its mesh has triangles; names it.
-void add_object(const tinygltf::Model& m, int ni, std::string_view name, const GltfReadParams& params,
-                Scene& s, SceneReadStats& stats, std::unordered_set<std::string>& names) {
+void add_object(const tinygltf::Model& m, int ni, std::string_view name,
+                const GltfReadParams& params, Scene& s, SceneReadStats& stats,
+                std::unordered_set<std::string>& names, ColourReader* colour) {
   const tinygltf::Node& node = m.nodes[size_t(ni)];
   if (node.mesh < 0) return;
   if (size_t(node.mesh) >= m.meshes.size()) fail(name, "node " + std::to_string(ni) + " names a missing mesh");
   if (node.skin >= int(s.skins.size())) fail(name, "node " + std::to_string(ni) + " names a missing skin");
   const tinygltf::Mesh& mesh = m.meshes[size_t(node.mesh)];
   const size_t v0 = s.positions.size(), t0 = s.triangles.size();
-  ObjectBuilder b{m, name, params, s, stats, {}};
+  ObjectBuilder b{m, name, params, s, stats, colour, {}};
   b.deltas.resize(mesh.primitives.empty() ? 0 : mesh.primitives[0].targets.size());
   for (size_t p = 0; p < mesh.primitives.size(); ++p) {
     const int mode = mesh.primitives[p].mode;
@@ -310,9 +317,13 @@ SceneReadResult convert(const tinygltf::Model& m, std::string_view name, const G
     fail(name, "expands to more scene data than its size allows (shared meshes, targets or "
                "accessors repeated too often)");
   std::unordered_set<std::string> names;
+  ColourReader colour(m, name, params);
   for (int32_t ni : s.nodes.order)
-    if (in_scene[size_t(ni)]) add_object(m, ni, name, params, s, r.stats, names);
+    if (in_scene[size_t(ni)])
+      add_object(m, ni, name, params, s, r.stats, names, params.read_colour ? &colour : nullptr);
   if (s.objects.size() == 0) fail(name, "the default scene has no triangles");
+  r.stats.images_used = colour.images_used();
+  r.stats.images_ignored -= colour.images_used();
   read_animations(m, name, s);
   compute_rest_areas(s);
   return r;
@@ -342,7 +353,10 @@ SceneReadResult read_gltf(const std::filesystem::path& path, const GltfReadParam
   std::vector<uint8_t> bytes(size);
   if (!in.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(size)))
     gltf_detail::fail(name, "cannot be read");
-  return read_gltf_from_bytes(bytes, name, params);
+  if (!params.asset_dir.empty()) return read_gltf_from_bytes(bytes, name, params);
+  GltfReadParams beside = params;  // external images resolve in the file's own folder
+  beside.asset_dir = path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
+  return read_gltf_from_bytes(bytes, name, beside);
 }
 
 }  // namespace stipple

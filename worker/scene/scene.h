@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "mesh/surface_colour.h"
 #include "scene/transform.h"
 
 namespace stipple {
@@ -98,6 +99,9 @@ struct Scene {
   // number within that primitive's triangle list (as the primitive's mode numbers triangles).
   std::vector<uint32_t> source_primitive, source_triangle;
   std::vector<double> rest_area;
+  // Base colour per triangle corner (issue 11; glTF materials and COLOR_0), aligned with
+  // `triangles`; empty when the scene has no colour.
+  SurfaceColour colour;
 
   // Animation keys (all channels).
   std::vector<float> key_times;
@@ -110,7 +114,8 @@ struct SceneReadStats {
   int64_t point_primitives_skipped = 0;
   int64_t line_primitives_skipped = 0;  // lines, line loops, line strips
   int64_t degenerate_dropped = 0;     // triangles with a repeated corner index
-  int64_t images_ignored = 0;
+  int64_t images_ignored = 0;         // images no primitive's base colour uses
+  int64_t images_used = 0;            // images decoded for a baseColorTexture
 };
 
 struct SceneReadResult {

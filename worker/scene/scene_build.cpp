@@ -6,7 +6,6 @@
 
 #include "errors/errors.h"
 #include "format/hierarchy_draco.h"
-#include "mesh/mesh_loader.h"
 #include "scene/gltf_reader.h"
 #include "scene/obj_groups.h"
 #include "scene/scene_eval.h"
@@ -73,6 +72,46 @@ nlohmann::json clips_json(const Scene& s) {
   return clips;
 }
 
+bool textured(const SurfaceColour& c, size_t t) {
+  return !c.triangle_texture.empty() && c.triangle_texture[t] >= 0;
+}
+
+// The colour of object k as load_mesh() loaded its rest PLY: loaded triangle i is the object's
+// triangle origin[i] with its corners rotated by rotation[i]. Empty when the object's triangles
+// are all white and untextured (another object of the scene may have colour).
+SurfaceColour object_colour(const Scene& s, size_t k, const std::vector<uint32_t>& origin,
+                            const std::vector<uint8_t>& rotation) {
+  const SurfaceColour& c = s.colour;
+  SurfaceColour out;
+  if (c.empty()) return out;
+  const size_t t0 = s.objects.triangle_begin[k], nt = s.objects.triangle_count[k];
+  bool any_rgb = false, any_texture = false;
+  for (size_t t = t0; t < t0 + nt; ++t) {
+    any_texture = any_texture || textured(c, t);
+    for (size_t j = 0; j < 3; ++j)
+      any_rgb = any_rgb || c.corner_rgb[3 * t + j] != std::array<float, 3>{1, 1, 1};
+  }
+  if (!any_rgb && !any_texture) return out;
+  std::vector<int32_t> remap(c.textures.size(), -1);  // scene texture -> this object's
+  for (size_t i = 0; i < origin.size(); ++i) {
+    const size_t t = t0 + origin[i];
+    for (size_t j = 0; j < 3; ++j) {
+      const size_t from = 3 * t + (j + rotation[i]) % 3;
+      out.corner_rgb.push_back(c.corner_rgb[from]);
+      if (any_texture)
+        out.corner_st.push_back(textured(c, t) ? c.corner_st[from] : std::array<float, 2>{0, 0});
+    }
+    if (!any_texture) continue;
+    int32_t tex = textured(c, t) ? c.triangle_texture[t] : -1;
+    if (tex >= 0 && remap[size_t(tex)] < 0) {
+      remap[size_t(tex)] = int32_t(out.textures.size());
+      out.textures.push_back(c.textures[size_t(tex)]);
+    }
+    out.triangle_texture.push_back(tex >= 0 ? remap[size_t(tex)] : -1);
+  }
+  return out;
+}
+
 std::string lower_extension(const fs::path& path) {
   std::string ext = path.extension().string();
   for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
@@ -126,10 +165,15 @@ SceneBuildResult build_scene(const fs::path& scene_path, const fs::path& output_
         fs::remove(p, e);
       }
     } remove_rest_ply{rest_ply};
-    PipelineResult built = run_pipeline({rest_ply, dir}, o, progress);
-    // The pipeline's mesh.drc is load_mesh() of that file: match its faces to the scene's.
-    const TriangleMesh loaded = load_mesh(rest_ply).mesh;
-    kept[k] = match_loaded_triangles(loaded, rest_corners(s, rest, k));
+    PipelineInput in{rest_ply, dir, {}};
+    // The pipeline's mesh.drc is load_mesh() of that file: match its faces to the scene's, and
+    // give them the scene's colour (issue 11).
+    in.colour_of = [&](const TriangleMesh& loaded) {
+      std::vector<uint8_t> rotation;
+      kept[k] = match_loaded_triangles(loaded, rest_corners(s, rest, k), &rotation);
+      return object_colour(s, k, kept[k], rotation);
+    };
+    PipelineResult built = run_pipeline(in, o, progress);
     const auto& origin = kept[k];
     result.points += built.points;
     objects.push_back({{"name", s.objects.name[k]},
@@ -159,6 +203,8 @@ SceneBuildResult build_scene(const fs::path& scene_path, const fs::path& output_
                   {"points", result.points},
                   {"objects", objects},
                   {"clips", clips_json(s)}};
+  if (read.stats.images_used > 0)  // only then: colourless scenes keep their bytes
+    result.index["input"]["images_used"] = read.stats.images_used;
   const std::string text = result.index.dump(1) + "\n";
   write_file_atomically(output_dir / "scene.json", std::span<const char>(text.data(), text.size()));
   return result;

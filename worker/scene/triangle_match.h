@@ -14,8 +14,10 @@ using TriangleCorners = std::array<std::array<float, 3>, 3>;
 
 // For each triangle of `loaded`, the index into `input` of the triangle with the same corner
 // positions (in one of its rotations), found in order. Throws Internal when a loaded triangle
-// matches none: load_mesh's guarantees were broken.
+// matches none: load_mesh's guarantees were broken. With `rotation`, also each loaded triangle's
+// rotation r: its corner k is corner (k + r) % 3 of the input triangle (for per-corner data).
 std::vector<uint32_t> match_loaded_triangles(const TriangleMesh& loaded,
-                                             const std::vector<TriangleCorners>& input);
+                                             const std::vector<TriangleCorners>& input,
+                                             std::vector<uint8_t>* rotation = nullptr);
 
 }  // namespace stipple
