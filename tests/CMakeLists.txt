@@ -90,7 +90,8 @@ target_compile_definitions(gltf_reader_test PRIVATE
   STIPPLE_NODE_BIN="$<IF:$<BOOL:${STIPPLE_NODE}>,${STIPPLE_NODE},>"
   STIPPLE_WEB_CLIENT="${PROJECT_SOURCE_DIR}/web_client")
 # glTF colour (issue 11): reader, scene build, contrast through the shaders, validator.
-stipple_add_unit_test(gltf_colour_test stipple_scene_build stipple_preview stipple_format)
+stipple_add_unit_test(gltf_colour_test stipple_scene_build stipple_scene_render stipple_preview
+                      stipple_format)
 target_compile_definitions(gltf_colour_test PRIVATE
   STIPPLE_VALIDATE_GLTF="${CMAKE_CURRENT_SOURCE_DIR}/support/validate_gltf.mjs"
   STIPPLE_NODE_BIN="$<IF:$<BOOL:${STIPPLE_NODE}>,${STIPPLE_NODE},>"

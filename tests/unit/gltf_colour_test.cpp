@@ -19,6 +19,8 @@
 #include "preview/stipple_renderer.h"
 #include "scene/gltf_reader.h"
 #include "scene/scene_build.h"
+#include "scene/scene_draw.h"
+#include "scene/scene_render.h"
 
 namespace stipple::test {
 namespace {
@@ -274,6 +276,70 @@ TEST(GltfColourTone, Color0GlbBlackHalfGetsAtLeastFourTimesTheInk) {
   const auto [black, white] = half_inks(coloured_plane(), "color0");
   EXPECT_GE(black, 4.0 * white);
   EXPECT_GT(white, 0.02);
+}
+
+// The scene renderer (stipple render SCENE, the scene previews) carries each object's colour to
+// the shaders: dark paint gets the ink, --tone lighting ignores it. Object 0 is the textured
+// plane, object 1 a plain copy beside it (white: the lighting alone).
+TEST(GltfColourTone, SceneFramesDrawTheColourWithTheirTone) {
+  GltfDoc doc = textured_plane(8);
+  doc.json["scenes"][0]["nodes"].push_back(
+      doc.add_node({{"name", "plain"},
+                    {"mesh", doc.add_triangle_mesh(make_grid(1.0, 8), "")},
+                    {"translation", {0.0, -1.5, 0.0}}}));
+  const fs::path d = temp_dir("frames");
+  write_bytes(d / "two.glb", doc.to_glb());
+  JobOptions o;
+  o.points = 30000;
+  o.seed = 3;
+  build_scene(d / "two.glb", d / "out", o);
+  const SceneResult result = read_scene_result(d / "out");
+  ASSERT_FALSE(result.objects[0].albedo.empty());
+  EXPECT_TRUE(result.objects[1].albedo.empty());
+  SceneAnimator animator(result);
+  const SceneFrame frame = animator.frame({-1, 0.0});
+  EXPECT_EQ(frame.points.albedo.size(), frame.points.size());
+  const SceneFrame cpu = reference_frame(result, {-1, 0.0});
+  EXPECT_EQ(cpu.points.albedo, frame.points.albedo);
+  const Box box = clip_box(result.scene, -1);
+  ViewParams v;
+  v.width = v.height = 512;
+  SceneDrawParams params;
+  params.stipple.lights = {preview::Light{{0, 0, 1}, 0.9f}};
+  // Column inks over the rows of the textured plane (the upper third of the picture; the plain
+  // plane lies below it); the plane's columns are those inked under the lighting alone.
+  auto columns = [&](preview::Tone tone) {
+    params.stipple.tone = tone;
+    const Image img = draw_scene_frame(frame, box, v, params);
+    std::vector<double> ink(size_t(img.width), 0.0);
+    for (int x = 0; x < img.width; ++x)
+      for (int y = 0; y < img.height / 3; ++y)
+        ink[size_t(x)] += ink_at(img, x, y) / (img.height / 3);
+    return ink;
+  };
+  const std::vector<double> lit = columns(preview::Tone::Lighting);
+  const std::vector<double> auto_tone = columns(preview::Tone::Auto);
+  int x0 = -1, x1 = -1;
+  for (int x = 0; x < v.width; ++x)
+    if (lit[size_t(x)] > 0.01) {
+      if (x0 < 0) x0 = x;
+      x1 = x;
+    }
+  ASSERT_GT(x1 - x0, 50);
+  auto mean = [&](const std::vector<double>& ink, double from, double to) {
+    double sum = 0;
+    int n = 0;
+    for (int x = x0 + int(from * (x1 - x0)); x < x0 + int(to * (x1 - x0)); ++x, ++n)
+      sum += ink[size_t(x)];
+    return sum / n;
+  };
+  const double black = mean(auto_tone, 0.1, 0.4), white = mean(auto_tone, 0.6, 0.9);
+  const double lit_black = mean(lit, 0.1, 0.4), lit_white = mean(lit, 0.6, 0.9);
+  std::printf("scene frame: black %.3f white %.3f; --tone lighting: %.3f %.3f\n", black, white,
+              lit_black, lit_white);
+  EXPECT_GE(black, 4.0 * white);
+  EXPECT_NEAR(lit_black / lit_white, 1.0, 0.2);
+  fs::remove_all(d);
 }
 
 // A glTF without material colour builds to the same bytes as before: the white material adds

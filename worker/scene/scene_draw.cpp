@@ -61,6 +61,10 @@ std::optional<PointHierarchy> points_of(const SceneFrame& f, const std::vector<O
     take(part.points.level, f.points.level);
     take(part.points.face, f.points.face);
     take(part.points.uv, f.points.uv);
+    if (f.points.albedo.size() == f.points.size() && f.points.colour.size() == f.points.size()) {
+      take(part.points.albedo, f.points.albedo);  // issue 11: the tone follows the colour
+      take(part.points.colour, f.points.colour);
+    }
     part.point_begin.push_back(uint32_t(part.points.size()));
   }
   if (part.points.size() == 0) return std::nullopt;

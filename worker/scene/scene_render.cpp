@@ -35,6 +35,27 @@ nlohmann::json read_index(const fs::path& dir) {
   return j;
 }
 
+// The objects' albedo and colour (issue 11) appended to `out` in object order: nothing when no
+// object has colour, else each object's own or white (albedo 255: the lighting alone) for the
+// objects without.
+void append_colour(const SceneResult& r, PointHierarchy& out) {
+  const bool any = std::any_of(r.objects.begin(), r.objects.end(),
+                               [](const PointHierarchy& h) { return !h.albedo.empty(); });
+  if (!any) return;
+  for (const PointHierarchy& h : r.objects) {
+    if (h.albedo.empty()) {
+      out.albedo.insert(out.albedo.end(), h.size(), uint8_t(255));
+      out.colour.insert(out.colour.end(), h.size(), std::array<uint8_t, 3>{255, 255, 255});
+      continue;
+    }
+    out.albedo.insert(out.albedo.end(), h.albedo.begin(), h.albedo.end());
+    if (h.colour.size() == h.size())
+      out.colour.insert(out.colour.end(), h.colour.begin(), h.colour.end());
+    else
+      for (uint8_t a : h.albedo) out.colour.push_back({a, a, a});
+  }
+}
+
 // +1 when the hierarchy's normal at point i agrees with its rest face's winding, else -1.
 float side_of(const Scene& s, const ScenePose& rest, size_t k, const PointHierarchy& h, size_t i) {
   const auto& t = s.triangles[s.objects.triangle_begin[k] + size_t(h.face[i])];
@@ -129,6 +150,7 @@ SceneFrame SceneAnimator::frame(const PoseParams& pose) {
     f.points.face.insert(f.points.face.end(), h.face.begin(), h.face.end());
     f.points.uv.insert(f.points.uv.end(), h.uv.begin(), h.uv.end());
   }
+  append_colour(m.result, f.points);
   return f;
 }
 
@@ -162,6 +184,7 @@ SceneFrame reference_frame(const SceneResult& result, const PoseParams& pose) {
       f.points.uv.push_back(h.uv[i]);
     }
   }
+  append_colour(result, f.points);
   f.point_begin.push_back(uint32_t(f.points.size()));
   f.face_begin.push_back(uint32_t(s.triangles.size()));
   return f;
@@ -202,6 +225,11 @@ PointHierarchy sorted_by_radius(const SceneFrame& frame, std::vector<int32_t>* o
                    [&](uint32_t a, uint32_t b) { return p.radius[a] > p.radius[b]; });
   PointHierarchy out;
   out.resize(p.size());
+  const bool coloured = p.albedo.size() == p.size() && p.colour.size() == p.size() && p.size();
+  if (coloured) {
+    out.albedo.resize(p.size());
+    out.colour.resize(p.size());
+  }
   if (object_of) object_of->resize(p.size());
   for (size_t j = 0; j < order.size(); ++j) {
     const uint32_t i = order[j];
@@ -211,6 +239,10 @@ PointHierarchy sorted_by_radius(const SceneFrame& frame, std::vector<int32_t>* o
     out.level[j] = p.level[i];
     out.face[j] = p.face[i];
     out.uv[j] = p.uv[i];
+    if (coloured) {
+      out.albedo[j] = p.albedo[i];
+      out.colour[j] = p.colour[i];
+    }
     if (object_of) {
       const auto it = std::upper_bound(frame.point_begin.begin(), frame.point_begin.end(), i);
       (*object_of)[j] = int32_t(it - frame.point_begin.begin()) - 1;
