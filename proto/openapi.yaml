@@ -213,6 +213,8 @@ paths:
         - {name: edges, in: query, schema: {type: boolean}}
         - {name: edge-angle, in: query, schema: {type: number, minimum: 1, maximum: 179, default: 40}}
         - {name: transparent, in: query, schema: {type: boolean}, description: transparent stipple layer (no depth pass)}
+        - {name: tone, in: query, schema: {type: string, enum: [lighting, colour, color, both]}, description: "what the darkness follows (issue 11): the lighting, the surface colour's albedo, or their product; default both when the model has colour, else lighting (color is read as colour)"}
+        - {name: ink-from-colour, in: query, schema: {type: boolean}, description: "each stipple in its surface colour (models with colour; in SVG and PDF too: each circle its own fill)"}
       # Written out: YAML 1.2 (and so OpenAPI 3.1) has no "<<" merge key.
       responses:
         "200": {$ref: "#/components/responses/ResultFile"}
@@ -236,7 +238,8 @@ paths:
       summary: Any view as a vector drawing (SVG)
       description: |
         The stipples the PNG of the same view draws (same parameters as `preview.png`), each a
-        `<circle>` of its drawn size in the stipple colour, visible sharp edges (with `edges`) as
+        `<circle>` of its drawn size in the stipple colour (with `ink-from-colour` on a model
+        with colour: each circle with its own `fill`, the surface colour), visible sharp edges (with `edges`) as
         one stroked `<path>`, the paper as a background `<rect>`; viewBox in pixels of `width` ×
         `height`, page size in mm at 96 dpi. Rendered by a child `stipple render`, cached and
         bounded like the `preview.png` views.

@@ -39,7 +39,7 @@ constexpr NumberParam kNumbers[] = {
     {"max-size", 0.25, 32, false},  {"saturation", 0, 1, false},
     {"gamma", 0.05, 20, false},     {"edge-angle", 1, 179, false},
 };
-constexpr const char* kFlags[] = {"silhouettes", "edges", "transparent"};
+constexpr const char* kFlags[] = {"silhouettes", "edges", "transparent", "ink-from-colour"};
 
 double parse_number(const std::string& name, const std::string& v, double lo, double hi) {
   double x = 0;
@@ -116,6 +116,12 @@ ViewOptions parse_view_query(const std::multimap<std::string, std::string>& quer
       } else if (value != "0" && value != "false") {
         fail(400, "preview parameter '" + key + "' must be 1, true, 0 or false");
       }
+    }
+    if (key == "tone") {  // issue 11: what the darkness follows; "color" is taken for "colour"
+      known = true;
+      if (value != "lighting" && value != "colour" && value != "color" && value != "both")
+        fail(400, "preview parameter 'tone' must be lighting, colour or both");
+      out.emplace_back("--tone", value == "color" ? "colour" : value);
     }
     if (key == "light") {
       // "x,y,z" or "x,y,z,intensity": one light, numbers re-printed.

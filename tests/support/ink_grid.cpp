@@ -12,7 +12,7 @@
 
 namespace stipple::test {
 
-InkGrid ink_grid(const std::filesystem::path& path, int columns, int rows) {
+InkGrid ink_grid_channel(const std::filesystem::path& path, int channel, int columns, int rows) {
   png_image img;
   std::memset(&img, 0, sizeof img);
   img.version = PNG_IMAGE_VERSION;
@@ -32,11 +32,16 @@ InkGrid ink_grid(const std::filesystem::path& path, int columns, int rows) {
     for (size_t x = 0; x < w; ++x) {
       const uint8_t* p = &px[(y * w + x) * 3];
       const size_t cell = (y * rows / h) * columns + x * columns / w;
-      g.ink[cell] += 1.0 - (p[0] + p[1] + p[2]) / (3.0 * 255.0);
+      g.ink[cell] +=
+          channel >= 0 ? 1.0 - p[channel] / 255.0 : 1.0 - (p[0] + p[1] + p[2]) / (3.0 * 255.0);
       count[cell] += 1;
     }
   for (size_t i = 0; i < g.ink.size(); ++i) g.ink[i] /= std::max(count[i], 1.0);
   return g;
+}
+
+InkGrid ink_grid(const std::filesystem::path& path, int columns, int rows) {
+  return ink_grid_channel(path, -1, columns, rows);
 }
 
 double max_relative_ink_difference(const InkGrid& a, const InkGrid& b, double min_ink) {

@@ -15,6 +15,9 @@ struct InkGrid {
 
 // Reads an 8-bit PNG (any colour type); throws std::runtime_error naming the file.
 InkGrid ink_grid(const std::filesystem::path& path, int columns = 8, int rows = 8);
+// The same for one channel (0 red, 1 green, 2 blue): ink = 1 - channel / 255 (-1: the mean).
+InkGrid ink_grid_channel(const std::filesystem::path& path, int channel, int columns = 8,
+                         int rows = 8);
 
 // The largest per-cell difference |a - b| / max(a, b) over the cells where either has at least
 // `min_ink` ink (emptier cells are compared absolutely: their |a - b| counts against min_ink).

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "cli/commands.h"
+#include "colour_assets.h"
 #include "errors/errors.h"
 #include "ink_grid.h"
 #include "mesh_generators.h"
@@ -197,6 +198,57 @@ TEST(PrintSvg, DrawsTheVisibleSharpEdgesAsAPath) {
   EXPECT_EQ(count_of(slurp(svg), "<path "), 1u);
   rasterise_svg(svg, raster, 256, 256);
   EXPECT_LE(max_relative_ink_difference(ink_grid(png), ink_grid(raster), kMinInk), 0.1);
+}
+
+// Ink from colour (issue 11) in print: a plane textured red | blue, face-on. Each circle has
+// its own fill, and the SVG and PDF, rasterised by rsvg-convert and pdftoppm, show red ink on the
+// left, blue on the right, with the PNG's ink per cell.
+TEST(PrintColour, InkFromColourGivesEachCircleItsSurfaceColour) {
+  const fs::path dir = scene().dir / "colour";
+  const fs::path obj = test::write_textured_plane(dir / "in", 16);
+  test::write_bytes(dir / "in" / "half.png",
+                    test::encode_png(64, 64, test::make_pixels(64, 64, [](int x, int) {
+                                       return x < 32 ? 0xff0000u : 0x0000ffu;
+                                     })));
+  JobOptions o;
+  o.points = 20000;
+  o.seed = 7;
+  run_pipeline({obj, dir / "build"}, o);
+  auto draw = [&](const fs::path& out) {
+    return cli::run_render({(dir / "build").string(), "-o", out.string(), "--width", "320",
+                            "--height", "320", "--distance", "2", "--light", "0,0,1,0.9",
+                            "--ink-from-colour"});
+  };
+  ASSERT_EQ(draw(dir / "v.png"), 0);
+  ASSERT_EQ(draw(dir / "v.svg"), 0);
+  ASSERT_EQ(draw(dir / "v.pdf"), 0);
+  const std::string svg = slurp(dir / "v.svg");
+  EXPECT_GT(count_of(svg, "<circle"), 1000u);
+  EXPECT_EQ(count_of(svg, "<circle") + 2, count_of(svg, " fill=\"#"));  // + the paper, the group
+  EXPECT_GT(count_of(svg, "fill=\"#ff0000\""), 100u);
+  EXPECT_GT(count_of(svg, "fill=\"#0000ff\""), 100u);
+  rasterise_svg(dir / "v.svg", dir / "v_svg.png", 320, 320);
+  const std::string cmd = "pdftoppm -png -singlefile -r 576 '" + (dir / "v.pdf").string() + "' '" +
+                          (dir / "v_pdf").string() + "'";
+  ASSERT_EQ(test::run_command(cmd), 0) << cmd;
+  for (const fs::path& raster : {dir / "v_svg.png", dir / "v_pdf.png"}) {
+    const double d =
+        max_relative_ink_difference(ink_grid(dir / "v.png"), ink_grid(raster), kMinInk);
+    std::printf("%s vs png: max cell ink difference %.4f\n", raster.filename().c_str(), d);
+    EXPECT_LE(d, kInkBound) << raster;
+    // Red minus blue of the ink, per half (columns 2..5 of 16 and 10..13, the middle rows).
+    const test::InkGrid r = test::ink_grid_channel(raster, 0, 16, 16);
+    const test::InkGrid b = test::ink_grid_channel(raster, 2, 16, 16);
+    double left = 0, right = 0;
+    for (int row = 4; row < 12; ++row)
+      for (int c = 2; c < 6; ++c) {
+        left += b.ink[size_t(row * 16 + c)] - r.ink[size_t(row * 16 + c)];
+        right += r.ink[size_t(row * 16 + c + 8)] - b.ink[size_t(row * 16 + c + 8)];
+      }
+    // Red ink takes blue and green from the paper, not red: its "blue ink" exceeds its red.
+    EXPECT_GT(left / 32, 0.1) << raster;
+    EXPECT_GT(right / 32, 0.1) << raster;
+  }
 }
 
 TEST(PrintPoster, TiledRenderMatchesTheSingleFrame) {

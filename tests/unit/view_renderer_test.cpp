@@ -64,6 +64,22 @@ class ViewRendererTest : public ::testing::Test {
   fs::path cache_;
 };
 
+// Issue 11: tone and ink-from-colour reach `stipple render` in canonical form; others are 400.
+TEST(ViewQuery, TakesToneAndInkFromColour) {
+  const ViewOptions v = parse_view_query({{"tone", "color"}, {"ink-from-colour", "1"}});
+  EXPECT_EQ(v, (ViewOptions{{"--ink-from-colour", ""}, {"--tone", "colour"}}));
+  EXPECT_EQ(parse_view_query({{"tone", "both"}, {"ink-from-colour", "0"}}),
+            (ViewOptions{{"--tone", "both"}}));
+  for (const char* bad : {"dark", "", "--both"}) {
+    try {
+      parse_view_query({{"tone", bad}});
+      ADD_FAILURE() << bad;
+    } catch (const HttpProblem& e) {
+      EXPECT_EQ(e.problem().status, 400);
+    }
+  }
+}
+
 TEST_F(ViewRendererTest, KeepsAtMostItsEntriesAndEvictsTheLeastRecentlyUsed) {
   auto p = params();
   p.max_cache_entries = 3;

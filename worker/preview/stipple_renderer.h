@@ -83,6 +83,7 @@ std::vector<std::array<uint32_t, 2>> sharp_edges(const TriangleMesh& mesh, doubl
 struct Stipple {
   float x = 0, y = 0;
   float radius = 0;
+  std::array<float, 3> colour{};  // its ink as the shader drew it (sRGB-encoded, [0, 1])
 };
 
 // A visible piece of a sharp or boundary edge, pixels (y down).
@@ -95,6 +96,9 @@ struct StippleShapes {
   int width = 0, height = 0;
   std::vector<Stipple> stipples;  // visible stipples, in draw order
   std::vector<EdgeSegment> edges;
+  // Ink from colour (issue 11): each stipple's own `colour` is its ink; else every stipple has
+  // the one stipple colour.
+  bool coloured = false;
   int64_t sized = 0;  // stipples the shader gave a size > 0 on the page (before the depth test)
   // Of those, the stipples with at least one fragment passing the depth test: what the PNG shows.
   int64_t drawn = 0;

@@ -19,8 +19,9 @@ using namespace detail;
 
 namespace {
 
-// One captured vertex: gl_Position, v_offset, v_radius, v_ink (the varyings in this order).
-constexpr int kFeedbackFloats = 8;
+// One captured vertex: gl_Position, v_offset, v_radius, v_ink, v_color (the varyings in this
+// order).
+constexpr int kFeedbackFloats = 11;
 // Edge pieces are tested against the depth buffer every half pixel.
 constexpr double kEdgeStepPx = 0.5;
 
@@ -85,10 +86,14 @@ std::vector<float> StippleRenderer::Impl::capture(const Camera& cam, const Stipp
   const gl::Api& gl = ctx.api();
   if (!feedback_program) {
     gl::ProgramOptions options;
-    options.feedback_varyings = {"gl_Position", "v_offset", "v_radius", "v_ink"};
-    // The VAO's attributes are set up for the drawing program: use its locations.
-    for (const char* a : {"a_corner", "a_position", "a_normal", "a_radius"})
-      options.attribute_locations.emplace_back(a, gl.GetAttribLocation(stipple_program, a));
+    options.feedback_varyings = {"gl_Position", "v_offset", "v_radius", "v_ink", "v_color"};
+    // The VAO's attributes are set up for the drawing program: use its locations (the colour
+    // ones too: an attribute the VAO does not enable would read as 0, black paint).
+    for (const char* a :
+         {"a_corner", "a_position", "a_normal", "a_radius", "a_albedo", "a_colour"}) {
+      const GLint at = gl.GetAttribLocation(stipple_program, a);
+      if (at >= 0) options.attribute_locations.emplace_back(a, at);
+    }
     feedback_program = gl::build_program(gl, shaders::kStippleVert, shaders::kStippleFrag,
                                          "stipple feedback", gl::kDesktopPreamble, options);
   }
@@ -170,6 +175,7 @@ StippleShapes StippleRenderer::shapes(const ViewParams& view, const StippleParam
   StippleShapes out;
   out.width = view.width;
   out.height = view.height;
+  out.coloured = params.ink_from_colour && im.has_colour;
   const std::vector<float> depth = im.depth_map(cam, params, size);
   const double q = params.fade > 0 ? params.fade : im.fade;
   const auto draws = visible_prefixes(im.chunks, im.chunk_radius, cam, params, q);
@@ -188,7 +194,8 @@ StippleShapes StippleRenderer::shapes(const ViewParams& view, const StippleParam
     // A centre off the page has no depth sample: keep the stipple (its visible part is on the
     // page).
     if (centre_on_page && !(p.z < depth[size_t(py) * out.width + px])) continue;
-    out.stipples.push_back({float(p.x), float(p.y), float(p.radius)});
+    out.stipples.push_back(
+        {float(p.x), float(p.y), float(p.radius), {fb[i + 8], fb[i + 9], fb[i + 10]}});
   }
   if (params.sharp_edges && im.has_mesh) {
     const M4 vp = multiply(cam.projection, cam.view);

@@ -52,11 +52,14 @@ void write_svg(const StippleShapes& s, const VectorParams& p, const fs::path& pa
                s.width * mm, s.height * mm, s.width, s.height, s.width, s.height,
                hex_color(p.paper_color).c_str(), hex_color(p.stipple_color).c_str());
   for (const Stipple& d : s.stipples) {
+    // Ink from colour: each circle its own fill (the group's is the stipple colour).
+    const std::string fill = s.coloured ? " fill=\"" + hex_color(d.colour) + "\"" : std::string();
     if (d.radius < kMinRadius)
-      std::fprintf(o, "<circle cx=\"%.2f\" cy=\"%.2f\" r=\"%.2f\" fill-opacity=\"%.3f\"/>\n", d.x,
-                   d.y, drawn_radius(d), opacity(d));
+      std::fprintf(o, "<circle cx=\"%.2f\" cy=\"%.2f\" r=\"%.2f\"%s fill-opacity=\"%.3f\"/>\n", d.x,
+                   d.y, drawn_radius(d), fill.c_str(), opacity(d));
     else
-      std::fprintf(o, "<circle cx=\"%.2f\" cy=\"%.2f\" r=\"%.2f\"/>\n", d.x, d.y, d.radius);
+      std::fprintf(o, "<circle cx=\"%.2f\" cy=\"%.2f\" r=\"%.2f\"%s/>\n", d.x, d.y, d.radius,
+                   fill.c_str());
   }
   std::fputs("</g>\n", o);
   if (!s.edges.empty()) {
@@ -81,7 +84,8 @@ void write_pdf(const StippleShapes& s, const VectorParams& p, const fs::path& pa
   cairo_set_source_rgb(cr, paper[0], paper[1], paper[2]);
   cairo_paint(cr);
   for (const Stipple& d : s.stipples) {
-    cairo_set_source_rgba(cr, ink[0], ink[1], ink[2], opacity(d));
+    const auto& c = s.coloured ? d.colour : ink;  // ink from colour: the stipple's own
+    cairo_set_source_rgba(cr, c[0], c[1], c[2], opacity(d));
     cairo_arc(cr, d.x, d.y, drawn_radius(d), 0, 2 * M_PI);
     cairo_fill(cr);
   }
