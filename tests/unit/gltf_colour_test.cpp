@@ -312,9 +312,10 @@ TEST(GltfColourTone, SceneFramesDrawTheColourWithTheirTone) {
     params.stipple.tone = tone;
     const Image img = draw_scene_frame(frame, box, v, params);
     std::vector<double> ink(size_t(img.width), 0.0);
+    const int rows = img.height / 3;
     for (int x = 0; x < img.width; ++x)
-      for (int y = 0; y < img.height / 3; ++y)
-        ink[size_t(x)] += ink_at(img, x, y) / (img.height / 3);
+      for (int y = 0; y < rows; ++y)
+        ink[size_t(x)] += ink_at(img, x, y) / rows;
     return ink;
   };
   const std::vector<double> lit = columns(preview::Tone::Lighting);
