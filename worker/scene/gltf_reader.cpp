@@ -268,6 +268,17 @@ uint64_t bounded_count(const tinygltf::Model& m, int a) {
   return std::min<uint64_t>(acc.count, m.bufferViews[size_t(acc.bufferView)].byteLength);
 }
 
+// Whether primitive p has base colour (a non-white factor, a texture or COLOR_0).
+bool coloured(const tinygltf::Model& m, const tinygltf::Primitive& p) {
+  if (p.attributes.count("COLOR_0")) return true;
+  if (p.material < 0 || size_t(p.material) >= m.materials.size()) return false;
+  const auto& pbr = m.materials[size_t(p.material)].pbrMetallicRoughness;
+  return pbr.baseColorTexture.index >= 0 ||
+         std::any_of(pbr.baseColorFactor.begin(), pbr.baseColorFactor.begin() +
+                         long(std::min<size_t>(3, pbr.baseColorFactor.size())),
+                     [](double f) { return f != 1.0; });
+}
+
 // What the Scene will hold for this file, in bytes, counted before anything is copied: glTF lets
 // many nodes share a mesh and many targets or channels share an accessor, so a small file could
 // otherwise ask for terabytes of copies.
@@ -281,8 +292,9 @@ double projected_bytes(const tinygltf::Model& m, const std::vector<uint8_t>& in_
       auto it = p.attributes.find("POSITION");
       const double nv = it == p.attributes.end() ? 0 : double(bounded_count(m, it->second));
       const double nt = p.indices >= 0 ? double(bounded_count(m, p.indices)) : nv;
-      // positions, joints and weights, morph deltas; triangles with their two source numbers
-      bytes += nv * (12 + 32 + 12 * double(p.targets.size())) + nt * 20;
+      // positions, joints and weights, morph deltas; triangles with their two source numbers;
+      // with colour, per corner its RGB and texture coordinates and per triangle its texture
+      bytes += nv * (12 + 32 + 12 * double(p.targets.size())) + nt * (20 + (coloured(m, p) ? 22 : 0));
     }
   }
   for (const tinygltf::Animation& a : m.animations)
