@@ -274,9 +274,10 @@ bool coloured(const tinygltf::Model& m, const tinygltf::Primitive& p) {
   if (p.material < 0 || size_t(p.material) >= m.materials.size()) return false;
   const auto& pbr = m.materials[size_t(p.material)].pbrMetallicRoughness;
   return pbr.baseColorTexture.index >= 0 ||
-         std::any_of(pbr.baseColorFactor.begin(), pbr.baseColorFactor.begin() +
-                         long(std::min<size_t>(3, pbr.baseColorFactor.size())),
-                     [](double f) { return f != 1.0; });
+         std::any_of(
+             pbr.baseColorFactor.begin(),
+             pbr.baseColorFactor.begin() + long(std::min<size_t>(3, pbr.baseColorFactor.size())),
+             [](double f) { return f != 1.0; });
 }
 
 // What the Scene will hold for this file, in bytes, counted before anything is copied: glTF lets
@@ -294,7 +295,8 @@ double projected_bytes(const tinygltf::Model& m, const std::vector<uint8_t>& in_
       const double nt = p.indices >= 0 ? double(bounded_count(m, p.indices)) : nv;
       // positions, joints and weights, morph deltas; triangles with their two source numbers;
       // with colour, per corner its RGB and texture coordinates and per triangle its texture
-      bytes += nv * (12 + 32 + 12 * double(p.targets.size())) + nt * (20 + (coloured(m, p) ? 22 : 0));
+      bytes +=
+          nv * (12 + 32 + 12 * double(p.targets.size())) + nt * (20 + (coloured(m, p) ? 22 : 0));
     }
   }
   for (const tinygltf::Animation& a : m.animations)
