@@ -8,7 +8,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "format/triangle_mesh.h"
 #include "job/job_options.h"
+#include "mesh/surface_colour.h"
 
 namespace stipple {
 
@@ -17,6 +19,9 @@ struct PipelineInput {
   std::filesystem::path output_dir;  // created if missing; files are written to temporary names
                                      // and renamed into place
   bool tiles = true;  // also write tiles/ (format/hierarchy_tiles.h); `stipple build --no-tiles`
+  // When set, the colour of the loaded mesh (aligned with its triangles) comes from here instead
+  // of the file: the scene build's objects, whose colour is the glTF's, not the rest PLY's.
+  std::function<SurfaceColour(const TriangleMesh& loaded)> colour_of = {};
 };
 
 // Called with the stage name ("load", "subdivide", "patch_hierarchy", "relaxation", "output",
