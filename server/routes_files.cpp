@@ -170,8 +170,7 @@ void get_result_file(const Request& req, Response& res, queue::JobStore& store,
 // tiles/index.json and tiles/<tile>.drc (proto/hierarchy-format.md "Tiles"). The route admits
 // only letters, digits and '-' before ".drc"; a name the job's result does not list is a 404
 // before any path is built from it.
-void get_tile_file(const Request& req, Response& res, queue::JobStore& store,
-                   const ApiParams& p) {
+void get_tile_file(const Request& req, Response& res, queue::JobStore& store, const ApiParams& p) {
   serve_result(req, res, store, p, req.matches[1], "tiles/" + std::string(req.matches[2]));
 }
 

@@ -105,7 +105,9 @@ int bits_for(double range, double err) {
   return 24;
 }
 
-double quantization_error(double range, int q) { return range / (2.0 * (std::ldexp(1.0, q) - 1.0)); }
+double quantization_error(double range, int q) {
+  return range / (2.0 * (std::ldexp(1.0, q) - 1.0));
+}
 
 std::unique_ptr<draco::PointCloud> tile_cloud(const PointHierarchy& h, const TileCut& cut,
                                               const TileEntry& e, int ids[]) {
@@ -130,9 +132,9 @@ std::unique_ptr<draco::PointCloud> tile_cloud(const PointHierarchy& h, const Til
   const void* data[kTileAttributeCount] = {pos.data(), nor.data(), rad.data(), lev.data(),
                                            index.data()};
   for (int a = 0; a < kTileAttributeCount; ++a) {
-    ids[a] = b.AddAttribute(kTileAttributes[a].type,
-                            static_cast<int8_t>(kTileAttributes[a].components),
-                            kTileAttributes[a].data_type);
+    ids[a] =
+        b.AddAttribute(kTileAttributes[a].type, static_cast<int8_t>(kTileAttributes[a].components),
+                       kTileAttributes[a].data_type);
     b.SetAttributeValuesForAllPoints(ids[a], data[a], 0);
   }
   std::vector<std::pair<const char*, int>> extra;
@@ -160,8 +162,8 @@ std::unique_ptr<draco::PointCloud> tile_cloud(const PointHierarchy& h, const Til
   pc->AddMetadata(std::move(md));
   for (int a = 0; a < total; ++a) {
     auto am = std::make_unique<draco::AttributeMetadata>();
-    am->AddEntryString("name",
-                       a < kTileAttributeCount ? kTileAttributes[a].name : extra[size_t(a) - 5].first);
+    am->AddEntryString(
+        "name", a < kTileAttributeCount ? kTileAttributes[a].name : extra[size_t(a) - 5].first);
     pc->AddAttributeMetadata(ids[a], std::move(am));
   }
   return pc;

@@ -26,13 +26,14 @@ struct TileParams {
   // The root tile: the coarsest whole levels while they total at most this many points (when the
   // coarsest level alone is larger, its first root_points points).
   int64_t root_points = 4096;
-  // A finer tile holds at most this many points (of one level).
-  int64_t tile_points = 4096;
+  // A finer tile holds at most this many points (of one level); median splits leave 1/2 to 1 of
+  // it in each (8192: at most ~50 KB a tile; 4096 costs 0.2 B/point more in hierarchy indices).
+  int64_t tile_points = 8192;
   // Per-axis position error bound as a fraction of the tile's smallest radius (1/8: a stipple is
   // never off by more than 1/8 of its own radius along any axis). 1/16 costs 0.37 B/point more.
   double position_error = 1.0 / 8.0;
-  int normal_bits = 8;   // octahedral normal quantization bits
-  int radius_bits = 8;   // radius quantization bits over the tile's radius range
+  int normal_bits = 7;  // octahedral normal quantization bits (bound 2.4 degrees; 8: 1.2)
+  int radius_bits = 8;  // radius quantization bits over the tile's radius range
 };
 
 // The largest point count a tile may have (readers refuse more; bounds allocation).
@@ -40,16 +41,16 @@ inline constexpr int64_t kMaxTilePoints = int64_t{1} << 20;
 
 // One line of tiles/index.json.
 struct TileEntry {
-  std::string id;                // "root" or "L<level>-k<kd path of 0/1>"
+  std::string id;  // "root" or "L<level>-k<kd path of 0/1>"
   int level_min = 0, level_max = 0;
   int64_t points = 0;
-  int64_t first = 0, last = 0;   // smallest and largest hierarchy index the tile holds
+  int64_t first = 0, last = 0;  // smallest and largest hierarchy index the tile holds
   std::array<float, 3> bbox_min{}, bbox_max{};  // of the tile's (exact) points
   float radius_min = 0, radius_max = 0;
-  double position_error = 0;     // per-axis bound of this tile's decoded positions
-  double radius_error = 0;       // bound of this tile's decoded radii
-  uint64_t bytes = 0;            // size of <id>.drc
-  std::string sha256;            // of <id>.drc, lowercase hex
+  double position_error = 0;  // per-axis bound of this tile's decoded positions
+  double radius_error = 0;    // bound of this tile's decoded radii
+  uint64_t bytes = 0;         // size of <id>.drc
+  std::string sha256;         // of <id>.drc, lowercase hex
   std::string file() const { return id + ".drc"; }
 };
 

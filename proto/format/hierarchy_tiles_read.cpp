@@ -155,8 +155,7 @@ TileEntry parse_entry(const json& t, int64_t point_count) {
   e.radius_error = need_number(t, "radius_error");
   e.bytes = uint64_t(need_int(t, "bytes", 1, int64_t{1} << 40));
   e.sha256 = need_text(t, "sha256");
-  if (e.sha256.size() != 64 ||
-      e.sha256.find_first_not_of("0123456789abcdef") != std::string::npos)
+  if (e.sha256.size() != 64 || e.sha256.find_first_not_of("0123456789abcdef") != std::string::npos)
     corrupt("index.json: bad tile sha256");
   return e;
 }
@@ -269,16 +268,11 @@ std::string tile_index_json(const TileIndex& ix) {
                      {"bytes", e.bytes},
                      {"sha256", e.sha256}});
   }
-  json j = {{"format", kTileIndexFormatName},
-            {"version", kTileFormatVersion},
-            {"point_count", ix.point_count},
-            {"level_counts", ix.level_counts},
-            {"surface_area", ix.info.surface_area},
-            {"bbox_min", floats3(ix.info.bbox_min)},
-            {"bbox_max", floats3(ix.info.bbox_max)},
-            {"seed", std::to_string(ix.info.seed)},
-            {"normal_error_deg", ix.normal_error_deg},
-            {"tiles", tiles}};
+  json j = {{"format", kTileIndexFormatName},          {"version", kTileFormatVersion},
+            {"point_count", ix.point_count},           {"level_counts", ix.level_counts},
+            {"surface_area", ix.info.surface_area},    {"bbox_min", floats3(ix.info.bbox_min)},
+            {"bbox_max", floats3(ix.info.bbox_max)},   {"seed", std::to_string(ix.info.seed)},
+            {"normal_error_deg", ix.normal_error_deg}, {"tiles", tiles}};
   return j.dump(1) + "\n";
 }
 
@@ -290,8 +284,7 @@ TileIndex parse_tile_index(std::string_view text) {
   if (version > kTileFormatVersion) corrupt("unsupported tile index version");
   TileIndex ix;
   ix.point_count = need_int(j, "point_count", 1, INT32_MAX);
-  ix.level_counts =
-      need_ints(j, "level_counts", 0, ix.point_count, size_t(kMaxTileLevel) + 1);
+  ix.level_counts = need_ints(j, "level_counts", 0, ix.point_count, size_t(kMaxTileLevel) + 1);
   int64_t sum = 0;
   for (int64_t c : ix.level_counts) sum += c;
   if (sum != ix.point_count) corrupt("index.json: level_counts do not sum to point_count");

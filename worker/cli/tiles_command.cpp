@@ -1,8 +1,11 @@
 // `stipple tiles DIR [--check]`: (re)writes DIR/tiles/ (index.json and one Draco file per tile,
 // proto/hierarchy-format.md "Tiles") from the build in DIR: from hierarchy.ply when present (the
 // exact values, so the bytes equal those `stipple build` wrote), else from hierarchy.drc.
-// --check instead reads DIR/tiles/, verifies sizes, hashes and every tile, and prints a summary.
+// --check instead reads DIR/tiles/, verifies sizes, hashes and every tile, and prints a summary and
+// the largest errors against hierarchy.ply (exact) and hierarchy.drc (quantized) when present.
 // The TileParams flags (for measurements) write other tiles than the build's defaults.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -15,15 +18,42 @@
 #include "format/hierarchy_tiles.h"
 
 namespace stipple::cli {
+namespace {
+
+// Largest differences of the merged tiles against a reference hierarchy (same order), printed as
+// one line: position per axis over the point's radius, normal angle, radius over the radius.
+void print_errors(const char* what, const PointHierarchy& tiles, const PointHierarchy& ref) {
+  if (ref.size() != tiles.size()) throw InvalidInput(std::string(what) + ": other point count");
+  double pos = 0, ang = 0, rad = 0;
+  for (size_t i = 0; i < ref.size(); ++i) {
+    double dot = 0, la = 0, lb = 0;
+    for (int k = 0; k < 3; ++k) {
+      pos = std::max(
+          pos, std::abs(double(tiles.position[i][k]) - ref.position[i][k]) / double(ref.radius[i]));
+      dot += double(tiles.normal[i][k]) * ref.normal[i][k];
+      la += double(tiles.normal[i][k]) * tiles.normal[i][k];
+      lb += double(ref.normal[i][k]) * ref.normal[i][k];
+    }
+    ang = std::max(ang, std::acos(std::clamp(dot / std::sqrt(la * lb), -1.0, 1.0)) * 180 / M_PI);
+    rad = std::max(rad, std::abs(double(tiles.radius[i]) - ref.radius[i]) / double(ref.radius[i]));
+    if (tiles.level[i] != ref.level[i]) throw InvalidInput(std::string(what) + ": other levels");
+  }
+  std::printf(
+      "against %s: position <= %.4f radius per axis, normal <= %.3f deg, radius <= %.5f "
+      "of itself\n",
+      what, pos, ang, rad);
+}
+
+}  // namespace
 
 int run_tiles(const Args& args) {
   constexpr const char* kUsage =
       "usage: stipple tiles DIR [--check] [--tile-points N] [--root-points N] "
       "[--position-error F] [--normal-bits B] [--radius-bits B]";
-  ArgParser p(args,
-              {"--tile-points", "--root-points", "--position-error", "--normal-bits",
-               "--radius-bits"},
-              {"--check"}, kUsage);
+  ArgParser p(
+      args,
+      {"--tile-points", "--root-points", "--position-error", "--normal-bits", "--radius-bits"},
+      {"--check"}, kUsage);
   if (p.help_requested()) return 0;
   if (p.positional().size() != 1) throw InvalidInput(kUsage);
   const std::filesystem::path dir = p.positional()[0];
@@ -40,6 +70,10 @@ int run_tiles(const Args& args) {
                 ix.tiles.size(), merged.size(), static_cast<unsigned long long>(bytes),
                 double(bytes) / double(merged.size()),
                 static_cast<unsigned long long>(ix.tiles[0].bytes));
+    if (std::filesystem::exists(dir / "hierarchy.ply", ec))
+      print_errors("hierarchy.ply", merged, read_hierarchy_ply(dir / "hierarchy.ply"));
+    if (std::filesystem::exists(dir / "hierarchy.drc", ec))
+      print_errors("hierarchy.drc", merged, read_hierarchy_drc(dir / "hierarchy.drc").points);
     return 0;
   }
   PointHierarchy points;
