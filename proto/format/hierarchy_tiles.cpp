@@ -192,7 +192,8 @@ TileFile encode_tile(const PointHierarchy& h, const TileCut& cut, const TilePara
   const int qp = bits_for(range, p.position_error * e.radius_min);
   e.position_error = quantization_error(range, qp) + kFloatSlack * (range + 1e-30);
   const double rrange = double(e.radius_max) - e.radius_min;
-  e.radius_error = quantization_error(rrange, p.radius_bits) + kFloatSlack * e.radius_max;
+  const int qr = bits_for(rrange, p.radius_error * e.radius_min);
+  e.radius_error = quantization_error(rrange, qr) + kFloatSlack * e.radius_max;
 
   int ids[kTileAttributeCount + 2];
   std::unique_ptr<draco::PointCloud> pc = tile_cloud(h, cut, e, ids);
@@ -201,7 +202,7 @@ TileFile encode_tile(const PointHierarchy& h, const TileCut& cut, const TilePara
   enc.SetSpeedOptions(0, 0);
   enc.SetAttributeQuantization(ids[0], qp);
   enc.SetAttributeQuantization(ids[1], p.normal_bits);
-  if (rrange > 0) enc.SetAttributeQuantization(ids[2], p.radius_bits);
+  if (rrange > 0) enc.SetAttributeQuantization(ids[2], qr);
   draco::EncoderBuffer out;
   const draco::Status st = enc.EncodeToBuffer(&out);
   if (!st.ok()) throw Internal("Draco cannot encode tile " + e.id + ": " + st.error_msg_string());
@@ -226,11 +227,11 @@ TileSetResult build_tiles(const PointHierarchy& h, const HierarchyInfo& info, co
     throw InvalidInput("tile and root point counts must be in [1, " +
                        std::to_string(kMaxTilePoints) + "]");
   }
-  if (!(p.position_error > 0 && p.position_error <= 1)) {
-    throw InvalidInput("tile position_error must be in (0, 1]");
+  if (!(p.position_error > 0 && p.position_error <= 1) ||
+      !(p.radius_error > 0 && p.radius_error <= 1)) {
+    throw InvalidInput("tile position_error and radius_error must be in (0, 1]");
   }
   check_bits("normal_bits", p.normal_bits);
-  check_bits("radius_bits", p.radius_bits);
   check_hierarchy_arrays(h);
   const std::string problem = find_hierarchy_problem(h, /*check_order=*/true);
   if (!problem.empty()) throw Internal("cannot write tiles: " + problem);

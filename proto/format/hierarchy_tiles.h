@@ -33,7 +33,8 @@ struct TileParams {
   // never off by more than 1/8 of its own radius along any axis). 1/16 costs 0.37 B/point more.
   double position_error = 1.0 / 8.0;
   int normal_bits = 7;  // octahedral normal quantization bits (bound 2.4 degrees; 8: 1.2)
-  int radius_bits = 8;  // radius quantization bits over the tile's radius range
+  // Radius error bound as a fraction of the tile's smallest radius (bits chosen per tile).
+  double radius_error = 1.0 / 256.0;
 };
 
 // The largest point count a tile may have (readers refuse more; bounds allocation).

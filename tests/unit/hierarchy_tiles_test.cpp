@@ -85,6 +85,7 @@ TEST(HierarchyTiles, BuildWritesTilesWhoseMergeIsTheHierarchyInOrderWithinTheSta
     ASSERT_LE(std::abs(m.radius[i] - ply.radius[i]), rad_err[i]) << i;
     // The stated position bound is at most 1/8 of the point's radius.
     ASSERT_LE(pos_err[i], ply.radius[i] / 8.0 * 1.0001) << i;
+    ASSERT_LE(rad_err[i], ply.radius[i] / 256.0 * 1.01) << i;
     worst_angle = std::max(worst_angle, angle_deg(m.normal[i], ply.normal[i]));
   }
   EXPECT_LE(worst_angle, ix.normal_error_deg);

@@ -49,7 +49,7 @@ void print_errors(const char* what, const PointHierarchy& tiles, const PointHier
 int run_tiles(const Args& args) {
   constexpr const char* kUsage =
       "usage: stipple tiles DIR [--check] [--tile-points N] [--root-points N] "
-      "[--position-error F] [--normal-bits B] [--radius-bits B]";
+      "[--position-error F] [--normal-bits B] [--radius-error F]";
   ArgParser p(
       args,
       {"--tile-points", "--root-points", "--position-error", "--normal-bits", "--radius-bits"},
@@ -93,7 +93,7 @@ int run_tiles(const Args& args) {
   tp.root_points = p.get_int("--root-points", tp.root_points, 1, kMaxTilePoints);
   tp.position_error = p.get_double("--position-error", tp.position_error, 1e-6, 1.0);
   tp.normal_bits = int(p.get_int("--normal-bits", tp.normal_bits, 2, 24));
-  tp.radius_bits = int(p.get_int("--radius-bits", tp.radius_bits, 2, 24));
+  tp.radius_error = p.get_double("--radius-error", tp.radius_error, 1e-6, 1.0);
   const TileSetResult tiles = build_tiles(points, info, tp);
   write_tiles(tiles, dir / "tiles");
   uint64_t bytes = 0;
