@@ -497,5 +497,5 @@ components:
             - {$ref: "#/components/schemas/Problem"}
         links:
           type: object
-          description: self, events, and one link per result file once succeeded (`tiles`: tiles/index.json)
+          description: "self, events, and one link per result file once succeeded (tiles: tiles/index.json)"
           additionalProperties: {type: string}

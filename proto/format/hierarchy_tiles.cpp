@@ -248,7 +248,7 @@ TileSetResult build_tiles(const PointHierarchy& h, const HierarchyInfo& info, co
   cuts.push_back(std::move(r));
   std::vector<uint32_t> rest;
   for (size_t i = root; i < h.size(); ++i) rest.push_back(uint32_t(i));
-  cut_node(h, std::move(rest), "", p.tile_points, cuts);
+  cut_node(h, rest, "", p.tile_points, cuts);
   std::sort(cuts.begin(), cuts.end(),
             [&](const TileCut& a, const TileCut& b) { return tile_before(a, b, h); });
 

@@ -91,8 +91,8 @@ DecodedTile decode_tile(std::span<const char> bytes);
 
 // index.json text <-> TileIndex. parse: InvalidInput "<problem>" for anything malformed or
 // inconsistent (ids, counts, ranges, level_counts against the tiles).
-std::string tile_index_json(const TileIndex& index);
-TileIndex parse_tile_index(std::string_view json);
+std::string tile_index_json(const TileIndex& ix);
+TileIndex parse_tile_index(std::string_view text);
 
 // True for a tile id a writer can produce ("root", "L<0..1023>-k<0/1 x 0..64>").
 bool is_valid_tile_id(std::string_view id);
@@ -103,6 +103,6 @@ void write_tiles(const TileSetResult& tiles, const std::filesystem::path& dir);
 
 // Reads `dir`/index.json and every tile, checks sizes and hashes against the index and merges
 // the points by hierarchy index. InvalidInput "<path>: <problem>" on any mismatch.
-PointHierarchy read_tiles_merged(const std::filesystem::path& dir, TileIndex* index = nullptr);
+PointHierarchy read_tiles_merged(const std::filesystem::path& dir, TileIndex* index_out = nullptr);
 
 }  // namespace stipple
