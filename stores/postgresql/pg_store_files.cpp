@@ -100,7 +100,11 @@ fs::path PgStore::result_dir(const std::string& id) const {
     std::lock_guard lock(bulk_mu_);
     names = pg::list_files(*bulk_, id, "result/");
   }
-  for (const std::string& n : names) result_file(id, n.substr(7));
+  // Not the tiles: a view (the caller) renders from the whole-file hierarchy, and a deep
+  // hierarchy has thousands of tiles, fetched one by one when a client asks for them.
+  for (const std::string& n : names) {
+    if (!n.starts_with("result/tiles/")) result_file(id, n.substr(7));
+  }
   return layout_.result(id);
 }
 
