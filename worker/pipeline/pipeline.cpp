@@ -1,5 +1,6 @@
 #include "pipeline/pipeline.h"
 
+#include <chrono>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -176,9 +177,17 @@ PipelineResult run_pipeline(const PipelineInput& input, const JobOptions& option
   dp.lossless = options.lossless;
   write_file_atomically(input.output_dir / "hierarchy.drc", encode_hierarchy_drc(points, info, dp));
   write_file_atomically(input.output_dir / "mesh.drc", encode_mesh_drc(loaded.mesh, dp));
-  if (input.tiles) {  // issue 13: the tiled hierarchy, its own stage so its cost shows
-    clock.begin("tiles");
-    write_tiles(build_tiles(points, info), input.output_dir / "tiles");
+  if (input.tiles) {  // issue 13: the tiled hierarchy; part of "output" for the progress bars
+    const auto t0 = std::chrono::steady_clock::now();
+    const TileSetResult tiles = build_tiles(points, info);
+    write_tiles(tiles, input.output_dir / "tiles");
+    uint64_t bytes = 0;
+    for (const TileFile& f : tiles.files) bytes += f.bytes.size();
+    stats["tiles"] = {
+        {"tiles", tiles.files.size()},
+        {"bytes", bytes},
+        {"root_bytes", tiles.files.front().bytes.size()},
+        {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()}};
   }
   clock.end();
 
