@@ -105,7 +105,9 @@ int bits_for(double range, double err) {
   return 24;
 }
 
-double quantization_error(double range, int q) { return range / (2.0 * (std::ldexp(1.0, q) - 1.0)); }
+double quantization_error(double range, int q) {
+  return range / (2.0 * (std::ldexp(1.0, q) - 1.0));
+}
 
 std::unique_ptr<draco::PointCloud> tile_cloud(const PointHierarchy& h, const TileCut& cut,
                                               const TileEntry& e, int ids[]) {
@@ -130,9 +132,9 @@ std::unique_ptr<draco::PointCloud> tile_cloud(const PointHierarchy& h, const Til
   const void* data[kTileAttributeCount] = {pos.data(), nor.data(), rad.data(), lev.data(),
                                            index.data()};
   for (int a = 0; a < kTileAttributeCount; ++a) {
-    ids[a] = b.AddAttribute(kTileAttributes[a].type,
-                            static_cast<int8_t>(kTileAttributes[a].components),
-                            kTileAttributes[a].data_type);
+    ids[a] =
+        b.AddAttribute(kTileAttributes[a].type, static_cast<int8_t>(kTileAttributes[a].components),
+                       kTileAttributes[a].data_type);
     b.SetAttributeValuesForAllPoints(ids[a], data[a], 0);
   }
   std::vector<std::pair<const char*, int>> extra;
@@ -160,8 +162,8 @@ std::unique_ptr<draco::PointCloud> tile_cloud(const PointHierarchy& h, const Til
   pc->AddMetadata(std::move(md));
   for (int a = 0; a < total; ++a) {
     auto am = std::make_unique<draco::AttributeMetadata>();
-    am->AddEntryString("name",
-                       a < kTileAttributeCount ? kTileAttributes[a].name : extra[size_t(a) - 5].first);
+    am->AddEntryString(
+        "name", a < kTileAttributeCount ? kTileAttributes[a].name : extra[size_t(a) - 5].first);
     pc->AddAttributeMetadata(ids[a], std::move(am));
   }
   return pc;
@@ -190,7 +192,8 @@ TileFile encode_tile(const PointHierarchy& h, const TileCut& cut, const TilePara
   const int qp = bits_for(range, p.position_error * e.radius_min);
   e.position_error = quantization_error(range, qp) + kFloatSlack * (range + 1e-30);
   const double rrange = double(e.radius_max) - e.radius_min;
-  e.radius_error = quantization_error(rrange, p.radius_bits) + kFloatSlack * e.radius_max;
+  const int qr = bits_for(rrange, p.radius_error * e.radius_min);
+  e.radius_error = quantization_error(rrange, qr) + kFloatSlack * e.radius_max;
 
   int ids[kTileAttributeCount + 2];
   std::unique_ptr<draco::PointCloud> pc = tile_cloud(h, cut, e, ids);
@@ -199,7 +202,7 @@ TileFile encode_tile(const PointHierarchy& h, const TileCut& cut, const TilePara
   enc.SetSpeedOptions(0, 0);
   enc.SetAttributeQuantization(ids[0], qp);
   enc.SetAttributeQuantization(ids[1], p.normal_bits);
-  if (rrange > 0) enc.SetAttributeQuantization(ids[2], p.radius_bits);
+  if (rrange > 0) enc.SetAttributeQuantization(ids[2], qr);
   draco::EncoderBuffer out;
   const draco::Status st = enc.EncodeToBuffer(&out);
   if (!st.ok()) throw Internal("Draco cannot encode tile " + e.id + ": " + st.error_msg_string());
@@ -224,11 +227,11 @@ TileSetResult build_tiles(const PointHierarchy& h, const HierarchyInfo& info, co
     throw InvalidInput("tile and root point counts must be in [1, " +
                        std::to_string(kMaxTilePoints) + "]");
   }
-  if (!(p.position_error > 0 && p.position_error <= 1)) {
-    throw InvalidInput("tile position_error must be in (0, 1]");
+  if (!(p.position_error > 0 && p.position_error <= 1) ||
+      !(p.radius_error > 0 && p.radius_error <= 1)) {
+    throw InvalidInput("tile position_error and radius_error must be in (0, 1]");
   }
   check_bits("normal_bits", p.normal_bits);
-  check_bits("radius_bits", p.radius_bits);
   check_hierarchy_arrays(h);
   const std::string problem = find_hierarchy_problem(h, /*check_order=*/true);
   if (!problem.empty()) throw Internal("cannot write tiles: " + problem);
@@ -245,7 +248,7 @@ TileSetResult build_tiles(const PointHierarchy& h, const HierarchyInfo& info, co
   cuts.push_back(std::move(r));
   std::vector<uint32_t> rest;
   for (size_t i = root; i < h.size(); ++i) rest.push_back(uint32_t(i));
-  cut_node(h, std::move(rest), "", p.tile_points, cuts);
+  cut_node(h, rest, "", p.tile_points, cuts);
   std::sort(cuts.begin(), cuts.end(),
             [&](const TileCut& a, const TileCut& b) { return tile_before(a, b, h); });
 
