@@ -269,6 +269,8 @@ TEST_F(ServerApiTest, EveryDocumentedRouteIsServed) {
     std::string path = std::regex_replace(templ, std::regex("\\{id\\}"), id);
     // A mesh job has no objects: the scene routes answer a routed 404 naming the object.
     path = std::regex_replace(path, std::regex("\\{object\\}"), "0");
+    // A tile of the job's tiled hierarchy (issue 13): its root tile exists.
+    path = std::regex_replace(path, std::regex("\\{tile\\}"), "root.drc");
     httplib::Result r = method == "get"      ? cli.Get(path.c_str())
                         : method == "post"   ? cli.Post(path.c_str(), "", "model/obj")
                         : method == "delete" ? cli.Delete(path.c_str())
