@@ -117,6 +117,21 @@ PointHierarchy run_graph_method(const LoadResult& loaded, const JobOptions& opti
   return std::move(built.points);
 }
 
+// Issue 13: the tiled hierarchy (format/hierarchy_tiles.h) in `dir`, written in the "output"
+// stage (the web client's progress bar knows the stage names); returns its stats.json entry.
+nlohmann::json write_tile_files(const PointHierarchy& points, const HierarchyInfo& info,
+                                const fs::path& dir) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const TileSetResult tiles = build_tiles(points, info);
+  write_tiles(tiles, dir);
+  uint64_t bytes = 0;
+  for (const TileFile& f : tiles.files) bytes += f.bytes.size();
+  return {{"tiles", tiles.files.size()},
+          {"bytes", bytes},
+          {"root_bytes", tiles.files.front().bytes.size()},
+          {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()}};
+}
+
 }  // namespace
 
 PipelineResult run_pipeline(const PipelineInput& input, const JobOptions& options,
@@ -177,18 +192,7 @@ PipelineResult run_pipeline(const PipelineInput& input, const JobOptions& option
   dp.lossless = options.lossless;
   write_file_atomically(input.output_dir / "hierarchy.drc", encode_hierarchy_drc(points, info, dp));
   write_file_atomically(input.output_dir / "mesh.drc", encode_mesh_drc(loaded.mesh, dp));
-  if (input.tiles) {  // issue 13: the tiled hierarchy; part of "output" for the progress bars
-    const auto t0 = std::chrono::steady_clock::now();
-    const TileSetResult tiles = build_tiles(points, info);
-    write_tiles(tiles, input.output_dir / "tiles");
-    uint64_t bytes = 0;
-    for (const TileFile& f : tiles.files) bytes += f.bytes.size();
-    stats["tiles"] = {
-        {"tiles", tiles.files.size()},
-        {"bytes", bytes},
-        {"root_bytes", tiles.files.front().bytes.size()},
-        {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()}};
-  }
+  if (input.tiles) stats["tiles"] = write_tile_files(points, info, input.output_dir / "tiles");
   clock.end();
 
   stats["points"] = int64_t(points.size());
