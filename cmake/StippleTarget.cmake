@@ -18,6 +18,8 @@ set(STIPPLE_UNITY_ALONE
     worker/hierarchy/coverage.cpp
     worker/hierarchy/point_radii.cpp
     worker/hierarchy/point_mapping.cpp
+    worker/hierarchy/centroidal.cpp         # kChunk, kFixedBit (as polish.cpp)
+    worker/hierarchy/visibility.cpp         # vec, find, triangle_area: generic helper names
     worker/scene/scene_glb.cpp              # kFloat, kUshort, kUint (as gltf_reader.cpp)
     worker/scene/tiny_gltf_impl.cpp         # TINYGLTF_IMPLEMENTATION: must be its own unit
     tests/support/colour_assets.cpp)        # put_u32, write_bytes (as gltf_writer.cpp)
