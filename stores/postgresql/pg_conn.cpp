@@ -64,6 +64,7 @@ Connection::~Connection() { PQfinish(c_); }
 
 void Connection::reconnect() {
   PQreset(c_);
+  prepared_.clear();  // a new session
   if (PQstatus(c_) != CONNECTION_OK) {
     throw Internal("job store: PostgreSQL connection lost: " + message_of(c_));
   }
@@ -102,7 +103,8 @@ std::vector<std::string> Connection::wait_notifications(int timeout_ms, bool& lo
   return out;
 }
 
-Result Connection::run(const std::string& sql, const std::vector<Param>& params, Format format) {
+Result Connection::run(const std::string& sql, const std::vector<Param>& params, Format format,
+                       const char* prepare_as) {
   std::vector<const char*> values;
   std::vector<int> lengths, formats;
   for (const auto& p : params) {
@@ -110,11 +112,24 @@ Result Connection::run(const std::string& sql, const std::vector<Param>& params,
     lengths.push_back(p.data ? int(p.size) : 0);
     formats.push_back(p.data ? 1 : 0);
   }
-  // Without parameters the simple protocol, which also runs several statements (migrations).
-  pg_result* raw = values.empty() && format == Format::Text
-                       ? PQexec(c_, sql.c_str())
-                       : PQexecParams(c_, sql.c_str(), int(values.size()), nullptr, values.data(),
-                                      lengths.data(), formats.data(), int(format));
+  pg_result* raw = nullptr;  // a failed PQprepare's result, reported below
+  if (prepare_as && !prepared_.contains(prepare_as)) {
+    raw = PQprepare(c_, prepare_as, sql.c_str(), int(values.size()), nullptr);
+    if (raw && PQresultStatus(raw) == PGRES_COMMAND_OK) {
+      PQclear(raw);
+      raw = nullptr;
+      prepared_.insert(prepare_as);
+    }
+  }
+  if (!raw && prepare_as) {
+    raw = PQexecPrepared(c_, prepare_as, int(values.size()), values.data(), lengths.data(),
+                         formats.data(), int(format));
+  } else if (!raw && values.empty() && format == Format::Text) {
+    raw = PQexec(c_, sql.c_str());  // the simple protocol: several statements (migrations)
+  } else if (!raw) {
+    raw = PQexecParams(c_, sql.c_str(), int(values.size()), nullptr, values.data(), lengths.data(),
+                       formats.data(), int(format));
+  }
   ExecStatusType st = raw ? PQresultStatus(raw) : PGRES_FATAL_ERROR;
   if (st != PGRES_COMMAND_OK && st != PGRES_TUPLES_OK) {
     std::string m = raw && *PQresultErrorMessage(raw) ? PQresultErrorMessage(raw) : message_of(c_);
@@ -125,17 +140,18 @@ Result Connection::run(const std::string& sql, const std::vector<Param>& params,
   return Result(raw);
 }
 
-Result Connection::exec(const std::string& sql, const std::vector<Param>& params, Format format) {
+Result Connection::exec(const std::string& sql, const std::vector<Param>& params, Format format,
+                        const char* prepare_as) {
   if (depth_ == 0 && PQstatus(c_) != CONNECTION_OK) reconnect();
   try {
-    return run(sql, params, format);
+    return run(sql, params, format, prepare_as);
   } catch (const Internal&) {
     // A server restart shows as a bad connection on the next statement: retry once outside a
     // transaction; inside one the whole transaction is lost and the caller's exception says so.
     if (depth_ != 0 || PQstatus(c_) == CONNECTION_OK) throw;
   }
   reconnect();
-  return run(sql, params, format);
+  return run(sql, params, format, prepare_as);
 }
 
 Txn::Txn(Connection& c) : c_(c) {

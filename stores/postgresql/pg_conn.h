@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -66,9 +67,11 @@ class Connection {
 
   // Runs one statement. Outside a transaction a lost connection is re-established and the
   // statement retried once (every statement outside a transaction is safe to repeat or is a
-  // fenced update whose second run changes nothing).
+  // fenced update whose second run changes nothing). With `prepare_as` (a name, one per distinct
+  // `sql`), the statement is prepared once per connection and then only executed: parsed and
+  // planned once, not per call (for the hot reads).
   Result exec(const std::string& sql, const std::vector<Param>& params = {},
-              Format format = Format::Text);
+              Format format = Format::Text, const char* prepare_as = nullptr);
   bool in_transaction() const { return depth_ > 0; }
 
   // LISTEN on `channels` (re-issued after a reconnect). wait_notifications() waits up to
@@ -79,8 +82,10 @@ class Connection {
 
  private:
   friend class Txn;
-  Result run(const std::string& sql, const std::vector<Param>& params, Format format);
+  Result run(const std::string& sql, const std::vector<Param>& params, Format format,
+             const char* prepare_as = nullptr);
   std::vector<std::string> channels_;
+  std::set<std::string> prepared_;  // names prepared in this session (a reconnect forgets them)
   void reconnect();
   std::string url_;
   pg_conn* c_ = nullptr;

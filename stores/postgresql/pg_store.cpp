@@ -78,7 +78,8 @@ struct Row {
 JobRecord read_job(const Result& r, int row) { return job_from_row(Row{r, row}); }
 
 std::optional<JobRecord> select_job(pg::Connection& db, const std::string& id) {
-  Result r = db.exec(std::string("SELECT ") + kJobColumns + " FROM jobs WHERE id = $1", {id});
+  Result r = db.exec(std::string("SELECT ") + kJobColumns + " FROM jobs WHERE id = $1", {id},
+                     pg::Format::Text, "select_job");
   if (r.rows() == 0) return std::nullopt;
   return read_job(r, 0);
 }
