@@ -9,8 +9,8 @@
 
 #include "errors/errors.h"
 #include "queue/content_hash.h"
-#include "sqlite/sqlite_store.h"
 #include "scoped_mount.h"
+#include "sqlite/sqlite_store.h"
 #include "store_test_fixture.h"
 
 namespace stipple::queue {

@@ -11,10 +11,10 @@
 #include <set>
 
 #include "pg_test_server.h"
-#include "store_test_fixture.h"
 #include "postgresql/pg_conn.h"
 #include "postgresql/pg_store.h"
 #include "queue/content_hash.h"
+#include "store_test_fixture.h"
 
 namespace stipple::queue {
 namespace {

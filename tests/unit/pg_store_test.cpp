@@ -13,8 +13,8 @@
 
 #include "errors/errors.h"
 #include "pg_test_server.h"
-#include "store_test_fixture.h"
 #include "queue/content_hash.h"
+#include "store_test_fixture.h"
 
 namespace stipple::queue {
 namespace {
