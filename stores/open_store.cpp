@@ -12,10 +12,10 @@
 namespace stipple::queue {
 namespace {
 
-// Milliseconds as seconds with one decimal ("0.2", "12.0").
+// Milliseconds as seconds, three digits at most ("0.25", "1.2", "60").
 std::string seconds_text(int64_t ms) {
   char buf[32];
-  std::snprintf(buf, sizeof buf, "%.1f", double(ms) / 1000.0);
+  std::snprintf(buf, sizeof buf, "%.3g", double(ms) / 1000.0);
   return buf;
 }
 
