@@ -152,7 +152,6 @@ std::vector<std::array<float, 2>> ColourReader::texcoords(const tinygltf::Primit
   return st;
 }
 
-// NOLINTNEXTLINE(readability-function-size): one material's three sources, in spec order
 void ColourReader::add_primitive(const tinygltf::Primitive& p, const std::string& at, size_t n,
                                  const std::vector<std::array<uint32_t, 3>>& kept,
                                  size_t triangles_before, SurfaceColour& c) {
