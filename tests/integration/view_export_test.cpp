@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <string>
 
+#include "colour_assets.h"
 #include "mesh_generators.h"
 #include "server_process.h"
 
@@ -77,6 +78,41 @@ TEST_F(ViewExportTest, ServesTheCurrentViewAsSvgAndPdfCachedByItsParameters) {
   auto none = cli.Get("/v1/jobs/0123456789abcdef0123456789abcdef/view.pdf");
   ASSERT_TRUE(none);
   EXPECT_EQ(none->status, 404);
+}
+
+// Issue 11: tone and ink-from-colour reach the render of a coloured job (a vertex-coloured PLY,
+// black where x < 0): each circle of view.svg gets its own fill, the tones draw different stipples,
+// a bad tone is a 400 problem.
+TEST_F(ViewExportTest, ToneAndInkFromColourDriveTheViewsOfAColouredJob) {
+  auto cli = server_->client();
+  const fs::path ply = write_coloured_ply(dir_ / "colour", 2);
+  auto r = upload(cli, read_file(ply), "c.ply", R"({"points":3000,"seed":4})");
+  ASSERT_TRUE(r);
+  const nlohmann::json job = wait_for_job(*server_, nlohmann::json::parse(r->body)["id"]);
+  ASSERT_EQ(job["status"], "succeeded") << job.dump();
+  const std::string base = "/v1/jobs/" + job["id"].get<std::string>() + "/view.svg?width=200";
+  auto count = [](const std::string& text, const std::string& needle) {
+    size_t n = 0;
+    for (size_t at = text.find(needle); at != std::string::npos; at = text.find(needle, at + 1)) ++n;
+    return n;
+  };
+  auto coloured = cli.Get((base + "&ink-from-colour=1").c_str());
+  ASSERT_TRUE(coloured);
+  ASSERT_EQ(coloured->status, 200) << coloured->body;
+  const size_t circles = count(coloured->body, "<circle");
+  EXPECT_GT(circles, 100u);
+  EXPECT_EQ(count(coloured->body, " fill=\"#"), circles + 2);  // + the paper and the group
+  auto colour = cli.Get((base + "&tone=colour").c_str());
+  auto lighting = cli.Get((base + "&tone=lighting").c_str());
+  ASSERT_TRUE(colour && lighting);
+  ASSERT_EQ(colour->status, 200);
+  ASSERT_EQ(lighting->status, 200);
+  EXPECT_NE(colour->get_header_value("ETag"), lighting->get_header_value("ETag"));
+  EXPECT_NE(count(colour->body, "<circle"), count(lighting->body, "<circle"));
+  auto bad = cli.Get((base + "&tone=dark").c_str());
+  ASSERT_TRUE(bad);
+  EXPECT_EQ(bad->status, 400);
+  EXPECT_EQ(bad->get_header_value("Content-Type"), "application/problem+json");
 }
 
 TEST_F(ViewExportTest, OneReaderCannotMakeTheServerRenderWithoutBound) {
