@@ -10,9 +10,11 @@
 namespace stipple::gltf_detail {
 namespace {
 
-constexpr int kFloat = TINYGLTF_COMPONENT_TYPE_FLOAT;
-constexpr int kUbyte = TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE;
-constexpr int kUshort = TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT;
+// The component types of colours and texture coordinates (named apart from gltf_animation.cpp's
+// constants: the sanitizer's unity build puts both files in one translation unit).
+const std::vector<int> kColourComponents = {TINYGLTF_COMPONENT_TYPE_FLOAT,
+                                            TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE,
+                                            TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT};
 
 // The KHR_texture_transform of a texture reference: uv' = T * R * S * uv (the extension's order).
 struct UvTransform {
@@ -140,7 +142,7 @@ std::vector<std::array<float, 2>> ColourReader::texcoords(const tinygltf::Primit
   auto it = p.attributes.find(key);
   if (set < 0 || it == p.attributes.end())
     fail(name_, at + " has a baseColorTexture on " + key + ", which the primitive lacks");
-  const auto uv = read_floats(m_, it->second, {key.c_str(), 2, {kFloat, kUbyte, kUshort}}, name_);
+  const auto uv = read_floats(m_, it->second, {key.c_str(), 2, kColourComponents}, name_);
   if (uv.size() != 2 * n) fail(name_, at + ": " + key + " count differs from POSITION");
   const double c = std::cos(tr.rotation), s = std::sin(tr.rotation);
   std::vector<std::array<float, 2>> st(n);
@@ -177,7 +179,7 @@ void ColourReader::add_primitive(const tinygltf::Primitive& p, const std::string
   if (ca >= 0) {
     accessor_count(m_, ca, "COLOR_0", name_);
     comps = m_.accessors[size_t(ca)].type == TINYGLTF_TYPE_VEC4 ? 4 : 3;
-    rgb = read_floats(m_, ca, {"COLOR_0", comps, {kFloat, kUbyte, kUshort}}, name_);
+    rgb = read_floats(m_, ca, {"COLOR_0", comps, kColourComponents}, name_);
     if (rgb.size() != size_t(comps) * n) fail(name_, at + ": COLOR_0 count differs from POSITION");
   }
   int32_t tex = -1;
