@@ -18,6 +18,8 @@ stipple::GltfReadParams fuzz_params() {
   p.max_file_bytes = 1 << 20;
   p.max_json_bytes = 1 << 20;
   p.max_triangles = 1 << 20;
+  p.texture.max_pixels = 1 << 16;  // images (issue 11)
+  p.max_texture_pixels = 1 << 18;
   return p;
 }
 
@@ -38,6 +40,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     for (const auto& t : s.triangles)
       for (uint32_t v : t)
         if (v >= s.positions.size()) std::abort();
+    // Colour (issue 11): per corner of every triangle, or none; texture indices that exist.
+    const stipple::SurfaceColour& c = s.colour;
+    if (!c.empty() && c.corner_rgb.size() != 3 * s.triangles.size()) std::abort();
+    if (!c.triangle_texture.empty() && (c.triangle_texture.size() != s.triangles.size() ||
+                                        c.corner_st.size() != c.corner_rgb.size()))
+      std::abort();
+    for (int32_t tex : c.triangle_texture)
+      if (tex >= int32_t(c.textures.size())) std::abort();
   } catch (const stipple::Error&) {
     // refused: fine
   }
