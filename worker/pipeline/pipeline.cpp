@@ -137,10 +137,27 @@ nlohmann::json write_tile_files(const PointHierarchy& points, const HierarchyInf
   write_tiles(tiles, dir);
   uint64_t bytes = 0;
   for (const TileFile& f : tiles.files) bytes += f.bytes.size();
-  return {{"tiles", tiles.files.size()},
-          {"bytes", bytes},
-          {"root_bytes", tiles.files.front().bytes.size()},
-          {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()}};
+  return {
+      {"tiles", tiles.files.size()},
+      {"bytes", bytes},
+      {"root_bytes", tiles.files.front().bytes.size()},
+      {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()}};
+}
+
+// Renderers cull stipples whose normal faces away, so normals must point outwards. Meshes wound
+// clockwise (the horse is) get every point normal flipped; `face`/uv still refer to the input.
+// Then (issue 11) the albedo at every point, stored as the optional albedo/colour attributes.
+void orient_and_colour(const LoadResult& loaded, PointHierarchy& points, nlohmann::json& stats) {
+  const bool inward = signed_volume6(loaded.mesh) < 0;
+  if (inward) {
+    for (auto& n : points.normal) n = {-n[0], -n[1], -n[2]};
+  }
+  stats["normals_flipped"] = inward;
+  if (!loaded.colour.empty()) {
+    colour_points(loaded.colour, points);
+    stats["colour"] = {{"textures", loaded.colour.textures.size()},
+                       {"textured", !loaded.colour.triangle_texture.empty()}};
+  }
 }
 
 }  // namespace
@@ -171,19 +188,7 @@ PipelineResult run_pipeline(const PipelineInput& input, const JobOptions& option
     throw Unsupported("unknown method '" + options.method + "'");
   }
 
-  // Renderers cull stipples whose normal faces away, so normals must point outwards. Meshes wound
-  // clockwise (the horse is) get every point normal flipped; `face`/uv still refer to the input.
-  const bool inward = signed_volume6(loaded.mesh) < 0;
-  if (inward) {
-    for (auto& n : points.normal) n = {-n[0], -n[1], -n[2]};
-  }
-  stats["input"]["normals_flipped"] = inward;
-  if (!loaded.colour.empty()) {
-    // Issue 11: the albedo at every point, stored as the optional albedo/colour attributes.
-    colour_points(loaded.colour, points);
-    stats["input"]["colour"] = {{"textures", loaded.colour.textures.size()},
-                                {"textured", !loaded.colour.triangle_texture.empty()}};
-  }
+  orient_and_colour(loaded, points, stats["input"]);
 
   clock.begin("output");
   HierarchyInfo info;
