@@ -1,5 +1,10 @@
 #include "format/draco_codec.h"
 
+#include <new>
+#include <stdexcept>
+
+#include <draco/compression/decode.h>
+
 namespace stipple::draco_codec {
 
 void check_bits(const char* name, int bits) {
@@ -105,6 +110,37 @@ double need_double(const draco::Metadata& md, const char* key) {
   double v = 0;
   if (!md.GetEntryDouble(key, &v)) corrupt(std::string("missing metadata '") + key + "'");
   return v;
+}
+
+namespace {
+
+template <class Decode>
+auto run_decoder(std::span<const char> bytes, Decode decode) {
+  draco::DecoderBuffer buf;
+  buf.Init(bytes.data(), bytes.size());
+  draco::Decoder decoder;
+  try {
+    auto result = decode(decoder, buf);
+    if (!result.ok()) corrupt("corrupt Draco data: " + result.status().error_msg_string());
+    return std::move(result).value();
+  } catch (const std::bad_alloc&) {
+    corrupt("corrupt Draco data (allocation failed)");
+  } catch (const std::length_error&) {
+    corrupt("corrupt Draco data (bad length)");
+  }
+}
+
+}  // namespace
+
+std::unique_ptr<draco::PointCloud> decode_point_cloud_checked(std::span<const char> bytes) {
+  return run_decoder(bytes, [](draco::Decoder& d, draco::DecoderBuffer& b) {
+    return d.DecodePointCloudFromBuffer(&b);
+  });
+}
+
+std::unique_ptr<draco::Mesh> decode_mesh_checked(std::span<const char> bytes) {
+  return run_decoder(
+      bytes, [](draco::Decoder& d, draco::DecoderBuffer& b) { return d.DecodeMeshFromBuffer(&b); });
 }
 
 }  // namespace stipple::draco_codec

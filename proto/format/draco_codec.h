@@ -4,12 +4,14 @@
 // access.
 #include <cstdint>
 #include <cstring>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
 
 #include <draco/attributes/geometry_attribute.h>
 #include <draco/core/encoder_buffer.h>
+#include <draco/mesh/mesh.h>
 #include <draco/metadata/metadata.h>
 
 #include "errors/errors.h"
@@ -93,5 +95,10 @@ void read_attribute_header(ByteReader& r, std::span<const AttributeSpec> require
 std::string need_string(const draco::Metadata& md, const char* key);
 int32_t need_int(const draco::Metadata& md, const char* key);
 double need_double(const draco::Metadata& md, const char* key);
+
+// Draco's decoder on bytes a precheck has walked: its errors, and the allocation failures a corrupt
+// file can still cause, become InvalidInput "corrupt Draco data ...".
+std::unique_ptr<draco::PointCloud> decode_point_cloud_checked(std::span<const char> bytes);
+std::unique_ptr<draco::Mesh> decode_mesh_checked(std::span<const char> bytes);
 
 }  // namespace stipple::draco_codec

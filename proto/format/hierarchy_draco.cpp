@@ -97,18 +97,7 @@ void precheck_point_cloud(std::span<const char> bytes) {
 
 std::unique_ptr<draco::PointCloud> decode_point_cloud(std::span<const char> bytes) {
   precheck_point_cloud(bytes);
-  draco::DecoderBuffer buf;
-  buf.Init(bytes.data(), bytes.size());
-  draco::Decoder decoder;
-  try {
-    auto result = decoder.DecodePointCloudFromBuffer(&buf);
-    if (!result.ok()) corrupt("corrupt Draco data: " + result.status().error_msg_string());
-    return std::move(result).value();
-  } catch (const std::bad_alloc&) {
-    corrupt("corrupt Draco data (allocation failed)");
-  } catch (const std::length_error&) {
-    corrupt("corrupt Draco data (bad length)");
-  }
+  return decode_point_cloud_checked(bytes);
 }
 
 // The geometry metadata of hierarchy.drc (proto/hierarchy-format.md).

@@ -30,18 +30,7 @@ std::unique_ptr<draco::PointCloud> decode_tile_cloud(std::span<const char> bytes
   const int32_t n = r.fixed<int32_t>("point count");
   if (n < 1 || n > kMaxTilePoints) corrupt("tile point count out of range");
   read_attribute_header(r, kTileAttributes, 2);
-  draco::DecoderBuffer buf;
-  buf.Init(bytes.data(), bytes.size());
-  draco::Decoder decoder;
-  try {
-    auto result = decoder.DecodePointCloudFromBuffer(&buf);
-    if (!result.ok()) corrupt("corrupt Draco data: " + result.status().error_msg_string());
-    return std::move(result).value();
-  } catch (const std::bad_alloc&) {
-    corrupt("corrupt Draco data (allocation failed)");
-  } catch (const std::length_error&) {
-    corrupt("corrupt Draco data (bad length)");
-  }
+  return decode_point_cloud_checked(bytes);
 }
 
 void read_tile_colour(const draco::PointCloud& pc, const draco::GeometryMetadata& md,

@@ -114,19 +114,7 @@ std::vector<char> encode_mesh_drc(const TriangleMesh& m, const DracoParams& p) {
 
 TriangleMesh decode_mesh_drc(std::span<const char> bytes) {
   precheck_mesh(bytes);
-  draco::DecoderBuffer buf;
-  buf.Init(bytes.data(), bytes.size());
-  draco::Decoder decoder;
-  std::unique_ptr<draco::Mesh> mesh;
-  try {
-    auto result = decoder.DecodeMeshFromBuffer(&buf);
-    if (!result.ok()) corrupt("corrupt Draco data: " + result.status().error_msg_string());
-    mesh = std::move(result).value();
-  } catch (const std::bad_alloc&) {
-    corrupt("corrupt Draco data (allocation failed)");
-  } catch (const std::length_error&) {
-    corrupt("corrupt Draco data (bad length)");
-  }
+  const std::unique_ptr<draco::Mesh> mesh = decode_mesh_checked(bytes);
   const draco::GeometryMetadata* md = mesh->GetMetadata();
   if (!md) corrupt("Draco file has no metadata (not a mesh.drc)");
   if (need_string(*md, "format") != kMeshFormatName) corrupt("Draco file is not a stipple mesh");
