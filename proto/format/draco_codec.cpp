@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include <draco/compression/decode.h>
+#include <draco/metadata/geometry_metadata.h>
 
 namespace stipple::draco_codec {
 
@@ -141,6 +142,34 @@ std::unique_ptr<draco::PointCloud> decode_point_cloud_checked(std::span<const ch
 std::unique_ptr<draco::Mesh> decode_mesh_checked(std::span<const char> bytes) {
   return run_decoder(
       bytes, [](draco::Decoder& d, draco::DecoderBuffer& b) { return d.DecodeMeshFromBuffer(&b); });
+}
+
+void read_colour_attributes(const draco::PointCloud& pc, const draco::GeometryMetadata& md,
+                            uint32_t first_optional, PointHierarchy& h) {
+  const size_t n = h.size();
+  for (int32_t a = 0; a < pc.num_attributes(); ++a) {
+    const draco::PointAttribute* att = pc.attribute(a);
+    if (!att || att->unique_id() < first_optional) continue;
+    const draco::AttributeMetadata* am =
+        md.GetAttributeMetadataByUniqueId(static_cast<int32_t>(att->unique_id()));
+    std::string name;
+    if (!am || !am->GetEntryString("name", &name)) continue;
+    const int comps = name == "albedo" ? 1 : name == "colour" ? 3 : 0;
+    if (comps == 0) continue;
+    if (att->data_type() != draco::DT_UINT8 || att->num_components() != comps)
+      corrupt("Draco attribute '" + name + "' is not uint8 x" + std::to_string(comps));
+    if (att->size() < n) corrupt("Draco attribute has too few values");
+    uint8_t* dst = nullptr;
+    if (comps == 1) {
+      h.albedo.resize(n);
+      dst = h.albedo.data();
+    } else {
+      h.colour.resize(n);
+      dst = h.colour.data()->data();
+    }
+    for (size_t i = 0; i < n; ++i)
+      att->GetMappedValue(draco::PointIndex(static_cast<uint32_t>(i)), dst + i * size_t(comps));
+  }
 }
 
 }  // namespace stipple::draco_codec

@@ -12,9 +12,11 @@
 #include <draco/attributes/geometry_attribute.h>
 #include <draco/core/encoder_buffer.h>
 #include <draco/mesh/mesh.h>
+#include <draco/metadata/geometry_metadata.h>
 #include <draco/metadata/metadata.h>
 
 #include "errors/errors.h"
+#include "format/hierarchy.h"
 
 namespace stipple::draco_codec {
 
@@ -100,5 +102,11 @@ double need_double(const draco::Metadata& md, const char* key);
 // file can still cause, become InvalidInput "corrupt Draco data ...".
 std::unique_ptr<draco::PointCloud> decode_point_cloud_checked(std::span<const char> bytes);
 std::unique_ptr<draco::Mesh> decode_mesh_checked(std::span<const char> bytes);
+
+// Fills h.albedo / h.colour (h.size() values each) from the optional attributes of `pc` whose
+// metadata name in `md` says so (unique ids from `first_optional` on); other names are ignored.
+// InvalidInput when such an attribute is not uint8 of 1 / 3 components or has too few values.
+void read_colour_attributes(const draco::PointCloud& pc, const draco::GeometryMetadata& md,
+                            uint32_t first_optional, PointHierarchy& h);
 
 }  // namespace stipple::draco_codec

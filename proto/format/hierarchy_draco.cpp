@@ -52,36 +52,6 @@ std::vector<OptionalAttribute> colour_attributes(const PointHierarchy& h) {
   return out;
 }
 
-// Fills h.albedo / h.colour from the optional attributes named so (of the right type); other
-// names are ignored.
-void read_colour_attributes(const draco::PointCloud& pc, const draco::GeometryMetadata& md,
-                            PointHierarchy& h) {
-  const size_t n = h.size();
-  for (int32_t a = 0; a < pc.num_attributes(); ++a) {
-    const draco::PointAttribute* att = pc.attribute(a);
-    if (!att || att->unique_id() < static_cast<uint32_t>(kAttributeCount)) continue;
-    const draco::AttributeMetadata* am =
-        md.GetAttributeMetadataByUniqueId(static_cast<int32_t>(att->unique_id()));
-    std::string name;
-    if (!am || !am->GetEntryString("name", &name)) continue;
-    const int comps = name == "albedo" ? 1 : name == "colour" ? 3 : 0;
-    if (comps == 0) continue;
-    if (att->data_type() != draco::DT_UINT8 || att->num_components() != comps)
-      corrupt("Draco attribute '" + name + "' is not uint8 x" + std::to_string(comps));
-    if (att->size() < n) corrupt("Draco attribute has too few values");
-    uint8_t* dst = nullptr;
-    if (comps == 1) {
-      h.albedo.resize(n);
-      dst = h.albedo.data();
-    } else {
-      h.colour.resize(n);
-      dst = h.colour.data()->data();
-    }
-    for (size_t i = 0; i < n; ++i)
-      att->GetMappedValue(draco::PointIndex(static_cast<uint32_t>(i)), dst + i * size_t(comps));
-  }
-}
-
 void precheck_point_cloud(std::span<const char> bytes) {
   ByteReader r(bytes);
   read_draco_header(r, 0);
@@ -254,7 +224,7 @@ DecodedHierarchy decode_hierarchy_drc(std::span<const char> bytes) {
   }
   const std::string problem = find_hierarchy_problem(h, /*check_order=*/true);
   if (!problem.empty()) corrupt("not a valid hierarchy: " + problem);
-  read_colour_attributes(*pc, *md, h);
+  read_colour_attributes(*pc, *md, uint32_t(kAttributeCount), h);
 
   HierarchyInfo& info = d.info;
   std::vector<int32_t> counts;

@@ -33,32 +33,6 @@ std::unique_ptr<draco::PointCloud> decode_tile_cloud(std::span<const char> bytes
   return decode_point_cloud_checked(bytes);
 }
 
-void read_tile_colour(const draco::PointCloud& pc, const draco::GeometryMetadata& md,
-                      PointHierarchy& h) {
-  const size_t n = h.size();
-  for (int32_t a = kTileAttributeCount; a < pc.num_attributes(); ++a) {
-    const draco::PointAttribute* att = pc.attribute(a);
-    const draco::AttributeMetadata* am =
-        att ? md.GetAttributeMetadataByUniqueId(int32_t(att->unique_id())) : nullptr;
-    std::string name;
-    if (!am || !am->GetEntryString("name", &name)) continue;
-    const int comps = name == "albedo" ? 1 : name == "colour" ? 3 : 0;
-    if (comps == 0) continue;
-    if (att->data_type() != draco::DT_UINT8 || att->num_components() != comps || att->size() < n)
-      corrupt("tile attribute '" + name + "' is not uint8 x" + std::to_string(comps));
-    uint8_t* dst = nullptr;
-    if (comps == 1) {
-      h.albedo.resize(n);
-      dst = h.albedo.data();
-    } else {
-      h.colour.resize(n);
-      dst = h.colour.data()->data();
-    }
-    for (size_t i = 0; i < n; ++i)
-      att->GetMappedValue(draco::PointIndex{static_cast<uint32_t>(i)}, dst + i * size_t(comps));
-  }
-}
-
 // ---- index.json --------------------------------------------------------------------------------
 
 json floats3(const std::array<float, 3>& a) { return json::array({a[0], a[1], a[2]}); }
@@ -236,7 +210,7 @@ DecodedTile decode_tile(std::span<const char> bytes) {
   const int lmin = need_int(*md, "level_min"), lmax = need_int(*md, "level_max");
   for (int32_t l : h.level)
     if (l < lmin || l > lmax) corrupt("tile level outside its level range");
-  read_tile_colour(*pc, *md, h);
+  read_colour_attributes(*pc, *md, uint32_t(kTileAttributeCount), h);
   return d;
 }
 
