@@ -17,7 +17,7 @@ import meshFrag from '@shaders/mesh.frag?raw';
 import type { DecodedHierarchy } from '../draco/decode';
 import { fadeFromLevelCounts } from '../lod';
 import type { ViewerSettings } from '../options';
-import { compile, hexToRgb, lightDirection, type Program } from '../viewer/renderer';
+import { compile, hexToRgb, lightDirection, setStippleFrameUniforms, type Program } from '../viewer/renderer';
 import type { SceneGlb } from './gltf';
 import { CORNER_COLUMNS, evaluatePose, fillCorners, twiceAreas, type Pose } from './pose';
 
@@ -290,15 +290,7 @@ export class SceneRenderer {
     const u = (name: string) => p.uniforms.get(name) ?? null;
     gl.useProgram(p.program);
     this.setCommon(p, camera, light);
-    const eye = camera.getWorldPosition(new THREE.Vector3());
-    gl.uniform3f(u('u_camera_position'), eye.x, eye.y, eye.z);
-    gl.uniform2f(u('u_viewport'), w, h);
-    gl.uniform1f(u('u_gamma'), 1 / s.darkness);
-    gl.uniform1f(u('u_saturation'), s.saturation);
-    gl.uniform1f(u('u_max_size'), s.maxSize);
-    gl.uniform1f(u('u_fade'), this.fade);
-    gl.uniform1i(u('u_silhouettes'), s.silhouettes ? 1 : 0);
-    gl.uniform1f(u('u_silhouette_threshold'), 0.3);
+    setStippleFrameUniforms(gl, p, camera.getWorldPosition(new THREE.Vector3()), w, h, s, this.fade);
     gl.uniform3fv(u('u_stipple_color'), hexToRgb(s.stippleColor));
     gl.uniform1i(u('u_tone'), 0);
     gl.uniform1i(u('u_ink_from_colour'), 0);

@@ -67,6 +67,30 @@ export function hexToRgb(hex: string): [number, number, number] {
 // Light direction (towards the light) from angles relative to the camera: azimuth turns it to the
 // right of the view direction, elevation lifts it above the view's horizon. Camera-relative so the
 // light stays where the user set it while orbiting (the tone follows the view, like a headlamp).
+/**
+ * The stipple program's per-frame uniforms that depend only on the camera, the viewport and the
+ * settings: one place for every renderer of stipple.vert (the mesh viewer and the scene viewer).
+ */
+export function setStippleFrameUniforms(
+  gl: WebGL2RenderingContext,
+  p: Program,
+  eye: THREE.Vector3,
+  width: number,
+  height: number,
+  s: ViewerSettings,
+  fade: number,
+): void {
+  const u = (name: string) => p.uniforms.get(name) ?? null;
+  gl.uniform3f(u('u_camera_position'), eye.x, eye.y, eye.z);
+  gl.uniform2f(u('u_viewport'), width, height);
+  gl.uniform1f(u('u_gamma'), 1 / s.darkness);
+  gl.uniform1f(u('u_saturation'), s.saturation);
+  gl.uniform1f(u('u_max_size'), s.maxSize);
+  gl.uniform1f(u('u_fade'), fade);
+  gl.uniform1i(u('u_silhouettes'), s.silhouettes ? 1 : 0);
+  gl.uniform1f(u('u_silhouette_threshold'), SILHOUETTE_THRESHOLD);
+}
+
 export function lightDirection(camera: THREE.Camera, azimuthDeg: number, elevationDeg: number): THREE.Vector3 {
   const az = (azimuthDeg * Math.PI) / 180;
   const el = (elevationDeg * Math.PI) / 180;
@@ -253,14 +277,7 @@ export class StippleRenderer {
       gl.useProgram(p.program);
       this.setCommon(p, camera, light);
       const eye = camera.getWorldPosition(new THREE.Vector3());
-      gl.uniform3f(u('u_camera_position'), eye.x, eye.y, eye.z);
-      gl.uniform2f(u('u_viewport'), w, h);
-      gl.uniform1f(u('u_gamma'), 1 / s.darkness);
-      gl.uniform1f(u('u_saturation'), s.saturation);
-      gl.uniform1f(u('u_max_size'), s.maxSize);
-      gl.uniform1f(u('u_fade'), this.fade);
-      gl.uniform1i(u('u_silhouettes'), s.silhouettes ? 1 : 0);
-      gl.uniform1f(u('u_silhouette_threshold'), SILHOUETTE_THRESHOLD);
+      setStippleFrameUniforms(gl, p, eye, w, h, s, this.fade);
       gl.uniform1i(u('u_cull_back'), opaque ? 1 : 0);
       gl.uniform3fv(u('u_stipple_color'), ink);
       this.colourLayer.setUniforms(gl, p.uniforms, this.colourSettings);
