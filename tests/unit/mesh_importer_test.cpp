@@ -7,8 +7,10 @@
 #include <cstdint>
 #include <cstdio>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "mesh/mesh_importer.h"
 #include "mesh/mesh_loader.h"
 #include "mesh_test_util.h"
 
@@ -110,6 +112,61 @@ TEST_F(MeshImporterTest, LargeObjPolygonIsAStripToo) {
   EXPECT_TRUE(all_face_up(r.mesh));
 }
 
+// A disk of n triangles around one centre vertex, written face by face (OBJ); shuffled with a
+// fixed seed, the faces arrive in no order around the centre.
+std::string fan_obj(int n, bool shuffled) {
+  std::string obj = "v 0 0 0\n";
+  for (int i = 0; i < n; ++i) {
+    const double a = 2 * kPi * i / n;
+    obj += "v " + num(std::cos(a)) + " " + num(std::sin(a)) + " 0\n";
+  }
+  std::vector<int> order(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) order[size_t(i)] = i;
+  uint64_t state = 12345;
+  for (size_t i = order.size(); shuffled && i > 1; --i) {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    std::swap(order[i - 1], order[size_t((state >> 33) % i)]);
+  }
+  for (int i : order)
+    obj.append("f 1 ")
+        .append(std::to_string(2 + i))
+        .append(" ")
+        .append(std::to_string(2 + (i + 1) % n))
+        .append("\n");
+  return obj;
+}
+
+// It used to cost n^2 / 2 edge steps in OpenMesh's add_face (minutes at this size).
+TEST_F(MeshImporterTest, SplitsAOneVertexFanOf200000TrianglesIntoWedges) {
+  const int n = 200000;
+  LoadResult r = load_mesh(write("fan.obj", fan_obj(n, false)));
+  EXPECT_EQ(r.stats.triangles, n);
+  EXPECT_EQ(r.stats.faces_repaired, 0);
+  EXPECT_EQ(r.stats.vertices_split, (n + 1023) / 1024 - 1);
+  EXPECT_LE(max_triangles_per_corner(r.mesh), size_t(kMaxTrianglesPerVertex));
+  EXPECT_TRUE(all_face_up(r.mesh));
+  EXPECT_NEAR(r.stats.surface_area, 0.5 * n * std::sin(2 * kPi / n), 1e-4);
+  // Every copy of the centre sits at the centre.
+  size_t at_centre = 0;
+  for (const auto& p : r.mesh.positions) at_centre += p[0] == 0 && p[1] == 0 && p[2] == 0;
+  EXPECT_EQ(at_centre, size_t(r.stats.vertices_split + 1));
+
+  LoadResult s = load_mesh(write("shuffled.obj", fan_obj(50000, true)));
+  EXPECT_EQ(s.stats.triangles, 50000);
+  EXPECT_LE(max_triangles_per_corner(s.mesh), size_t(kMaxTrianglesPerVertex));
+  EXPECT_TRUE(all_face_up(s.mesh));
+}
+
+TEST_F(MeshImporterTest, KeepsAVertexOf1024TrianglesWhole) {
+  const int n = int(kMaxTrianglesPerVertex);
+  LoadResult r = load_mesh(write("fan.obj", fan_obj(n, false)));
+  EXPECT_EQ(r.stats.vertices_split, 0);
+  ASSERT_EQ(r.mesh.triangles.size(), size_t(n));
+  for (size_t k = 0; k < r.mesh.triangles.size(); ++k)
+    EXPECT_EQ(r.mesh.triangles[k],
+              (std::array<uint32_t, 3>{0, uint32_t(1 + k), uint32_t(1 + (k + 1) % n)}));
+}
+
 // A face declaring two billion corners but giving three: refused from the bytes left, before a
 // reader pushes two billion indices (it used to run 104 s and take 8.4 GB, then succeed).
 TEST_F(MeshImporterTest, RefusesAFaceDeclaringMoreCornersThanTheFileHolds) {
@@ -127,8 +184,8 @@ TEST_F(MeshImporterTest, RefusesAFaceDeclaringMoreCornersThanTheFileHolds) {
   const std::string header =
       "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
       "element face 1\nproperty list uint int vertex_indices\nend_header\n";
-  m = invalid_message(write("a.ply", "ply\nformat ascii 1.0\n" + header + verts +
-                                         "2000000000 0 1 2\n"));
+  m = invalid_message(
+      write("a.ply", "ply\nformat ascii 1.0\n" + header + verts + "2000000000 0 1 2\n"));
   EXPECT_TRUE(contains(m, "list of 2000000000 items")) << m;
   std::string ply = "ply\nformat binary_little_endian 1.0\n" + header;
   append_floats(ply, {0, 0, 0, 1, 0, 0, 0, 1, 0});

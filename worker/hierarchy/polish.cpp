@@ -126,7 +126,6 @@ void repel(const SurfaceWalker& walker, std::vector<SurfaceLocation>& loc,
 BoundaryWalls::BoundaryWalls(const SurfaceMesh& mesh, const std::vector<uint32_t>& edge_nb,
                              const std::vector<uint8_t>* skip) {
   if (skip && skip->size() != edge_nb.size()) skip = nullptr;
-  std::vector<Vec3> mid;
   for (size_t t = 0; t < mesh.triangles.size(); ++t)
     for (int i = 0; i < 3; ++i) {
       if (edge_nb[3 * t + size_t(i)] != kNoTriangle) continue;
@@ -140,10 +139,45 @@ BoundaryWalls::BoundaryWalls(const SurfaceMesh& mesh, const std::vector<uint32_t
       const Vec3 in = normalized((c - a) - e * (dot(c - a, e) / l2));
       if (sqnorm(in) == 0) continue;
       seg_.push_back({a, b, in});
-      mid.push_back((a + b) * 0.5);
-      half_length_ = std::max(half_length_, 0.5 * std::sqrt(l2));
     }
-  if (!seg_.empty()) mid_.build(mid, std::max(4 * half_length_, 1e-12));
+  if (!seg_.empty()) index_walls();
+}
+
+void BoundaryWalls::index_walls() {
+  // Pieces of at most 4 median wall lengths (longer while that would make over 2 pieces a wall):
+  // a query reaches out by the longest piece's half, so one long wall (the seam of a split fan)
+  // no longer widens every query.
+  std::vector<double> len(seg_.size());
+  for (size_t k = 0; k < seg_.size(); ++k) len[k] = norm(seg_[k].b - seg_[k].a);
+  std::vector<double> sorted = len;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  double piece = 4 * sorted[sorted.size() / 2];
+  auto pieces_of = [&](double l) { return std::max(1.0, std::ceil(l / piece)); };
+  for (;; piece *= 2) {
+    double total = 0;
+    for (double l : len) total += pieces_of(l);
+    if (total <= 2.0 * double(seg_.size())) break;
+  }
+  std::vector<Vec3> mid;
+  for (size_t k = 0; k < seg_.size(); ++k) {
+    const double n = pieces_of(len[k]);
+    const Vec3 e = seg_[k].b - seg_[k].a;
+    for (double j = 0; j < n; ++j) {
+      mid.push_back(seg_[k].a + e * ((j + 0.5) / n));
+      piece_wall_.push_back(uint32_t(k));
+    }
+    half_length_ = std::max(half_length_, 0.5 * len[k] / n);
+  }
+  Vec3 lo = mid[0], hi = mid[0];
+  for (const Vec3& m : mid) {
+    lo = {std::min(lo.x, m.x), std::min(lo.y, m.y), std::min(lo.z, m.z)};
+    hi = {std::max(hi.x, m.x), std::max(hi.y, m.y), std::max(hi.z, m.z)};
+  }
+  const double extent = norm(hi - lo);
+  for (double cell = std::max(4 * half_length_, 1e-12);; cell *= 2) {
+    mid_.emplace_back().build(mid, cell);
+    if (cell > extent) break;  // one cell holds every wall: no coarser grid is needed
+  }
 }
 
 bool BoundaryWalls::nearest(const Vec3& q, double r, Vec3& foot, Vec3& inward,
@@ -152,8 +186,15 @@ bool BoundaryWalls::nearest(const Vec3& q, double r, Vec3& foot, Vec3& inward,
   double best = r * r;  // squared
   const Wall* near = nullptr;
   Vec3 near_foot;
-  mid_.for_each_within(q, r + half_length_, [&](uint32_t k, double) {
-    const Wall& w = seg_[k];
+  const double reach = r + half_length_;
+  const SpatialHash* grid = &mid_.back();
+  for (const SpatialHash& g : mid_)
+    if (g.cell() >= reach) {
+      grid = &g;
+      break;
+    }
+  grid->for_each_within(q, reach, [&](uint32_t k, double) {
+    const Wall& w = seg_[piece_wall_[k]];
     if (normal && std::fabs(dot(w.inward, *normal)) > 0.5) return;
     const Vec3 e = w.b - w.a;
     const double t = std::clamp(dot(q - w.a, e) / sqnorm(e), 0.0, 1.0);

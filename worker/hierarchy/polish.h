@@ -51,9 +51,16 @@ class BoundaryWalls {
   struct Wall {
     Vec3 a, b, inward;  // end points; unit normal in the triangle's plane, pointing inside
   };
+  void index_walls();
+
   std::vector<Wall> seg_;
-  double half_length_ = 0;  // of the longest wall
-  SpatialHash mid_;         // wall midpoints
+  std::vector<uint32_t> piece_wall_;  // per piece of a wall: the wall
+  double half_length_ = 0;            // of the longest piece
+  // Piece midpoints in grids of cell 4 x half_length_ x 2^k: a query takes the finest grid whose
+  // cell covers its radius, so it visits at most 27 cells. One grid sized by the walls alone made
+  // a coarse level's query on a finely cut rim visit ~(r / wall)^3 cells (a 5,000-corner disk:
+  // minutes). Which grid answers does not change the result (candidates are filtered by distance).
+  std::vector<SpatialHash> mid_;
 };
 
 // One level's polish.

@@ -26,18 +26,25 @@ std::vector<uint32_t> edge_neighbours(const SurfaceMesh& mesh) {
     const int i = int(h % 3);
     return std::max(tr[(i + 1) % 3], tr[(i + 2) % 3]);
   };
-  for (size_t v = 0; v < nv; ++v)
-    for (uint32_t a = start[v]; a < start[v + 1]; ++a) {
-      const uint32_t ha = half[a], w = other(ha);
-      uint32_t match = kNoTriangle;
-      int count = 0;
-      for (uint32_t b = start[v]; b < start[v + 1]; ++b)
-        if (b != a && other(half[b]) == w) {
-          ++count;
-          match = half[b];
-        }
-      if (count == 1 && match / 3 != ha / 3) nb[ha] = match / 3;
+  // Sorted by the larger vertex, a bucket's half-edges of one edge stand together: an edge of
+  // exactly two (of different triangles) is manifold. (Comparing all pairs of a bucket was
+  // quadratic in a vertex's valence: minutes for a fan of 100,000 triangles.)
+  for (size_t v = 0; v < nv; ++v) {
+    const auto first = half.begin() + start[v], last = half.begin() + start[v + 1];
+    std::sort(first, last, [&](uint32_t a, uint32_t b) {
+      const uint32_t wa = other(a), wb = other(b);
+      return wa != wb ? wa < wb : a < b;
+    });
+    for (auto run = first; run != last;) {
+      auto end = run + 1;
+      while (end != last && other(*end) == other(*run)) ++end;
+      if (end - run == 2 && run[0] / 3 != run[1] / 3) {
+        nb[run[0]] = run[1] / 3;
+        nb[run[1]] = run[0] / 3;
+      }
+      run = end;
     }
+  }
   return nb;
 }
 

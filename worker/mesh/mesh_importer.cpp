@@ -65,6 +65,9 @@ OpenMesh::FaceHandle MeshImporter::add_triangle() {
     ++degenerate_dropped;
     return OpenMesh::FaceHandle();
   }
+  const std::array<uint32_t, 3> file_corners = {uint32_t(tri_[0].idx()), uint32_t(tri_[1].idx()),
+                                                uint32_t(tri_[2].idx())};
+  split_full_corners();
   const size_t before = mesh_.n_vertices();
   OpenMesh::FaceHandle fh = ImporterT::add_face(tri_);
   if (!fh.is_valid()) {
@@ -80,12 +83,29 @@ OpenMesh::FaceHandle MeshImporter::add_triangle() {
     vertices_duplicated += int64_t(mesh_.n_vertices() - before);
     triangles.push_back({uint32_t(before), uint32_t(before + 1), uint32_t(before + 2)});
   }
+  if (uses_.size() < mesh_.n_vertices()) uses_.resize(mesh_.n_vertices(), 0);
+  for (uint32_t v : triangles.back()) ++uses_[v];
   if (record_sources) {
     source_face.push_back(faces_seen - 1);
-    source_vertex.push_back(
-        {uint32_t(tri_[0].idx()), uint32_t(tri_[1].idx()), uint32_t(tri_[2].idx())});
+    source_vertex.push_back(file_corners);
   }
   return fh;
+}
+
+void MeshImporter::split_full_corners() {
+  for (auto& corner : tri_) {
+    const auto file_vertex = size_t(corner.idx());
+    if (file_vertex < copy_of_.size() && copy_of_[file_vertex] >= 0)
+      corner = OpenMesh::VertexHandle(copy_of_[file_vertex]);
+    if (size_t(corner.idx()) >= uses_.size() ||
+        uses_[size_t(corner.idx())] < kMaxTrianglesPerVertex)
+      continue;
+    const OpenMesh::Vec3f p = mesh_.point(corner);  // a copy: add_vertex may move the array
+    corner = mesh_.add_vertex(p);
+    if (copy_of_.size() <= file_vertex) copy_of_.resize(file_vertex + 1, -1);
+    copy_of_[file_vertex] = corner.idx();
+    ++vertices_split;
+  }
 }
 
 // Zero area up to rounding: twice the area is below 1e-12 x the squared longest edge (a sliver

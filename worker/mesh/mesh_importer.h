@@ -20,6 +20,14 @@ using LoaderPolyMesh = OpenMesh::PolyMesh_ArrayKernelT<>;
 // 29 s) where the strip, whose corners have at most four edges, costs n.
 inline constexpr size_t kMaxFanCorners = 32;
 
+// A vertex gets at most this many triangles; the next one gets a fresh copy of it (same
+// position), which takes the following triangles. For the same reason as above: add_face finds an
+// edge by walking every edge of its corner, so a file of n triangles around one vertex (a fan
+// written out face by face) cost n^2 / 2 steps. Above every valence a real mesh has (the pole of a
+// 1,024-segment sphere keeps its one vertex), so only such fans change: they become wedges of
+// 1,024 triangles whose shared edges are seams.
+inline constexpr uint32_t kMaxTrianglesPerVertex = 1024;
+
 // Records the triangles in file order as it goes, so the result needs no walk over the halfedge
 // structure. Never throws (OpenMesh's readers call it): the first problem goes to `error`.
 class MeshImporter final : public OpenMesh::IO::ImporterT<LoaderPolyMesh> {
@@ -39,7 +47,7 @@ class MeshImporter final : public OpenMesh::IO::ImporterT<LoaderPolyMesh> {
                           const std::vector<OpenMesh::Vec3f>&) override {}
 
   int64_t file_vertices = 0, faces_seen = 0, polygons_triangulated = 0, faces_repaired = 0,
-          vertices_duplicated = 0, degenerate_dropped = 0;
+          vertices_duplicated = 0, vertices_split = 0, degenerate_dropped = 0;
   std::vector<std::array<uint32_t, 3>> triangles;
   // Colour input (issue 11). With record_sources set, every kept triangle also records the file
   // face it came from (0-based among the faces handed in) and its file vertices (before a repair
@@ -54,9 +62,13 @@ class MeshImporter final : public OpenMesh::IO::ImporterT<LoaderPolyMesh> {
   // Adds the triangle in tri_ (dropped when degenerate); the handle, or invalid.
   OpenMesh::FaceHandle add_triangle();
   bool degenerate() const;
+  // Replaces each corner of tri_ that already has kMaxTrianglesPerVertex triangles by its copy.
+  void split_full_corners();
 
   LoaderPolyMesh& mesh_;
-  VHandles tri_;  // reused for every triangle: no allocation per face
+  VHandles tri_;                  // reused for every triangle: no allocation per face
+  std::vector<uint32_t> uses_;    // triangles per mesh vertex
+  std::vector<int32_t> copy_of_;  // per file vertex: the copy taking its triangles now, or -1
 };
 
 }  // namespace stipple

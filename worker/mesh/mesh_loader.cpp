@@ -20,11 +20,11 @@
 #include <vector>
 
 #include "errors/errors.h"
+#include "format/mesh_formats.h"
 #include "mesh/mesh_importer.h"
 #include "mesh/mesh_prescan.h"
 #include "mesh/obj_appearance.h"
 #include "mesh/ply_mesh_reader.h"
-#include "format/mesh_formats.h"
 
 namespace stipple {
 namespace {
@@ -293,6 +293,7 @@ LoadResult load_mesh(const fs::path& path, const LoadParams& params) {
   s.polygons_triangulated = importer.polygons_triangulated;
   s.faces_repaired = importer.faces_repaired;
   s.vertices_duplicated = importer.vertices_duplicated;
+  s.vertices_split = importer.vertices_split;
   s.degenerate_dropped = importer.degenerate_dropped + expected.skipped;
   compact(poly, std::move(importer.triangles), result.mesh);
   measure(result.mesh, s);

@@ -32,6 +32,7 @@ struct LoadStats {
   int64_t polygons_triangulated = 0;  // faces with more than 3 corners
   int64_t faces_repaired = 0;         // faces OpenMesh rejected (complex edges) and we re-added
   int64_t vertices_duplicated = 0;    // copies made for that repair
+  int64_t vertices_split = 0;         // copies of vertices in over kMaxTrianglesPerVertex triangles
   int64_t degenerate_dropped = 0;     // zero-area triangles dropped
   double surface_area = 0.0;
   std::array<float, 3> bbox_min{}, bbox_max{};
@@ -53,6 +54,8 @@ struct LoadResult {
 // - the triangles form a valid OpenMesh halfedge mesh (manifold with boundary): a triangle that
 //   OpenMesh rejects (complex edge, complex vertex) is kept with its own copies of its corners and
 //   counted in faces_repaired / vertices_duplicated, so no face of the file is lost;
+// - no vertex is in more than kMaxTrianglesPerVertex (1,024) triangles: later ones go to a copy
+//   of it, counted in vertices_split (time linear in the triangles of a fan);
 // - triangles keep the order of the file; vertices no triangle uses are removed, the others keep
 //   their order (duplicates for the repair come after the file's vertices);
 // - every coordinate is finite and the bounding box has at least two non-zero extents.

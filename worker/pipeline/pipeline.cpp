@@ -32,6 +32,7 @@ nlohmann::json load_stats_json(const LoadStats& s, const fs::path& path) {
           {"polygons_triangulated", s.polygons_triangulated},
           {"faces_repaired", s.faces_repaired},
           {"vertices_duplicated", s.vertices_duplicated},
+          {"vertices_split", s.vertices_split},
           {"degenerate_dropped", s.degenerate_dropped},
           {"surface_area", s.surface_area},
           {"bbox_min", s.bbox_min},
