@@ -47,7 +47,9 @@ set(web_sources
   src/pages/jobs.ts
   src/pages/viewer.ts
   src/pages/local.ts
+  src/pages/view_page.ts
   src/viewer/edges.ts
+  src/viewer/gl.ts
   src/viewer/renderer.ts
   src/viewer/export_menu.ts
   src/scene/gltf.ts

@@ -15,6 +15,11 @@ export function h<K extends keyof HTMLElementTagNameMap>(
   return el;
 }
 
+// A labelled form field: the label's text, the input, and an optional element after it.
+export function field(label: string, input: HTMLElement, extra?: HTMLElement | null): HTMLLabelElement {
+  return h('label', { class: 'field' }, h('span', { text: label }), input, extra ?? null);
+}
+
 export function formatTime(v: string | number | undefined): string {
   if (v === undefined || v === null || v === '' || v === 0) return '';
   const d = typeof v === 'number' ? new Date(v > 1e12 ? v : v * 1000) : new Date(v);

@@ -3,7 +3,6 @@
 // a time slider and the speed. Clip, time, playing, speed, styles, camera and drawing settings
 // live in the URL (replaceState), so the address is a shareable link.
 import * as THREE from 'three';
-import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import type { ApiClient } from '../api';
 import { decodeHierarchyInWorker } from '../draco/client';
 import { parseCamera, parseViewerSettings, serializeViewState, type CameraState, type ViewerSettings } from '../options';
@@ -12,9 +11,9 @@ import { evaluatePose } from '../scene/pose';
 import { OBJECT_STYLES, SceneRenderer, type ObjectStyle, type SceneFrameStats } from '../scene/scene_renderer';
 import { advance, parseSceneState, serializeSceneState, type SceneInfo, type SceneState } from '../scene/scene_state';
 import { hexToRgb } from '../viewer/renderer';
-import { h } from './dom';
+import { field, h } from './dom';
+import { cameraHook, closeView, HashSaver, observeResize, OrbitView, viewShell } from './view_page';
 
-const FOV = 35;
 const BOX_SAMPLES = 33; // as the C++ clip_box: the camera frames the scene at every time
 
 // Test and automation hook of the scene viewer (window.stippler.scene).
@@ -65,20 +64,20 @@ function sceneBox(s: SceneGlb): THREE.Box3 {
 export function sceneViewerPage(root: HTMLElement, api: ApiClient, id: string, query: URLSearchParams): () => void {
   let settings: ViewerSettings = parseViewerSettings(query);
   const initialCamera = parseCamera(query);
-  const status = h('p', { class: 'status', role: 'status', 'aria-live': 'polite', text: 'Loading the scene…' });
-  const errorBox = h('p', { class: 'error', role: 'alert', hidden: true });
-  const canvas = h('canvas', { class: 'view', tabindex: 0, 'aria-label': 'Animated stipple scene: drag to orbit, right-drag or arrow keys to pan, wheel to zoom' });
-  const readout = h('output', { class: 'readout', 'aria-live': 'off', text: '' });
-  const panel = h('form', { class: 'panel', 'aria-label': 'Scene controls' });
-  root.replaceChildren(h('section', { class: 'viewer' }, h('h1', { class: 'sr-only', text: `Scene job ${id}` }), status, errorBox, h('div', { class: 'viewer-body' }, h('div', { class: 'stage' }, canvas, readout), panel)));
+  const { status, canvas, readout, panel, fail } = viewShell(root, {
+    title: `Scene job ${id}`,
+    loading: 'Loading the scene…',
+    canvasLabel: 'Animated stipple scene: drag to orbit, right-drag or arrow keys to pan, wheel to zoom',
+    panelLabel: 'Scene controls',
+    cannotShow: 'Cannot show this scene.',
+    progressBar: false,
+  });
 
   let renderer: SceneRenderer | null = null;
   let info: SceneInfo = { objects: [], clips: [] };
   let state: SceneState = { clip: -1, time: 0, playing: false, speed: 1, styles: [] };
-  const camera = new THREE.PerspectiveCamera(FOV, 1, 0.01, 100);
-  const target = new THREE.Vector3();
-  let radius = 1;
-  let controls: OrbitControls | null = null;
+  const view = new OrbitView();
+  const { camera, target } = view;
   let dirty = true;
   let raf = 0;
   let last = 0;
@@ -87,36 +86,17 @@ export function sceneViewerPage(root: HTMLElement, api: ApiClient, id: string, q
   const syncers: (() => void)[] = [];
   const disposers: (() => void)[] = [];
 
-  const fail = (msg: string) => {
-    errorBox.textContent = msg;
-    errorBox.hidden = false;
-    status.textContent = 'Cannot show this scene.';
-    if (window.stippler) window.stippler.error = msg;
-  };
-  const cameraState = (): CameraState => {
-    const off = camera.position.clone().sub(target);
-    const d = off.length();
-    return { azimuth: (Math.atan2(off.x, off.z) * 180) / Math.PI, elevation: (Math.asin(Math.max(-1, Math.min(1, off.y / Math.max(d, 1e-12)))) * 180) / Math.PI, distance: d / radius };
-  };
+  const cameraState = (): CameraState => view.state();
   const applyCamera = (c: CameraState) => {
-    const az = (c.azimuth * Math.PI) / 180;
-    const el = (c.elevation * Math.PI) / 180;
-    const d = c.distance * radius;
-    camera.position.set(target.x + d * Math.cos(el) * Math.sin(az), target.y + d * Math.sin(el), target.z + d * Math.cos(el) * Math.cos(az));
-    camera.lookAt(target);
-    controls?.update();
+    view.place(c);
     dirty = true;
   };
-  let urlTimer: ReturnType<typeof setTimeout> | null = null;
-  const saveUrl = () => {
-    if (urlTimer) clearTimeout(urlTimer);
-    urlTimer = setTimeout(() => {
-      const q = new URLSearchParams(serializeViewState(settings, cameraState()));
-      serializeSceneState({ ...state, time: state.playing ? 0 : state.time }, info, q);
-      const hash = `#/jobs/${id}?${q.toString()}`;
-      if (location.hash !== hash) history.replaceState(null, '', hash);
-    }, 300);
-  };
+  const url = new HashSaver(() => {
+    const q = new URLSearchParams(serializeViewState(settings, cameraState()));
+    serializeSceneState({ ...state, time: state.playing ? 0 : state.time }, info, q);
+    return `#/jobs/${id}?${q.toString()}`;
+  });
+  const saveUrl = () => url.save();
   const update = (patch: Partial<SceneState>) => {
     state = { ...state, ...patch };
     syncers.forEach((f) => f());
@@ -125,17 +105,8 @@ export function sceneViewerPage(root: HTMLElement, api: ApiClient, id: string, q
   };
   const draw = (): SceneFrameStats => {
     if (!renderer) return stats;
-    const dpr = Math.min(window.devicePixelRatio || 1, 2);
-    const w = Math.max(1, Math.round(canvas.clientWidth * dpr));
-    const hh = Math.max(1, Math.round(canvas.clientHeight * dpr));
-    if (canvas.width !== w || canvas.height !== hh) {
-      canvas.width = w;
-      canvas.height = hh;
-      camera.aspect = w / hh;
-    }
-    const d = camera.position.distanceTo(target);
-    camera.near = Math.max(radius * 1e-3, (d - radius) * 0.5);
-    camera.far = d + radius * 2;
+    view.fit(canvas);
+    view.clip();
     renderer.setTime(state.clip, state.time);
     stats = renderer.render(camera, settings, state.styles);
     return stats;
@@ -242,11 +213,7 @@ export function sceneViewerPage(root: HTMLElement, api: ApiClient, id: string, q
       const px = hook.pixels(x, y, w, hh).lum;
       return Math.abs(span) > 1 ? px.reduce((a, l) => a + Math.min(1, Math.max(0, (lp - l) / span)), 0) / px.length : 0;
     },
-    camera: () => cameraState(),
-    setCamera: (c) => {
-      applyCamera({ ...cameraState(), ...c });
-      saveUrl();
-    },
+    ...cameraHook(cameraState, applyCamera, saveUrl),
     settings: () => ({ ...settings }),
     set: (patch) => {
       settings = { ...settings, ...patch };
@@ -279,7 +246,6 @@ export function sceneViewerPage(root: HTMLElement, api: ApiClient, id: string, q
       timeOut.textContent = `${state.time.toFixed(2)} s`;
       if ([...speedSel.options].some((o) => Number(o.value) === state.speed)) speedSel.value = String(state.speed);
     });
-    const field = (label: string, input: HTMLElement, extra?: HTMLElement) => h('label', { class: 'field' }, h('span', { text: label }), input, extra ?? null);
     const objectFields = info.objects.map((o, k) => {
       const sel = h('select', { name: `style-${k}`, 'aria-label': `Style of ${o.name}` }, ...OBJECT_STYLES.map((st) => h('option', { value: st, text: st })));
       sel.addEventListener('change', () => hook.setStyle(k, sel.value as ObjectStyle));
@@ -296,7 +262,6 @@ export function sceneViewerPage(root: HTMLElement, api: ApiClient, id: string, q
       h('fieldset', {}, h('legend', { text: 'Objects' }), ...objectFields),
       h('fieldset', {}, h('legend', { text: 'Drawing' }), range('lightAzimuth', 'Light direction', -180, 180, 1), range('darkness', 'Darkness', 0.2, 5, 0.05), range('maxSize', 'Maximum stipple size', 0.5, 16, 0.25)),
     );
-    panel.addEventListener('submit', (e) => e.preventDefault());
     syncers.forEach((f) => f());
   };
 
@@ -313,19 +278,14 @@ export function sceneViewerPage(root: HTMLElement, api: ApiClient, id: string, q
       renderer = new SceneRenderer(canvas, scene, hier);
       const box = sceneBox(scene);
       box.getCenter(target);
-      radius = Math.max(box.max.distanceTo(box.min) / 2, 1e-6);
-      controls = new OrbitControls(camera, canvas);
-      controls.target.copy(target);
-      controls.listenToKeyEvents(canvas);
-      controls.addEventListener('change', () => {
+      view.radius = Math.max(box.max.distanceTo(box.min) / 2, 1e-6);
+      view.attach(canvas, () => {
         dirty = true;
         saveUrl();
       });
       buildPanel();
       applyCamera(initialCamera);
-      const ro = new ResizeObserver(() => (dirty = true));
-      ro.observe(canvas);
-      disposers.push(() => ro.disconnect());
+      disposers.push(observeResize(canvas, () => (dirty = true)));
       status.textContent = `Scene job ${id}: ${info.objects.length} objects (${info.objects.map((o) => o.name).join(', ')}), ${renderer.pointCount.toLocaleString('en-US')} points, ${info.clips.length} clips.`;
       draw();
       raf = requestAnimationFrame(loop);
@@ -337,11 +297,6 @@ export function sceneViewerPage(root: HTMLElement, api: ApiClient, id: string, q
 
   return () => {
     cancelled = true;
-    cancelAnimationFrame(raf);
-    if (urlTimer) clearTimeout(urlTimer);
-    controls?.dispose();
-    renderer?.dispose();
-    disposers.forEach((f) => f());
-    if (window.stippler) delete window.stippler;
+    closeView(raf, [url, view, renderer], disposers);
   };
 }

@@ -2,7 +2,6 @@
 // stipple drawing with its controls; points-drawn / fps readout; export (PNG, SVG, PDF). The view state lives
 // in the URL (replaceState) so the address is a shareable link to this exact picture.
 import * as THREE from 'three';
-import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import { ApiClient, ApiError, isSceneJob, isTerminal, jobErrorMessage, overallProgress, type Job } from '../api';
 import { decodeHierarchyInWorker, decodeMeshInWorker } from '../draco/client';
 import type { DecodedHierarchy, DecodedMesh } from '../draco/decode';
@@ -10,8 +9,9 @@ import { parseCamera, parseViewerSettings, serializeViewState, type CameraState,
 import { colourControls, parseColourSettings, serializeColourSettings } from '../viewer/colour';
 import { exportMenu } from '../viewer/export_menu';
 import { StippleRenderer, type FrameStats } from '../viewer/renderer';
-import { h } from './dom';
+import { field, h } from './dom';
 import type { SceneHook } from './scene_viewer';
+import { cameraHook, closeView, HashSaver, observeResize, OrbitView, VIEW_FOV, viewShell } from './view_page';
 
 // Test and automation hook (window.stippler): what a browser test needs to read back.
 export interface ViewerHook {
@@ -35,8 +35,6 @@ declare global {
   }
 }
 
-const FOV = 35;
-
 // The largest distance from c of the points and mesh vertices (flat xyz arrays).
 function farthestFrom(c: THREE.Vector3, ...arrays: (ArrayLike<number> | null)[]): number {
   let r2 = 0;
@@ -59,84 +57,48 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
   let colourSettings = parseColourSettings(query); // issue 11: viewer/colour.ts
   const initialCamera = parseCamera(query);
   const disposers: (() => void)[] = [];
-  const status = h('p', { class: 'status', role: 'status', 'aria-live': 'polite', text: 'Loading…' });
-  const errorBox = h('p', { class: 'error', role: 'alert', hidden: true });
-  const bar = h('progress', { max: 1, value: 0, class: 'bar', 'aria-label': 'Job progress', hidden: true });
-  const canvas = h('canvas', { class: 'view', tabindex: 0, 'aria-label': 'Stipple drawing: drag to orbit, right-drag or arrow keys to pan, wheel or + and − to zoom, Shift+arrows to orbit' });
-  const readout = h('output', { class: 'readout', 'aria-live': 'off', text: '' });
-  const stage = h('div', { class: 'stage' }, canvas, readout);
-  const panel = h('form', { class: 'panel', 'aria-label': 'Drawing controls' });
-  root.replaceChildren(
-    h('section', { class: 'viewer' }, h('h1', { class: 'sr-only', text: `Job ${id}` }), status, bar, errorBox, h('div', { class: 'viewer-body' }, stage, panel)),
-  );
+  const { status, bar, canvas, readout, panel, fail } = viewShell(root, {
+    title: `Job ${id}`,
+    loading: 'Loading…',
+    canvasLabel: 'Stipple drawing: drag to orbit, right-drag or arrow keys to pan, wheel or + and − to zoom, Shift+arrows to orbit',
+    panelLabel: 'Drawing controls',
+    cannotShow: 'Cannot show this job.',
+    progressBar: true,
+  });
 
   let renderer: StippleRenderer | null = null;
-  const camera = new THREE.PerspectiveCamera(FOV, 1, 0.01, 100);
-  const target = new THREE.Vector3();
-  let sceneRadius = 1;
+  const view = new OrbitView();
+  const { camera, target } = view;
   const boxCentre = new THREE.Vector3(); // the centre and farthest-point radius the server's camera uses
   let farthestRadius = 1;
-  let controls: OrbitControls | null = null;
   let dirty = true;
   let lastStats: FrameStats = { points: 0, ranges: 0, total: 0 };
   const frameTimes: number[] = [];
   let raf = 0;
   let lastFrame = 0;
 
-  const fail = (msg: string) => {
-    errorBox.textContent = msg;
-    errorBox.hidden = false;
-    status.textContent = 'Cannot show this job.';
-    if (window.stippler) window.stippler.error = msg;
-  };
-
-  const cameraState = (): CameraState => {
-    const off = camera.position.clone().sub(target);
-    const dist = off.length();
-    return {
-      azimuth: (Math.atan2(off.x, off.z) * 180) / Math.PI,
-      elevation: (Math.asin(Math.max(-1, Math.min(1, off.y / Math.max(dist, 1e-12)))) * 180) / Math.PI,
-      distance: dist / sceneRadius,
-    };
-  };
+  const cameraState = (): CameraState => view.state();
 
   const applyCamera = (c: CameraState) => {
-    const az = (c.azimuth * Math.PI) / 180;
-    const el = (c.elevation * Math.PI) / 180;
-    const d = c.distance * sceneRadius;
-    camera.position.set(target.x + d * Math.cos(el) * Math.sin(az), target.y + d * Math.sin(el), target.z + d * Math.cos(el) * Math.cos(az));
-    camera.lookAt(target);
+    view.place(c);
     updateClip();
-    controls?.update();
     dirty = true;
   };
 
   const updateClip = () => {
-    const d = camera.position.distanceTo(target);
-    camera.near = Math.max(sceneRadius * 1e-3, (d - sceneRadius) * 0.5);
-    camera.far = d + sceneRadius * 2;
+    view.clip();
     camera.updateProjectionMatrix();
   };
 
-  let urlTimer: ReturnType<typeof setTimeout> | null = null;
-  const saveUrl = () => {
-    if (urlTimer) clearTimeout(urlTimer);
-    urlTimer = setTimeout(() => {
-      const q = new URLSearchParams(serializeViewState(settings, cameraState()));
-      serializeColourSettings(colourSettings, q);
-      const hash = `#/${local ? 'local' : `jobs/${id}`}?${q.toString()}`;
-      if (location.hash !== hash) history.replaceState(null, '', hash);
-    }, 300);
-  };
+  const url = new HashSaver(() => {
+    const q = new URLSearchParams(serializeViewState(settings, cameraState()));
+    serializeColourSettings(colourSettings, q);
+    return `#/${local ? 'local' : `jobs/${id}`}?${q.toString()}`;
+  });
+  const saveUrl = () => url.save();
 
   const resize = () => {
-    const dpr = Math.min(window.devicePixelRatio || 1, 2);
-    const w = Math.max(1, Math.round(canvas.clientWidth * dpr));
-    const hh = Math.max(1, Math.round(canvas.clientHeight * dpr));
-    if (canvas.width !== w || canvas.height !== hh) {
-      canvas.width = w;
-      canvas.height = hh;
-      camera.aspect = w / hh;
+    if (view.fit(canvas)) {
       camera.updateProjectionMatrix();
       dirty = true;
     }
@@ -176,11 +138,7 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
     stats: () => ({ ...lastStats, fps: fps(), width: canvas.width, height: canvas.height }),
     renderNow: () => draw(),
     coverage: (x, y, w, hh) => (renderer ? renderer.coverage(x, y, w, hh, settings) : 0),
-    camera: () => cameraState(),
-    setCamera: (c) => {
-      applyCamera({ ...cameraState(), ...c });
-      saveUrl();
-    },
+    ...cameraHook(cameraState, applyCamera, saveUrl),
     settings: () => ({ ...settings }),
     set: (patch) => {
       settings = { ...settings, ...patch };
@@ -205,7 +163,6 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
 
   // ---- Controls panel ----
   const syncers: (() => void)[] = [];
-  const field = (label: string, input: HTMLElement, hint?: string) => h('label', { class: 'field' }, h('span', { text: label }), input, hint ? h('small', { text: hint }) : null);
   const range = (key: keyof ViewerSettings, label: string, min: number, max: number, step: number, fmt: (v: number) => string) => {
     const input = h('input', { type: 'range', min, max, step, name: key, value: String(settings[key]) });
     const out = h('output', { text: fmt(settings[key] as number) });
@@ -219,7 +176,7 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
       input.value = String(settings[key]);
       out.textContent = fmt(settings[key] as number);
     });
-    return h('label', { class: 'field' }, h('span', { text: label }), input, out);
+    return field(label, input, out);
   };
   const check = (key: 'silhouettes' | 'edges', label: string) => {
     const input = h('input', { type: 'checkbox', name: key });
@@ -259,7 +216,7 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
       // The server orbits the bounding sphere's centre; its radius is to the farthest point.
       const off = camera.position.clone().sub(boxCentre);
       const dist = Math.max(off.length(), 1e-12);
-      return { azimuth: (Math.atan2(off.x, off.z) * 180) / Math.PI, elevation: (Math.asin(Math.max(-1, Math.min(1, off.y / dist))) * 180) / Math.PI, distance: dist / farthestRadius, fov: FOV };
+      return { azimuth: (Math.atan2(off.x, off.z) * 180) / Math.PI, elevation: (Math.asin(Math.max(-1, Math.min(1, off.y / dist))) * 180) / Math.PI, distance: dist / farthestRadius, fov: VIEW_FOV };
     },
     settings: () => settings,
     onError: fail,
@@ -284,7 +241,6 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
     exporter,
     h('div', { class: 'actions' }, resetBtn),
   );
-  panel.addEventListener('submit', (e) => e.preventDefault());
 
   // ---- Loading ----
   let stopWatch: (() => void) | null = null;
@@ -328,20 +284,17 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
       max.max(new THREE.Vector3(mesh.position[i], mesh.position[i + 1], mesh.position[i + 2]));
     }
     target.copy(min).add(max).multiplyScalar(0.5);
-    sceneRadius = Math.max(max.distanceTo(min) / 2, 1e-6);
+    view.radius = Math.max(max.distanceTo(min) / 2, 1e-6);
     boxCentre.copy(target);
     farthestRadius = farthestFrom(boxCentre, hier.position, mesh?.position ?? null);
-    controls = new OrbitControls(camera, canvas);
-    controls.target.copy(target);
-    controls.enableDamping = false;
-    controls.zoomSpeed = 1.2;
-    controls.minDistance = sceneRadius * 0.05;
-    controls.maxDistance = sceneRadius * 100;
-    controls.listenToKeyEvents(canvas);
-    controls.addEventListener('change', () => {
+    const controls = view.attach(canvas, () => {
       dirty = true;
       saveUrl();
     });
+    controls.enableDamping = false;
+    controls.zoomSpeed = 1.2;
+    controls.minDistance = view.radius * 0.05;
+    controls.maxDistance = view.radius * 100;
     canvas.addEventListener('keydown', (e) => {
       if (e.key === '+' || e.key === '=' || e.key === '-' || e.key === '_') {
         const c = cameraState();
@@ -356,11 +309,11 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
     const tris = mesh ? `${(mesh.index.length / 3).toLocaleString('en-US')} triangles` : 'no mesh.drc (no depth pass)';
     const warn = hier.sorted ? '' : ' Warning: radii are not sorted largest first, so every point is drawn (no LOD).';
     status.textContent = `${what}: ${hier.count.toLocaleString('en-US')} points, ${hier.levelCounts.length} levels, ${tris}.${warn}`;
-    const ro = new ResizeObserver(() => {
-      dirty = true;
-    });
-    ro.observe(canvas);
-    disposers.push(() => ro.disconnect());
+    disposers.push(
+      observeResize(canvas, () => {
+        dirty = true;
+      }),
+    );
     raf = requestAnimationFrame(loop);
     draw();
     if (window.stippler) window.stippler.ready = true;
@@ -392,11 +345,6 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
   return () => {
     cancelled = true;
     stopWatch?.();
-    cancelAnimationFrame(raf);
-    if (urlTimer) clearTimeout(urlTimer);
-    controls?.dispose();
-    renderer?.dispose();
-    disposers.forEach((f) => f());
-    if (window.stippler) delete window.stippler;
+    closeView(raf, [url, view, renderer], disposers);
   };
 }

@@ -17,7 +17,8 @@ import meshFrag from '@shaders/mesh.frag?raw';
 import type { DecodedHierarchy } from '../draco/decode';
 import { fadeFromLevelCounts } from '../lod';
 import type { ViewerSettings } from '../options';
-import { compile, hexToRgb, lightDirection, setStippleFrameUniforms, type Program } from '../viewer/renderer';
+import { compile, createContext, finishGpu, floatAttrib, setCameraUniforms, uploadBuffer, type Program } from '../viewer/gl';
+import { beginStippleFrame, hexToRgb, setStippleFrameUniforms } from '../viewer/renderer';
 import type { SceneGlb } from './gltf';
 import { CORNER_COLUMNS, evaluatePose, fillCorners, twiceAreas, type Pose } from './pose';
 
@@ -60,8 +61,7 @@ export class SceneRenderer {
     readonly scene: SceneGlb,
     hierarchies: DecodedHierarchy[],
   ) {
-    const gl = canvas.getContext('webgl2', { antialias: false, alpha: false, depth: true, preserveDrawingBuffer: true, premultipliedAlpha: false });
-    if (!gl) throw new Error('This browser has no WebGL2: the viewer needs it');
+    const gl = createContext(canvas);
     this.gl = gl;
     this.deform = compile(gl, deformVert, deformFrag, 'deformation program', ['v_position', 'v_normal', 'v_radius']);
     this.stipple = compile(gl, stippleVert, stippleFrag, 'stipple program');
@@ -124,22 +124,11 @@ export class SceneRenderer {
   }
 
   private buffer(target: number, data: ArrayBufferView, usage?: number): WebGLBuffer {
-    const gl = this.gl;
-    const b = gl.createBuffer();
-    gl.bindBuffer(target, b);
-    gl.bufferData(target, data as ArrayBufferView<ArrayBuffer>, usage ?? gl.STATIC_DRAW);
-    this.buffers.push(b);
-    return b;
+    return uploadBuffer(this.gl, this.buffers, target, data, usage);
   }
 
   private attr(p: Program, name: string, buf: WebGLBuffer, comps: number, divisor: number, offset: number, stride = 0): void {
-    const gl = this.gl;
-    const loc = p.attribs.get(name);
-    if (loc === undefined || loc < 0) return;
-    gl.bindBuffer(gl.ARRAY_BUFFER, buf);
-    gl.enableVertexAttribArray(loc);
-    gl.vertexAttribPointer(loc, comps, gl.FLOAT, false, stride, offset);
-    gl.vertexAttribDivisor(loc, divisor);
+    floatAttrib(this.gl, p, name, buf, comps, divisor, offset, stride);
   }
 
   // Object k's points: face made global, side +1 where the hierarchy's normal agrees with the rest
@@ -241,39 +230,16 @@ export class SceneRenderer {
     return { position: read(this.out.position, 3 * n), normal: read(this.out.normal, 3 * n), radius: read(this.out.radius, n) };
   }
 
-  private setCommon(p: Program, camera: THREE.PerspectiveCamera, light: THREE.Vector3): void {
-    const gl = this.gl;
-    const u = (name: string) => p.uniforms.get(name) ?? null;
-    gl.uniformMatrix4fv(u('u_view'), false, camera.matrixWorldInverse.elements);
-    gl.uniformMatrix4fv(u('u_projection'), false, camera.projectionMatrix.elements);
-    gl.uniform1i(u('u_light_count'), 1);
-    const dirs = new Float32Array(12);
-    dirs.set([light.x, light.y, light.z]);
-    gl.uniform3fv(u('u_light_dir[0]'), dirs);
-    gl.uniform1fv(u('u_light_intensity[0]'), new Float32Array([1, 0, 0, 0]));
-  }
-
   render(camera: THREE.PerspectiveCamera, s: ViewerSettings, styles: ObjectStyle[]): SceneFrameStats {
     const gl = this.gl;
     const w = this.canvas.width;
     const h = this.canvas.height;
-    camera.updateMatrixWorld();
-    camera.updateProjectionMatrix();
-    const light = lightDirection(camera, s.lightAzimuth, s.lightElevation);
-    const paper = hexToRgb(s.paperColor);
-    gl.viewport(0, 0, w, h);
-    gl.clearColor(paper[0], paper[1], paper[2], 1);
-    gl.clearDepth(1);
-    gl.depthMask(true);
-    gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
-    gl.disable(gl.CULL_FACE);
-    gl.enable(gl.DEPTH_TEST);
-    gl.depthFunc(gl.LESS);
+    const { light, paper } = beginStippleFrame(gl, camera, w, h, s);
     const objects = styles.map((st, k) => ({ st, k }));
 
     // 1. Opaque polygons: stippled ones in the paper colour, shaded ones grey, both writing depth.
     gl.useProgram(this.mesh.program);
-    this.setCommon(this.mesh, camera, light);
+    setCameraUniforms(gl, this.mesh, camera, light);
     gl.enable(gl.POLYGON_OFFSET_FILL);
     gl.polygonOffset(s.maxSize / 3, 1);
     gl.bindVertexArray(this.meshVao);
@@ -289,7 +255,7 @@ export class SceneRenderer {
     const p = this.stipple;
     const u = (name: string) => p.uniforms.get(name) ?? null;
     gl.useProgram(p.program);
-    this.setCommon(p, camera, light);
+    setCameraUniforms(gl, p, camera, light);
     setStippleFrameUniforms(gl, p, camera.getWorldPosition(new THREE.Vector3()), w, h, s, this.fade);
     gl.uniform3fv(u('u_stipple_color'), hexToRgb(s.stippleColor));
     gl.uniform1i(u('u_tone'), 0);
@@ -317,8 +283,7 @@ export class SceneRenderer {
   }
 
   finish(): void {
-    const px = new Uint8Array(4);
-    this.gl.readPixels(0, 0, 1, 1, this.gl.RGBA, this.gl.UNSIGNED_BYTE, px);
+    finishGpu(this.gl);
   }
 
   dispose(): void {

@@ -11,8 +11,8 @@ import { buildChunks, fadeFromLevelCounts, minRadiusPx, selectRanges, totalCount
 import type { ViewerSettings } from '../options';
 import { sharpEdges } from './edges';
 import { ColourLayer, colourInChunkOrder, defaultColourSettings, type ColourSettings } from './colour';
+import { clearFrame, compile, createContext, finishGpu, floatAttrib, setCameraUniforms, uploadBuffer, type Program } from './gl';
 
-const PREAMBLE = '#version 300 es\nprecision highp float;\nprecision highp int;\n';
 const SILHOUETTE_THRESHOLD = 0.3;
 
 export interface FrameStats {
@@ -21,52 +21,11 @@ export interface FrameStats {
   total: number; // points in the hierarchy
 }
 
-type Program = { program: WebGLProgram; uniforms: Map<string, WebGLUniformLocation>; attribs: Map<string, number> };
-
-export type { Program };
-
-// Compiles and links vs + fs with the WebGL2 preamble; `varyings`: outputs captured by transform
-// feedback (one buffer each), bound before linking.
-export function compile(gl: WebGL2RenderingContext, vs: string, fs: string, what: string, varyings: string[] = []): Program {
-  const shader = (type: number, src: string) => {
-    const s = gl.createShader(type)!;
-    gl.shaderSource(s, PREAMBLE + src);
-    gl.compileShader(s);
-    if (!gl.getShaderParameter(s, gl.COMPILE_STATUS))
-      throw new Error(`${what}: shader compile failed: ${gl.getShaderInfoLog(s) ?? ''}`);
-    return s;
-  };
-  const program = gl.createProgram();
-  gl.attachShader(program, shader(gl.VERTEX_SHADER, vs));
-  gl.attachShader(program, shader(gl.FRAGMENT_SHADER, fs));
-  if (varyings.length > 0) gl.transformFeedbackVaryings(program, varyings, gl.SEPARATE_ATTRIBS);
-  gl.linkProgram(program);
-  if (!gl.getProgramParameter(program, gl.LINK_STATUS))
-    throw new Error(`${what}: link failed: ${gl.getProgramInfoLog(program) ?? ''}`);
-  const uniforms = new Map<string, WebGLUniformLocation>();
-  const nu = gl.getProgramParameter(program, gl.ACTIVE_UNIFORMS) as number;
-  for (let i = 0; i < nu; ++i) {
-    const info = gl.getActiveUniform(program, i)!;
-    const loc = gl.getUniformLocation(program, info.name);
-    if (loc) uniforms.set(info.name, loc);
-  }
-  const attribs = new Map<string, number>();
-  const na = gl.getProgramParameter(program, gl.ACTIVE_ATTRIBUTES) as number;
-  for (let i = 0; i < na; ++i) {
-    const info = gl.getActiveAttrib(program, i)!;
-    attribs.set(info.name, gl.getAttribLocation(program, info.name));
-  }
-  return { program, uniforms, attribs };
-}
-
 export function hexToRgb(hex: string): [number, number, number] {
   const v = parseInt(hex.replace('#', ''), 16);
   return [((v >> 16) & 255) / 255, ((v >> 8) & 255) / 255, (v & 255) / 255];
 }
 
-// Light direction (towards the light) from angles relative to the camera: azimuth turns it to the
-// right of the view direction, elevation lifts it above the view's horizon. Camera-relative so the
-// light stays where the user set it while orbiting (the tone follows the view, like a headlamp).
 /**
  * The stipple program's per-frame uniforms that depend only on the camera, the viewport and the
  * settings: one place for every renderer of stipple.vert (the mesh viewer and the scene viewer).
@@ -91,11 +50,31 @@ export function setStippleFrameUniforms(
   gl.uniform1f(u('u_silhouette_threshold'), SILHOUETTE_THRESHOLD);
 }
 
+// Light direction (towards the light) from angles relative to the camera: azimuth turns it to the
+// right of the view direction, elevation lifts it above the view's horizon. Camera-relative so the
+// light stays where the user set it while orbiting (the tone follows the view, like a headlamp).
 export function lightDirection(camera: THREE.Camera, azimuthDeg: number, elevationDeg: number): THREE.Vector3 {
   const az = (azimuthDeg * Math.PI) / 180;
   const el = (elevationDeg * Math.PI) / 180;
   const eye = new THREE.Vector3(Math.cos(el) * Math.sin(az), Math.sin(el), Math.cos(el) * Math.cos(az));
   return eye.applyQuaternion(camera.quaternion).normalize();
+}
+
+// A frame's start in both renderers: the camera's matrices brought up to date, the viewport
+// cleared to the paper colour (viewer/gl.ts clearFrame); returns the light and the paper colour.
+export function beginStippleFrame(
+  gl: WebGL2RenderingContext,
+  camera: THREE.PerspectiveCamera,
+  width: number,
+  height: number,
+  s: ViewerSettings,
+): { light: THREE.Vector3; paper: [number, number, number] } {
+  camera.updateMatrixWorld();
+  camera.updateProjectionMatrix();
+  const light = lightDirection(camera, s.lightAzimuth, s.lightElevation);
+  const paper = hexToRgb(s.paperColor);
+  clearFrame(gl, width, height, paper);
+  return { light, paper };
 }
 
 export class StippleRenderer {
@@ -120,8 +99,7 @@ export class StippleRenderer {
   lod = true;
 
   constructor(readonly canvas: HTMLCanvasElement) {
-    const gl = canvas.getContext('webgl2', { antialias: false, alpha: false, depth: true, preserveDrawingBuffer: true, premultipliedAlpha: false });
-    if (!gl) throw new Error('This browser has no WebGL2: the viewer needs it');
+    const gl = createContext(canvas);
     this.gl = gl;
     this.stipple = compile(gl, stippleVert, stippleFrag, 'stipple program');
     this.mesh = compile(gl, meshVert, meshFrag, 'mesh program');
@@ -129,24 +107,12 @@ export class StippleRenderer {
     this.meshVao = gl.createVertexArray()!;
     // The quad corners, shared by every instance.
     gl.bindVertexArray(this.stippleVao);
-    const corners = this.buffer(gl.ARRAY_BUFFER, new Float32Array([-1, -1, 1, -1, -1, 1, 1, 1]));
-    const loc = this.stipple.attribs.get('a_corner');
-    if (loc !== undefined && loc >= 0) {
-      gl.bindBuffer(gl.ARRAY_BUFFER, corners);
-      gl.enableVertexAttribArray(loc);
-      gl.vertexAttribPointer(loc, 2, gl.FLOAT, false, 0, 0);
-      gl.vertexAttribDivisor(loc, 0);
-    }
+    floatAttrib(gl, this.stipple, 'a_corner', this.buffer(gl.ARRAY_BUFFER, new Float32Array([-1, -1, 1, -1, -1, 1, 1, 1])), 2, 0, 0);
     gl.bindVertexArray(null);
   }
 
   private buffer(target: number, data: ArrayBufferView): WebGLBuffer {
-    const gl = this.gl;
-    const b = gl.createBuffer();
-    gl.bindBuffer(target, b);
-    gl.bufferData(target, data as ArrayBufferView<ArrayBuffer>, gl.STATIC_DRAW);
-    this.buffers.push(b);
-    return b;
+    return uploadBuffer(this.gl, this.buffers, target, data);
   }
 
   // Colour drives the tone (issue 11): viewer/colour.ts.
@@ -222,43 +188,19 @@ export class StippleRenderer {
     this.edgeAngle = angle;
   }
 
-  private setCommon(p: Program, camera: THREE.PerspectiveCamera, light: THREE.Vector3): void {
-    const gl = this.gl;
-    const u = (name: string) => p.uniforms.get(name) ?? null;
-    gl.uniformMatrix4fv(u('u_view'), false, camera.matrixWorldInverse.elements);
-    gl.uniformMatrix4fv(u('u_projection'), false, camera.projectionMatrix.elements);
-    gl.uniform1i(u('u_light_count'), 1);
-    const dirs = new Float32Array(12);
-    dirs.set([light.x, light.y, light.z]);
-    gl.uniform3fv(u('u_light_dir[0]'), dirs);
-    gl.uniform1fv(u('u_light_intensity[0]'), new Float32Array([1, 0, 0, 0]));
-  }
-
   // Draws one frame; returns what was submitted.
   render(camera: THREE.PerspectiveCamera, s: ViewerSettings): FrameStats {
     const gl = this.gl;
     const w = this.canvas.width;
     const h = this.canvas.height;
-    camera.updateMatrixWorld();
-    camera.updateProjectionMatrix();
-    const light = lightDirection(camera, s.lightAzimuth, s.lightElevation);
-    const paper = hexToRgb(s.paperColor);
+    const { light, paper } = beginStippleFrame(gl, camera, w, h, s);
     const ink = hexToRgb(s.stippleColor);
     const opaque = s.layer === 'opaque';
-
-    gl.viewport(0, 0, w, h);
-    gl.clearColor(paper[0], paper[1], paper[2], 1);
-    gl.clearDepth(1);
-    gl.depthMask(true);
-    gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
-    gl.disable(gl.CULL_FACE);
-    gl.enable(gl.DEPTH_TEST);
-    gl.depthFunc(gl.LESS);
 
     // 1. Depth pass in the paper colour, pushed back slightly (README "Depth pass").
     if (opaque && this.meshTriangles > 0) {
       gl.useProgram(this.mesh.program);
-      this.setCommon(this.mesh, camera, light);
+      setCameraUniforms(gl, this.mesh, camera, light);
       gl.uniform3fv(this.mesh.uniforms.get('u_color') ?? null, paper);
       gl.uniform1i(this.mesh.uniforms.get('u_shaded') ?? null, 0);
       gl.enable(gl.POLYGON_OFFSET_FILL);
@@ -275,7 +217,7 @@ export class StippleRenderer {
       const p = this.stipple;
       const u = (name: string) => p.uniforms.get(name) ?? null;
       gl.useProgram(p.program);
-      this.setCommon(p, camera, light);
+      setCameraUniforms(gl, p, camera, light);
       const eye = camera.getWorldPosition(new THREE.Vector3());
       setStippleFrameUniforms(gl, p, eye, w, h, s, this.fade);
       gl.uniform1i(u('u_cull_back'), opaque ? 1 : 0);
@@ -306,14 +248,7 @@ export class StippleRenderer {
       gl.enable(gl.BLEND);
       gl.blendFunc(gl.SRC_ALPHA, gl.ONE_MINUS_SRC_ALPHA);
       gl.bindVertexArray(this.stippleVao);
-      const attr = (name: string, buf: WebGLBuffer, comps: number, offsetBytes: number) => {
-        const loc = p.attribs.get(name);
-        if (loc === undefined || loc < 0) return;
-        gl.bindBuffer(gl.ARRAY_BUFFER, buf);
-        gl.enableVertexAttribArray(loc);
-        gl.vertexAttribPointer(loc, comps, gl.FLOAT, false, 0, offsetBytes);
-        gl.vertexAttribDivisor(loc, 1);
-      };
+      const attr = (name: string, buf: WebGLBuffer, comps: number, offsetBytes: number) => floatAttrib(gl, p, name, buf, comps, 1, offsetBytes);
       const b = this.pointBuffers;
       for (const r of ranges) {
         // No baseInstance in WebGL2: re-point the instance attributes at the chunk.
@@ -331,7 +266,7 @@ export class StippleRenderer {
       this.ensureEdges(s.edgeAngle);
       if (this.edgeCount > 0) {
         gl.useProgram(this.mesh.program);
-        this.setCommon(this.mesh, camera, light);
+        setCameraUniforms(gl, this.mesh, camera, light);
         gl.uniform3fv(this.mesh.uniforms.get('u_color') ?? null, ink);
         gl.uniform1i(this.mesh.uniforms.get('u_shaded') ?? null, 0);
         gl.depthMask(false);
@@ -368,8 +303,7 @@ export class StippleRenderer {
 
   // Forces the GPU to finish (a 1-pixel read), for frame-time measurements.
   finish(): void {
-    const px = new Uint8Array(4);
-    this.gl.readPixels(0, 0, 1, 1, this.gl.RGBA, this.gl.UNSIGNED_BYTE, px);
+    finishGpu(this.gl);
   }
 
   get ranges(): readonly DrawRange[] {
