@@ -178,23 +178,21 @@ void get_tile_file(const Request& req, Response& res, queue::JobStore& store, co
 
 void install_file_routes(httplib::Server& server, queue::JobStore& store, const ApiParams& p) {
   queue::JobStore* st = &store;
+  const auto result_file =
+      guarded([st, p](const Request& req, Response& res) { get_result_file(req, res, *st, p); });
+  const auto tile_file =
+      guarded([st, p](const Request& req, Response& res) { get_tile_file(req, res, *st, p); });
   server.Get(
       R"(/v1/jobs/([0-9a-f]{32})/(hierarchy\.drc|mesh\.drc|hierarchy\.ply|stats\.json|preview\.png|thumbnail\.png|view\.svg|view\.pdf))",
-      guarded([st, p](const Request& req, Response& res) { get_result_file(req, res, *st, p); }));
+      result_file);
   // Scene results: the index, the playable scene and each object's hierarchy files.
-  server.Get(
-      R"(/v1/jobs/([0-9a-f]{32})/(scene\.json|scene\.glb))",
-      guarded([st, p](const Request& req, Response& res) { get_result_file(req, res, *st, p); }));
+  server.Get(R"(/v1/jobs/([0-9a-f]{32})/(scene\.json|scene\.glb))", result_file);
   server.Get(
       R"(/v1/jobs/([0-9a-f]{32})/objects/([0-9]{1,6})/(hierarchy\.drc|mesh\.drc|hierarchy\.ply|stats\.json))",
-      guarded([st, p](const Request& req, Response& res) { get_result_file(req, res, *st, p); }));
+      result_file);
   // The tiled hierarchy (issue 13): the index and one Draco point cloud per tile.
-  server.Get(
-      R"(/v1/jobs/([0-9a-f]{32})/tiles/(index\.json))",
-      guarded([st, p](const Request& req, Response& res) { get_tile_file(req, res, *st, p); }));
-  server.Get(
-      R"(/v1/jobs/([0-9a-f]{32})/tiles/([A-Za-z0-9-]{1,80}\.drc))",
-      guarded([st, p](const Request& req, Response& res) { get_tile_file(req, res, *st, p); }));
+  server.Get(R"(/v1/jobs/([0-9a-f]{32})/tiles/(index\.json))", tile_file);
+  server.Get(R"(/v1/jobs/([0-9a-f]{32})/tiles/([A-Za-z0-9-]{1,80}\.drc))", tile_file);
 }
 
 }  // namespace stipple::server

@@ -17,6 +17,7 @@
 #include "hierarchy/spacing.h"
 #include "hierarchy/visibility.h"
 #include "mesh/mesh_loader.h"
+#include "pipeline/pipeline.h"
 
 namespace stipple::cli {
 
@@ -64,16 +65,12 @@ int run_measure(const Args& args) {
     for (size_t i = 0; i < report.prefixes.size(); ++i) {
       const PrefixSpacing& s = report.prefixes[i];
       const PrefixCoverage& c = cover.prefixes[i];
-      j["prefixes"].push_back({{"level", s.level},
-                               {"points", s.points},
-                               {"rho", s.rho},
-                               {"p1", s.p1},
-                               {"mean", s.mean},
-                               {"cv", s.cv},
-                               {"hole", c.hole},
-                               {"band_density", c.band_density >= 0 ? nlohmann::json(c.band_density)
-                                                                    : nlohmann::json(nullptr)},
-                               {"band_points", c.band_points}});
+      nlohmann::json row = prefix_spacing_json(s);
+      row["hole"] = c.hole;
+      row["band_density"] =
+          c.band_density >= 0 ? nlohmann::json(c.band_density) : nlohmann::json(nullptr);
+      row["band_points"] = c.band_points;
+      j["prefixes"].push_back(row);
     }
     std::printf("%s\n", j.dump(2).c_str());
   } else {

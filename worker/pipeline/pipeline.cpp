@@ -40,14 +40,7 @@ nlohmann::json load_stats_json(const LoadStats& s, const fs::path& path) {
 
 nlohmann::json spacing_json(const SpacingReport& r) {
   nlohmann::json out = nlohmann::json::array();
-  for (const PrefixSpacing& p : r.prefixes) {
-    out.push_back({{"level", p.level},
-                   {"points", p.points},
-                   {"rho", p.rho},
-                   {"p1", p.p1},
-                   {"mean", p.mean},
-                   {"cv", p.cv}});
-  }
+  for (const PrefixSpacing& p : r.prefixes) out.push_back(prefix_spacing_json(p));
   return out;
 }
 
@@ -161,6 +154,11 @@ void orient_and_colour(const LoadResult& loaded, PointHierarchy& points, nlohman
 }
 
 }  // namespace
+
+nlohmann::json prefix_spacing_json(const PrefixSpacing& p) {
+  return {{"level", p.level}, {"points", p.points}, {"rho", p.rho},
+          {"p1", p.p1},       {"mean", p.mean},     {"cv", p.cv}};
+}
 
 PipelineResult run_pipeline(const PipelineInput& input, const JobOptions& options,
                             const ProgressFn& progress) {

@@ -35,6 +35,12 @@ struct PipelineResult {
   nlohmann::json stats;  // the content of stats.json
 };
 
+struct PrefixSpacing;
+
+// One prefix of the spacing report as stats.json and `stipple measure --json` write it (level,
+// points, rho, p1, mean, cv).
+nlohmann::json prefix_spacing_json(const PrefixSpacing& p);
+
 // Throws InvalidInput / Unsupported for a bad mesh or options, Internal for our faults.
 PipelineResult run_pipeline(const PipelineInput& input, const JobOptions& options,
                             const ProgressFn& progress = {});
