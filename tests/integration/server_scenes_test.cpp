@@ -13,16 +13,22 @@ std::string glb_bytes(const GltfDoc& doc) {
   return std::string(b.begin(), b.end());
 }
 
+// GETs base + "/scene.json" into `scene`; a fatal failure unless it is served with 200.
+void get_scene_index(httplib::Client& cli, const std::string& base, nlohmann::json& scene) {
+  auto index = cli.Get(base + "/scene.json");
+  ASSERT_TRUE(index);
+  ASSERT_EQ(index->status, 200) << index->body;
+  scene = nlohmann::json::parse(index->body);
+}
+
 TEST_F(ServerApiTest, GlbUploadsBuildAsScenesAndServeTheirFiles) {
   ServerProcess& s = start();
   auto cli = s.client();
   nlohmann::json job = build(glb_bytes(make_heartbeat()), "heart.glb", R"({"points":2000})");
   ASSERT_EQ(job["status"], "succeeded") << job.dump();
   const std::string base = "/v1/jobs/" + job["id"].get<std::string>();
-  auto index = cli.Get(base + "/scene.json");
-  ASSERT_TRUE(index);
-  ASSERT_EQ(index->status, 200) << index->body;
-  const nlohmann::json scene = nlohmann::json::parse(index->body);
+  nlohmann::json scene;
+  ASSERT_NO_FATAL_FAILURE(get_scene_index(cli, base, scene));
   EXPECT_EQ(scene["version"], 1);
   ASSERT_EQ(scene["objects"].size(), 2u);
   EXPECT_EQ(scene["objects"][1]["name"], "heart");
@@ -76,10 +82,8 @@ TEST_F(ServerApiTest, ObjUploadsOfSeveralGroupsBuildAsScenesAsInTheCli) {
   nlohmann::json job = build(grouped_obj(3), "three.obj", R"({"points":1500})");
   ASSERT_EQ(job["status"], "succeeded") << job.dump();
   const std::string base = "/v1/jobs/" + job["id"].get<std::string>();
-  auto index = cli.Get(base + "/scene.json");
-  ASSERT_TRUE(index);
-  ASSERT_EQ(index->status, 200) << index->body;
-  const nlohmann::json scene = nlohmann::json::parse(index->body);
+  nlohmann::json scene;
+  ASSERT_NO_FATAL_FAILURE(get_scene_index(cli, base, scene));
   ASSERT_EQ(scene["objects"].size(), 3u);
   EXPECT_EQ(scene["objects"][2]["name"], "ball2");
   auto obj1 = cli.Get(base + "/objects/1/hierarchy.drc");

@@ -14,6 +14,7 @@
 #include "format/hierarchy_draco.h"
 #include "pipeline/pipeline.h"
 #include "preview/stipple_renderer.h"
+#include "preview_ink.h"
 
 namespace stipple::test {
 namespace {
@@ -52,28 +53,6 @@ StippleParams even_light(float intensity) {
   StippleParams p;
   p.lights = {preview::Light{{0, 0, 1}, intensity}};
   return p;
-}
-
-double ink_at(const Image& img, int x, int y) {
-  const uint8_t* p = &img.rgba[(size_t(y) * size_t(img.width) + size_t(x)) * 4];
-  return 1.0 - (p[0] + p[1] + p[2]) / (3.0 * 255.0);
-}
-
-// Mean ink over the pixels whose centres fall in the world rectangle [x0,x1] x [y0,y1] at z = 0.
-double region_ink(const Image& img, const Camera& cam, double x0, double x1, double y0, double y1) {
-  const auto a = cam.project({float(x0), float(y1), 0});
-  const auto b = cam.project({float(x1), float(y0), 0});
-  double sum = 0;
-  int n = 0;
-  for (int y = std::max(0, int(std::ceil(a[1] - 0.5))); y < std::min(img.height, int(b[1] - 0.5));
-       ++y)
-    for (int x = std::max(0, int(std::ceil(a[0] - 0.5))); x < std::min(img.width, int(b[0] - 0.5));
-         ++x) {
-      sum += ink_at(img, x, y);
-      ++n;
-    }
-  EXPECT_GT(n, 500);
-  return n ? sum / n : 0;
 }
 
 class TexturedPlane : public ::testing::Test {

@@ -17,6 +17,7 @@
 #include "gltf_writer.h"
 #include "mesh_generators.h"
 #include "preview/stipple_renderer.h"
+#include "preview_ink.h"
 #include "scene/gltf_reader.h"
 #include "scene/scene_build.h"
 #include "scene/scene_draw.h"
@@ -215,28 +216,6 @@ using preview::StippleParams;
 using preview::StippleRenderer;
 using preview::ViewParams;
 
-double ink_at(const Image& img, int x, int y) {
-  const uint8_t* p = &img.rgba[(size_t(y) * size_t(img.width) + size_t(x)) * 4];
-  return 1.0 - (p[0] + p[1] + p[2]) / (3.0 * 255.0);
-}
-
-// Mean ink over the pixels whose centres fall in the world rectangle [x0,x1] x [y0,y1] at z = 0.
-double region_ink(const Image& img, const Camera& cam, double x0, double x1, double y0, double y1) {
-  const auto a = cam.project({float(x0), float(y1), 0});
-  const auto b = cam.project({float(x1), float(y0), 0});
-  double sum = 0;
-  int n = 0;
-  for (int y = std::max(0, int(std::ceil(a[1] - 0.5))); y < std::min(img.height, int(b[1] - 0.5));
-       ++y)
-    for (int x = std::max(0, int(std::ceil(a[0] - 0.5))); x < std::min(img.width, int(b[0] - 0.5));
-         ++x) {
-      sum += ink_at(img, x, y);
-      ++n;
-    }
-  EXPECT_GT(n, 500);
-  return n ? sum / n : 0;
-}
-
 // Builds `doc` as a scene (GLB) and draws object 0 face-on, lit evenly to 0.9; returns the ink
 // over the black half and over the white half.
 std::pair<double, double> half_inks(const GltfDoc& doc, const std::string& name) {
@@ -314,8 +293,7 @@ TEST(GltfColourTone, SceneFramesDrawTheColourWithTheirTone) {
     std::vector<double> ink(size_t(img.width), 0.0);
     const int rows = img.height / 3;
     for (int x = 0; x < img.width; ++x)
-      for (int y = 0; y < rows; ++y)
-        ink[size_t(x)] += ink_at(img, x, y) / rows;
+      for (int y = 0; y < rows; ++y) ink[size_t(x)] += ink_at(img, x, y) / rows;
     return ink;
   };
   const std::vector<double> lit = columns(preview::Tone::Lighting);

@@ -15,26 +15,16 @@
 #include "mesh_generators.h"
 #include "scene/gltf_reader.h"
 #include "scene/scene_eval.h"
+#include "scene_test_support.h"
 
 namespace stipple {
 namespace {
 
 namespace fs = std::filesystem;
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path dir =
-      fs::path(testing::TempDir()) / ("scene_build_" + std::to_string(getpid()) + "_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+using test::bbox_diagonal;
 
-double bbox_diagonal(const ScenePose& pose) {
-  std::array<double, 3> lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
-  for (const auto& p : pose.positions)
-    for (size_t e = 0; e < 3; ++e) lo[e] = std::min(lo[e], p[e]), hi[e] = std::max(hi[e], p[e]);
-  return std::hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
-}
+fs::path temp_dir(const std::string& name) { return test::fresh_temp_dir("scene_build", name); }
 
 JobOptions with_points(int64_t points, int threads) {
   JobOptions o;

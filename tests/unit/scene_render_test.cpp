@@ -12,26 +12,16 @@
 #include "gltf_test_scenes.h"
 #include "scene/gltf_reader.h"
 #include "scene/scene_build.h"
+#include "scene_test_support.h"
 
 namespace stipple {
 namespace {
 
 namespace fs = std::filesystem;
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path dir =
-      fs::path(testing::TempDir()) / ("scene_render_" + std::to_string(getpid()) + "_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+using test::bbox_diagonal;
 
-double bbox_diagonal(const ScenePose& pose) {
-  std::array<double, 3> lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
-  for (const auto& p : pose.positions)
-    for (size_t e = 0; e < 3; ++e) lo[e] = std::min(lo[e], p[e]), hi[e] = std::max(hi[e], p[e]);
-  return std::hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
-}
+fs::path temp_dir(const std::string& name) { return test::fresh_temp_dir("scene_render", name); }
 
 // Acceptance 2 (C++ renderer): at 10 sampled times of the clip, every point within 1e-5 of the
 // bounding-box diagonal of the CPU reference, its normal the deformed face's, its radius stretched.
