@@ -1,5 +1,5 @@
-// The real-parts harness of the scene browser test and the browser benchmark (the same set-up as
-// viewer.test.mjs): a stipple-server with real workers on 127.0.0.1, serving the built web client,
+// The real-parts harness of the browser tests (viewer.test.mjs, scene_viewer.test.mjs) and the
+// browser benchmark: a stipple-server with real workers on 127.0.0.1, serving the built web client,
 // and Debian Chromium (SwiftShader WebGL2) driven by playwright-core.
 // Environment: STIPPLE_SERVER, STIPPLE_WORKER (optional), STIPPLE_WEB_DIST, STIPPLE_CHROMIUM.
 import { spawn } from 'node:child_process';
@@ -43,11 +43,12 @@ export async function waitFor(fn, what, timeoutMs) {
   }
 }
 
-// Starts the server (and its workers) in a fresh data folder and Chromium; stop() ends both.
-export async function startStack() {
-  const work = mkdtempSync(join(tmpdir(), 'stipple-scene-browser-'));
+// Starts the server (and `workers` workers) in a fresh folder `work` (named from `prefix`) and
+// Chromium; stop() ends both and removes the folder.
+export async function startStack({ workers = 1, prefix = 'stipple-scene-browser-' } = {}) {
+  const work = mkdtempSync(join(tmpdir(), prefix));
   const portFile = join(work, 'port');
-  const server = spawn(serverBin, ['--port', '0', '--port-file', portFile, '--host', '127.0.0.1', '--data', join(work, 'data'), '--workers', '1', '--web', dist, ...(workerBin ? ['--worker-bin', workerBin] : [])], { stdio: ['ignore', 'pipe', 'pipe'] });
+  const server = spawn(serverBin, ['--port', '0', '--port-file', portFile, '--host', '127.0.0.1', '--data', join(work, 'data'), '--workers', String(workers), '--web', dist, ...(workerBin ? ['--worker-bin', workerBin] : [])], { stdio: ['ignore', 'pipe', 'pipe'] });
   let log = '';
   server.stdout.on('data', (d) => (log += d));
   server.stderr.on('data', (d) => (log += d));

@@ -4,105 +4,37 @@
 // (optional, else the server looks next to itself),
 // STIPPLE_WEB_DIST (built web_client/dist) and STIPPLE_ARTIFACTS (screenshots, measurements).
 // Exits 77 (ctest: skipped) when a prerequisite is missing.
-import { spawn } from 'node:child_process';
-import { existsSync, mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
-import { createRequire } from 'node:module';
-import { tmpdir } from 'node:os';
-import { dirname, join, resolve } from 'node:path';
+import { mkdirSync, readFileSync, writeFileSync } from 'node:fs';
+import { join } from 'node:path';
 import { after, before, describe, it } from 'node:test';
 import assert from 'node:assert/strict';
-import { fileURLToPath } from 'node:url';
 import { cubeObj, encodeIcoHierarchy, encodeMesh, icosphere, objText } from './fixtures.mjs';
+import { newPage as newStackPage, requirePrerequisites, root, startStack, waitFor, webRequire } from './harness.mjs';
 
-const here = dirname(fileURLToPath(import.meta.url));
-const root = resolve(here, '../..');
-const serverBin = process.env.STIPPLE_SERVER ?? join(root, 'build/server/stipple-server');
-const dist = process.env.STIPPLE_WEB_DIST ?? join(root, 'web_client/dist');
 const artifacts = process.env.STIPPLE_ARTIFACTS ?? join(root, 'build/browser-artifacts');
-const chromiumPath = process.env.STIPPLE_CHROMIUM ?? '/usr/bin/chromium';
-// stipple-worker: given, or found by the server next to itself / in ../worker.
-const workerBin = process.env.STIPPLE_WORKER ?? null;
-
-const missing = [
-  [serverBin, 'stipple-server (build target stipple-server, or set STIPPLE_SERVER)'],
-  [join(dist, 'index.html'), 'the built web client (build target stipple_web)'],
-  [chromiumPath, 'chromium (scripts/install-deps.sh --browser)'],
-  ...(workerBin ? [[workerBin, 'stipple-worker (build target stipple-worker)']] : []),
-  [join(root, 'web_client/node_modules/playwright-core'), 'web_client/node_modules (npm ci)'],
-].filter(([p]) => !existsSync(p));
-if (missing.length > 0) {
-  for (const [p, what] of missing) console.log(`browser tests skipped: missing ${what}: ${p}`);
-  process.exit(77);
-}
-
-const require = createRequire(join(root, 'web_client/package.json'));
-const { chromium } = require('playwright-core');
-const encoderSync = await require('draco3d').createEncoderModule({});
+requirePrerequisites('browser tests');
+const encoderSync = await webRequire('draco3d').createEncoderModule({});
 mkdirSync(artifacts, { recursive: true });
 
-const FLAGS = ['--use-gl=angle', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--no-sandbox',
-  '--disable-background-networking', '--disable-component-update', '--disable-sync', '--no-first-run'];
 const VIEWPORT = { width: 900, height: 700 };
 
-async function waitFor(fn, what, timeoutMs) {
-  const deadline = Date.now() + timeoutMs;
-  for (;;) {
-    const v = await fn();
-    if (v) return v;
-    if (Date.now() > deadline) throw new Error(`timed out waiting for ${what}`);
-    await new Promise((r) => setTimeout(r, 50));
-  }
-}
-
-let server;
+let stack;
 let base;
 let browser;
 let work;
 const measurements = {};
 
 before(async () => {
-  work = mkdtempSync(join(tmpdir(), 'stipple-browser-'));
-  const portFile = join(work, 'port');
-  server = spawn(serverBin, ['--port', '0', '--port-file', portFile, '--host', '127.0.0.1', '--data', join(work, 'data'), '--workers', '2', '--web', dist, ...(workerBin ? ['--worker-bin', workerBin] : [])], { stdio: ['ignore', 'pipe', 'pipe'] });
-  let log = '';
-  server.stdout.on('data', (d) => (log += d));
-  server.stderr.on('data', (d) => (log += d));
-  server.on('exit', (code) => {
-    if (code !== null && code !== 0) console.log(`stipple-server exited ${code}:\n${log}`);
-  });
-  const port = await waitFor(() => existsSync(portFile) && readFileSync(portFile, 'utf8').trim(), 'the port file', 15000);
-  base = `http://127.0.0.1:${port}`;
-  await waitFor(async () => (await fetch(`${base}/healthz`).catch(() => null))?.ok, '/healthz', 15000);
-  browser = await chromium.launch({ executablePath: chromiumPath, args: FLAGS });
+  stack = await startStack({ workers: 2, prefix: 'stipple-browser-' });
+  ({ base, browser, work } = stack);
 });
 
 after(async () => {
-  await browser?.close();
-  if (server && server.exitCode === null) {
-    server.kill('SIGTERM');
-    await new Promise((r) => {
-      const t = setTimeout(() => {
-        server.kill('SIGKILL');
-        r();
-      }, 10000);
-      server.on('exit', () => {
-        clearTimeout(t);
-        r();
-      });
-    });
-  }
   writeFileSync(join(artifacts, 'measurements.json'), JSON.stringify(measurements, null, 2));
-  if (work) rmSync(work, { recursive: true, force: true });
+  await stack?.stop();
 });
 
-async function newPage(viewport = VIEWPORT) {
-  const page = await browser.newPage({ viewport });
-  const errors = [];
-  page.on('pageerror', (e) => errors.push(e.message));
-  page.on('console', (m) => m.type() === 'error' && !/Failed to load resource/.test(m.text()) && errors.push(m.text()));
-  page.errors = errors;
-  return page;
-}
+const newPage = (viewport = VIEWPORT) => newStackPage(browser, viewport);
 
 const viewerReady = (page) =>
   page.waitForFunction(() => window.stippler && (window.stippler.ready || window.stippler.error), null, { timeout: 60000 })
