@@ -14,6 +14,17 @@ target_include_directories(stipple_proto PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(stipple_proto PUBLIC nlohmann_json::nlohmann_json CLI11::CLI11)
 stipple_target_defaults(stipple_proto)
 
+# The shared shaders (contract in shaders/README.md), one list for their two hosts: embedded in
+# the worker's previews (worker/CMakeLists.txt) and bundled into the web client (web_client/).
+set(STIPPLE_SHADER_SOURCES
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/stipple.vert
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/stipple.frag
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/mesh.vert
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/mesh.frag
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/deform.vert
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/deform.frag
+  CACHE INTERNAL "the shaders of proto/shaders")
+
 # The hierarchy file format: hierarchy.ply and the Draco files (proto/hierarchy-format.md).
 add_library(stipple_format
   format/draco_codec.cpp

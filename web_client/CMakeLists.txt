@@ -57,12 +57,7 @@ set(web_sources
   src/scene/scene_renderer.ts
   src/scene/scene_state.ts
   src/pages/scene_viewer.ts
-  ${PROJECT_SOURCE_DIR}/proto/shaders/stipple.vert
-  ${PROJECT_SOURCE_DIR}/proto/shaders/stipple.frag
-  ${PROJECT_SOURCE_DIR}/proto/shaders/mesh.vert
-  ${PROJECT_SOURCE_DIR}/proto/shaders/mesh.frag
-  ${PROJECT_SOURCE_DIR}/proto/shaders/deform.vert
-  ${PROJECT_SOURCE_DIR}/proto/shaders/deform.frag
+  ${STIPPLE_SHADER_SOURCES}
 )
 list(TRANSFORM web_sources PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/ REGEX "^[^/]")
 

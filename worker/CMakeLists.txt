@@ -113,14 +113,7 @@ stipple_target_defaults(stipple_baseline)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo cairo-pdf)
 find_package(PNG REQUIRED)
-set(STIPPLE_SHADER_SOURCES
-  ${PROJECT_SOURCE_DIR}/proto/shaders/stipple.vert
-  ${PROJECT_SOURCE_DIR}/proto/shaders/stipple.frag
-  ${PROJECT_SOURCE_DIR}/proto/shaders/mesh.vert
-  ${PROJECT_SOURCE_DIR}/proto/shaders/mesh.frag
-  ${PROJECT_SOURCE_DIR}/proto/shaders/deform.vert
-  ${PROJECT_SOURCE_DIR}/proto/shaders/deform.frag
-)
+# STIPPLE_SHADER_SOURCES: proto/CMakeLists.txt.
 set(STIPPLE_SHADER_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/preview/shader_sources.h)
 add_custom_command(
   OUTPUT ${STIPPLE_SHADER_HEADER}
