@@ -16,6 +16,19 @@ bool has_colour_attributes(const std::string& drc) {
 
 class ServerColourTest : public ServerApiTest {
  protected:
+  // r: the answer to a POST /v1/jobs; expects 202, a succeeded job and colour in its
+  // hierarchy.drc.
+  static void expect_coloured_build(const ServerProcess& s, httplib::Client& cli,
+                                    const httplib::Result& r) {
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 202) << r->body;
+    nlohmann::json job = wait_for_job(s, parse_json(r)["id"]);
+    ASSERT_EQ(job["status"], "succeeded") << job.dump();
+    auto f = cli.Get("/v1/jobs/" + job["id"].get<std::string>() + "/hierarchy.drc");
+    ASSERT_TRUE(f);
+    EXPECT_TRUE(has_colour_attributes(f->body));
+  }
+
   std::string sphere_zip() {
     write_checker_sphere(dir_ / "src", 3, 4);
     write_zip(dir_ / "sphere.zip", folder_entries(dir_ / "src"));
@@ -28,13 +41,7 @@ TEST_F(ServerColourTest, ZipAsRawBodyAndAsMeshPartBuildsWithColour) {
   auto cli = s.client();
   const std::string zip = sphere_zip();
   auto r = cli.Post("/v1/jobs?options=%7B%22points%22%3A2000%7D", zip, "application/zip");
-  ASSERT_TRUE(r);
-  ASSERT_EQ(r->status, 202) << r->body;
-  nlohmann::json job = wait_for_job(s, parse_json(r)["id"]);
-  ASSERT_EQ(job["status"], "succeeded") << job.dump();
-  auto f = cli.Get("/v1/jobs/" + job["id"].get<std::string>() + "/hierarchy.drc");
-  ASSERT_TRUE(f);
-  EXPECT_TRUE(has_colour_attributes(f->body));
+  ASSERT_NO_FATAL_FAILURE(expect_coloured_build(s, cli, r));
 
   nlohmann::json part = build(zip, "sphere.zip", R"({"points":2100})");
   ASSERT_EQ(part["status"], "succeeded") << part.dump();
@@ -74,13 +81,7 @@ TEST_F(ServerColourTest, MeshWithItsFilesAsMultipartPartsBuildsWithColour) {
       part("checker.png"),
       {"options", R"({"points":2000})", "", ""}};
   auto r = cli.Post("/v1/jobs", items);
-  ASSERT_TRUE(r);
-  ASSERT_EQ(r->status, 202) << r->body;
-  nlohmann::json job = wait_for_job(s, parse_json(r)["id"]);
-  ASSERT_EQ(job["status"], "succeeded") << job.dump();
-  auto f = cli.Get("/v1/jobs/" + job["id"].get<std::string>() + "/hierarchy.drc");
-  ASSERT_TRUE(f);
-  EXPECT_TRUE(has_colour_attributes(f->body));
+  ASSERT_NO_FATAL_FAILURE(expect_coloured_build(s, cli, r));
 
   // Names that leave the upload, absolute names and duplicates are refused before any job.
   for (const char* bad : {"../checker.png", "/etc/checker.png", "sphere.mtl"}) {
