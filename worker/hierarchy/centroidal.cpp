@@ -13,6 +13,8 @@ constexpr int64_t kChunk = 2048;
 constexpr int kDiscCorners = 16;  // the starting polygon, a regular 16-gon
 constexpr int kMaxCorners = 96;   // each clip adds at most one corner; more clips are dropped
 constexpr uint32_t kFixedBit = 0x80000000u;
+// Reach of the first neighbour query, in units of the cell radius (the second reaches 2).
+constexpr double kFirstReach = 1.25;
 
 // A convex polygon in the tangent plane, coordinates relative to the point.
 struct Polygon {
@@ -32,14 +34,22 @@ struct Polygon {
     for (int k = 0; k < n; ++k) m = std::max(m, x[k] * x[k] + y[k] * y[k]);
     return m;
   }
-  // Keeps the part with a x + b y <= c (Sutherland-Hodgman for one half-plane).
+  // Keeps the part with a x + b y <= c (Sutherland-Hodgman for one half-plane). A half-plane
+  // that holds every corner leaves the polygon as it is (most bisectors of a cell's outer ring).
   void clip(double a, double b, double c) {
     if (n + 1 > kMaxCorners) return;
+    double s[kMaxCorners];
+    bool outside = false;
+    for (int k = 0; k < n; ++k) {
+      s[k] = a * x[k] + b * y[k] - c;
+      outside |= s[k] > 0;
+    }
+    if (!outside) return;
     double ox[kMaxCorners], oy[kMaxCorners];
     int m = 0;
     for (int k = 0; k < n; ++k) {
       const int l = (k + 1) % n;
-      const double sk = a * x[k] + b * y[k] - c, sl = a * x[l] + b * y[l] - c;
+      const double sk = s[k], sl = s[l];
       if (sk <= 0) ox[m] = x[k], oy[m++] = y[k];
       if ((sk < 0 && sl > 0) || (sk > 0 && sl < 0)) {
         const double t = sk / (sk - sl);
@@ -82,6 +92,40 @@ struct Neighbours {
   const std::vector<Vec3>& fixed_pos;
 };
 
+// The points of the prefix within r of q (new point i excluded) and farther than sqrt(beyond2),
+// sorted by (squared distance, key); fixed points carry kFixedBit in the key.
+void gather(const Neighbours& nb, const Vec3& q, uint32_t i, double r, double beyond2,
+            std::vector<std::pair<double, uint32_t>>& near) {
+  near.clear();
+  nb.moving.for_each_within(q, r, [&](uint32_t j, double d2) {
+    if (j != i && d2 > 0 && d2 > beyond2) near.push_back({d2, j});
+  });
+  nb.fixed.for_each_within(q, r, [&](uint32_t j, double d2) {
+    if (d2 > 0 && d2 > beyond2) near.push_back({d2, j | kFixedBit});
+  });
+  std::sort(near.begin(), near.end());
+}
+
+// Clips the cell by the bisectors of `near` in order; true if it stopped at a neighbour whose
+// bisector lies beyond every corner (so no farther one can cut either).
+bool clip_by(Polygon& cell, const Neighbours& nb, const Vec3& q, const Vec3& u, const Vec3& v,
+             const std::vector<std::pair<double, uint32_t>>& near, double& max_r2) {
+  for (const auto& [d2, key] : near) {
+    if (0.25 * d2 >= max_r2) return true;  // its bisector lies beyond every corner
+    const Vec3& p = (key & kFixedBit) ? nb.fixed_pos[key & ~kFixedBit] : nb.pos[key];
+    const Vec3 e = p - q;
+    double a = dot(e, u), b = dot(e, v);
+    const double t2 = a * a + b * b;
+    if (t2 < 0.25 * d2) continue;  // more than 60 degrees out of the tangent plane
+    const double s = std::sqrt(d2 / t2);
+    a *= s;
+    b *= s;
+    cell.clip(a, b, 0.5 * d2);
+    max_r2 = cell.max_radius2();
+  }
+  return false;
+}
+
 // The displacement from point i to the centroid of its cell (zero if the cell is degenerate).
 Vec3 to_centroid(const SurfaceWalker& walker, const SurfaceLocation& l, uint32_t i,
                  const Neighbours& nb, const BoundaryWalls* walls, double H,
@@ -101,28 +145,18 @@ Vec3 to_centroid(const SurfaceWalker& walker, const SurfaceLocation& l, uint32_t
       cell.clip(-mx, -my, -(mx * fx + my * fy));  // keep (x - f) . m >= 0
     }
   }
-  near.clear();
-  const double reach = 2 * H;
-  nb.moving.for_each_within(q, reach, [&](uint32_t j, double d2) {
-    if (j != i && d2 > 0) near.push_back({d2, j});
-  });
-  nb.fixed.for_each_within(q, reach, [&](uint32_t j, double d2) {
-    if (d2 > 0) near.push_back({d2, j | kFixedBit});
-  });
-  std::sort(near.begin(), near.end());
+  // Neighbours in order of distance; the first query reaches kFirstReach H, which holds every
+  // bisector that cuts the cell unless the cell is still wider than kFirstReach H / 2 after them
+  // (next to a hole): then the ring out to 2 H follows. Its points all lie farther than the
+  // first query's, so the clips run in the same order as with one query over 2 H.
+  const double first = kFirstReach * H, first2 = first * first;
+  gather(nb, q, i, first, 0.0, near);
   double max_r2 = cell.max_radius2();
-  for (const auto& [d2, key] : near) {
-    if (0.25 * d2 >= max_r2) break;  // its bisector lies beyond every corner
-    const Vec3& p = (key & kFixedBit) ? nb.fixed_pos[key & ~kFixedBit] : nb.pos[key];
-    const Vec3 e = p - q;
-    double a = dot(e, u), b = dot(e, v);
-    const double t2 = a * a + b * b;
-    if (t2 < 0.25 * d2) continue;  // more than 60 degrees out of the tangent plane
-    const double s = std::sqrt(d2 / t2);
-    a *= s;
-    b *= s;
-    cell.clip(a, b, 0.5 * d2);
-    max_r2 = cell.max_radius2();
+  if (clip_by(cell, nb, q, u, v, near, max_r2) || 0.25 * first2 >= max_r2) {
+    // done: the next neighbour lies beyond every corner
+  } else {
+    gather(nb, q, i, 2 * H, first2, near);
+    clip_by(cell, nb, q, u, v, near, max_r2);
   }
   double cx = 0, cy = 0;
   if (!cell.centroid(cx, cy)) return {};
@@ -138,13 +172,15 @@ CentroidalResult centroidal_points(const SurfaceWalker& walker, std::vector<Surf
   const size_t n = loc.size();
   if (p.iterations <= 0 || n == 0 || !(rq.d_hex > 0)) return result;
   const BoundaryWalls* walls = rq.walls && !rq.walls->empty() ? rq.walls : nullptr;
-  const double H = p.cell_radius * rq.d_hex, reach = 2 * H;
+  const double H = p.cell_radius * rq.d_hex, cell = 2 * kFirstReach * H;
   SpatialHash fixed_grid, grid;
-  fixed_grid.build(fixed, 2 * reach);  // cells of 2 x reach: a query touches at most 8 cells
+  fixed_grid.build(fixed, cell);  // the first query touches at most 8 cells
   std::vector<Vec3> pos(n);
   for (int it = 0; it < p.iterations; ++it) {
-    for (size_t i = 0; i < n; ++i) pos[i] = walker.position(loc[i]);
-    grid.build(pos, 2 * reach);
+    pool.parallel_for(int64_t(n), kChunk, [&](int64_t b, int64_t e, int64_t) {
+      for (int64_t i = b; i < e; ++i) pos[size_t(i)] = walker.position(loc[size_t(i)]);
+    });
+    grid.build(pos, cell);
     const Neighbours nb{grid, fixed_grid, pos, fixed};
     pool.parallel_for(int64_t(n), kChunk, [&](int64_t b, int64_t e, int64_t) {
       std::vector<std::pair<double, uint32_t>> near;
