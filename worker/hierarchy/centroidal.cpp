@@ -14,12 +14,13 @@ constexpr int kDiscCorners = 16;  // the starting polygon, a regular 16-gon
 constexpr int kMaxCorners = 96;   // each clip adds at most one corner; more clips are dropped
 constexpr uint32_t kFixedBit = 0x80000000u;
 // Reach of the first neighbour query, in units of the cell radius (the second reaches 2).
-constexpr double kFirstReach = 1.25;
+constexpr double kFirstReach = 1.5;
 
 // A convex polygon in the tangent plane, coordinates relative to the point.
 struct Polygon {
   double x[kMaxCorners], y[kMaxCorners];
   int n = 0;
+  double max_r2 = 0;  // largest squared corner radius (kept by disc() and clip())
 
   void disc(double r) {
     n = kDiscCorners;
@@ -28,6 +29,7 @@ struct Polygon {
       x[k] = r * std::cos(a);
       y[k] = r * std::sin(a);
     }
+    max_r2 = max_radius2();
   }
   double max_radius2() const {
     double m = 0;
@@ -47,17 +49,25 @@ struct Polygon {
     if (!outside) return;
     double ox[kMaxCorners], oy[kMaxCorners];
     int m = 0;
+    double r2 = 0;
     for (int k = 0; k < n; ++k) {
-      const int l = (k + 1) % n;
+      const int l = k + 1 == n ? 0 : k + 1;
       const double sk = s[k], sl = s[l];
-      if (sk <= 0) ox[m] = x[k], oy[m++] = y[k];
+      if (sk <= 0) {
+        ox[m] = x[k], oy[m] = y[k];
+        r2 = std::max(r2, ox[m] * ox[m] + oy[m] * oy[m]);
+        ++m;
+      }
       if ((sk < 0 && sl > 0) || (sk > 0 && sl < 0)) {
         const double t = sk / (sk - sl);
         ox[m] = x[k] + t * (x[l] - x[k]);
-        oy[m++] = y[k] + t * (y[l] - y[k]);
+        oy[m] = y[k] + t * (y[l] - y[k]);
+        r2 = std::max(r2, ox[m] * ox[m] + oy[m] * oy[m]);
+        ++m;
       }
     }
     n = m;
+    max_r2 = r2;
     std::copy(ox, ox + m, x);
     std::copy(oy, oy + m, y);
   }
@@ -65,7 +75,7 @@ struct Polygon {
   bool centroid(double& cx, double& cy) const {
     double a2 = 0, sx = 0, sy = 0;
     for (int k = 0; k < n; ++k) {
-      const int l = (k + 1) % n;
+      const int l = k + 1 == n ? 0 : k + 1;
       const double w = x[k] * y[l] - x[l] * y[k];
       a2 += w;
       sx += (x[k] + x[l]) * w;
@@ -121,7 +131,7 @@ bool clip_by(Polygon& cell, const Neighbours& nb, const Vec3& q, const Vec3& u, 
     a *= s;
     b *= s;
     cell.clip(a, b, 0.5 * d2);
-    max_r2 = cell.max_radius2();
+    max_r2 = cell.max_r2;
   }
   return false;
 }
@@ -151,7 +161,7 @@ Vec3 to_centroid(const SurfaceWalker& walker, const SurfaceLocation& l, uint32_t
   // first query's, so the clips run in the same order as with one query over 2 H.
   const double first = kFirstReach * H, first2 = first * first;
   gather(nb, q, i, first, 0.0, near);
-  double max_r2 = cell.max_radius2();
+  double max_r2 = cell.max_r2;
   if (clip_by(cell, nb, q, u, v, near, max_r2) || 0.25 * first2 >= max_r2) {
     // done: the next neighbour lies beyond every corner
   } else {

@@ -48,6 +48,7 @@ void build_lists(const std::vector<Vec3>& pos, const SpatialHash& fixed_grid, do
                                  [&](uint32_t j, double) { l.push_back(j | kFixedBit); });
       off.push_back(uint32_t(l.size()));
     }
+    l.shrink_to_fit();  // the growth slack of every chunk would add up to ~40% of the lists
   });
 }
 

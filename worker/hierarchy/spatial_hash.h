@@ -36,17 +36,22 @@ class SpatialHash {
     const int64_t x0 = coord(q.x - r), x1 = coord(q.x + r);
     const int64_t y0 = coord(q.y - r), y1 = coord(q.y + r);
     const int64_t z0 = coord(q.z - r), z1 = coord(q.z + r);
-    for (int64_t x = x0; x <= x1; ++x)
-      for (int64_t y = y0; y <= y1; ++y)
+    const uint64_t* keys = key_.data();
+    const Vec3* pos = pos_.data();
+    const uint32_t* index = index_.data();
+    for (int64_t x = x0; x <= x1; ++x) {
+      for (int64_t y = y0; y <= y1; ++y) {
         for (int64_t z = z0; z <= z1; ++z) {
           const uint64_t key = pack(x, y, z);
-          const uint32_t b = bucket(key);
-          for (uint32_t i = start_[b]; i < start_[b + 1]; ++i) {
-            if (key_[i] != key) continue;  // another cell sharing the bucket
-            const double d2 = sqnorm(pos_[i] - q);
-            if (d2 <= r2) f(index_[i], d2);
+          const uint32_t b = bucket(key), end = start_[b + 1];
+          for (uint32_t i = start_[b]; i < end; ++i) {
+            if (keys[i] != key) continue;  // another cell sharing the bucket
+            const double d2 = sqnorm(pos[i] - q);
+            if (d2 <= r2) f(index[i], d2);
           }
         }
+      }
+    }
   }
 
   // The k nearest points to q other than `exclude` (pass UINT32_MAX for none), nearest first, as
