@@ -104,6 +104,35 @@ TEST(Centroidal, MovesNeighboursIntoAGapAndMovesThemApartNot) {
       EXPECT_GT(norm(w.position(loc[i]) - w.position(loc[j])), 0.6 * kSpacing);
 }
 
+// The neighbour query runs in two rings (1.5 H first, out to 2 H only for cells still wider
+// than 0.75 H): a lone neighbour at 1.7 H lies in the second ring and must still cut the cell
+// (its bisector at 0.85 H), moving the point away by the centroid of the cut disc (~0.032 H);
+// one at 2.1 H cuts nothing.
+TEST(Centroidal, ANeighbourInTheOuterRingStillCutsTheCell) {
+  const SurfaceMesh m = make_surface_mesh(test::make_grid(10.0, 1));
+  const SurfaceWalker w(m);
+  const SurfaceLocation start{w.internal(0), 1.0 / 3, 1.0 / 3};
+  const Vec3 centre{5, 5, 0};
+  ThreadPool pool(1);
+  CentroidalRequest rq;
+  rq.d_hex = kSpacing;  // H = cell_radius x d_hex = kSpacing
+  CentroidalParams p;
+  p.iterations = 1;
+  for (const double at : {1.7, 2.1}) {
+    std::vector<SurfaceLocation> loc{w.move(start, centre - w.position(start))};
+    const Vec3 before = w.position(loc[0]);
+    centroidal_points(w, loc, {centre + Vec3{at * kSpacing, 0, 0}}, rq, p, pool);
+    const Vec3 moved = w.position(loc[0]) - before;
+    if (at < 2) {
+      EXPECT_LT(moved.x, -0.02 * kSpacing) << "neighbour at " << at << " H";
+      EXPECT_GT(moved.x, -0.05 * kSpacing) << "neighbour at " << at << " H";
+    } else {
+      EXPECT_LT(std::fabs(moved.x), 1e-9) << "neighbour at " << at << " H";
+    }
+    EXPECT_LT(std::fabs(moved.y), 1e-9);
+  }
+}
+
 TEST(Centroidal, SameResultForAnyThreadCount) {
   const SurfaceMesh m = make_surface_mesh(test::make_icosphere(4));
   const SurfaceWalker w(m);
