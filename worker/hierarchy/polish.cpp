@@ -31,9 +31,9 @@ struct NeighbourLists {
   std::vector<std::vector<uint32_t>> list, offset;
 };
 
+// grid: scratch, kept by the caller across rebuilds (no fresh pages to fault in every time).
 void build_lists(const std::vector<Vec3>& pos, const SpatialHash& fixed_grid, double RL,
-                 NeighbourLists& nl, ThreadPool& pool) {
-  SpatialHash grid;
+                 SpatialHash& grid, NeighbourLists& nl, ThreadPool& pool) {
   grid.build(pos, 2 * RL);  // cells of 2 RL: a query touches at most 8 cells
   pool.parallel_for(int64_t(pos.size()), kChunk, [&](int64_t b, int64_t e, int64_t c) {
     auto& l = nl.list[size_t(c)];
@@ -93,12 +93,15 @@ void repel(const SurfaceWalker& walker, std::vector<SurfaceLocation>& loc,
   if (n == 0 || iterations <= 0) return;
   const double RL = R + 0.5 * R, cap = 0.5 * R;
   std::vector<Vec3> pos(n), next(n);
-  for (size_t i = 0; i < n; ++i) pos[i] = walker.position(loc[i]);
+  pool.parallel_for(int64_t(n), kChunk, [&](int64_t b, int64_t e, int64_t) {
+    for (int64_t i = b; i < e; ++i) pos[size_t(i)] = walker.position(loc[size_t(i)]);
+  });
   const int64_t chunks = ThreadPool::num_chunks(int64_t(n), kChunk);
   NeighbourLists nl{std::vector<std::vector<uint32_t>>(size_t(chunks)),
                     std::vector<std::vector<uint32_t>>(size_t(chunks))};
+  SpatialHash grid;
   for (int it = 0; it < iterations; ++it) {
-    if (it % kRebuildEvery == 0) build_lists(pos, fixed_grid, RL, nl, pool);
+    if (it % kRebuildEvery == 0) build_lists(pos, fixed_grid, RL, grid, nl, pool);
     pool.parallel_for(int64_t(n), kChunk, [&](int64_t b, int64_t e, int64_t c) {
       const auto& list = nl.list[size_t(c)];
       const auto& off = nl.offset[size_t(c)];
