@@ -143,6 +143,9 @@ stipple_add_unit_test(cli_format_test stipple_cli stipple_format)
 stipple_add_unit_test(baseline_test stipple_baseline stipple_cli stipple_format)
 # preview_test also runs `stipple render` in-process.
 stipple_add_unit_test(preview_test stipple_preview stipple_pipeline stipple_baseline stipple_cli)
+# Deep zoom (issue 13): finer levels on demand, and the tone under zoom in `stipple render`.
+stipple_add_unit_test(refinement_test stipple_engine stipple_pipeline)
+stipple_add_unit_test(deep_zoom_test stipple_cli stipple_ink_grid)
 # Print output (issue 17): SVG/PDF against the PNG through the external rasterisers, posters.
 add_library(stipple_ink_grid support/ink_grid.cpp)
 target_include_directories(stipple_ink_grid PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)

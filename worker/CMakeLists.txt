@@ -11,6 +11,9 @@ add_library(stipple_engine
   hierarchy/point_placement.cpp
   hierarchy/point_radii.cpp
   hierarchy/polish.cpp
+  # Finer levels on demand (issue 13, deep zoom).
+  hierarchy/refinement.cpp
+  hierarchy/refinement_cells.cpp
   hierarchy/spacing.cpp
   hierarchy/spatial_hash.cpp
   hierarchy/surface_walk.cpp
@@ -142,13 +145,15 @@ add_library(stipple_preview
   preview/stipple_shapes.cpp
   preview/vector_output.cpp
   preview/previews.cpp
+  preview/view_refinement.cpp
   ${STIPPLE_SHADER_HEADER}
 )
 target_include_directories(stipple_preview
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
   PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(stipple_preview PUBLIC stipple_proto
-                      PRIVATE stipple_format PkgConfig::OSMESA PkgConfig::CAIRO PNG::PNG)
+                      PRIVATE stipple_format stipple_engine PkgConfig::OSMESA PkgConfig::CAIRO
+                              PNG::PNG)
 stipple_target_defaults(stipple_preview)
 
 # The stipple-worker process: claim from proto/queue, run the pipeline in a child process under

@@ -19,6 +19,7 @@
 #include "preview/previews.h"
 #include "preview/stipple_renderer.h"
 #include "preview/vector_output.h"
+#include "preview/view_refinement.h"
 #include "scene/scene_render.h"
 
 namespace stipple::cli {
@@ -30,7 +31,7 @@ constexpr const char* kRenderUsage =
     "         [--elevation DEG] [--distance RADII] [--fov DEG] [--light X,Y,Z[,I][;X,Y,Z[,I]...]]\n"
     "         [--gamma G] [--max-size PX|Npx|Nmm] [--saturation S] [--silhouettes] [--edges]\n"
     "         [--edge-angle DEG] [--transparent] [--stipple-color RRGGBB] [--paper-color RRGGBB]\n"
-    "         [--tone lighting|colour|both] [--ink-from-colour] [--stats]\n"
+    "         [--tone lighting|colour|both] [--ink-from-colour] [--refine-points N] [--stats]\n"
     "       stipple render DIR --previews [--stats]   (re)writes DIR/preview.png and "
     "thumbnail.png\n"
     "       stipple render SCENE_DIR -o OUT.png [--time SECONDS] [--clip NAME]\n"
@@ -191,14 +192,14 @@ nlohmann::json write_output(preview::StippleRenderer& renderer, const preview::V
 }  // namespace
 
 int run_render(const Args& args) {
-  ArgParser p(args,
-              {"-o", "--width", "--height", "--azimuth", "--elevation", "--distance", "--fov",
-               "--light", "--gamma", "--max-size", "--saturation", "--edge-angle",
-               "--stipple-color", "--paper-color", "--format", "--dpi", "--time", "--clip",
-               "--style", "--frames", "--fps", "--tone"},
-              {"--silhouettes", "--edges", "--transparent", "--stats", "--previews",
-               "--ink-from-colour"},
-              kRenderUsage);
+  ArgParser p(
+      args, {"-o",           "--width",      "--height",        "--azimuth",     "--elevation",
+             "--distance",   "--fov",        "--light",         "--gamma",       "--max-size",
+             "--saturation", "--edge-angle", "--stipple-color", "--paper-color", "--format",
+             "--dpi",        "--time",       "--clip",          "--style",       "--frames",
+             "--fps",        "--tone",       "--refine-points"},
+      {"--silhouettes", "--edges", "--transparent", "--stats", "--previews", "--ink-from-colour"},
+      kRenderUsage);
   if (p.help_requested()) return 0;
   if (p.positional().size() != 1)
     throw InvalidInput("expected one build directory (see stipple render --help)");
@@ -230,9 +231,20 @@ int run_render(const Args& args) {
   const preview::StippleParams style = parse_style(p, dpi);
 
   const preview::BuildDirContent content = preview::load_build_dir(p.positional()[0]);
-  preview::StippleRenderer renderer(content.points, content.mesh ? &*content.mesh : nullptr);
+  const TriangleMesh* mesh = content.mesh ? &*content.mesh : nullptr;
+  // Finer levels on demand where the view needs more density than the file has (issue 13).
+  RefinementParams refine;
+  refine.max_points = p.get_int("--refine-points", refine.max_points, 0, 50000000);
+  if (refine.max_points == 0) refine.max_levels = 0;
+  const preview::RefinedView refined =
+      preview::refine_for_view(content.points, mesh, content.info.seed, view, style, refine);
+  preview::StippleRenderer renderer(refined.points, mesh);
   nlohmann::json j = write_output(renderer, view, style, format, *out, dpi);
   if (p.has("--stats")) {
+    j["refined_points"] = refined.extra_points;
+    j["refinement_levels"] = refined.levels;
+    j["refinement_capped"] = refined.capped;
+    j["refinement_seconds"] = refined.seconds;
     j["output"] = *out;
     j["width"] = view.width;
     j["height"] = view.height;
