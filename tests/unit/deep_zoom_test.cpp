@@ -92,12 +92,16 @@ TEST(DeepZoom, ToneAtTheCentreHoldsFromDistanceSixToOnePointOne) {
 
 TEST(DeepZoom, WithoutRefinementTheToneFallsAndAFarViewIsUnchanged) {
   int pixels = 0;
-  const double far_flat = render_ink(6, false, &pixels);
   const double far = render_ink(6, true, &pixels);
-  EXPECT_EQ(far_flat, far);  // distance 6 needs no finer level: the same picture
-  const double near_flat = render_ink(1.25, false, &pixels);
-  std::printf("without refinement: ink %.3f at 6, %.3f at 1.25\n", far_flat, near_flat);
-  EXPECT_LT(near_flat, 0.5 * far_flat);  // what the refinement fixes
+  std::printf("without refinement (--refine-points 0):");
+  std::vector<double> flat;
+  for (double d : {6.0, 3.0, 2.0, 1.5, 1.25, 1.1}) {
+    flat.push_back(render_ink(d, false, &pixels));
+    std::printf(" %.3f", flat.back());
+  }
+  std::printf(" at 6 3 2 1.5 1.25 1.1\n");
+  EXPECT_EQ(flat[0], far);            // distance 6 needs no finer level: the same picture
+  EXPECT_LT(flat[4], 0.5 * flat[0]);  // what the refinement fixes
 }
 
 }  // namespace

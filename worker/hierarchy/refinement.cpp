@@ -110,25 +110,26 @@ std::vector<uint8_t> select_independent(const std::vector<Candidate>& cand,
   for (size_t i = 0; i < cand.size(); ++i) pos[i] = cand[i].p;
   SpatialHash hash;
   hash.build(pos, r);
-  std::vector<uint32_t> taken;
-  for (int round = 0; round < rounds; ++round) {
+  std::vector<uint32_t> open, taken;  // the undecided candidates, ascending
+  for (size_t i = 0; i < cand.size(); ++i)
+    if (state[i] == 0) open.push_back(uint32_t(i));
+  for (int round = 0; round < rounds && !open.empty(); ++round) {
     taken.clear();
-    for (size_t i = 0; i < cand.size(); ++i) {
-      if (state[i] != 0) continue;
+    for (uint32_t i : open) {
       bool best = true;
       hash.for_each_within(pos[i], r, [&](uint32_t j, double) {
         if (j == i || state[j] != 0) return;
         if (cand[j].priority > cand[i].priority || (cand[j].priority == cand[i].priority && j < i))
           best = false;
       });
-      if (best) taken.push_back(uint32_t(i));
+      if (best) taken.push_back(i);
     }
-    if (taken.empty()) break;
     for (uint32_t i : taken) state[i] = 1;
     for (uint32_t i : taken)
       hash.for_each_within(pos[i], r, [&](uint32_t j, double) {
         if (state[j] == 0) state[j] = 2;
       });
+    std::erase_if(open, [&](uint32_t i) { return state[i] != 0; });
   }
   return state;
 }
