@@ -22,6 +22,7 @@
 #include "pipeline/pipeline.h"
 #include "preview/previews.h"
 #include "preview/stipple_renderer.h"
+#include "preview/view_refinement.h"
 
 namespace stipple::preview {
 namespace {
@@ -94,7 +95,6 @@ void rasterise_svg(const fs::path& svg, const fs::path& png, int w, int h) {
 
 StippleShapes shapes_of(int w, int h, float max_size = 3.0f) {
   const BuildDirContent c = load_build_dir(scene().build);
-  StippleRenderer r(c.points, &*c.mesh);
   ViewParams v;
   v.width = w;
   v.height = h;
@@ -103,6 +103,9 @@ StippleShapes shapes_of(int w, int h, float max_size = 3.0f) {
   v.distance = 2.6;
   StippleParams p;
   p.max_size_px = max_size;
+  // The points `stipple render` draws: the file's and the finer levels this view needs (issue 13).
+  const RefinedView refined = refine_for_view(c.points, &*c.mesh, c.info.seed, v, p);
+  StippleRenderer r(refined.points, &*c.mesh);
   return r.shapes(v, p);
 }
 
