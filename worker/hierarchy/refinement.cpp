@@ -240,6 +240,15 @@ RefinementResult build_refinement(const RefinementInput& input, const Refinement
   for (size_t k = 0; k < cells.size(); ++k) {
     const int level = int(k) + 1;
     ctx.rho = s.rho1 / double(int64_t(1) << k);
+    // A cell of side a holds about a^2 of surface: a level estimated at twice the budget left is
+    // not built at all (bounds time and memory); otherwise it is built and counted exactly.
+    const double side = tree.side(s.depth1 + int(k));
+    const double estimate = double(cells[k].size()) * side * side / (kHexCell * ctx.rho * ctx.rho);
+    if (double(res.points.size()) + 0.5 * estimate > double(params.max_points)) {
+      res.capped = true;
+      res.level_cells.resize(k);
+      break;
+    }
     std::vector<Candidate> pts = build_level(ctx, level, cells[k], params, res.candidates);
     if (int64_t(res.points.size() + pts.size()) > params.max_points) {
       res.capped = true;
