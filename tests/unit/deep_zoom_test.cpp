@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "cli/commands.h"
+#include "errors/errors.h"
 #include "ink_grid.h"
 #include "mesh_generators.h"
 
@@ -102,6 +103,13 @@ TEST(DeepZoom, WithoutRefinementTheToneFallsAndAFarViewIsUnchanged) {
   std::printf(" at 6 3 2 1.5 1.25 1.1\n");
   EXPECT_EQ(flat[0], far);            // distance 6 needs no finer level: the same picture
   EXPECT_LT(flat[4], 0.5 * flat[0]);  // what the refinement fixes
+}
+
+TEST(DeepZoom, ABadRefinePointsIsRefused) {
+  const std::string out = (scene().dir / "bad.png").string();
+  for (const char* bad : {"-1", "x", "100000000"})
+    EXPECT_THROW(cli::run_render({scene().build, "-o", out, "--refine-points", bad}), InvalidInput)
+        << bad;
 }
 
 }  // namespace
