@@ -41,7 +41,7 @@ struct RefinementParams {
   int max_levels = 6;            // refinement levels at most (6: 64x finer spacing, 4096x points)
   int64_t max_points = 2000000;  // cap on extra points; a level that would pass it is not built
   // Conflict radius / rho_k, for a hierarchy whose density follows its radii exactly (then the
-  // refinement's sqrt(3)/2 rho_k^2 per point covers the surface: measured 1.00); scaled by
+  // refinement's sqrt(3)/2 rho_k^2 per point covers the surface, measured 1.00 +- 0.03); scaled by
   // (area / (sqrt(3)/2 rho_0^2 N))^(1/1.44) so the refinement keeps the hierarchy's own density.
   double spacing = 0.612;
   double oversample = 3.0;      // candidates per point of the density rho_k stands for
@@ -50,7 +50,7 @@ struct RefinementParams {
 };
 
 struct RefinementResult {
-  // Levels -1, -2, ... (finer first is last): sorted by level (coarse first), then radius (largest
+  // Levels -1, -2, ... (-1 is the coarsest): sorted by level (coarse first), then radius (largest
   // first), then cell and candidate, every radius below the hierarchy's smallest, so appending
   // them to the hierarchy keeps its order guarantee.
   PointHierarchy points;
