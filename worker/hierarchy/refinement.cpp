@@ -134,7 +134,7 @@ std::vector<uint8_t> select_independent(const std::vector<Candidate>& cand,
   return state;
 }
 
-struct LevelContext {
+struct RefineLevel {
   Octree* tree = nullptr;
   const SpatialHash* coarse = nullptr;  // the hierarchy's points
   const std::vector<Vec3>* refined = nullptr;
@@ -144,7 +144,7 @@ struct LevelContext {
 };
 
 // The accepted points of one level in `cells` (unsorted), each as its candidate.
-std::vector<Candidate> build_level(const LevelContext& c, int level,
+std::vector<Candidate> build_level(const RefineLevel& c, int level,
                                    const std::vector<uint64_t>& cells, const RefinementParams& p,
                                    int64_t& candidate_count) {
   std::set<uint64_t> region;
@@ -236,7 +236,7 @@ RefinementResult build_refinement(const RefinementInput& input, const Refinement
   for (size_t i = 0; i < h.size(); ++i) coarse_pos[i] = to_vec(h.position[i]);
   SpatialHash coarse;
   coarse.build(coarse_pos, s.spacing * s.rho1);
-  LevelContext ctx{&tree, &coarse, &refined, input.seed, s.rho1, s.spacing};
+  RefineLevel ctx{&tree, &coarse, &refined, input.seed, s.rho1, s.spacing};
   for (size_t k = 0; k < cells.size(); ++k) {
     const int level = int(k) + 1;
     ctx.rho = s.rho1 / double(int64_t(1) << k);

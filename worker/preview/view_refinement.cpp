@@ -8,21 +8,17 @@
 
 namespace stipple::preview {
 
-using detail::kHexCell;
-using detail::kPi;
-using detail::V3;
-
 bool refinement_wanted(const Camera& cam, const StippleParams& style, double q,
                        const RefinementCell& cell) {
   const double t_max = style.silhouettes ? 1.0 : std::min(double(style.saturation), 1.0);
   if (!(t_max > 0)) return false;
-  const double full_area = kPi * 0.25 * double(style.max_size_px) * style.max_size_px;
-  const double r_min_px = std::sqrt(full_area / (kHexCell * q * t_max));
+  const double full_area = detail::kPi * 0.25 * double(style.max_size_px) * style.max_size_px;
+  const double r_min_px = std::sqrt(full_area / (detail::kHexCell * q * t_max));
   const double px_per_world_at_w1 = double(cam.projection[5]) * 0.5 * cam.height;
-  const V3 c{(cell.lo[0] + cell.hi[0]) / 2, (cell.lo[1] + cell.hi[1]) / 2,
-             (cell.lo[2] + cell.hi[2]) / 2};
-  const V3 half{(cell.hi[0] - cell.lo[0]) / 2, (cell.hi[1] - cell.lo[1]) / 2,
-                (cell.hi[2] - cell.lo[2]) / 2};
+  const detail::V3 c{(cell.lo[0] + cell.hi[0]) / 2, (cell.lo[1] + cell.hi[1]) / 2,
+                     (cell.lo[2] + cell.hi[2]) / 2};
+  const detail::V3 half{(cell.hi[0] - cell.lo[0]) / 2, (cell.hi[1] - cell.lo[1]) / 2,
+                        (cell.hi[2] - cell.lo[2]) / 2};
   const double reach = detail::len3(half) + cell.max_radius;
   const auto& vm = cam.view;
   const double depth = -(vm[2] * c[0] + vm[6] * c[1] + vm[10] * c[2] + vm[14]);
