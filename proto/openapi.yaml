@@ -476,6 +476,22 @@ components:
         method: {type: string, enum: [graph, simplification], default: graph}
         lossless: {type: boolean, default: false}
         relaxation: {type: string, enum: [ours, paper], default: ours, description: "graph method only; paper = the paper as written (docs/ALGORITHM.md)"}
+        objects:
+          type: object
+          maxProperties: 4096
+          description: |
+            Scenes only (.gltf, .glb, OBJ with groups; proto/scene-format.md "Per-object options"):
+            per-object points and default styles keyed by object name (at most 1024 bytes).
+            Objects not named share what the named counts leave of `points` by area (at least
+            100 each). The named points sum to at most 20000000. A field or value out of bounds
+            is 400 here; a name the scene does not have fails the job (fault input, 422) with a
+            detail that lists the scene's objects. A single mesh with `objects` fails the job.
+          additionalProperties:
+            type: object
+            additionalProperties: false
+            properties:
+              points: {type: integer, minimum: 0, maximum: 20000000}
+              style: {type: string, enum: [stippled, transparent, shaded, hidden]}
     Job:
       type: object
       properties:

@@ -135,5 +135,56 @@ TEST_F(ServerApiTest, HostileGltfGetsAProblemNamingTheFaultAndTheServerGoesOn) {
   EXPECT_EQ(good["status"], "succeeded") << good.dump();
 }
 
+// Issue 10: per-object points and styles in the job options. Bad fields are refused at the door
+// (400); an object the scene does not have fails the job as the input's fault, naming the known
+// objects; the chosen style is the object's default in scene.json. (SQLite store.)
+TEST_F(ServerApiTest, ObjectsOptionSetsCountsAndStylesAndUnknownNamesFailTheJob) {
+  ServerProcess& s = start();
+  auto cli = s.client();
+  nlohmann::json job =
+      build(glb_bytes(make_heartbeat()), "heart.glb",
+            R"({"points":2000,"objects":{"heart":{"points":400,"style":"shaded"}}})");
+  ASSERT_EQ(job["status"], "succeeded") << job.dump();
+  EXPECT_EQ(job["options"]["objects"]["heart"]["style"], "shaded") << job.dump();
+  auto index = cli.Get("/v1/jobs/" + job["id"].get<std::string>() + "/scene.json");
+  ASSERT_TRUE(index);
+  ASSERT_EQ(index->status, 200) << index->body;
+  const nlohmann::json scene = nlohmann::json::parse(index->body);
+  EXPECT_EQ(scene["objects"][1]["style"], "shaded");
+  EXPECT_EQ(scene["objects"][1]["points_requested"], 400);
+  EXPECT_EQ(scene["objects"][0]["points_requested"], 1600);
+  EXPECT_FALSE(scene["objects"][0].contains("style"));
+  // At the door: a style out of the enum, a negative count.
+  for (const char* bad :
+       {R"({"objects":{"heart":{"style":"glowing"}}})", R"({"objects":{"heart":{"points":-5}}})"}) {
+    auto r = upload(cli, glb_bytes(make_heartbeat()), "heart.glb", bad);
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 400) << r->body;
+    EXPECT_EQ(r->get_header_value("Content-Type"), "application/problem+json");
+    EXPECT_NE(r->body.find("object 'heart'"), std::string::npos) << r->body;
+  }
+  // In the worker: no object 'lung' in the heartbeat.
+  auto r = upload(cli, glb_bytes(make_heartbeat()), "heart.glb",
+                  R"({"points":1000,"objects":{"lung":{"points":100}}})");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 202) << r->body;
+  nlohmann::json failed = wait_for_job(s, parse_json(r)["id"], std::chrono::seconds(60));
+  EXPECT_EQ(failed["status"], "failed") << failed.dump();
+  EXPECT_EQ(failed["error"]["fault"], "input") << failed.dump();
+  EXPECT_NE(failed["error"]
+                .value("detail", "")
+                .find("names no object 'lung' (the objects: shell, heart)"),
+            std::string::npos)
+      << failed.dump();
+  EXPECT_EQ(failed["attempts"], 1);
+  // A single mesh has no objects to name.
+  nlohmann::json mesh = build(mesh_file(make_icosphere(2), "ball.ply"), "ball.ply",
+                              R"({"points":300,"objects":{"ball":{"style":"shaded"}}})");
+  EXPECT_EQ(mesh["status"], "failed") << mesh.dump();
+  EXPECT_NE(mesh["error"].value("detail", "").find("option 'objects' is for scenes"),
+            std::string::npos)
+      << mesh.dump();
+}
+
 }  // namespace
 }  // namespace stipple::test

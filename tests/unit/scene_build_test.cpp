@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <fstream>
 
+#include "errors/errors.h"
 #include "format/hierarchy_ply.h"
 #include "gltf_test_scenes.h"
 #include "mesh_generators.h"
@@ -253,6 +254,82 @@ TEST(SceneBuild, CliRendersFramesOfAScene) {
   const std::string text((std::istreambuf_iterator<char>(err)), {});
   EXPECT_NE(text.find("shell, heart"), std::string::npos) << text;
   EXPECT_FALSE(fs::exists(dir / "g.png"));
+  fs::remove_all(dir);
+}
+
+// Issue 10: the options' per-object counts and styles. A named count is the object's own; the
+// objects not named share what is left of `points` by area; the style becomes scene.json's.
+TEST(SceneBuild, ObjectsOptionGivesOwnCountsAndStylesAndTheRestSharesByArea) {
+  const fs::path dir = temp_dir("objects");
+  test::write_bytes(dir / "three.glb", test::make_static_three().to_glb());
+  JobOptions o = with_points(4000, 2);
+  o.objects["ball"] = {600, "transparent"};
+  o.objects["box"] = {-1, "shaded"};  // a style only: box still shares by area
+  const SceneBuildResult r = build_scene(dir / "three.glb", dir / "out", o);
+  const nlohmann::json& objects = r.index["objects"];
+  ASSERT_EQ(objects.size(), 3u);
+  EXPECT_EQ(objects[2]["points_requested"], 600);
+  EXPECT_NEAR(objects[2]["points"].get<double>(), 600, 30);
+  const double a0 = objects[0]["surface_area"], a1 = objects[1]["surface_area"];
+  EXPECT_NEAR(objects[0]["points_requested"].get<double>(), 3400 * a0 / (a0 + a1), 1.0);
+  EXPECT_NEAR(objects[1]["points_requested"].get<double>(), 3400 * a1 / (a0 + a1), 1.0);
+  EXPECT_EQ(objects[2]["style"], "transparent");
+  EXPECT_EQ(objects[0]["style"], "shaded");
+  EXPECT_FALSE(objects[1].contains("style"));
+  // Each object's own files record its own options, never the scene's objects.
+  std::ifstream stats(dir / "out" / "objects" / "2" / "stats.json");
+  EXPECT_FALSE(nlohmann::json::parse(stats)["options"].contains("objects"));
+  // Named counts beyond `points`: the others get the floor.
+  JobOptions big = with_points(1000, 2);
+  big.objects["ball"] = {1500, ""};
+  const SceneBuildResult b = build_scene(dir / "three.glb", dir / "big", big);
+  EXPECT_EQ(b.index["objects"][0]["points_requested"], 100);
+  EXPECT_EQ(b.index["objects"][2]["points_requested"], 1500);
+  fs::remove_all(dir);
+}
+
+TEST(SceneBuild, ObjectsOptionNamingNoObjectFailsListingTheKnownOnesAndWritesNothing) {
+  const fs::path dir = temp_dir("objects_unknown");
+  test::write_bytes(dir / "heart.glb", test::make_heartbeat().to_glb());
+  JobOptions o = with_points(1000, 1);
+  o.objects["lung"] = {200, ""};
+  try {
+    build_scene(dir / "heart.glb", dir / "out", o);
+    ADD_FAILURE() << "accepted an unknown object";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("heart.glb: option 'objects' names no object 'lung' "
+                                         "(the objects: shell, heart)"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  // The CLI: --objects FILE.json; exit 2 and one line, for an unknown name and a bad style.
+  std::ofstream(dir / "lung.json") << R"({"lung": {"points": 10}})";
+  std::ofstream(dir / "bad.json") << R"({"heart": {"style": "glowing"}})";
+  std::ofstream(dir / "good.json") << R"({"heart": {"points": 300, "style": "shaded"}})";
+  const std::string in = "build '" + (dir / "heart.glb").string() + "' --points 1000 -o '";
+  for (const char* f : {"lung.json", "bad.json"}) {
+    EXPECT_EQ(run_cli(in + (dir / "cli").string() + "' --objects '" + (dir / f).string() + "'",
+                      dir / "err.txt"),
+              2)
+        << f;
+    std::ifstream err(dir / "err.txt");
+    const std::string text((std::istreambuf_iterator<char>(err)), {});
+    EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 1) << text;
+    EXPECT_NE(text.find(std::string(f) == "lung.json" ? "(the objects: shell, heart)"
+                                                      : "bad.json: option 'objects'"),
+              std::string::npos)
+        << text;
+    EXPECT_FALSE(fs::exists(dir / "cli"));
+  }
+  ASSERT_EQ(
+      run_cli(in + (dir / "cli").string() + "' --objects '" + (dir / "good.json").string() + "'",
+              dir / "err.txt"),
+      0);
+  std::ifstream index(dir / "cli" / "scene.json");
+  const nlohmann::json j = nlohmann::json::parse(index);
+  EXPECT_EQ(j["objects"][1]["style"], "shaded");
+  EXPECT_EQ(j["objects"][1]["points_requested"], 300);
   fs::remove_all(dir);
 }
 

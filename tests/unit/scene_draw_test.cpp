@@ -8,9 +8,11 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <map>
 
 #include "errors/errors.h"
 #include "gltf_test_scenes.h"
+#include "mesh/texture_image.h"
 #include "scene/scene_build.h"
 
 namespace stipple {
@@ -25,7 +27,8 @@ struct Built {
   SceneResult result;
 };
 
-Built build(const test::GltfDoc& doc, const std::string& name, int64_t points) {
+Built build(const test::GltfDoc& doc, const std::string& name, int64_t points,
+            const std::map<std::string, ObjectOptions>& objects = {}) {
   const fs::path dir =
       fs::path(testing::TempDir()) / ("scene_draw_" + std::to_string(getpid()) + "_" + name);
   fs::remove_all(dir);
@@ -33,6 +36,7 @@ Built build(const test::GltfDoc& doc, const std::string& name, int64_t points) {
   test::write_bytes(dir / "in.glb", doc.to_glb());
   JobOptions o;
   o.points = points;
+  o.objects = objects;
   build_scene(dir / "in.glb", dir / "out", o);
   return {dir, read_scene_result(dir / "out")};
 }
@@ -119,6 +123,39 @@ TEST(SceneDraw, HeartbeatLayersShowHideAndShadeTheHeart) {
       fraction(centre, differ(t_s, t_h)), fraction(ring, differ(t_s, t_h)),
       fraction(all, differ(s_s, s_h)), fraction(centre, grey), front_only, front_and_back);
   fs::remove_all(b.dir);
+}
+
+// Issue 10: the build's per-object styles are the frame's defaults, which --style overrides; the
+// worker's previews draw them (a hidden shell shows the heart the default stippled shell hides).
+TEST(SceneDraw, BuildStylesAreTheDefaultsOfEveryFrameAndStyleOverridesThem) {
+  const Built b = build(test::make_heartbeat(), "defaults", 3000, {{"shell", {-1, "hidden"}}});
+  const std::vector<std::string>& names = b.result.scene.objects.name;
+  EXPECT_EQ(b.result.styles, (std::vector<std::string>{"hidden", ""}));
+  EXPECT_EQ(parse_object_styles("", names, b.result.styles),
+            (std::vector<S>{S::Hidden, S::Stippled}));
+  EXPECT_EQ(parse_object_styles("shell=transparent", names, b.result.styles),
+            (std::vector<S>{S::Transparent, S::Stippled}));
+  EXPECT_EQ(parse_object_styles("heart=shaded", names, b.result.styles),
+            (std::vector<S>{S::Hidden, S::Shaded}));
+  write_scene_previews(b.dir / "out");
+  const Built plain = build(test::make_heartbeat(), "plain", 3000);
+  EXPECT_EQ(plain.result.styles, (std::vector<std::string>{"", ""}));
+  write_scene_previews(plain.dir / "out");
+  auto ring_ink = [](const fs::path& png) {  // the shell alone: stipples, or paper when hidden
+    const TextureImage im = read_texture(png, png.string());
+    EXPECT_EQ(im.width, 256u);
+    double s = 0;
+    const auto ring = annulus(256, 36, 46);
+    for (size_t p : ring)
+      s += 1.0 - (im.rgb[3 * p] + im.rgb[3 * p + 1] + im.rgb[3 * p + 2]) / 765.0;
+    return s / double(ring.size());
+  };
+  const double hidden = ring_ink(b.dir / "out" / "thumbnail.png");
+  const double stippled = ring_ink(plain.dir / "out" / "thumbnail.png");
+  EXPECT_GT(stippled, 0.01);
+  EXPECT_LT(hidden, 0.2 * stippled) << hidden << " vs " << stippled;
+  fs::remove_all(b.dir);
+  fs::remove_all(plain.dir);
 }
 
 // Acceptance 4. Inflated to 1.5x its radius, the sphere's lit centre keeps its ink within 15%: the

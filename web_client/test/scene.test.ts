@@ -165,6 +165,19 @@ describe('scene URL state', () => {
     expect(parseSceneState(new URLSearchParams('play=1'), { objects: info.objects, clips: [] }).playing).toBe(false);
   });
 
+  it("takes each object's default style from scene.json; the URL overrides it and keeps only differences", () => {
+    const built = { ...info, objects: [{ name: 'shell', style: 'transparent' }, { name: 'heart', style: 'glowing' }] };
+    expect(parseSceneState(new URLSearchParams(''), built).styles).toEqual(['transparent', 'stippled']);
+    expect(parseSceneState(new URLSearchParams('style=hidden'), built).styles).toEqual(['hidden', 'stippled']);
+    expect(parseSceneState(new URLSearchParams('style=,shaded'), built).styles).toEqual(['transparent', 'shaded']);
+    const same = new URLSearchParams();
+    serializeSceneState({ clip: 0, time: 0, playing: false, speed: 1, styles: ['transparent', 'stippled'] }, built, same);
+    expect(same.has('style')).toBe(false);
+    const back = new URLSearchParams();
+    serializeSceneState({ clip: 0, time: 0, playing: false, speed: 1, styles: ['stippled', 'stippled'] }, built, back);
+    expect(parseSceneState(back, built).styles).toEqual(['stippled', 'stippled']);
+  });
+
   it('loops the clip while playing', () => {
     expect(advance(0.9, 0.2, 1, 1)).toBeCloseTo(0.1, 12);
     expect(advance(0.5, 0.1, 2, 1)).toBeCloseTo(0.7, 12);

@@ -1,10 +1,11 @@
 // `stipple build MESH -o DIR [--points N] [--seed S] [--threads T] [--method M]
-//  [--relaxation ours|paper] [--lossless] [--no-tiles]`
+//  [--relaxation ours|paper] [--lossless] [--no-tiles] [--objects FILE.json]`
 #include <unistd.h>
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <iostream>
 #include <string>
 
@@ -43,14 +44,31 @@ class TerminalProgress {
   std::string stage_;
 };
 
+// `--objects FILE.json`: the job option "objects" (proto/scene-format.md): a JSON object of
+// object names, each {"points": N, "style": S}. Read with a size limit; bad JSON names the file.
+nlohmann::json read_objects_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InvalidInput(path + ": cannot open the --objects file");
+  std::string text(1 << 20, '\0');
+  in.read(text.data(), std::streamsize(text.size()));
+  text.resize(size_t(in.gcount()));
+  if (in.peek() != std::char_traits<char>::eof())
+    throw InvalidInput(path + ": the --objects file is larger than 1 MiB");
+  nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  if (j.is_discarded()) throw InvalidInput(path + ": the --objects file is not valid JSON");
+  return j;
+}
+
 }  // namespace
 
 int run_build(const Args& args) {
   constexpr const char* kUsage =
       "usage: stipple build MESH -o DIR [--points N] [--seed S] [--threads T] "
-      "[--method graph|simplification] [--relaxation ours|paper] [--lossless] [--no-tiles]";
+      "[--method graph|simplification] [--relaxation ours|paper] [--lossless] [--no-tiles] "
+      "[--objects FILE.json]";
   ArgParser p(args,
-              {"-o", "--output", "--points", "--seed", "--threads", "--method", "--relaxation"},
+              {"-o", "--output", "--points", "--seed", "--threads", "--method", "--relaxation",
+               "--objects"},
               {"--lossless", "--no-tiles"}, kUsage);
   if (p.help_requested()) return 0;
   if (p.positional().size() != 1) throw InvalidInput(kUsage);
@@ -64,7 +82,18 @@ int run_build(const Args& args) {
   if (auto m = p.get("--method")) j["method"] = *m;
   if (auto r = p.get("--relaxation")) j["relaxation"] = *r;
   if (p.has("--lossless")) j["lossless"] = true;
-  JobOptions options = job_options_from_json(j);
+  if (auto f = p.get("--objects")) j["objects"] = read_objects_file(*f);
+  JobOptions options;
+  try {
+    options = job_options_from_json(j);
+  } catch (const InvalidInput& e) {  // name the file the objects came from
+    if (!p.get("--objects") || !j.contains("objects")) throw;
+    const std::string what = e.what();
+    if (what.find("'objects'") == std::string::npos) throw;
+    throw InvalidInput(*p.get("--objects") + ": " + what);
+  }
+  if (!options.objects.empty() && !is_scene_file(p.positional()[0]))
+    throw InvalidInput(p.positional()[0] + ": --objects is for scenes (.gltf, .glb, OBJ groups)");
 
   TerminalProgress progress;
   if (is_scene_file(p.positional()[0])) {  // glTF: one hierarchy per object (scene_build.h)

@@ -30,7 +30,7 @@ int render_scene(const ArgParser& p, const preview::ViewParams& view,
   if (auto name = p.get("--clip")) clip = find_clip(s, *name);
   SceneDrawParams params;
   params.stipple = style;
-  params.styles = parse_object_styles(p.get("--style").value_or(""), s.objects.name);
+  params.styles = parse_object_styles(p.get("--style").value_or(""), s.objects.name, result.styles);
   const Box box = clip_box(s, clip);
   SceneAnimator animator(result);
   nlohmann::json stats = {{"objects", s.objects.size()},

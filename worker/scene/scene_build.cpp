@@ -1,5 +1,6 @@
 #include "scene/scene_build.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <numeric>
@@ -112,6 +113,77 @@ SurfaceColour object_colour(const Scene& s, size_t k, const std::vector<uint32_t
   return out;
 }
 
+// The objects' names for a message: at most 20, then how many more.
+std::string known_objects(const Scene& s) {
+  std::string known;
+  for (size_t k = 0; k < s.objects.size() && k < 20; ++k)
+    known += (k ? ", " : "") + s.objects.name[k];
+  if (s.objects.size() > 20) known += " and " + std::to_string(s.objects.size() - 20) + " more";
+  return known;
+}
+
+// What object k asks the pipeline for: its own count when the options name one (at least the
+// floor), else its share by area of what the named objects leave of options.points.
+std::vector<int64_t> object_points(const Scene& s, const fs::path& path, const JobOptions& options,
+                                   const SceneBuildParams& params, const std::vector<double>& area,
+                                   double total_area) {
+  for (const auto& [name, object] : options.objects)
+    if (std::find(s.objects.name.begin(), s.objects.name.end(), name) == s.objects.name.end())
+      throw InvalidInput(path.string() + ": option 'objects' names no object '" +
+                         clipped(name, 80) + "' (the objects: " + known_objects(s) + ")");
+  std::vector<int64_t> given(s.objects.size(), -1);
+  int64_t named = 0;
+  double shared_area = 0;
+  for (size_t k = 0; k < s.objects.size(); ++k) {
+    const auto it = options.objects.find(s.objects.name[k]);
+    if (it != options.objects.end() && it->second.points >= 0) given[k] = it->second.points;
+    named += std::max<int64_t>(given[k], 0);
+    if (given[k] < 0) shared_area += area[k];
+  }
+  const bool any_named = std::any_of(given.begin(), given.end(), [](int64_t g) { return g >= 0; });
+  const int64_t rest = std::max<int64_t>(0, options.points - named);
+  std::vector<int64_t> points(s.objects.size());
+  for (size_t k = 0; k < s.objects.size(); ++k) {
+    const int64_t share = given[k] >= 0
+                              ? given[k]
+                              : std::llround(double(any_named ? rest : options.points) * area[k] /
+                                             (any_named ? shared_area : total_area));
+    points[k] = std::max(params.min_object_points, share);
+  }
+  return points;
+}
+
+// The content of scene.json (proto/scene-format.md) around the objects' entries.
+nlohmann::json scene_index(const SceneReadResult& read, const fs::path& scene_path, int64_t points,
+                           nlohmann::json objects) {
+  nlohmann::json index = {{"format", "stipple-scene"},
+                          {"version", 1},
+                          {"scene", "scene.glb"},
+                          {"input",
+                           {{"file", scene_path.filename().string()},
+                            {"primitives_read", read.stats.primitives_read},
+                            {"point_primitives_skipped", read.stats.point_primitives_skipped},
+                            {"line_primitives_skipped", read.stats.line_primitives_skipped},
+                            {"degenerate_dropped", read.stats.degenerate_dropped},
+                            {"images_ignored", read.stats.images_ignored}}},
+                          {"points", points},
+                          {"objects", std::move(objects)},
+                          {"clips", clips_json(read.scene)}};
+  if (read.stats.images_used > 0)  // only then: colourless scenes keep their bytes
+    index["input"]["images_used"] = read.stats.images_used;
+  return index;
+}
+
+// Each object's rest area, summed over its triangles in order.
+std::vector<double> object_areas(const Scene& s) {
+  std::vector<double> areas(s.objects.size());
+  for (size_t k = 0; k < s.objects.size(); ++k) {
+    const auto from = s.rest_area.begin() + long(s.objects.triangle_begin[k]);
+    areas[k] = std::accumulate(from, from + long(s.objects.triangle_count[k]), 0.0);
+  }
+  return areas;
+}
+
 std::string lower_extension(const fs::path& path) {
   std::string ext = path.extension().string();
   for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
@@ -140,6 +212,9 @@ SceneBuildResult build_scene(const fs::path& scene_path, const fs::path& output_
   const double total_area = std::accumulate(s.rest_area.begin(), s.rest_area.end(), 0.0);
   if (!(total_area > 0))
     throw InvalidInput(scene_path.string() + ": the scene has no area at rest");
+  const std::vector<double> areas = object_areas(s);
+  const std::vector<int64_t> points =
+      object_points(s, scene_path, options, params, areas, total_area);
   std::error_code ec;
   fs::create_directories(output_dir / "objects", ec);
   if (ec) throw Internal(output_dir.string() + ": cannot create: " + ec.message());
@@ -148,12 +223,10 @@ SceneBuildResult build_scene(const fs::path& scene_path, const fs::path& output_
   nlohmann::json objects = nlohmann::json::array();
   std::vector<std::vector<uint32_t>> kept(s.objects.size());
   for (size_t k = 0; k < s.objects.size(); ++k) {
-    const size_t t0 = s.objects.triangle_begin[k], nt = s.objects.triangle_count[k];
-    const double area =
-        std::accumulate(s.rest_area.begin() + long(t0), s.rest_area.begin() + long(t0 + nt), 0.0);
+    const double area = areas[k];
     JobOptions o = options;
-    o.points = std::max(params.min_object_points,
-                        int64_t(std::llround(double(options.points) * area / total_area)));
+    o.objects.clear();  // the object's own files record its own options only
+    o.points = points[k];
     o.seed = options.seed + k;
     const fs::path rest_ply = output_dir / ("objects/.rest-" + std::to_string(k) + ".ply");
     const fs::path dir = output_dir / "objects" / std::to_string(k);
@@ -187,26 +260,15 @@ SceneBuildResult build_scene(const fs::path& scene_path, const fs::path& output_
                        {"skinned", s.objects.skin[k] >= 0},
                        {"morph_targets", s.objects.morph_count[k]},
                        {"faces", face_map(s, k, origin)}});
+    const auto named = options.objects.find(s.objects.name[k]);
+    if (named != options.objects.end() && !named->second.style.empty())
+      objects.back()["style"] = named->second.style;  // only when given: the bytes stay
   }
   const std::vector<uint8_t> glb = build_scene_glb(s, kept).bytes;
   write_file_atomically(
       output_dir / "scene.glb",
       std::span<const char>(reinterpret_cast<const char*>(glb.data()), glb.size()));
-  result.index = {{"format", "stipple-scene"},
-                  {"version", 1},
-                  {"scene", "scene.glb"},
-                  {"input",
-                   {{"file", scene_path.filename().string()},
-                    {"primitives_read", read.stats.primitives_read},
-                    {"point_primitives_skipped", read.stats.point_primitives_skipped},
-                    {"line_primitives_skipped", read.stats.line_primitives_skipped},
-                    {"degenerate_dropped", read.stats.degenerate_dropped},
-                    {"images_ignored", read.stats.images_ignored}}},
-                  {"points", result.points},
-                  {"objects", objects},
-                  {"clips", clips_json(s)}};
-  if (read.stats.images_used > 0)  // only then: colourless scenes keep their bytes
-    result.index["input"]["images_used"] = read.stats.images_used;
+  result.index = scene_index(read, scene_path, result.points, std::move(objects));
   const std::string text = result.index.dump(1) + "\n";
   write_file_atomically(output_dir / "scene.json", std::span<const char>(text.data(), text.size()));
   return result;

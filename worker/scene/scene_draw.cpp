@@ -103,8 +103,11 @@ ObjectStyle object_style_named(std::string_view name) {
 }
 
 std::vector<ObjectStyle> parse_object_styles(std::string_view text,
-                                             const std::vector<std::string>& names) {
+                                             const std::vector<std::string>& names,
+                                             const std::vector<std::string>& defaults) {
   std::vector<ObjectStyle> styles(names.size(), ObjectStyle::Stippled);
+  for (size_t k = 0; k < styles.size() && k < defaults.size(); ++k)
+    if (!defaults[k].empty()) styles[k] = object_style_named(defaults[k]);
   while (!text.empty()) {
     const size_t comma = text.find(',');
     const std::string_view item = text.substr(0, comma);
@@ -206,7 +209,8 @@ void write_scene_previews(const std::filesystem::path& dir) {
   const int clip = s.clips.size() > 0 ? 0 : -1;
   const Box box = clip_box(s, clip);
   SceneAnimator animator(result);
-  const SceneDrawParams params;
+  SceneDrawParams params;  // the styles the build chose (stippled where it named none)
+  params.styles = parse_object_styles("", s.objects.name, result.styles);
   std::vector<Image> views;
   for (int i = 0; i < 3; ++i) {
     preview::ViewParams v;

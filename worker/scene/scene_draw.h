@@ -19,10 +19,13 @@ enum class ObjectStyle { Stippled, Transparent, Shaded, Hidden };
 // "stippled", "transparent", "shaded", "hidden"; InvalidInput naming the four otherwise.
 ObjectStyle object_style_named(std::string_view name);
 
-// Styles from "NAME=STYLE,NAME=STYLE" over the objects `names` (every other object stippled).
-// InvalidInput for a name that is no object (the message lists the known objects) or a bad style.
+// Styles from "NAME=STYLE,NAME=STYLE" over the objects `names`; every other object keeps its
+// entry of `defaults` (SceneResult::styles: the build's choice), stippled where that is empty or
+// missing. InvalidInput for a name that is no object (the message lists the known objects) or a
+// bad style.
 std::vector<ObjectStyle> parse_object_styles(std::string_view text,
-                                             const std::vector<std::string>& names);
+                                             const std::vector<std::string>& names,
+                                             const std::vector<std::string>& defaults = {});
 
 // The box every frame of a clip is framed by (so the camera holds still while the scene moves):
 // the deformed vertices at `samples` evenly spaced times of the clip (the rest pose for -1).

@@ -8,6 +8,7 @@
 
 #include "errors/errors.h"
 #include "format/hierarchy_draco.h"
+#include "job/job_options.h"
 #include "preview/point_deformer.h"
 #include "scene/gltf_reader.h"
 
@@ -87,6 +88,15 @@ SceneResult read_scene_result(const fs::path& dir) {
         throw InvalidInput(file.string() + ": face " + std::to_string(f) +
                            " is not in scene.glb's object " + std::to_string(k));
     r.objects.push_back(std::move(h));
+    const nlohmann::json& entry = index["objects"][k];
+    const nlohmann::json style = entry.is_object() ? entry.value("style", nlohmann::json("")) : "";
+    const bool known =
+        style == "" || std::any_of(std::begin(kObjectStyles), std::end(kObjectStyles),
+                                   [&](const char* n) { return style == n; });
+    if (!known || !style.is_string())
+      throw InvalidInput((dir / "scene.json").string() + ": object " + std::to_string(k) +
+                         " has a style that is none of stippled, transparent, shaded, hidden");
+    r.styles.push_back(style.get<std::string>());
   }
   return r;
 }

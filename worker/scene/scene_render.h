@@ -20,11 +20,15 @@ namespace stipple {
 struct SceneResult {
   Scene scene;                          // read_gltf of scene.glb
   std::vector<PointHierarchy> objects;  // objects/<k>/hierarchy.drc, positions at rest
+  // scene.json objects[k].style: the object's default style from the build options (one of
+  // stippled, transparent, shaded, hidden), empty when the build named none.
+  std::vector<std::string> styles;
 };
 
 // Reads `dir`/scene.json (format "stipple-scene", version 1), scene.glb and every object's
 // hierarchy.drc. Throws InvalidInput "<path>: <problem>" for a missing or foreign file, a version
-// it does not know, or a hierarchy whose faces scene.glb does not have.
+// it does not know, a style that is none of the four, or a hierarchy whose faces scene.glb does
+// not have.
 SceneResult read_scene_result(const std::filesystem::path& dir);
 
 // True when `dir` holds a scene result (has scene.json).

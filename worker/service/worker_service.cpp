@@ -99,6 +99,8 @@ ChildJob make_pipeline_job(const fs::path& input, const fs::path& out,
     JobOptions o = job_options_from_json(options);
     if (o.threads == 0 && default_threads > 0) o.threads = default_threads;
     if (is_scene_file(input)) return run_scene_job(input, out, o, progress);
+    if (!o.objects.empty())  // per-object options name objects of a scene (scene_build.h)
+      throw InvalidInput("option 'objects' is for scenes (.gltf, .glb, OBJ with groups)");
     PipelineInput in{input, out};
     PipelineResult r =
         run_pipeline(in, o, [&](std::string_view stage, double f) { progress(stage, f); });

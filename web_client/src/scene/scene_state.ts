@@ -1,7 +1,8 @@
 // The scene viewer's URL state (pure): clip, time, playing, speed and one style per object.
 // `style` lists the objects' styles in scene.json order, comma separated (object names are
 // untrusted text that may hold commas, so the URL refers to objects by position); missing or
-// unknown entries mean `stippled`, the C++ renderer's default.
+// unknown entries mean the object's default: scene.json's `style` (the build options' choice,
+// issue 10), else `stippled`, as in the C++ renderer.
 import { OBJECT_STYLES, type ObjectStyle } from './scene_renderer';
 
 export interface SceneState {
@@ -13,8 +14,16 @@ export interface SceneState {
 }
 
 export interface SceneInfo {
-  objects: { name: string }[];
+  objects: { name: string; style?: unknown }[]; // style: untrusted, checked by defaultStyle
   clips: { name: string; duration: number }[];
+}
+
+const isStyle = (v: unknown): v is ObjectStyle => (OBJECT_STYLES as readonly unknown[]).includes(v);
+
+// Object k's style when the URL names none: the build's choice in scene.json, else stippled.
+export function defaultStyle(info: SceneInfo, k: number): ObjectStyle {
+  const st = info.objects[k]?.style;
+  return isStyle(st) ? st : 'stippled';
 }
 
 const clamp = (v: number, lo: number, hi: number) => Math.min(hi, Math.max(lo, v));
@@ -30,7 +39,7 @@ export function parseSceneState(q: URLSearchParams, info: SceneInfo): SceneState
   const t = Number(q.get('t') ?? 'x');
   const sp = Number(q.get('speed') ?? 'x');
   const given = (q.get('style') ?? '').split(',');
-  const styles = info.objects.map((_, k) => ((OBJECT_STYLES as readonly string[]).includes(given[k] ?? '') ? (given[k] as ObjectStyle) : 'stippled'));
+  const styles = info.objects.map((_, k) => (isStyle(given[k]) ? given[k] : defaultStyle(info, k)));
   return {
     clip,
     time: Number.isFinite(t) ? clamp(t, 0, duration) : 0,
@@ -46,7 +55,7 @@ export function serializeSceneState(s: SceneState, info: SceneInfo, q: URLSearch
   if (s.time > 0) q.set('t', String(Number(s.time.toFixed(3))));
   if (s.playing) q.set('play', '1');
   if (s.speed !== 1) q.set('speed', String(Number(s.speed.toFixed(2))));
-  if (s.styles.some((st) => st !== 'stippled')) q.set('style', s.styles.join(','));
+  if (s.styles.some((st, k) => st !== defaultStyle(info, k))) q.set('style', s.styles.join(','));
 }
 
 // The time after `dt` seconds of playing at `speed`: clips loop.
