@@ -9,7 +9,7 @@ import { join } from 'node:path';
 import { after, before, describe, it } from 'node:test';
 import assert from 'node:assert/strict';
 import { HEART, heartbeat, linearWeight } from './gltf_fixtures.mjs';
-import { newPage, requirePrerequisites, root, sceneReady, startStack, waitFor, webRequire } from './harness.mjs';
+import { buildJob, newPage, requirePrerequisites, root, sceneReady, startStack, waitFor, webRequire } from './harness.mjs';
 
 requirePrerequisites('scene browser tests');
 const artifacts = process.env.STIPPLE_ARTIFACTS ?? join(root, 'build/browser-artifacts');
@@ -266,5 +266,21 @@ describe('scene viewer against a real stipple-server', () => {
     await page.waitForURL(/style=transparent%2Cshaded|style=transparent,shaded/);
     assert.deepEqual(page.errors, []);
     await page.close();
+  });
+
+  it("starts with the styles the job's options chose; the URL keeps only changes to them", async () => {
+    const id = await buildJob(stack.base, scene.bytes, 'heartbeat.glb', { points: 3000, objects: { shell: { style: 'transparent' }, heart: { style: 'shaded' } } });
+    const p = await newPage(stack.browser);
+    await p.goto(`${stack.base}/#/jobs/${id}`);
+    await sceneReady(p);
+    assert.deepEqual(await p.evaluate(() => window.stippler.scene.state().styles), ['transparent', 'shaded']);
+    assert.equal(await p.getByLabel('Style of shell', { exact: true }).inputValue(), 'transparent');
+    assert.equal(await p.getByLabel('Style of heart', { exact: true }).inputValue(), 'shaded');
+    await p.getByLabel('Style of heart', { exact: true }).selectOption('hidden');
+    await p.waitForURL(/style=transparent%2Chidden|style=transparent,hidden/);
+    await p.getByLabel('Style of heart', { exact: true }).selectOption('shaded');
+    await waitFor(() => !/style=/.test(p.url()), 'the URL without style entries', 10000);
+    assert.deepEqual(p.errors, []);
+    await p.close();
   });
 });

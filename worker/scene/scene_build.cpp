@@ -113,11 +113,11 @@ SurfaceColour object_colour(const Scene& s, size_t k, const std::vector<uint32_t
   return out;
 }
 
-// The objects' names for a message: at most 20, then how many more.
+// The objects' names for a message: at most 20 (80 bytes each), then how many more.
 std::string known_objects(const Scene& s) {
   std::string known;
   for (size_t k = 0; k < s.objects.size() && k < 20; ++k)
-    known += (k ? ", " : "") + s.objects.name[k];
+    known += (k ? ", " : "") + clipped(s.objects.name[k], 80);
   if (s.objects.size() > 20) known += " and " + std::to_string(s.objects.size() - 20) + " more";
   return known;
 }

@@ -47,7 +47,7 @@ function parseSceneJson(bytes: ArrayBuffer): SceneJson {
   if (!Array.isArray(j.objects) || j.objects.length === 0 || j.objects.length > 100000) throw new Error('scene.json: no objects');
   const clips = Array.isArray(j.clips) ? j.clips : [];
   return {
-    objects: j.objects.map((o, k) => ({ name: typeof o?.name === 'string' ? o.name : `object${k}` })),
+    objects: j.objects.map((o, k) => ({ name: typeof o?.name === 'string' ? o.name : `object${k}`, style: o?.style })), // style: checked by defaultStyle
     clips: clips.map((c, i) => ({ name: typeof c?.name === 'string' ? c.name : `clip${i}`, duration: Number.isFinite(c?.duration) && c.duration > 0 ? c.duration : 0 })),
   };
 }
