@@ -195,6 +195,11 @@ if(TARGET stipple_web)
            COMMAND ${STIPPLE_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/scene_viewer.test.mjs)
   set_tests_properties(browser_scene_viewer PROPERTIES LABELS browser ENVIRONMENT "${browser_env}"
                        SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
+  # Tile streaming viewer (issue 13): first stipples from the root tile, budget, zoom, same ink.
+  add_test(NAME browser_tiles_viewer
+           COMMAND ${STIPPLE_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/tiles_viewer.test.mjs)
+  set_tests_properties(browser_tiles_viewer PROPERTIES LABELS browser ENVIRONMENT "${browser_env}"
+                       SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
 endif()
 
 # Integration tests: the built stipple-server, stipple-worker and stipple over real HTTP on

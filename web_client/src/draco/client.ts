@@ -1,5 +1,6 @@
 // Promise interface to the decoding Web Worker (one worker, created on first use).
 import type { DecodedHierarchy, DecodedMesh } from './decode';
+import type { DecodedTile } from '../tiles/decode_tile';
 import type { DecodeReply, DecodeRequest } from './worker';
 
 let worker: Worker | null = null;
@@ -35,3 +36,4 @@ function request<T>(kind: DecodeRequest['kind'], bytes: ArrayBuffer, what: strin
 export const decodeHierarchyInWorker = (bytes: ArrayBuffer, what = 'hierarchy.drc') =>
   request<DecodedHierarchy>('hierarchy', bytes, what);
 export const decodeMeshInWorker = (bytes: ArrayBuffer, what = 'mesh.drc') => request<DecodedMesh>('mesh', bytes, what);
+export const decodeTileInWorker = (bytes: ArrayBuffer, what: string) => request<DecodedTile>('tile', bytes, what);

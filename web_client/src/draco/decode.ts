@@ -37,13 +37,13 @@ export class DecodeError extends Error {
 
 const HIERARCHY_ATTRIBUTES = ['radius', 'level', 'face', 'uv'] as const;
 
-function toDracoArray(M: DracoModule, bytes: Uint8Array): any {
+export function toDracoArray(M: DracoModule, bytes: Uint8Array): any {
   const buffer = new M.DecoderBuffer();
   buffer.Init(new Int8Array(bytes.buffer, bytes.byteOffset, bytes.byteLength), bytes.byteLength);
   return buffer;
 }
 
-function readAttribute(
+export function readAttribute(
   M: DracoModule,
   decoder: any,
   geometry: any,
@@ -71,7 +71,7 @@ function readAttribute(
 }
 
 // The optional uint8 attribute `name` (proto/hierarchy-format.md), or undefined.
-function readOptionalBytes(M: DracoModule, decoder: any, pc: any, name: string, comps: number, what: string): Uint8Array | undefined {
+export function readOptionalBytes(M: DracoModule, decoder: any, pc: any, name: string, comps: number, what: string): Uint8Array | undefined {
   const a = attributeByName(M, decoder, pc, name);
   if (!a || !a.ptr) return undefined;
   if (a.num_components() !== comps) throw new DecodeError(`${what}: attribute "${name}" has ${a.num_components()} components, expected ${comps}`);
@@ -85,7 +85,7 @@ function readOptionalBytes(M: DracoModule, decoder: any, pc: any, name: string, 
   }
 }
 
-function attributeByName(_M: DracoModule, decoder: any, pc: any, name: string): any | null {
+export function attributeByName(_M: DracoModule, decoder: any, pc: any, name: string): any | null {
   const id = decoder.GetAttributeIdByMetadataEntry(pc, 'name', name);
   if (id < 0) return null;
   return decoder.GetAttribute(pc, id);

@@ -3,8 +3,9 @@
 import wrapperSource from 'three/examples/jsm/libs/draco/draco_wasm_wrapper.js?raw';
 import wasmUrl from 'three/examples/jsm/libs/draco/draco_decoder.wasm?url';
 import { decodeHierarchy, decodeMesh, type DracoModule } from './decode';
+import { decodeTile, tileTransferables } from '../tiles/decode_tile';
 
-export type DecodeRequest = { id: number; kind: 'hierarchy' | 'mesh'; bytes: ArrayBuffer; what: string };
+export type DecodeRequest = { id: number; kind: 'hierarchy' | 'mesh' | 'tile'; bytes: ArrayBuffer; what: string };
 export type DecodeReply = { id: number; ok: true; result: unknown } | { id: number; ok: false; error: string };
 
 let modulePromise: Promise<DracoModule> | null = null;
@@ -33,6 +34,9 @@ self.onmessage = async (ev: MessageEvent<DecodeRequest>) => {
       const transfer: ArrayBuffer[] = [h.position, h.normal, h.radius, h.level, h.face, h.uv].map((a) => a.buffer as ArrayBuffer);
       for (const a of [h.albedo, h.colour]) if (a) transfer.push(a.buffer as ArrayBuffer);
       (self as unknown as Worker).postMessage({ id, ok: true, result: h } satisfies DecodeReply, transfer);
+    } else if (kind === 'tile') {
+      const t = decodeTile(M, data, what);
+      (self as unknown as Worker).postMessage({ id, ok: true, result: t } satisfies DecodeReply, tileTransferables(t));
     } else {
       const m = decodeMesh(M, data, what);
       (self as unknown as Worker).postMessage({ id, ok: true, result: m } satisfies DecodeReply, [m.position.buffer, m.index.buffer]);

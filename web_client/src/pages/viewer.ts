@@ -5,12 +5,14 @@ import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import { ApiClient, ApiError, isSceneJob, isTerminal, jobErrorMessage, overallProgress, type Job } from '../api';
 import { decodeHierarchyInWorker, decodeMeshInWorker } from '../draco/client';
-import type { DecodedHierarchy, DecodedMesh } from '../draco/decode';
+import type { DecodedMesh } from '../draco/decode';
 import { parseCamera, parseViewerSettings, serializeViewState, type CameraState, type ViewerSettings } from '../options';
 import { colourControls, parseColourSettings, serializeColourSettings } from '../viewer/colour';
 import { exportMenu } from '../viewer/export_menu';
 import { StippleRenderer, type FrameStats } from '../viewer/renderer';
 import { h } from './dom';
+import { hierarchySource, openTileStream, parseTileOptions, serializeTileOptions, tileSource, type PointSource } from '../tiles/source';
+import type { TileStats } from '../tiles/streamer';
 import type { SceneHook } from './scene_viewer';
 
 // Test and automation hook (window.stippler): what a browser test needs to read back.
@@ -27,6 +29,7 @@ export interface ViewerHook {
   frameTime: (frames: number) => number;
   setLod: (enabled: boolean) => void;
   scene?: SceneHook; // the scene viewer only (pages/scene_viewer.ts)
+  tiles?: () => TileStats | null; // issue 13: the tile streamer's counters (null: hierarchy.drc)
 }
 
 declare global {
@@ -58,6 +61,7 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
   let settings = parseViewerSettings(query);
   let colourSettings = parseColourSettings(query); // issue 11: viewer/colour.ts
   const initialCamera = parseCamera(query);
+  const tileOptions = parseTileOptions(query); // issue 13: tiles/source.ts
   const disposers: (() => void)[] = [];
   const status = h('p', { class: 'status', role: 'status', 'aria-live': 'polite', text: 'Loading…' });
   const errorBox = h('p', { class: 'error', role: 'alert', hidden: true });
@@ -71,6 +75,8 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
   );
 
   let renderer: StippleRenderer | null = null;
+  let shown = false;
+  let meshPending = false; // streamed tiles: mesh.drc (the depth pass) still on its way
   const camera = new THREE.PerspectiveCamera(FOV, 1, 0.01, 100);
   const target = new THREE.Vector3();
   let sceneRadius = 1;
@@ -124,6 +130,7 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
     urlTimer = setTimeout(() => {
       const q = new URLSearchParams(serializeViewState(settings, cameraState()));
       serializeColourSettings(colourSettings, q);
+      serializeTileOptions(tileOptions, q);
       const hash = `#/${local ? 'local' : `jobs/${id}`}?${q.toString()}`;
       if (location.hash !== hash) history.replaceState(null, '', hash);
     }, 300);
@@ -147,6 +154,8 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
     resize();
     updateClip();
     lastStats = renderer.render(camera, settings);
+    // Streamed tiles: ready once the first view is complete (its tiles resident, the depth pass in).
+    if (window.stippler && !window.stippler.ready && shown && !meshPending && (window.stippler.tiles?.()?.idle ?? true)) window.stippler.ready = true;
     return lastStats;
   };
 
@@ -299,24 +308,37 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
     status.textContent = 'Loading the stipple hierarchy…';
     bar.hidden = true;
     try {
+      // Tiles first (issue 13): draw the root tile at once, the mesh's depth pass when it arrives.
+      const stream = local || !api || !tileOptions.enabled ? null : await openTileStream(api, id, tileOptions.budget).catch((e: Error) => (console.warn(`tiles: ${e.message}; reading hierarchy.drc`), null));
+      if (stream && !cancelled) {
+        meshPending = true;
+        show(tileSource(stream), null, job);
+        const mesh = await decodeMeshInWorker(await api!.fetchResult(id, 'mesh.drc')).finally(() => (meshPending = false));
+        if (cancelled || !renderer) return;
+        renderer.setMesh(mesh);
+        dirty = true;
+        return;
+      }
       const [hb, mb] = local
         ? [local.hierarchy, local.mesh]
         : await Promise.all([api!.fetchResult(id, 'hierarchy.drc'), api!.fetchResult(id, 'mesh.drc')]);
       const [hier, mesh] = await Promise.all([decodeHierarchyInWorker(hb), mb ? decodeMeshInWorker(mb) : Promise.resolve(null)]);
       if (cancelled) return;
-      show(hier, mesh, job);
+      show(hierarchySource(hier), mesh, job);
     } catch (e) {
       fail(e instanceof Error ? e.message : String(e));
     }
   };
-  const show = (hier: DecodedHierarchy, mesh: DecodedMesh | null, job: Job) => {
+  const show = (hier: PointSource, mesh: DecodedMesh | null, job: Job) => {
     try {
       renderer = new StippleRenderer(canvas);
     } catch (e) {
       fail((e as Error).message);
       return;
     }
-    renderer.setHierarchy(hier);
+    hier.install(renderer);
+    if (hier.streamer) hier.streamer.onChange = () => (dirty = true);
+    if (window.stippler) window.stippler.tiles = () => hier.streamer?.stats() ?? null;
     renderer.colourSettings = colourSettings;
     // The prefix LOD needs radius order; an unsorted file is still shown, every point drawn.
     if (!hier.sorted) renderer.lod = false;
@@ -353,17 +375,17 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
     applyCamera(initialCamera);
     const title = typeof job.options?.points === 'number' ? ` (${Number(job.options.points).toLocaleString('en-US')} target points)` : '';
     const what = local ? local.name : `Job ${id}${title}`;
-    const tris = mesh ? `${(mesh.index.length / 3).toLocaleString('en-US')} triangles` : 'no mesh.drc (no depth pass)';
+    const tris = hier.streamer ? 'streamed tiles' : mesh ? `${(mesh.index.length / 3).toLocaleString('en-US')} triangles` : 'no mesh.drc (no depth pass)';
     const warn = hier.sorted ? '' : ' Warning: radii are not sorted largest first, so every point is drawn (no LOD).';
-    status.textContent = `${what}: ${hier.count.toLocaleString('en-US')} points, ${hier.levelCounts.length} levels, ${tris}.${warn}`;
+    status.textContent = `${what}: ${hier.count.toLocaleString('en-US')} points, ${hier.levels} levels, ${tris}.${warn}`;
     const ro = new ResizeObserver(() => {
       dirty = true;
     });
     ro.observe(canvas);
     disposers.push(() => ro.disconnect());
     raf = requestAnimationFrame(loop);
+    shown = true;
     draw();
-    if (window.stippler) window.stippler.ready = true;
   };
 
   void (async () => {

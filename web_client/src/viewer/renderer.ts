@@ -11,6 +11,8 @@ import { buildChunks, fadeFromLevelCounts, minRadiusPx, selectRanges, totalCount
 import type { ViewerSettings } from '../options';
 import { sharpEdges } from './edges';
 import { ColourLayer, colourInChunkOrder, defaultColourSettings, type ColourSettings } from './colour';
+import type { TileStreamer } from '../tiles/streamer';
+import type { Vec3 } from '../tiles/tile_index';
 
 const PREAMBLE = '#version 300 es\nprecision highp float;\nprecision highp int;\n';
 const SILHOUETTE_THRESHOLD = 0.3;
@@ -118,6 +120,8 @@ export class StippleRenderer {
   private lastRanges: DrawRange[] = [];
   // false: draw every point of every chunk (no prefix LOD, no culling) — for measurements only.
   lod = true;
+  // Issue 13: the points come from streamed tiles (tiles/streamer.ts) instead of hierarchy.drc.
+  private tiles: TileStreamer | null = null;
 
   constructor(readonly canvas: HTMLCanvasElement) {
     const gl = canvas.getContext('webgl2', { antialias: false, alpha: false, depth: true, preserveDrawingBuffer: true, premultipliedAlpha: false });
@@ -157,7 +161,14 @@ export class StippleRenderer {
   }
 
   get pointCount(): number {
-    return this.radii.length;
+    return this.tiles ? this.tiles.index.pointCount : this.radii.length;
+  }
+
+  // Draws the streamed tiles of `s` (uploads its root now); replaces setHierarchy.
+  setTiles(s: TileStreamer): void {
+    s.attach(this.gl);
+    this.tiles = s;
+    this.fade = fadeFromLevelCounts(s.index.levelCounts);
   }
 
   // Uploads the hierarchy regrouped into spatial chunks (hierarchy order kept inside each).
@@ -271,7 +282,9 @@ export class StippleRenderer {
 
     // 2. Stipples: each visible chunk down to its own prefix.
     let ranges: DrawRange[] = [];
-    if (this.layout && this.pointBuffers) {
+    let tilePoints = 0;
+    let tileCalls = 0;
+    if ((this.layout && this.pointBuffers) || this.tiles) {
       const p = this.stipple;
       const u = (name: string) => p.uniforms.get(name) ?? null;
       gl.useProgram(p.program);
@@ -288,7 +301,7 @@ export class StippleRenderer {
       const sphere = new THREE.Sphere();
       const focalPx = camera.projectionMatrix.elements[5] * 0.5 * h;
       const rMin = minRadiusPx(s.maxSize, this.fade, s.saturation, s.silhouettes);
-      ranges = !this.lod
+      ranges = !this.layout ? [] : !this.lod
         ? this.layout.chunks.map((c) => ({ start: c.start, count: c.count }))
         : selectRanges(
         this.layout,
@@ -315,13 +328,21 @@ export class StippleRenderer {
         gl.vertexAttribDivisor(loc, 1);
       };
       const b = this.pointBuffers;
-      for (const r of ranges) {
+      for (const r of b ? ranges : []) {
         // No baseInstance in WebGL2: re-point the instance attributes at the chunk.
-        attr('a_position', b.position, 3, r.start * 12);
-        attr('a_normal', b.normal, 3, r.start * 12);
-        attr('a_radius', b.radius, 1, r.start * 4);
+        attr('a_position', b!.position, 3, r.start * 12);
+        attr('a_normal', b!.normal, 3, r.start * 12);
+        attr('a_radius', b!.radius, 1, r.start * 4);
         this.colourLayer.bind(gl, p.attribs, r.start);
         gl.drawArraysInstanced(gl.TRIANGLE_STRIP, 0, 4, r.count);
+      }
+      if (this.tiles) {
+        const box = new THREE.Box3();
+        const [lo, hi] = [new THREE.Vector3(), new THREE.Vector3()];
+        const vp = new THREE.Matrix4().multiplyMatrices(camera.projectionMatrix, camera.matrixWorldInverse);
+        const view = { eye: [eye.x, eye.y, eye.z] as Vec3, focalPx, near: camera.near, rMinPx: rMin, viewProjection: vp.elements,
+          boxVisible: (a: Vec3, b: Vec3) => frustum.intersectsBox(box.set(lo.set(...a), hi.set(...b))) };
+        [tilePoints, tileCalls] = this.tiles.draw(gl, p, view, this.colourSettings);
       }
       gl.disable(gl.BLEND);
     }
@@ -345,7 +366,7 @@ export class StippleRenderer {
     gl.bindVertexArray(null);
     gl.depthMask(true);
     this.lastRanges = ranges;
-    return { points: totalCount(ranges), ranges: ranges.length, total: this.radii.length };
+    return { points: totalCount(ranges) + tilePoints, ranges: ranges.length + tileCalls, total: this.pointCount };
   }
 
   // Ink coverage of a rectangle of the framebuffer (pixels, origin top-left): the mean of
@@ -379,6 +400,7 @@ export class StippleRenderer {
   dispose(): void {
     const gl = this.gl;
     for (const b of this.buffers) gl.deleteBuffer(b);
+    this.tiles?.dispose();
     if (this.edgeBuffer) gl.deleteBuffer(this.edgeBuffer);
     gl.deleteVertexArray(this.stippleVao);
     gl.deleteVertexArray(this.meshVao);

@@ -1,0 +1,144 @@
+// Browser test of the tile streaming viewer (issue 13): a real stipple-server with a real worker
+// builds a 150,000-point sphere (its tiles/ beside hierarchy.drc), Debian Chromium opens it.
+// Run: node tests/browser/tiles_viewer.test.mjs (environment: see harness.mjs). Exits 77 when a
+// prerequisite is missing.
+import { after, before, describe, it } from 'node:test';
+import assert from 'node:assert/strict';
+import { icosphere, objText } from './fixtures.mjs';
+import { buildJob, newPage, requirePrerequisites, startStack } from './harness.mjs';
+
+requirePrerequisites('tiles viewer test');
+
+const POINTS = 150000;
+let stack;
+let id;
+let index;
+let drcBytes;
+
+before(async () => {
+  stack = await startStack();
+  id = await buildJob(stack.base, objText(icosphere(4)), 'sphere.obj', { points: POINTS, seed: 3 });
+  index = await (await fetch(`${stack.base}/v1/jobs/${id}/tiles/index.json`)).json();
+  drcBytes = (await (await fetch(`${stack.base}/v1/jobs/${id}/hierarchy.drc`)).arrayBuffer()).byteLength;
+});
+
+after(async () => {
+  await stack?.stop();
+});
+
+// Opens the job's viewer with `query` and records every request URL; waits for `ready` (the first
+// view complete) or fails with the viewer's error.
+async function open(query) {
+  const page = await newPage(stack.browser);
+  page.urls = [];
+  page.on('request', (r) => page.urls.push(r.url()));
+  await page.goto(`${stack.base}/#/jobs/${id}?${query}`);
+  await page.waitForFunction(() => window.stippler && (window.stippler.ready || window.stippler.error), null, { timeout: 120000 });
+  assert.equal(await page.evaluate(() => window.stippler.error), null);
+  return page;
+}
+
+const tileStats = (page) => page.evaluate(() => window.stippler.tiles());
+
+// Moves the camera and waits until every tile the new view wants is resident.
+async function moveTo(page, camera) {
+  await page.evaluate((c) => window.stippler.setCamera(c), camera);
+  await page.waitForFunction(() => (window.stippler.renderNow(), window.stippler.tiles().idle), null, { timeout: 120000, polling: 100 });
+  return tileStats(page);
+}
+
+// Whether a box meets the frustum of a column-major view-projection matrix: not every corner
+// outside the same clip plane (the conservative test three.js's Frustum.intersectsBox makes).
+function boxMeetsFrustum(m, lo, hi) {
+  const corners = [];
+  for (let k = 0; k < 8; ++k) {
+    const p = [k & 1 ? hi[0] : lo[0], k & 2 ? hi[1] : lo[1], k & 4 ? hi[2] : lo[2]];
+    const c = [0, 1, 2, 3].map((r) => m[r] * p[0] + m[4 + r] * p[1] + m[8 + r] * p[2] + m[12 + r]);
+    corners.push(c);
+  }
+  for (let axis = 0; axis < 3; ++axis)
+    for (const sign of [1, -1]) if (corners.every((c) => sign * c[axis] > c[3])) return false;
+  return true;
+}
+
+const tileById = (tid) => index.tiles.find((t) => t.id === tid);
+const grown = (t) => [t.bbox_min.map((v) => v - t.radius[1]), t.bbox_max.map((v) => v + t.radius[1])];
+
+describe('tile streaming viewer against a real stipple-server', () => {
+  it('draws the root tile first, before the rest of the hierarchy is fetched, and never reads hierarchy.drc', async () => {
+    assert.ok(index.tiles.length > 8, `only ${index.tiles.length} tiles`);
+    const page = await open('az=0&el=0&dist=3');
+    const st = await tileStats(page);
+    console.log('first stipple:', JSON.stringify({ ms: st.firstStippleMs, bytes: st.bytesAtFirstStipple, tiles: st.totalBytes, drc: drcBytes }));
+    assert.ok(st.firstStippleMs > 0, 'no stipple drawn');
+    assert.equal(st.bytesAtFirstStipple, index.tiles[0].bytes, 'the first frame waited for more than the root tile');
+    assert.ok(st.bytesAtFirstStipple < 0.1 * drcBytes);
+    assert.ok(st.bytesFetched > st.bytesAtFirstStipple, 'no finer tile fetched after the root');
+    assert.equal(page.urls.filter((u) => u.includes('hierarchy.drc')).length, 0);
+    assert.ok(page.urls.some((u) => u.endsWith('/tiles/index.json')));
+    assert.deepEqual(page.errors, []);
+    await page.close();
+  });
+
+  it('keeps the resident points within a small budget while orbiting close to the surface', async () => {
+    const budget = 20000;
+    const page = await open(`az=0&el=0&dist=1.3&budget=${budget}`);
+    let st = await tileStats(page);
+    assert.equal(st.budget, budget);
+    for (const azimuth of [60, 120, 180, 240, 300, 0]) {
+      st = await moveTo(page, { azimuth, elevation: 20, distance: 1.3 });
+      assert.ok(st.residentPoints <= budget, `resident ${st.residentPoints} > ${budget} at azimuth ${azimuth}`);
+    }
+    console.log('budget:', JSON.stringify({ peak: st.peakResidentPoints, evicted: st.evicted, aborted: st.aborted, fetched: st.tilesFetched }));
+    assert.ok(st.peakResidentPoints <= budget, `peak ${st.peakResidentPoints}`);
+    assert.ok(st.evicted > 0, 'the orbit never needed an eviction: the test does not test the budget');
+    const drawn = await page.evaluate(() => window.stippler.renderNow().points);
+    assert.ok(drawn > 0);
+    assert.ok(new URL(page.url()).hash.includes(`budget=${budget}`), 'the budget left the URL');
+    assert.deepEqual(page.errors, []);
+    await page.close();
+  });
+
+  it('zooming in fetches finer tiles for the visible region only', async () => {
+    const page = await open('az=0&el=0&dist=6');
+    const far = await tileStats(page);
+    const near = await moveTo(page, { azimuth: 0, elevation: 0, distance: 0.75 });
+    const added = near.fetched.filter((t) => !far.fetched.includes(t)).map(tileById);
+    const finest = Math.min(...index.tiles.map((t) => t.levels[0]));
+    const finestAdded = added.filter((t) => t.levels[0] === finest);
+    const finestAll = index.tiles.filter((t) => t.id !== 'root' && t.levels[0] === finest);
+    console.log('zoom:', JSON.stringify({ far: far.fetched.length, added: added.length, finest: `${finestAdded.length}/${finestAll.length}`, ids: added.map((t) => t.id), wanted: near.wanted, bytes: near.bytesFetched, total: near.totalBytes }));
+    assert.ok(finestAdded.length > 0, 'no finest-level tile after zooming in');
+    assert.ok(finestAdded.length < finestAll.length, 'every finest tile was fetched: not only the visible region');
+    const visible = added.filter((t) => boxMeetsFrustum(near.viewProjection, ...grown(t)));
+    const related = (a, b) => a.id.slice(a.id.indexOf('-k') + 2).startsWith(b.id.slice(b.id.indexOf('-k') + 2)) || b.id.slice(b.id.indexOf('-k') + 2).startsWith(a.id.slice(a.id.indexOf('-k') + 2));
+    // A tile outside the view is only allowed as a coarser tile covering a visible one's region.
+    for (const t of added.filter((x) => !visible.includes(x)))
+      assert.ok(visible.some((v) => v.levels[0] < t.levels[0] && related(v, t)), `${t.id} fetched but outside the view`);
+    assert.ok(near.bytesFetched < near.totalBytes);
+    assert.deepEqual(page.errors, []);
+    await page.close();
+  });
+
+  it('the fully loaded static view draws the same ink as the whole hierarchy.drc', async () => {
+    const coverage = async (query) => {
+      const page = await open(query);
+      const c = await page.evaluate(() => {
+        window.stippler.renderNow();
+        const s = window.stippler.stats();
+        const q = Math.round(s.height / 4);
+        return { all: window.stippler.coverage(0, 0, s.width, s.height), centre: window.stippler.coverage(Math.round(s.width / 2 - q / 2), Math.round(s.height / 2 - q / 2), q, q), tiles: window.stippler.tiles() !== null };
+      });
+      await page.close();
+      return c;
+    };
+    for (const dist of [3, 1.5]) {
+      const streamed = await coverage(`az=30&el=20&dist=${dist}`);
+      const whole = await coverage(`az=30&el=20&dist=${dist}&tiles=0`);
+      console.log(`ink at distance ${dist}:`, JSON.stringify({ streamed, whole }));
+      assert.ok(streamed.tiles && !whole.tiles);
+      assert.ok(whole.all > 0.01, `no ink: ${whole.all}`);
+      for (const k of ['all', 'centre']) assert.ok(Math.abs(streamed[k] - whole[k]) <= 0.03 * whole[k], `${k}: streamed ${streamed[k]} vs whole ${whole[k]}`);
+    }
+  });
+});

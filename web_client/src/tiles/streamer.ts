@@ -1,0 +1,275 @@
+// The tile streamer of the viewer (issue 13): keeps the tiles a view needs resident on the GPU
+// under a point budget, fetching them coarse first and nearest first, cancelling (AbortController)
+// what the view stopped needing, decoding in the Draco worker and evicting least recently wanted
+// tiles. Every frame draws the wanted resident tiles whose coarser covering tiles are resident too
+// (proto/hierarchy-format.md "Tiles: selection"), so each region shows a prefix of the hierarchy.
+// Nothing here waits: fetches resolve into uploads between frames and ask for a redraw.
+import { toneUniform, type ColourSettings } from '../viewer/colour';
+import type { Program } from '../viewer/renderer';
+import type { DecodedTile } from './decode_tile';
+import { drawCount, evictionOrder, selectTiles, type TileView } from './selection';
+import { tileDependencies, type TileEntry, type TileIndex } from './tile_index';
+
+export const DEFAULT_BUDGET = 2_000_000;
+const MAX_IN_FLIGHT = 4;
+const MAX_FAILURES = 3;
+
+export type TileFetcher = (entry: TileEntry, signal: AbortSignal) => Promise<ArrayBuffer>;
+export type TileDecoder = (bytes: ArrayBuffer, what: string) => Promise<DecodedTile>;
+
+interface Resident {
+  points: number;
+  lastWanted: number;
+  radius: Float32Array;
+  buffers: WebGLBuffer[]; // position, normal, radius, [albedo, colour]
+}
+
+export interface TileStats {
+  budget: number;
+  residentPoints: number;
+  residentTiles: number;
+  peakResidentPoints: number;
+  inFlight: number;
+  tilesFetched: number;
+  bytesFetched: number; // tile bytes received (index.json not counted)
+  totalBytes: number; // all tiles of the index
+  aborted: number;
+  evicted: number;
+  failed: number;
+  idle: boolean; // every wanted tile resident, nothing in flight
+  wanted: string[];
+  fetched: string[]; // ids in fetch-completion order
+  firstStippleMs: number; // performance.now() at the first frame that drew stipples (−1: none yet)
+  bytesAtFirstStipple: number;
+  drawnTiles: number;
+  viewProjection: number[]; // of the last update (column-major), so a test can check visibility
+}
+
+export class TileStreamer {
+  readonly deps: number[][];
+  private resident = new Map<number, Resident>();
+  private inFlight = new Map<number, AbortController>();
+  private failures = new Map<number, number>();
+  private wanted: Set<number> = new Set();
+  private frame = 0;
+  private peak = 0;
+  private counters = { tilesFetched: 0, bytesFetched: 0, aborted: 0, evicted: 0, failed: 0, drawnTiles: 0 };
+  private fetchedIds: string[] = [];
+  private firstStippleMs = -1;
+  private bytesAtFirstStipple = 0;
+  private disposed = false;
+  private lastViewProjection: number[] = [];
+  hasColour = false;
+  lastError: string | null = null;
+  onChange: () => void = () => {};
+
+  private gl: WebGL2RenderingContext | null = null;
+  private rootTile: DecodedTile | null = null;
+  rootPosition: Float32Array = new Float32Array(0);
+
+  constructor(
+    readonly index: TileIndex,
+    private readonly fetchTile: TileFetcher,
+    private readonly decode: TileDecoder,
+    readonly budget = DEFAULT_BUDGET,
+  ) {
+    this.deps = tileDependencies(index);
+  }
+
+  // Fetches and decodes the root tile (a complete coarse hierarchy); attach() uploads it.
+  async loadRoot(): Promise<void> {
+    const bytes = await this.fetchTile(this.index.tiles[0], new AbortController().signal);
+    this.rootTile = await this.checked(0, bytes);
+    this.rootPosition = this.rootTile.position;
+    this.hasColour = this.rootTile.albedo !== undefined;
+  }
+
+  // Binds the streamer to the renderer's context and uploads the root: it can draw from now on.
+  attach(gl: WebGL2RenderingContext): void {
+    this.gl = gl;
+    if (this.rootTile) this.accept(0, this.rootTile);
+    this.rootTile = null;
+  }
+
+  get residentPoints(): number {
+    let s = 0;
+    for (const r of this.resident.values()) s += r.points;
+    return s;
+  }
+
+  private async checked(i: number, bytes: ArrayBuffer): Promise<DecodedTile> {
+    const e = this.index.tiles[i];
+    if (bytes.byteLength !== e.bytes) throw new Error(`tiles/${e.file}: ${bytes.byteLength} bytes, the index says ${e.bytes}`);
+    if (globalThis.crypto?.subtle) {
+      const d = new Uint8Array(await crypto.subtle.digest('SHA-256', bytes));
+      const hex = Array.from(d, (b) => b.toString(16).padStart(2, '0')).join('');
+      if (hex !== e.sha256) throw new Error(`tiles/${e.file}: SHA-256 differs from the index`);
+    }
+    this.counters.bytesFetched += bytes.byteLength;
+    const t = await this.decode(bytes, `tiles/${e.file}`);
+    if (t.count !== e.points) throw new Error(`tiles/${e.file}: ${t.count} points, the index says ${e.points}`);
+    for (let k = 0; k < t.count; ++k)
+      if (t.index[k] < e.first || t.index[k] > e.last || t.level[k] < e.levels[0] || t.level[k] > e.levels[1])
+        throw new Error(`tiles/${e.file}: point ${k} lies outside its index entry's ranges`);
+    return t;
+  }
+
+  private accept(i: number, t: DecodedTile): void {
+    const gl = this.gl!;
+    const make = (data: ArrayBufferView) => {
+      const b = gl.createBuffer();
+      gl.bindBuffer(gl.ARRAY_BUFFER, b);
+      gl.bufferData(gl.ARRAY_BUFFER, data as ArrayBufferView<ArrayBuffer>, gl.STATIC_DRAW);
+      return b;
+    };
+    const buffers = [make(t.position), make(t.normal), make(t.radius)];
+    if (t.albedo) {
+      buffers.push(make(t.albedo));
+      buffers.push(make(t.colour ?? new Uint8Array(3 * t.count).fill(255)));
+    }
+    this.resident.set(i, { points: t.count, lastWanted: this.frame, radius: t.radius, buffers });
+    this.counters.tilesFetched++;
+    this.fetchedIds.push(this.index.tiles[i].id);
+    this.peak = Math.max(this.peak, this.residentPoints);
+  }
+
+  private evict(i: number): void {
+    const r = this.resident.get(i);
+    if (!r) return;
+    for (const b of r.buffers) this.gl?.deleteBuffer(b);
+    this.resident.delete(i);
+    this.counters.evicted++;
+  }
+
+  private inFlightPoints(): number {
+    let s = 0;
+    for (const i of this.inFlight.keys()) s += this.index.tiles[i].points;
+    return s;
+  }
+
+  // Chooses the wanted tiles of this view, cancels and evicts what it does not need, starts fetches.
+  update(view: TileView): ReturnType<typeof selectTiles> {
+    this.frame++;
+    this.lastViewProjection = view.viewProjection ? Array.from(view.viewProjection) : [];
+    const needs = selectTiles(this.index, this.deps, view, this.budget);
+    this.wanted = new Set(needs.map((n) => n.tile));
+    for (const i of this.wanted) {
+      const r = this.resident.get(i);
+      if (r) r.lastWanted = this.frame;
+    }
+    for (const [i, ctl] of [...this.inFlight]) {
+      if (this.wanted.has(i)) continue;
+      ctl.abort();
+      this.inFlight.delete(i);
+      this.counters.aborted++;
+    }
+    for (const n of needs) {
+      if (this.inFlight.size >= MAX_IN_FLIGHT) break;
+      const i = n.tile;
+      if (this.resident.has(i) || this.inFlight.has(i) || (this.failures.get(i) ?? 0) >= MAX_FAILURES) continue;
+      const pts = this.index.tiles[i].points;
+      const used = this.residentPoints + this.inFlightPoints();
+      const out = evictionOrder(this.resident, this.wanted, this.index, used, pts, this.budget);
+      if (used + pts > this.budget && out.length === 0) break;
+      out.forEach((j) => this.evict(j));
+      this.request(i);
+    }
+    return needs;
+  }
+
+  private request(i: number): void {
+    const ctl = new AbortController();
+    this.inFlight.set(i, ctl);
+    const e = this.index.tiles[i];
+    const run = async () => {
+      const bytes = await this.fetchTile(e, ctl.signal);
+      if (ctl.signal.aborted) return;
+      const t = await this.checked(i, bytes);
+      if (ctl.signal.aborted || this.disposed) return;
+      this.inFlight.delete(i);
+      this.accept(i, t);
+      this.onChange();
+    };
+    run().catch((err: unknown) => {
+      if (ctl.signal.aborted || this.disposed) return;
+      this.inFlight.delete(i);
+      this.failures.set(i, (this.failures.get(i) ?? 0) + 1);
+      this.counters.failed++;
+      this.lastError = err instanceof Error ? err.message : String(err);
+      this.onChange();
+    });
+  }
+
+  private drawable(i: number): boolean {
+    return this.resident.has(i) && this.resident.has(0) && this.deps[i].every((j) => this.resident.has(j));
+  }
+
+  // Updates the selection, then draws every drawable wanted tile down to its prefix. The stipple
+  // program is in use with its per-frame uniforms set; returns [points, draw calls].
+  draw(gl: WebGL2RenderingContext, p: Program, view: TileView, colour: ColourSettings): [number, number] {
+    const needs = this.update(view);
+    gl.uniform1i(p.uniforms.get('u_tone') ?? null, toneUniform(colour, this.hasColour));
+    gl.uniform1i(p.uniforms.get('u_ink_from_colour') ?? null, colour.inkFromColour && this.hasColour ? 1 : 0);
+    const attr = (name: string, buf: WebGLBuffer | undefined, comps: number, bytes: boolean) => {
+      const loc = p.attribs.get(name);
+      if (loc === undefined || loc < 0) return;
+      if (!buf) {
+        gl.disableVertexAttribArray(loc);
+        gl.vertexAttrib4f(loc, 1, 1, 1, 1);
+        return;
+      }
+      gl.bindBuffer(gl.ARRAY_BUFFER, buf);
+      gl.enableVertexAttribArray(loc);
+      gl.vertexAttribPointer(loc, comps, bytes ? gl.UNSIGNED_BYTE : gl.FLOAT, bytes, 0, 0);
+      gl.vertexAttribDivisor(loc, 1);
+    };
+    let points = 0;
+    let calls = 0;
+    for (const n of needs) {
+      if (!this.drawable(n.tile)) continue;
+      const r = this.resident.get(n.tile)!;
+      const count = drawCount(r.radius, n.threshold);
+      if (count === 0) continue;
+      attr('a_position', r.buffers[0], 3, false);
+      attr('a_normal', r.buffers[1], 3, false);
+      attr('a_radius', r.buffers[2], 1, false);
+      attr('a_albedo', r.buffers[3], 1, true);
+      attr('a_colour', r.buffers[4], 3, true);
+      gl.drawArraysInstanced(gl.TRIANGLE_STRIP, 0, 4, count);
+      points += count;
+      calls++;
+    }
+    this.counters.drawnTiles = calls;
+    if (points > 0 && this.firstStippleMs < 0) {
+      this.firstStippleMs = performance.now();
+      this.bytesAtFirstStipple = this.counters.bytesFetched;
+    }
+    return [points, calls];
+  }
+
+  stats(): TileStats {
+    const missing = [...this.wanted].some((i) => !this.resident.has(i) && (this.failures.get(i) ?? 0) < MAX_FAILURES);
+    return {
+      budget: this.budget,
+      residentPoints: this.residentPoints,
+      residentTiles: this.resident.size,
+      peakResidentPoints: this.peak,
+      inFlight: this.inFlight.size,
+      ...this.counters,
+      totalBytes: this.index.totalBytes,
+      idle: this.inFlight.size === 0 && !missing,
+      wanted: [...this.wanted].map((i) => this.index.tiles[i].id),
+      fetched: [...this.fetchedIds],
+      firstStippleMs: this.firstStippleMs,
+      bytesAtFirstStipple: this.bytesAtFirstStipple,
+      viewProjection: this.lastViewProjection,
+    };
+  }
+
+  dispose(): void {
+    this.disposed = true;
+    for (const c of this.inFlight.values()) c.abort();
+    this.inFlight.clear();
+    for (const i of [...this.resident.keys()]) this.evict(i);
+  }
+}
