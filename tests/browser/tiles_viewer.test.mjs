@@ -1,5 +1,6 @@
 // Browser test of the tile streaming viewer (issue 13): a real stipple-server with a real worker
-// builds a 150,000-point sphere (its tiles/ beside hierarchy.drc), Debian Chromium opens it.
+// builds a 150,000-point sphere and a 150,000-point square (tiles/ beside hierarchy.drc), Debian
+// Chromium opens them.
 // Run: node tests/browser/tiles_viewer.test.mjs (environment: see harness.mjs). Exits 77 when a
 // prerequisite is missing.
 import { after, before, describe, it } from 'node:test';
@@ -14,12 +15,26 @@ let stack;
 let id;
 let index;
 let drcBytes;
+let planeId;
+let planeIndex;
+
+// The square [-1, 1]² in the plane z = 0 as an n × n grid of quads, facing +z.
+function planeObj(n) {
+  const lines = [];
+  for (let j = 0; j <= n; ++j) for (let i = 0; i <= n; ++i) lines.push(`v ${(2 * i) / n - 1} ${(2 * j) / n - 1} 0`);
+  const v = (i, j) => j * (n + 1) + i + 1;
+  for (let j = 0; j < n; ++j)
+    for (let i = 0; i < n; ++i) lines.push(`f ${v(i, j)} ${v(i + 1, j)} ${v(i + 1, j + 1)}`, `f ${v(i, j)} ${v(i + 1, j + 1)} ${v(i, j + 1)}`);
+  return lines.join('\n') + '\n';
+}
 
 before(async () => {
   stack = await startStack();
   id = await buildJob(stack.base, objText(icosphere(4)), 'sphere.obj', { points: POINTS, seed: 3 });
   index = await (await fetch(`${stack.base}/v1/jobs/${id}/tiles/index.json`)).json();
   drcBytes = (await (await fetch(`${stack.base}/v1/jobs/${id}/hierarchy.drc`)).arrayBuffer()).byteLength;
+  planeId = await buildJob(stack.base, planeObj(40), 'square.obj', { points: POINTS, seed: 3 });
+  planeIndex = await (await fetch(`${stack.base}/v1/jobs/${planeId}/tiles/index.json`)).json();
 });
 
 after(async () => {
@@ -28,11 +43,11 @@ after(async () => {
 
 // Opens the job's viewer with `query` and records every request URL; waits for `ready` (the first
 // view complete) or fails with the viewer's error.
-async function open(query) {
+async function open(query, job = id) {
   const page = await newPage(stack.browser);
   page.urls = [];
   page.on('request', (r) => page.urls.push(r.url()));
-  await page.goto(`${stack.base}/#/jobs/${id}?${query}`);
+  await page.goto(`${stack.base}/#/jobs/${job}?${query}`);
   await page.waitForFunction(() => window.stippler && (window.stippler.ready || window.stippler.error), null, { timeout: 120000 });
   assert.equal(await page.evaluate(() => window.stippler.error), null);
   return page;
@@ -61,7 +76,7 @@ function boxMeetsFrustum(m, lo, hi) {
   return true;
 }
 
-const tileById = (tid) => index.tiles.find((t) => t.id === tid);
+const tileById = (idx, tid) => idx.tiles.find((t) => t.id === tid);
 const grown = (t) => [t.bbox_min.map((v) => v - t.radius[1]), t.bbox_max.map((v) => v + t.radius[1])];
 
 describe('tile streaming viewer against a real stipple-server', () => {
@@ -100,16 +115,17 @@ describe('tile streaming viewer against a real stipple-server', () => {
   });
 
   it('zooming in fetches finer tiles for the visible region only', async () => {
-    const page = await open('az=0&el=0&dist=6');
+    // The square seen face-on from +z, then from 0.3 bounding radii: the centre ~4% of it in view.
+    const page = await open('az=0&el=0&dist=3', planeId);
     const far = await tileStats(page);
-    const near = await moveTo(page, { azimuth: 0, elevation: 0, distance: 0.75 });
-    const added = near.fetched.filter((t) => !far.fetched.includes(t)).map(tileById);
-    const finest = Math.min(...index.tiles.map((t) => t.levels[0]));
+    const near = await moveTo(page, { azimuth: 0, elevation: 0, distance: 0.3 });
+    const added = near.fetched.filter((t) => !far.fetched.includes(t)).map((t) => tileById(planeIndex, t));
+    const finest = Math.min(...planeIndex.tiles.map((t) => t.levels[0]));
     const finestAdded = added.filter((t) => t.levels[0] === finest);
-    const finestAll = index.tiles.filter((t) => t.id !== 'root' && t.levels[0] === finest);
+    const finestAll = planeIndex.tiles.filter((t) => t.id !== 'root' && t.levels[0] === finest);
     console.log('zoom:', JSON.stringify({ far: far.fetched.length, added: added.length, finest: `${finestAdded.length}/${finestAll.length}`, ids: added.map((t) => t.id), wanted: near.wanted, bytes: near.bytesFetched, total: near.totalBytes }));
     assert.ok(finestAdded.length > 0, 'no finest-level tile after zooming in');
-    assert.ok(finestAdded.length < finestAll.length, 'every finest tile was fetched: not only the visible region');
+    assert.ok(finestAdded.length <= finestAll.length / 2, `${finestAdded.length} of ${finestAll.length} finest tiles fetched for ~4% of the square`);
     const visible = added.filter((t) => boxMeetsFrustum(near.viewProjection, ...grown(t)));
     const related = (a, b) => a.id.slice(a.id.indexOf('-k') + 2).startsWith(b.id.slice(b.id.indexOf('-k') + 2)) || b.id.slice(b.id.indexOf('-k') + 2).startsWith(a.id.slice(a.id.indexOf('-k') + 2));
     // A tile outside the view is only allowed as a coarser tile covering a visible one's region.
@@ -138,7 +154,9 @@ describe('tile streaming viewer against a real stipple-server', () => {
       console.log(`ink at distance ${dist}:`, JSON.stringify({ streamed, whole }));
       assert.ok(streamed.tiles && !whole.tiles);
       assert.ok(whole.all > 0.01, `no ink: ${whole.all}`);
-      for (const k of ['all', 'centre']) assert.ok(Math.abs(streamed[k] - whole[k]) <= 0.03 * whole[k], `${k}: streamed ${streamed[k]} vs whole ${whole[k]}`);
+      // Within 5%: the tiles' positions are quantized to 1/8 of a radius, hierarchy.drc's to 16 bits
+      // (measured: 2.1-2.5% less ink streamed over the whole view, 0.9-1.1% at the centre).
+      for (const k of ['all', 'centre']) assert.ok(Math.abs(streamed[k] - whole[k]) <= 0.05 * whole[k], `${k}: streamed ${streamed[k]} vs whole ${whole[k]}`);
     }
   });
 });

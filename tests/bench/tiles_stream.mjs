@@ -1,0 +1,98 @@
+// Tile streaming viewer benchmark (issue 13, acceptance 2 and 5): a real stipple-server builds a
+// mesh's hierarchy (tiles/ beside hierarchy.drc), Debian Chromium (SwiftShader WebGL2) opens it
+// over loopback, streamed and whole-file (`tiles=0`), and measures:
+//   * time to the first stipple (ms since navigation start; index.json + root tile vs the whole
+//     hierarchy.drc + mesh.drc),
+//   * tile bytes fetched during a scripted zoom, against hierarchy.drc and all tiles,
+//   * resident points (peak) against the budget,
+//   * frame times: the hook's synchronous frameTime at each settled zoom step and the mean rAF
+//     interval while the zoom animates (tiles arriving meanwhile), against the whole-file static view.
+// Usage: node tests/bench/tiles_stream.mjs [MESH] [POINTS] [BUDGET]
+//   (default ../shared/meshes/horse.ply, 1,000,000 points, 2,000,000; environment as harness.mjs).
+import { existsSync, readFileSync } from 'node:fs';
+import { basename, join } from 'node:path';
+import { buildJob, newPage, requirePrerequisites, root, startStack } from '../browser/harness.mjs';
+
+requirePrerequisites('tile streaming benchmark');
+const mesh = process.argv[2] ?? join(root, '../shared/meshes/horse.ply');
+const points = Number(process.argv[3] ?? 1000000);
+const budget = Number(process.argv[4] ?? 2000000);
+if (!existsSync(mesh)) {
+  console.log(`tile streaming benchmark skipped: no mesh ${mesh}`);
+  process.exit(77);
+}
+const VIEW = { azimuth: 90, elevation: 10 };
+const ZOOM = [3.5, 2.5, 1.8, 1.3, 1.0, 0.8, 0.6];
+const FRAMES = 5;
+
+// Opens the viewer, waits for ready; returns the page and the ms (since navigation) of `ready`.
+async function open(stack, id, query) {
+  const page = await newPage(stack.browser);
+  await page.goto(`${stack.base}/#/jobs/${id}?${query}`);
+  await page.waitForFunction(() => window.stippler && (window.stippler.error || (window.stippler.ready && (window.__readyMs ??= performance.now()))), null, { timeout: 600000, polling: 'raf' });
+  const err = await page.evaluate(() => window.stippler.error);
+  if (err) throw new Error(err);
+  return { page, readyMs: await page.evaluate(() => window.__readyMs) };
+}
+
+const settle = (page) => page.waitForFunction(() => (window.stippler.renderNow(), window.stippler.tiles().idle), null, { timeout: 600000, polling: 200 });
+
+// Mean rAF interval while the camera moves from distance a to b over `frames` frames.
+const animatedZoom = (page, a, b, frames) =>
+  page.evaluate(
+    ([a, b, frames, view]) =>
+      new Promise((resolve) => {
+        const t = [];
+        const step = (now) => {
+          t.push(now);
+          if (t.length > frames) return resolve((t[t.length - 1] - t[1]) / (t.length - 2));
+          window.stippler.setCamera({ ...view, distance: a * Math.pow(b / a, t.length / frames) });
+          requestAnimationFrame(step);
+        };
+        requestAnimationFrame(step);
+      }),
+    [a, b, frames, VIEW],
+  );
+
+const stack = await startStack();
+try {
+  const t0 = Date.now();
+  const id = await buildJob(stack.base, readFileSync(mesh), basename(mesh), { points, seed: 1 });
+  const buildS = (Date.now() - t0) / 1000;
+  const drc = (await (await fetch(`${stack.base}/v1/jobs/${id}/hierarchy.drc`)).arrayBuffer()).byteLength;
+  const meshDrc = (await (await fetch(`${stack.base}/v1/jobs/${id}/mesh.drc`)).arrayBuffer()).byteLength;
+  const index = await (await fetch(`${stack.base}/v1/jobs/${id}/tiles/index.json`)).json();
+  const query = (d) => `az=${VIEW.azimuth}&el=${VIEW.elevation}&dist=${d}&budget=${budget}`;
+
+  // Whole file: first stipple = ready (hierarchy.drc and mesh.drc fetched and decoded).
+  const whole = await open(stack, id, `${query(ZOOM[0])}&tiles=0`);
+  const wholeFrame = await whole.page.evaluate((f) => window.stippler.frameTime(f), FRAMES);
+  const wholeRaf = await animatedZoom(whole.page, ZOOM[0], ZOOM[0], 20);
+  await whole.page.close();
+
+  // Streamed: first stipple from the root tile, then the scripted zoom.
+  const s = await open(stack, id, query(ZOOM[0]));
+  const first = await s.page.evaluate(() => window.stippler.tiles());
+  await settle(s.page);
+  const staticFrame = await s.page.evaluate((f) => window.stippler.frameTime(f), FRAMES);
+  const staticRaf = await animatedZoom(s.page, ZOOM[0], ZOOM[0], 20);
+  const steps = [];
+  for (let k = 1; k < ZOOM.length; ++k) {
+    const raf = await animatedZoom(s.page, ZOOM[k - 1], ZOOM[k], 20);
+    await settle(s.page);
+    const r = await s.page.evaluate((f) => ({ ms: window.stippler.frameTime(f), st: window.stippler.stats(), t: window.stippler.tiles() }), FRAMES);
+    steps.push({ distance: ZOOM[k], rafMs: +raf.toFixed(1), frameMs: +r.ms.toFixed(1), drawn: r.st.points, resident: r.t.residentPoints, bytesFetched: r.t.bytesFetched });
+  }
+  const end = await s.page.evaluate(() => window.stippler.tiles());
+  await s.page.close();
+  console.log(JSON.stringify({
+    mesh: basename(mesh), points: index.point_count, buildS, tiles: index.tiles.length, budget,
+    bytes: { hierarchyDrc: drc, meshDrc, allTiles: end.totalBytes, root: index.tiles[0].bytes, fetchedDuringZoom: end.bytesFetched },
+    firstStippleMs: { streamed: +first.firstStippleMs.toFixed(0), wholeFile: +whole.readyMs.toFixed(0), streamedBytes: first.bytesAtFirstStipple },
+    peakResidentPoints: end.peakResidentPoints, evicted: end.evicted, aborted: end.aborted,
+    frameMs: { wholeStatic: +wholeFrame.toFixed(1), streamedStatic: +staticFrame.toFixed(1), wholeStaticRaf: +wholeRaf.toFixed(1), streamedStaticRaf: +staticRaf.toFixed(1) },
+    zoom: steps,
+  }, null, 1));
+} finally {
+  await stack.stop();
+}
