@@ -214,6 +214,8 @@ describe('web client against a real stipple-server', () => {
     await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
     for (let i = 0; i < 12; ++i) await page.mouse.wheel(0, -120);
     await page.waitForFunction((d) => window.stippler.camera().distance < d * 0.65, before.distance, { timeout: 10000 });
+    // Streamed tiles (issue 13): the finer tiles of the new view arrive after the zoom.
+    await page.waitForFunction(() => (window.stippler.renderNow(), window.stippler.tiles?.()?.idle ?? true), null, { timeout: 60000, polling: 100 });
     const after = await region();
     await page.screenshot({ path: join(artifacts, 'viewer-zoomed.png') });
     measurements.wheelZoom = { before, after };
