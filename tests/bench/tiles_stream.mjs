@@ -5,8 +5,8 @@
 //     hierarchy.drc + mesh.drc),
 //   * tile bytes fetched during a scripted zoom, against hierarchy.drc and all tiles,
 //   * resident points (peak) against the budget,
-//   * frame times: the hook's synchronous frameTime at each settled zoom step and the mean rAF
-//     interval while the zoom animates (tiles arriving meanwhile), against the whole-file static view.
+//   * frame times: the hook's synchronous frameTime (mean of 3) at each settled zoom step and the mean rAF
+//     interval over 10 frames while the zoom animates (tiles arriving meanwhile), against the whole-file static view.
 // Usage: node tests/bench/tiles_stream.mjs [MESH] [POINTS] [BUDGET]
 //   (default ../shared/meshes/horse.ply, 1,000,000 points, 2,000,000; environment as harness.mjs).
 import { existsSync, readFileSync } from 'node:fs';
@@ -23,7 +23,9 @@ if (!existsSync(mesh)) {
 }
 const VIEW = { azimuth: 90, elevation: 10 };
 const ZOOM = [3.5, 2.5, 1.8, 1.3, 1.0, 0.8, 0.6];
-const FRAMES = 5;
+const FRAMES = 3;
+const RAF_FRAMES = 10;
+const progress = (what) => console.error(`${new Date().toISOString().slice(11, 19)} ${what}`);
 
 // Opens the viewer, waits for ready; returns the page and the ms (since navigation) of `ready`.
 async function open(stack, id, query) {
@@ -59,6 +61,7 @@ try {
   const t0 = Date.now();
   const id = await buildJob(stack.base, readFileSync(mesh), basename(mesh), { points, seed: 1 });
   const buildS = (Date.now() - t0) / 1000;
+  progress(`built ${points} points in ${buildS} s`);
   const drc = (await (await fetch(`${stack.base}/v1/jobs/${id}/hierarchy.drc`)).arrayBuffer()).byteLength;
   const meshDrc = (await (await fetch(`${stack.base}/v1/jobs/${id}/mesh.drc`)).arrayBuffer()).byteLength;
   const index = await (await fetch(`${stack.base}/v1/jobs/${id}/tiles/index.json`)).json();
@@ -67,21 +70,31 @@ try {
   // Whole file: first stipple = ready (hierarchy.drc and mesh.drc fetched and decoded).
   const whole = await open(stack, id, `${query(ZOOM[0])}&tiles=0`);
   const wholeFrame = await whole.page.evaluate((f) => window.stippler.frameTime(f), FRAMES);
-  const wholeRaf = await animatedZoom(whole.page, ZOOM[0], ZOOM[0], 20);
+  const wholeRaf = await animatedZoom(whole.page, ZOOM[0], ZOOM[0], RAF_FRAMES);
+  // The same views drawn from the whole file (everything resident): the streaming overhead.
+  const wholeAt = {};
+  for (const d of ZOOM)
+    wholeAt[d] = await whole.page.evaluate(([d, f, view]) => {
+      window.stippler.setCamera({ ...view, distance: d });
+      return { ms: +window.stippler.frameTime(f).toFixed(1), drawn: window.stippler.stats().points };
+    }, [d, FRAMES, VIEW]);
   await whole.page.close();
+  progress(`whole file: ready ${whole.readyMs.toFixed(0)} ms, frame ${wholeFrame.toFixed(1)} ms`);
 
   // Streamed: first stipple from the root tile, then the scripted zoom.
   const s = await open(stack, id, query(ZOOM[0]));
   const first = await s.page.evaluate(() => window.stippler.tiles());
   await settle(s.page);
   const staticFrame = await s.page.evaluate((f) => window.stippler.frameTime(f), FRAMES);
-  const staticRaf = await animatedZoom(s.page, ZOOM[0], ZOOM[0], 20);
+  const staticRaf = await animatedZoom(s.page, ZOOM[0], ZOOM[0], RAF_FRAMES);
+  progress(`streamed: first stipple ${first.firstStippleMs.toFixed(0)} ms, frame ${staticFrame.toFixed(1)} ms`);
   const steps = [];
   for (let k = 1; k < ZOOM.length; ++k) {
-    const raf = await animatedZoom(s.page, ZOOM[k - 1], ZOOM[k], 20);
+    const raf = await animatedZoom(s.page, ZOOM[k - 1], ZOOM[k], RAF_FRAMES);
     await settle(s.page);
     const r = await s.page.evaluate((f) => ({ ms: window.stippler.frameTime(f), st: window.stippler.stats(), t: window.stippler.tiles() }), FRAMES);
-    steps.push({ distance: ZOOM[k], rafMs: +raf.toFixed(1), frameMs: +r.ms.toFixed(1), drawn: r.st.points, resident: r.t.residentPoints, bytesFetched: r.t.bytesFetched });
+    steps.push({ distance: ZOOM[k], rafMs: +raf.toFixed(1), frameMs: +r.ms.toFixed(1), wholeMs: wholeAt[ZOOM[k]].ms, drawn: r.st.points, wholeDrawn: wholeAt[ZOOM[k]].drawn, resident: r.t.residentPoints, bytesFetched: r.t.bytesFetched });
+    progress(JSON.stringify(steps[steps.length - 1]));
   }
   const end = await s.page.evaluate(() => window.stippler.tiles());
   await s.page.close();
@@ -90,7 +103,7 @@ try {
     bytes: { hierarchyDrc: drc, meshDrc, allTiles: end.totalBytes, root: index.tiles[0].bytes, fetchedDuringZoom: end.bytesFetched },
     firstStippleMs: { streamed: +first.firstStippleMs.toFixed(0), wholeFile: +whole.readyMs.toFixed(0), streamedBytes: first.bytesAtFirstStipple },
     peakResidentPoints: end.peakResidentPoints, evicted: end.evicted, aborted: end.aborted,
-    frameMs: { wholeStatic: +wholeFrame.toFixed(1), streamedStatic: +staticFrame.toFixed(1), wholeStaticRaf: +wholeRaf.toFixed(1), streamedStaticRaf: +staticRaf.toFixed(1) },
+    frameMs: { wholeStatic: +wholeFrame.toFixed(1), wholeStaticDrawn: wholeAt[ZOOM[0]].drawn, streamedStatic: +staticFrame.toFixed(1), wholeStaticRaf: +wholeRaf.toFixed(1), streamedStaticRaf: +staticRaf.toFixed(1) },
     zoom: steps,
   }, null, 1));
 } finally {

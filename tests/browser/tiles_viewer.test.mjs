@@ -118,6 +118,21 @@ describe('tile streaming viewer against a real stipple-server', () => {
     // The square seen face-on from +z, then from 0.3 bounding radii: the centre ~4% of it in view.
     const page = await open('az=0&el=0&dist=3', planeId);
     const far = await tileStats(page);
+    // Close, then away again within one task (no fetch can finish in between): the requests of
+    // the close view are cancelled, and nothing of them becomes resident.
+    const cancelled = await page.evaluate(() => {
+      const s = window.stippler;
+      s.setCamera({ distance: 0.3 });
+      s.renderNow();
+      const asked = s.tiles().inFlight;
+      s.setCamera({ distance: 3 });
+      s.renderNow();
+      return { asked, ...s.tiles() };
+    });
+    assert.ok(cancelled.asked > 0, 'the close view requested nothing');
+    assert.equal(cancelled.aborted - far.aborted, cancelled.asked, 'not every request of the close view was cancelled');
+    const back = await moveTo(page, { distance: 3 });
+    assert.deepEqual(back.fetched, far.fetched, 'a cancelled tile became resident');
     const near = await moveTo(page, { azimuth: 0, elevation: 0, distance: 0.3 });
     const added = near.fetched.filter((t) => !far.fetched.includes(t)).map((t) => tileById(planeIndex, t));
     const finest = Math.min(...planeIndex.tiles.map((t) => t.levels[0]));
