@@ -313,8 +313,10 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
       if (stream && !cancelled) {
         meshPending = true;
         show(tileSource(stream), null, job);
-        const mesh = await decodeMeshInWorker(await api!.fetchResult(id, 'mesh.drc')).finally(() => (meshPending = false));
-        if (cancelled || !renderer) return;
+        // Without mesh.drc the stipples still show (no depth pass), as for a local hierarchy.
+        const mesh = await api!.fetchResult(id, 'mesh.drc').then((b) => decodeMeshInWorker(b))
+          .catch((e: Error) => (console.warn(`mesh.drc: ${e.message}`), null)).finally(() => ((meshPending = false), (dirty = true)));
+        if (cancelled || !renderer || !mesh) return;
         renderer.setMesh(mesh);
         dirty = true;
         return;
