@@ -4,12 +4,14 @@
 import * as THREE from 'three';
 import { ApiClient, ApiError, isSceneJob, isTerminal, jobErrorMessage, overallProgress, type Job } from '../api';
 import { decodeHierarchyInWorker, decodeMeshInWorker } from '../draco/client';
-import type { DecodedHierarchy, DecodedMesh } from '../draco/decode';
+import type { DecodedMesh } from '../draco/decode';
 import { parseCamera, parseViewerSettings, serializeViewState, type CameraState, type ViewerSettings } from '../options';
 import { colourControls, parseColourSettings, serializeColourSettings } from '../viewer/colour';
 import { exportMenu } from '../viewer/export_menu';
 import { StippleRenderer, type FrameStats } from '../viewer/renderer';
 import { field, h } from './dom';
+import { hierarchySource, openTileStream, parseTileOptions, serializeTileOptions, tileSource, type PointSource } from '../tiles/source';
+import type { TileStats } from '../tiles/streamer';
 import type { SceneHook } from './scene_viewer';
 import { cameraHook, closeView, HashSaver, observeResize, OrbitView, VIEW_FOV, viewShell } from './view_page';
 
@@ -27,6 +29,7 @@ export interface ViewerHook {
   frameTime: (frames: number) => number;
   setLod: (enabled: boolean) => void;
   scene?: SceneHook; // the scene viewer only (pages/scene_viewer.ts)
+  tiles?: () => TileStats | null; // issue 13: the tile streamer's counters (null: hierarchy.drc)
 }
 
 declare global {
@@ -56,6 +59,7 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
   let settings = parseViewerSettings(query);
   let colourSettings = parseColourSettings(query); // issue 11: viewer/colour.ts
   const initialCamera = parseCamera(query);
+  const tileOptions = parseTileOptions(query); // issue 13: tiles/source.ts
   const disposers: (() => void)[] = [];
   const { status, bar, canvas, readout, panel, fail } = viewShell(root, {
     title: `Job ${id}`,
@@ -69,6 +73,8 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
   let renderer: StippleRenderer | null = null;
   const view = new OrbitView();
   const { camera, target } = view;
+  let shown = false;
+  let meshPending = false; // streamed tiles: mesh.drc (the depth pass) still on its way
   const boxCentre = new THREE.Vector3(); // the centre and farthest-point radius the server's camera uses
   let farthestRadius = 1;
   let dirty = true;
@@ -93,6 +99,7 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
   const url = new HashSaver(() => {
     const q = new URLSearchParams(serializeViewState(settings, cameraState()));
     serializeColourSettings(colourSettings, q);
+    serializeTileOptions(tileOptions, q);
     return `#/${local ? 'local' : `jobs/${id}`}?${q.toString()}`;
   });
   const saveUrl = () => url.save();
@@ -109,6 +116,8 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
     resize();
     updateClip();
     lastStats = renderer.render(camera, settings);
+    // Streamed tiles: ready once the first view is complete (its tiles resident, the depth pass in).
+    if (window.stippler && !window.stippler.ready && shown && !meshPending && (window.stippler.tiles?.()?.idle ?? true)) window.stippler.ready = true;
     return lastStats;
   };
 
@@ -255,24 +264,39 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
     status.textContent = 'Loading the stipple hierarchy…';
     bar.hidden = true;
     try {
+      // Tiles first (issue 13): draw the root tile at once, the mesh's depth pass when it arrives.
+      const stream = local || !api || !tileOptions.enabled ? null : await openTileStream(api, id, tileOptions.budget).catch((e: Error) => (console.warn(`tiles: ${e.message}; reading hierarchy.drc`), null));
+      if (stream && !cancelled) {
+        meshPending = true;
+        show(tileSource(stream), null, job);
+        // Without mesh.drc the stipples still show (no depth pass), as for a local hierarchy.
+        const mesh = await api!.fetchResult(id, 'mesh.drc').then((b) => decodeMeshInWorker(b))
+          .catch((e: Error) => (console.warn(`mesh.drc: ${e.message}`), null)).finally(() => ((meshPending = false), (dirty = true)));
+        if (cancelled || !renderer || !mesh) return;
+        renderer.setMesh(mesh);
+        dirty = true;
+        return;
+      }
       const [hb, mb] = local
         ? [local.hierarchy, local.mesh]
         : await Promise.all([api!.fetchResult(id, 'hierarchy.drc'), api!.fetchResult(id, 'mesh.drc')]);
       const [hier, mesh] = await Promise.all([decodeHierarchyInWorker(hb), mb ? decodeMeshInWorker(mb) : Promise.resolve(null)]);
       if (cancelled) return;
-      show(hier, mesh, job);
+      show(hierarchySource(hier), mesh, job);
     } catch (e) {
       fail(e instanceof Error ? e.message : String(e));
     }
   };
-  const show = (hier: DecodedHierarchy, mesh: DecodedMesh | null, job: Job) => {
+  const show = (hier: PointSource, mesh: DecodedMesh | null, job: Job) => {
     try {
       renderer = new StippleRenderer(canvas);
     } catch (e) {
       fail((e as Error).message);
       return;
     }
-    renderer.setHierarchy(hier);
+    hier.install(renderer);
+    if (hier.streamer) hier.streamer.onChange = () => (dirty = true);
+    if (window.stippler) window.stippler.tiles = () => hier.streamer?.stats() ?? null;
     renderer.colourSettings = colourSettings;
     // The prefix LOD needs radius order; an unsorted file is still shown, every point drawn.
     if (!hier.sorted) renderer.lod = false;
@@ -306,17 +330,17 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
     applyCamera(initialCamera);
     const title = typeof job.options?.points === 'number' ? ` (${Number(job.options.points).toLocaleString('en-US')} target points)` : '';
     const what = local ? local.name : `Job ${id}${title}`;
-    const tris = mesh ? `${(mesh.index.length / 3).toLocaleString('en-US')} triangles` : 'no mesh.drc (no depth pass)';
+    const tris = hier.streamer ? 'streamed tiles' : mesh ? `${(mesh.index.length / 3).toLocaleString('en-US')} triangles` : 'no mesh.drc (no depth pass)';
     const warn = hier.sorted ? '' : ' Warning: radii are not sorted largest first, so every point is drawn (no LOD).';
-    status.textContent = `${what}: ${hier.count.toLocaleString('en-US')} points, ${hier.levelCounts.length} levels, ${tris}.${warn}`;
+    status.textContent = `${what}: ${hier.count.toLocaleString('en-US')} points, ${hier.levels} levels, ${tris}.${warn}`;
     disposers.push(
       observeResize(canvas, () => {
         dirty = true;
       }),
     );
     raf = requestAnimationFrame(loop);
+    shown = true;
     draw();
-    if (window.stippler) window.stippler.ready = true;
   };
 
   void (async () => {
