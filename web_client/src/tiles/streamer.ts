@@ -5,7 +5,7 @@
 // (proto/hierarchy-format.md "Tiles: selection"), so each region shows a prefix of the hierarchy.
 // Nothing here waits: fetches resolve into uploads between frames and ask for a redraw.
 import { toneUniform, type ColourSettings } from '../viewer/colour';
-import type { Program } from '../viewer/gl';
+import { instanceAttrib, type Program } from '../viewer/gl';
 import type { DecodedTile } from './decode_tile';
 import { drawCount, evictionOrder, selectTiles, type TileView } from './selection';
 import { tileDependencies, type TileEntry, type TileIndex } from './tile_index';
@@ -210,19 +210,7 @@ export class TileStreamer {
     const needs = this.update(view);
     gl.uniform1i(p.uniforms.get('u_tone') ?? null, toneUniform(colour, this.hasColour));
     gl.uniform1i(p.uniforms.get('u_ink_from_colour') ?? null, colour.inkFromColour && this.hasColour ? 1 : 0);
-    const attr = (name: string, buf: WebGLBuffer | undefined, comps: number, bytes: boolean) => {
-      const loc = p.attribs.get(name);
-      if (loc === undefined || loc < 0) return;
-      if (!buf) {
-        gl.disableVertexAttribArray(loc);
-        gl.vertexAttrib4f(loc, 1, 1, 1, 1);
-        return;
-      }
-      gl.bindBuffer(gl.ARRAY_BUFFER, buf);
-      gl.enableVertexAttribArray(loc);
-      gl.vertexAttribPointer(loc, comps, bytes ? gl.UNSIGNED_BYTE : gl.FLOAT, bytes, 0, 0);
-      gl.vertexAttribDivisor(loc, 1);
-    };
+    const attr = (name: string, buf: WebGLBuffer | undefined, comps: number, bytes: boolean) => instanceAttrib(gl, p.attribs, name, buf, comps, bytes);
     let points = 0;
     let calls = 0;
     for (const n of needs) {

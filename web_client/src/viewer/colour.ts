@@ -3,6 +3,7 @@
 // attributes, and the tone uniforms of proto/shaders/stipple.vert (u_tone, u_ink_from_colour).
 // Kept apart from renderer.ts, which calls the three hooks below.
 import { h } from '../pages/dom';
+import { instanceAttrib } from './gl';
 
 export type ToneMode = 'auto' | 'lighting' | 'colour' | 'both';
 
@@ -90,19 +91,7 @@ export class ColourLayer {
   // Points a_albedo / a_colour at the chunk starting at point `start` (normalized bytes); without
   // colour the arrays are off and the constant values 1 (white paint) apply.
   bind(gl: WebGL2RenderingContext, attribs: Map<string, number>, start: number): void {
-    const one = (name: string, buf: WebGLBuffer | null, comps: number) => {
-      const loc = attribs.get(name);
-      if (loc === undefined || loc < 0) return;
-      if (!buf) {
-        gl.disableVertexAttribArray(loc);
-        gl.vertexAttrib4f(loc, 1, 1, 1, 1);
-        return;
-      }
-      gl.bindBuffer(gl.ARRAY_BUFFER, buf);
-      gl.enableVertexAttribArray(loc);
-      gl.vertexAttribPointer(loc, comps, gl.UNSIGNED_BYTE, true, 0, start * comps);
-      gl.vertexAttribDivisor(loc, 1);
-    };
+    const one = (name: string, buf: WebGLBuffer | null, comps: number) => instanceAttrib(gl, attribs, name, buf, comps, true, start * comps);
     one('a_albedo', this.albedo, 1);
     one('a_colour', this.colour, 3);
   }

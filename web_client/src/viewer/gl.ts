@@ -67,6 +67,23 @@ export function floatAttrib(gl: WebGL2RenderingContext, p: Program, name: string
   gl.vertexAttribDivisor(loc, divisor);
 }
 
+// Points the per-instance attribute `name` (absent from the program: nothing) at buf from byte
+// `offset`: floats, or normalized unsigned bytes. Without buf the array is off and the constant
+// (1, 1, 1, 1) applies (white paint where a hierarchy has no colour).
+export function instanceAttrib(gl: WebGL2RenderingContext, attribs: Map<string, number>, name: string, buf: WebGLBuffer | null | undefined, comps: number, bytes: boolean, offset = 0): void {
+  const loc = attribs.get(name);
+  if (loc === undefined || loc < 0) return;
+  if (!buf) {
+    gl.disableVertexAttribArray(loc);
+    gl.vertexAttrib4f(loc, 1, 1, 1, 1);
+    return;
+  }
+  gl.bindBuffer(gl.ARRAY_BUFFER, buf);
+  gl.enableVertexAttribArray(loc);
+  gl.vertexAttribPointer(loc, comps, bytes ? gl.UNSIGNED_BYTE : gl.FLOAT, bytes, 0, offset);
+  gl.vertexAttribDivisor(loc, 1);
+}
+
 // The view, projection and one-light uniforms every program of proto/shaders reads.
 export function setCameraUniforms(gl: WebGL2RenderingContext, p: Program, camera: THREE.PerspectiveCamera, light: THREE.Vector3): void {
   const u = (name: string) => p.uniforms.get(name) ?? null;
