@@ -41,11 +41,15 @@ set(STIPPLE_SHARED_MESHES "${PROJECT_SOURCE_DIR}/../shared/meshes" CACHE PATH
 # A test executable named in STIPPLE_SKIP_TESTS is neither built by default nor run (the sanitized
 # build of scripts/test.sh leaves out the engine's numeric tests, each with its reason there).
 set(STIPPLE_SKIP_TESTS "" CACHE STRING "Test executables left out of this build (a ; list)")
-# Every test executable passes here. A sanitized build compiles the test code itself at -O0 (half
-# the compile time of -O1; the libraries and programs under test keep their flags).
+# Every test executable passes here. The test code itself is compiled with little optimisation
+# (the libraries and programs under test keep their flags): a sanitized build at -O0 (half the
+# compile time of -O1), a Release build at -O1 (a quarter less compile time than -O3, measured on
+# the heaviest test sources; the tests' own code is assertions and fixtures, not hot loops).
 function(stipple_discover_tests name)
   if(STIPPLE_SANITIZE)
     target_compile_options(${name} PRIVATE -O0)
+  else()
+    target_compile_options(${name} PRIVATE $<$<CONFIG:Release>:-O1>)
   endif()
   if(name IN_LIST STIPPLE_SKIP_TESTS)
     set_target_properties(${name} PROPERTIES EXCLUDE_FROM_ALL TRUE)
