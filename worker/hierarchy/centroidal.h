@@ -22,6 +22,14 @@ struct CentroidalParams {
   // Used by build_point_hierarchy around centroidal_points (not by it):
   int polish_after = 4;   // local-radius polish iterations after the Lloyd steps (0 = none)
   int coarse_factor = 4;  // both counts times this on levels of at most 1/16 of the points
+  // On the fine levels (more than 1/16 of all points: the two finest, ~95% of the points and of
+  // the work; PolishRequest::finest): fewer, over-relaxed Lloyd steps and more of the cheap
+  // polish after them (a Lloyd step costs ~5 local polish iterations). Same p1 / CV of the finest
+  // prefix, holes +0.01 d_hex; measured in docs/ALGORITHM.md ("Fewer iterations on the finest
+  // level"). finest_iterations < 0: the counts of the other levels.
+  int finest_iterations = 3;
+  double finest_step = 1.4;
+  int finest_polish_after = 6;
 };
 
 struct CentroidalRequest {

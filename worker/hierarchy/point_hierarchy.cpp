@@ -190,6 +190,11 @@ std::vector<SurfaceLocation> start_locations(const LevelContext& c,
 void close_holes(const LevelContext& c, const PolishRequest& rq,
                  std::vector<SurfaceLocation>& loc) {
   CentroidalParams cp = c.p.centroidal;
+  if (rq.finest && !rq.coarse && cp.finest_iterations >= 0 && cp.iterations > 0) {
+    cp.iterations = cp.finest_iterations;
+    cp.step = cp.finest_step;
+    cp.polish_after = cp.finest_polish_after;
+  }
   if (cp.iterations <= 0) return;
   const int factor = rq.coarse ? std::max(1, cp.coarse_factor) : 1;
   cp.iterations *= factor;
@@ -203,6 +208,7 @@ void close_holes(const LevelContext& c, const PolishRequest& rq,
   pp.wide_fraction = pp.fine_wide_fraction = 0;  // local radius only
   PolishRequest after = rq;
   after.coarse = false;  // the factor is applied above
+  after.finest = false;  // polish_after counts as given
   after.iteration_factor = 1;
   polish_points(c.walker, loc, c.fixed.pos, after, pp, c.pool);
 }
@@ -238,6 +244,7 @@ Attempt run_attempt(const LevelContext& c, int attempt, PhaseClock& clock) {
   PolishRequest rq;
   rq.d_hex = c.dh;
   rq.coarse = c.new_count * 16 <= c.p.target_points;
+  rq.finest = !rq.coarse;  // the two finest levels: ~95% of the points and of the work
   rq.iteration_factor = c.tiny ? c.p.tiny.polish_factor : 1;
   rq.seed = c.seed_for(kPurposeJitter, attempt);
   rq.walls = c.walls;

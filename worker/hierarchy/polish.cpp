@@ -231,6 +231,9 @@ PolishResult polish_points(const SurfaceWalker& walker, std::vector<SurfaceLocat
   const int iters =
       rq.iteration_factor * (rq.coarse ? p.coarse_factor * p.iterations : p.iterations);
   const int wide = int((rq.coarse ? p.wide_fraction : p.fine_wide_fraction) * iters);
+  const int local = rq.finest && !rq.coarse && p.finest_local >= 0
+                        ? std::min(p.finest_local, iters - wide)
+                        : iters - wide;
   SpatialHash fixed_grid;
   // Walls act at the radius of each phase (measured: the local radius in the wide phase as well
   // gave hemisphere min p1 0.638 instead of 0.729; docs/ALGORITHM.md).
@@ -241,8 +244,8 @@ PolishResult polish_points(const SurfaceWalker& walker, std::vector<SurfaceLocat
     repel(walker, loc, fixed, fixed_grid, Rw, wide, p.step, rq.seed, rq.walls, Rw, pool);
   }
   fixed_grid.build(fixed, 3 * Rp);
-  repel(walker, loc, fixed, fixed_grid, Rp, iters - wide, p.step, rq.seed, rq.walls, Rp, pool);
-  result.iterations = std::max(0, iters);
+  repel(walker, loc, fixed, fixed_grid, Rp, local, p.step, rq.seed, rq.walls, Rp, pool);
+  result.iterations = std::max(0, wide + local);
   return result;
 }
 

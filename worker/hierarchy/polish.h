@@ -21,7 +21,13 @@ struct PolishParams {
   double wide_fraction = 0.5;        // share of wide iterations on coarse levels
   double fine_wide_fraction = 0.25;  // ... on the other levels
   int coarse_factor = 4;  // iteration multiplier for levels of at most 1/16 of the points
-  bool walls = true;      // open boundaries repel like mirrors (BoundaryWalls)
+  // Local iterations (after the wide ones) on the fine levels (more than 1/16 of all points: the
+  // two finest, ~95% of the points and of the work): the local phase has converged (mean move
+  // < 1% of R) by then and the centroidal pass moves the points ~6% of d_hex after it anyway. -1:
+  // iterations - wide as on the other levels. Measured in docs/ALGORITHM.md
+  // ("Fewer iterations on the finest level").
+  int finest_local = 4;
+  bool walls = true;  // open boundaries repel like mirrors (BoundaryWalls)
 };
 
 // The open boundary of the working mesh as reflecting walls: a point at distance delta < R/2 from
@@ -67,6 +73,7 @@ class BoundaryWalls {
 struct PolishRequest {
   double d_hex = 0;          // spacing of the level's prefix (hex_spacing(area, prefix)), > 0
   bool coarse = false;       // the level holds at most 1/16 of all points
+  bool finest = false;       // not coarse: finest_local applies (set by build_point_hierarchy)
   int iteration_factor = 1;  // extra multiplier (tiny levels)
   uint64_t seed = 0;         // directions for coincident pairs
   const BoundaryWalls* walls = nullptr;  // reflecting walls (null or empty: none)
