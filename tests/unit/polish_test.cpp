@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "hierarchy/random.h"
+#include "hierarchy/spacing.h"
 #include "hierarchy/surface_walk.h"
 #include "mesh/surface_mesh.h"
 
@@ -60,6 +62,51 @@ TEST(BoundaryWalls, FindTheNearestWallOfAFinelyCutRimAtAnyRadius) {
       EXPECT_NEAR(norm(foot), 1.0, 1e-9);
       EXPECT_GT(dot(inward, Vec3{0, 0, 0} - foot), 0.0);  // points into the disk
     }
+}
+
+// The smallest distance between two of the points.
+double min_distance(const SurfaceWalker& w, const std::vector<SurfaceLocation>& loc) {
+  double best = INFINITY;
+  for (size_t i = 0; i < loc.size(); ++i)
+    for (size_t j = i + 1; j < loc.size(); ++j)
+      best = std::min(best, norm(w.position(loc[i]) - w.position(loc[j])));
+  return best;
+}
+
+// The fine levels (PolishRequest::finest, issue 14 speed) run the wide phase as before and then
+// only finest_local local iterations; coarse levels keep their multiplied count. Either way the
+// points spread out of a random start.
+TEST(PolishPoints, FineLevelsRunTheWidePhaseThenFinestLocalIterations) {
+  const SurfaceMesh m = disk(64);
+  const SurfaceWalker walker(m);
+  ThreadPool pool(1);
+  Rng rng(7);
+  std::vector<SurfaceLocation> start(200);
+  for (auto& l : start) {
+    const double a = std::sqrt(rng.uniform()), b = rng.uniform();
+    l = {uint32_t(rng.next() % 64), a * (1 - b), a * b};
+  }
+  PolishParams p;  // 12 iterations, a quarter wide, finest_local 4
+  PolishRequest rq;
+  rq.d_hex = hex_spacing(kPi, 200.0);
+  const double before = min_distance(walker, start);
+  struct Case {
+    bool finest, coarse;
+    int iterations;
+  };
+  for (const Case& c : {Case{false, false, 12}, Case{true, false, 3 + 4}, Case{true, true, 48}}) {
+    rq.finest = c.finest;
+    rq.coarse = c.coarse;
+    std::vector<SurfaceLocation> loc = start;
+    EXPECT_EQ(polish_points(walker, loc, {}, rq, p, pool).iterations, c.iterations);
+    EXPECT_GT(min_distance(walker, loc), 0.5 * rq.d_hex) << "finest " << c.finest;
+    EXPECT_GT(min_distance(walker, loc), 4 * before);
+  }
+  p.finest_local = -1;  // off: the fine level runs every iteration
+  rq.finest = true;
+  rq.coarse = false;
+  std::vector<SurfaceLocation> loc = start;
+  EXPECT_EQ(polish_points(walker, loc, {}, rq, p, pool).iterations, 12);
 }
 
 }  // namespace
