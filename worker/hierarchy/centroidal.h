@@ -25,8 +25,9 @@ struct CentroidalParams {
   // On the fine levels (more than 1/16 of all points: the two finest, ~95% of the points and of
   // the work; PolishRequest::finest): fewer, over-relaxed Lloyd steps and more of the cheap
   // polish after them (a Lloyd step costs ~5 local polish iterations). Same p1 / CV of the finest
-  // prefix, holes +0.01 d_hex; measured in docs/ALGORITHM.md ("Fewer iterations on the finest
-  // level"). finest_iterations < 0: the counts of the other levels.
+  // prefix (+-0.004), its largest hole within -0.06..+0.08 d_hex; measured in docs/ALGORITHM.md
+  // ("Fewer iterations on the fine levels"). finest_iterations < 0: the counts of the other
+  // levels (with PolishParams::finest_local = -1: the previous output bit for bit).
   int finest_iterations = 3;
   double finest_step = 1.4;
   int finest_polish_after = 6;

@@ -25,7 +25,7 @@ struct PolishParams {
   // two finest, ~95% of the points and of the work): the local phase has converged (mean move
   // < 1% of R) by then and the centroidal pass moves the points ~6% of d_hex after it anyway. -1:
   // iterations - wide as on the other levels. Measured in docs/ALGORITHM.md
-  // ("Fewer iterations on the finest level").
+  // ("Fewer iterations on the fine levels").
   int finest_local = 4;
   bool walls = true;  // open boundaries repel like mirrors (BoundaryWalls)
 };
