@@ -111,6 +111,16 @@ add_dependencies(scene_build_test stipple)
 # Scene results drawn at a time: the GPU deformation pass against the CPU reference.
 stipple_add_unit_test(scene_render_test stipple_scene_render stipple_scene_build)
 stipple_add_unit_test(scene_draw_test stipple_scene_render stipple_scene_build)
+# KHR_draco_mesh_compression (issue 10): Draco twins of the test scenes (also fuzz_seeds'), the
+# reader's checks of their payloads, the validator on them.
+add_library(stipple_draco_test_support support/gltf_draco_doc.cpp)
+target_link_libraries(stipple_draco_test_support PUBLIC stipple_test_support stipple_scene)
+stipple_target_defaults(stipple_draco_test_support)
+stipple_add_unit_test(gltf_draco_test stipple_draco_test_support stipple_scene)
+target_compile_definitions(gltf_draco_test PRIVATE
+  STIPPLE_VALIDATE_GLTF="${CMAKE_CURRENT_SOURCE_DIR}/support/validate_gltf.mjs"
+  STIPPLE_NODE_BIN="$<IF:$<BOOL:${STIPPLE_NODE}>,${STIPPLE_NODE},>"
+  STIPPLE_WEB_CLIENT="${PROJECT_SOURCE_DIR}/web_client")
 stipple_add_unit_test(sqlite_store_test stipple_stores)
 add_executable(job_store_test unit/job_store_test.cpp)
 target_link_libraries(job_store_test PRIVATE stipple_stores stipple_pg_test_support

@@ -56,11 +56,12 @@ add_library(stipple_scene
   scene/obj_groups.cpp
   scene/triangle_match.cpp
   scene/scene_glb.cpp
+  scene/gltf_draco.cpp
   scene/tiny_gltf_impl.cpp
 )
 target_include_directories(stipple_scene PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(stipple_scene PUBLIC stipple_proto stipple_engine
-                      PRIVATE nlohmann_json::nlohmann_json)
+                      PRIVATE nlohmann_json::nlohmann_json stipple_format draco::draco)
 target_include_directories(stipple_scene SYSTEM PRIVATE ${TINYGLTF_INCLUDE_DIR})
 stipple_target_defaults(stipple_scene)
 

@@ -19,7 +19,7 @@ std::vector<char> to_bytes(const draco::EncoderBuffer& buf) {
   return std::vector<char>(buf.data(), buf.data() + buf.size());
 }
 
-DracoHeaderInfo read_draco_header(ByteReader& r, uint8_t expected_type) {
+DracoHeaderInfo read_draco_header(ByteReader& r, uint8_t expected_type, bool sequential_only) {
   char magic[5];
   for (char& c : magic) c = static_cast<char>(r.u8("header"));
   if (std::memcmp(magic, "DRACO", 5) != 0) corrupt("not a Draco file");
@@ -38,7 +38,8 @@ DracoHeaderInfo read_draco_header(ByteReader& r, uint8_t expected_type) {
     corrupt(expected_type == 0 ? "Draco file is a mesh, not a point cloud"
                                : "Draco file is a point cloud, not a mesh");
   }
-  if (h.encoder_method != 0) corrupt("Draco file is not sequentially encoded");
+  if (h.encoder_method != 0 && (sequential_only || h.encoder_method != 1))
+    corrupt("Draco file is not sequentially encoded");
   if (flags & 0x8000) {
     // Geometry metadata: attribute metadata list, then the geometry's own metadata.
     const uint32_t num_att = r.varint("metadata");
@@ -67,6 +68,23 @@ DracoHeaderInfo read_draco_header(ByteReader& r, uint8_t expected_type) {
     walk(walk, 0);
   }
   return h;
+}
+
+DracoMeshCounts read_mesh_counts(std::span<const char> bytes) {
+  ByteReader r(bytes);
+  DracoMeshCounts c;
+  c.encoder_method = read_draco_header(r, 1, /*sequential_only=*/false).encoder_method;
+  if (c.encoder_method == 0) {  // MeshSequentialDecoder::DecodeConnectivity (2.2)
+    c.faces = r.varint("face count");
+    c.vertices = r.varint("vertex count");
+  } else {  // MeshEdgebreakerDecoder: traversal type, then DecodeConnectivity (2.2)
+    r.u8("edgebreaker traversal");
+    c.vertices = r.varint("vertex count");
+    c.faces = r.varint("face count");
+  }
+  if (static_cast<uint64_t>(c.vertices) > 3ull * c.faces)
+    corrupt("corrupt Draco mesh (vertex count)");
+  return c;
 }
 
 void read_attribute_header(ByteReader& r, std::span<const AttributeSpec> required,

@@ -84,8 +84,21 @@ struct DracoHeaderInfo {
 };
 
 // Reads the header and walks the metadata. InvalidInput unless a sequentially encoded Draco 2.2/2.3
-// file of `expected_type` (0 point cloud, 1 mesh).
-DracoHeaderInfo read_draco_header(ByteReader& r, uint8_t expected_type);
+// file of `expected_type` (0 point cloud, 1 mesh); with `sequential_only` false, an edgebreaker
+// file (encoder method 1) is accepted too.
+DracoHeaderInfo read_draco_header(ByteReader& r, uint8_t expected_type,
+                                  bool sequential_only = true);
+
+// The connectivity counts of any Draco 2.2 mesh (sequential or edgebreaker), read before anything
+// is decoded, so a caller can check them against what it expects: Draco allocates them unchecked.
+struct DracoMeshCounts {
+  uint8_t encoder_method = 0;  // 0 sequential, 1 edgebreaker
+  uint32_t faces = 0;
+  // Sequential: the points. Edgebreaker: the encoded vertices; the decoded points can be more
+  // (attribute seams split vertices), never fewer.
+  uint32_t vertices = 0;
+};
+DracoMeshCounts read_mesh_counts(std::span<const char> bytes);
 
 // Reads the attribute-decoder header: one decoder whose attributes are `required` in order (unique
 // ids 0, 1, ...), then at most `max_optional` more GENERIC attributes of at most 4 components

@@ -14,6 +14,7 @@ namespace {
 constexpr uint32_t kGlbMagic = 0x46546C67;  // "glTF"
 constexpr uint32_t kChunkJson = 0x4E4F534A;
 constexpr uint32_t kChunkBin = 0x004E4942;
+constexpr const char* kDracoExtension = "KHR_draco_mesh_compression";
 
 uint32_t read_u32(const uint8_t* p) {
   uint32_t v;
@@ -113,6 +114,50 @@ void check_references(const nlohmann::json& doc, std::string_view name, SceneRea
   }
 }
 
+// tinygltf (built without its own Draco support) refuses an indices accessor without a buffer
+// view, which is what a KHR_draco_mesh_compression primitive has: such a primitive's `indices`
+// moves into its extension object, where expand_draco_primitives() takes it from. Returns whether
+// anything moved.
+bool move_draco_indices(nlohmann::json& doc) {
+  bool moved = false;
+  auto meshes = doc.find("meshes");
+  if (meshes == doc.end() || !meshes->is_array()) return false;
+  for (auto& mesh : *meshes) {
+    if (!mesh.is_object() || !mesh.contains("primitives") || !mesh["primitives"].is_array())
+      continue;
+    for (auto& p : mesh["primitives"]) {
+      if (!p.is_object() || !p.contains("indices") || !p.contains("extensions")) continue;
+      auto& ext = p["extensions"];
+      if (!ext.is_object() || !ext.contains(kDracoExtension) || !ext[kDracoExtension].is_object())
+        continue;
+      ext[kDracoExtension]["indices"] = p["indices"];
+      p.erase("indices");
+      moved = true;
+    }
+  }
+  return moved;
+}
+
+// The GLB of `json` and the BIN chunk of `chunks` (a copy of the file with a new JSON chunk).
+std::vector<uint8_t> rebuild_glb(std::string json, std::span<const uint8_t> bytes,
+                                 const GlbChunks& chunks) {
+  while (json.size() % 4 != 0) json += ' ';
+  std::vector<uint8_t> out;
+  auto u32 = [&out](uint64_t v) {
+    for (int i = 0; i < 4; ++i) out.push_back(uint8_t(v >> (8 * i)));
+  };
+  const uint64_t bin_at = 20 + chunks.json.size();
+  const uint64_t rest = bytes.size() - bin_at;  // the BIN chunk with its header, if any
+  u32(kGlbMagic);
+  u32(2);
+  u32(12 + 8 + json.size() + rest);
+  u32(json.size());
+  u32(kChunkJson);
+  out.insert(out.end(), json.begin(), json.end());
+  out.insert(out.end(), bytes.begin() + long(bin_at), bytes.end());
+  return out;
+}
+
 // File system callbacks that open nothing: every URI tinygltf would read is refused (external
 // images are not read by tinygltf at all: TINYGLTF_NO_EXTERNAL_IMAGE). check_references() has
 // already refused external buffers with a clear message.
@@ -158,6 +203,17 @@ tinygltf::Model load_model(std::span<const uint8_t> bytes, std::string_view name
   nlohmann::json doc = nlohmann::json::parse(chunks.json, nullptr, /*allow_exceptions=*/false);
   if (doc.is_discarded() || !doc.is_object()) fail(name, "not a glTF JSON object");
   check_references(doc, name, stats);
+  std::string moved_json;  // the JSON tinygltf parses when Draco indices moved
+  std::vector<uint8_t> moved_glb;
+  if (move_draco_indices(doc)) {
+    moved_json = doc.dump();
+    if (binary) {
+      moved_glb = rebuild_glb(std::move(moved_json), bytes, chunks);
+      bytes = moved_glb;
+    } else {
+      chunks.json = moved_json;
+    }
+  }
   doc = nlohmann::json();  // tinygltf parses its own copy; free ours first
 
   tinygltf::TinyGLTF loader;

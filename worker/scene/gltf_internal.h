@@ -26,6 +26,12 @@ namespace stipple::gltf_detail {
 tinygltf::Model load_model(std::span<const uint8_t> bytes, std::string_view name,
                            const GltfReadParams& params, SceneReadStats& stats);
 
+// Replaces the accessors of every KHR_draco_mesh_compression primitive by accessors over its
+// decoded Draco data (in a new buffer), after checking every count of the payload against them;
+// the extension is then removed from the primitive (gltf_draco.cpp). Returns the bytes decoded.
+uint64_t expand_draco_primitives(tinygltf::Model& m, std::string_view name,
+                                 const GltfReadParams& params);
+
 // What a use of an accessor accepts.
 struct AccessorUse {
   const char* what;                  // for messages, e.g. "POSITION"

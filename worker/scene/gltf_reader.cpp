@@ -348,8 +348,9 @@ SceneReadResult convert(const tinygltf::Model& m, std::string_view name, const G
 SceneReadResult read_gltf_from_bytes(std::span<const uint8_t> bytes, std::string_view name,
                                      const GltfReadParams& params) {
   SceneReadStats stats;
-  const tinygltf::Model model = load_model(bytes, name, params, stats);
-  return convert(model, name, params, bytes.size(), stats);
+  tinygltf::Model model = load_model(bytes, name, params, stats);
+  const uint64_t decoded = expand_draco_primitives(model, name, params);
+  return convert(model, name, params, bytes.size() + decoded, stats);
 }
 
 SceneReadResult read_gltf(const std::filesystem::path& path, const GltfReadParams& params) {

@@ -25,6 +25,10 @@ struct GltfReadParams {
   // accessor counts before anything is copied: glTF lets many nodes share one mesh, many morph
   // targets or channels share one accessor, so a small file could otherwise ask for terabytes.
   uint64_t max_bytes_per_input_byte = 32;
+  // KHR_draco_mesh_compression: all compressed primitives together may decode to at most this
+  // many bytes of vertices and indices per byte of their Draco data, plus 16 MiB (Draco at its
+  // densest stores a vertex in well over 1/20 byte); decoded bytes then count as input bytes above.
+  uint64_t max_bytes_per_draco_byte = 1024;
   // Colour (issue 11): baseColorFactor, baseColorTexture and COLOR_0 into Scene::colour. false:
   // colour is ignored, as before.
   bool read_colour = true;
