@@ -34,7 +34,8 @@ stipple_add_fuzzer(fuzz_obj_groups obj_groups_fuzzer.cpp stipple_scene)
 
 # The seed corpora, written from the tests' generators (nothing binary is committed).
 add_executable(fuzz_seeds make_seeds.cpp)
-target_link_libraries(fuzz_seeds PRIVATE stipple_format stipple_test_support)
+target_link_libraries(fuzz_seeds PRIVATE stipple_format stipple_test_support
+                                         stipple_draco_test_support)
 stipple_target_defaults(fuzz_seeds)
 
 add_custom_target(stipple_fuzzers DEPENDS fuzz_mesh_obj fuzz_mesh_ply fuzz_mesh_stl fuzz_mesh_off

@@ -14,6 +14,7 @@
 #include "format/hierarchy_draco.h"
 #include "format/hierarchy_ply.h"
 #include "format/hierarchy_tiles.h"
+#include "gltf_draco_doc.h"
 #include "gltf_test_scenes.h"
 #include "mesh_generators.h"
 
@@ -113,6 +114,16 @@ void gltf_seeds(const fs::path& root) {
     const std::vector<uint8_t> glb = doc.to_glb();
     put(g, std::string(name) + ".glb", std::string(glb.begin(), glb.end()));
     put(g, std::string(name) + ".gltf", doc.to_gltf());
+  }
+  // KHR_draco_mesh_compression (issue 10): edgebreaker and sequential payloads.
+  test::DracoDocParams sequential;
+  sequential.sequential = true;
+  const std::pair<const char*, test::GltfDoc> draco[] = {
+      {"draco_cylinder", test::draco_compressed(test::make_bending_cylinder())},
+      {"draco_heartbeat", test::draco_compressed(test::make_heartbeat(), sequential)}};
+  for (const auto& [name, doc] : draco) {
+    const std::vector<uint8_t> glb = doc.to_glb();
+    put(g, std::string(name) + ".glb", std::string(glb.begin(), glb.end()));
   }
 }
 

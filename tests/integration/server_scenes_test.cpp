@@ -29,7 +29,7 @@ TEST_F(ServerApiTest, GlbUploadsBuildAsScenesAndServeTheirFiles) {
   const std::string base = "/v1/jobs/" + job["id"].get<std::string>();
   nlohmann::json scene;
   ASSERT_NO_FATAL_FAILURE(get_scene_index(cli, base, scene));
-  EXPECT_EQ(scene["version"], 1);
+  EXPECT_EQ(scene["version"], 2);
   ASSERT_EQ(scene["objects"].size(), 2u);
   EXPECT_EQ(scene["objects"][1]["name"], "heart");
   EXPECT_EQ(scene["clips"][0]["name"], "beat");

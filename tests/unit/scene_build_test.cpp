@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 
@@ -16,6 +17,7 @@
 #include "mesh_generators.h"
 #include "scene/gltf_reader.h"
 #include "scene/scene_eval.h"
+#include "scene/scene_glb.h"
 #include "scene_test_support.h"
 
 namespace stipple {
@@ -137,12 +139,14 @@ TEST(SceneBuild, SceneGlbPlaysLikeTheInputWithTheHierarchyFaces) {
     test::write_bytes(dir / name, doc.to_glb());
     const fs::path out = dir / (std::string(name) + ".out");
     const SceneBuildResult r = build_scene(dir / name, out, with_points(800, 2));
-    EXPECT_EQ(r.index["version"], 1);
+    EXPECT_EQ(r.index["version"], 2);
     EXPECT_EQ(r.index["scene"], "scene.glb");
     const Scene in = read_gltf(dir / name).scene;
     const Scene played = read_gltf(out / "scene.glb").scene;
     ASSERT_EQ(played.objects.name, in.objects.name);
     ASSERT_EQ(played.clips.name, in.clips.name);
+    // scene.glb's positions are Draco-quantized at 20 bits: each coordinate within half a step of
+    // the mesh's largest side (here 2: 9.5e-7), under this bound.
     const double tol = 1e-6 * bbox_diagonal(evaluate_scene(in));
     for (int step = 0; step <= 10; ++step) {
       const PoseParams at{0, in.clips.duration[0] * step / 10.0};
@@ -158,6 +162,40 @@ TEST(SceneBuild, SceneGlbPlaysLikeTheInputWithTheHierarchyFaces) {
         }
       }
     }
+  }
+  fs::remove_all(dir);
+}
+
+// scene.glb is Draco-compressed (sequential: the face order is the hierarchies'), smaller than
+// the same file with plain accessors, and reads as it within the quantization bound.
+TEST(SceneBuild, DracoSceneGlbIsSmallerThanThePlainOneAndReadsAlike) {
+  const fs::path dir = temp_dir("draco_glb");
+  for (const auto& [name, doc] : {std::pair{"heart.glb", test::make_heartbeat()},
+                                  std::pair{"cylinder.glb", test::make_bending_cylinder()}}) {
+    test::write_bytes(dir / name, doc.to_glb());
+    const SceneBuildResult r = build_scene(dir / name, dir / "out", with_points(800, 1));
+    const Scene in = read_gltf(dir / name).scene;
+    std::vector<std::vector<uint32_t>> kept;
+    for (const auto& o : r.index["objects"])
+      kept.push_back(o["faces"]["triangle"].get<std::vector<uint32_t>>());
+    SceneGlbParams plain_params;
+    plain_params.draco = false;
+    const std::vector<uint8_t> plain = build_scene_glb(in, kept, plain_params).bytes;
+    const uint64_t draco = fs::file_size(dir / "out" / "scene.glb");
+    std::printf("%s: scene.glb %zu bytes plain, %llu bytes with Draco (%.2fx)\n", name,
+                plain.size(), static_cast<unsigned long long>(draco),
+                double(draco) / double(plain.size()));
+    EXPECT_LT(double(draco), 0.8 * double(plain.size())) << name;
+    const Scene a = read_gltf_from_bytes(plain, "plain.glb").scene;
+    const Scene b = read_gltf(dir / "out" / "scene.glb").scene;
+    ASSERT_EQ(a.triangles, b.triangles) << name;
+    ASSERT_EQ(a.joints, b.joints) << name;
+    ASSERT_EQ(a.weights, b.weights) << name;
+    ASSERT_EQ(a.morph_deltas, b.morph_deltas) << name;
+    for (size_t v = 0; v < a.positions.size(); ++v)
+      for (size_t e = 0; e < 3; ++e)
+        ASSERT_NEAR(a.positions[v][e], b.positions[v][e], 2.0 / ((1 << 20) - 1) / 2 + 1e-7);
+    fs::remove_all(dir / "out");
   }
   fs::remove_all(dir);
 }
@@ -346,6 +384,7 @@ TEST(SceneBuild, SceneGlbPassesTheKhronosValidator) {
   const std::string text((std::istreambuf_iterator<char>(report)), {});
   EXPECT_EQ(status, 0) << text;
   EXPECT_NE(text.find("heart_scene.glb: 0 errors"), std::string::npos) << text;
+  EXPECT_NE(text.find("cylinder_scene.glb: 0 errors"), std::string::npos) << text;
   fs::remove_all(dir);
 }
 

@@ -10,8 +10,8 @@
 namespace stipple {
 
 struct DracoPrimitiveParams {
-  // Quantization of POSITION: every coordinate is restored within 2^-(bits+1) of the largest side
-  // of the primitive's bounding box (20 bits: 4.8e-7 of it). In [2, 24].
+  // Quantization of POSITION: every coordinate is restored within half a step, L / (2^bits - 1) / 2
+  // where L is the largest side of the primitive's bounding box (20 bits: 4.8e-7 L). In [2, 24].
   int position_bits = 20;
   // MESH_SEQUENTIAL_ENCODING keeps vertex i as vertex i and triangle f as triangle f (what
   // scene.glb needs: `face` numbers the triangles, morph targets stay aligned). false: edgebreaker,

@@ -157,7 +157,7 @@ std::vector<int64_t> object_points(const Scene& s, const fs::path& path, const J
 nlohmann::json scene_index(const SceneReadResult& read, const fs::path& scene_path, int64_t points,
                            nlohmann::json objects) {
   nlohmann::json index = {{"format", "stipple-scene"},
-                          {"version", 1},
+                          {"version", 2},
                           {"scene", "scene.glb"},
                           {"input",
                            {{"file", scene_path.filename().string()},

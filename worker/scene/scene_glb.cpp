@@ -1,5 +1,5 @@
-// scene.glb: one buffer, one buffer view per accessor (4-byte aligned), written with
-// nlohmann::json.
+// scene.glb: one buffer, one buffer view per uncompressed accessor and per Draco payload (4-byte
+// aligned), written with nlohmann::json.
 #include "scene/scene_glb.h"
 
 #include <algorithm>
@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "errors/errors.h"
+#include "scene/gltf_draco.h"
 
 namespace stipple {
 namespace {
@@ -18,6 +19,7 @@ using nlohmann::json;
 
 constexpr int kFloat = 5126, kUshort = 5123, kUint = 5125;
 constexpr int kArrayBuffer = 34962, kElementArrayBuffer = 34963;
+constexpr const char* kDracoExtension = "KHR_draco_mesh_compression";
 
 class GlbBuilder {
  public:
@@ -38,6 +40,21 @@ class GlbBuilder {
                                 {"componentType", component},
                                 {"count", count},
                                 {"type", type}});
+    return int(doc["accessors"].size()) - 1;
+  }
+
+  // A buffer view without target over `bytes` (a Draco payload); returns its index.
+  int view(const std::vector<uint8_t>& bytes) {
+    while (bin.size() % 4 != 0) bin.push_back(0);
+    doc["bufferViews"].push_back(
+        {{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", bytes.size()}});
+    bin.insert(bin.end(), bytes.begin(), bytes.end());
+    return int(doc["bufferViews"].size()) - 1;
+  }
+
+  // An accessor without buffer view: its data is a Draco payload's.
+  int decoded(int component, const char* type, size_t count) {
+    doc["accessors"].push_back({{"componentType", component}, {"count", count}, {"type", type}});
     return int(doc["accessors"].size()) - 1;
   }
 
@@ -93,8 +110,59 @@ json node_json(const SceneNodes& n, size_t i) {
   return node;
 }
 
+json plain_primitive(const std::vector<float>& pos, const std::vector<uint32_t>& idx,
+                     const std::vector<uint16_t>& joints, const std::vector<float>& weights,
+                     GlbBuilder& b) {
+  json attributes = {{"POSITION", b.floats(pos, 3, "VEC3", kArrayBuffer, true)}};
+  if (!joints.empty()) {
+    attributes["JOINTS_0"] =
+        b.accessor(joints.data(), joints.size() * 2, kUshort, "VEC4", pos.size() / 3, kArrayBuffer);
+    attributes["WEIGHTS_0"] = b.floats(weights, 4, "VEC4", kArrayBuffer, false);
+  }
+  return {{"attributes", attributes},
+          {"indices", b.accessor(idx.data(), idx.size() * 4, kUint, "SCALAR", idx.size(),
+                                 kElementArrayBuffer)}};
+}
+
+// KHR_draco_mesh_compression, sequential (vertex i and triangle f kept: `face` and the morph
+// targets, which stay uncompressed, still line up); the accessors describe the decoded data.
+json draco_primitive(const std::vector<float>& pos, const std::vector<uint32_t>& idx,
+                     const std::vector<uint16_t>& joints, const std::vector<float>& weights,
+                     const SceneGlbParams& params, GlbBuilder& b) {
+  const size_t n = pos.size() / 3;
+  DracoPrimitiveInput in;
+  in.positions = {reinterpret_cast<const std::array<float, 3>*>(pos.data()), n};
+  in.triangles = {reinterpret_cast<const std::array<uint32_t, 3>*>(idx.data()), idx.size() / 3};
+  if (!joints.empty()) {
+    in.joints = {reinterpret_cast<const std::array<uint16_t, 4>*>(joints.data()), n};
+    in.weights = {reinterpret_cast<const std::array<float, 4>*>(weights.data()), n};
+  }
+  DracoPrimitiveParams dp;
+  dp.position_bits = params.position_bits;
+  const DracoPrimitiveResult r = encode_draco_primitive(in, dp);
+  std::vector<float> lo(3, std::numeric_limits<float>::max()), hi(3, -lo[0]);
+  for (const auto& q : r.positions)
+    for (size_t e = 0; e < 3; ++e) lo[e] = std::min(lo[e], q[e]), hi[e] = std::max(hi[e], q[e]);
+  const int p = b.decoded(kFloat, "VEC3", n);
+  b.doc["accessors"][size_t(p)]["min"] = lo;
+  b.doc["accessors"][size_t(p)]["max"] = hi;
+  json attributes = {{"POSITION", p}};
+  json ids = {{"POSITION", kDracoPositionId}};
+  if (!joints.empty()) {
+    attributes["JOINTS_0"] = b.decoded(kUshort, "VEC4", n);
+    attributes["WEIGHTS_0"] = b.decoded(kFloat, "VEC4", n);
+    ids["JOINTS_0"] = kDracoJointsId;
+    ids["WEIGHTS_0"] = kDracoWeightsId;
+  }
+  json primitive = {{"attributes", attributes},
+                    {"indices", b.decoded(kUint, "SCALAR", idx.size())}};
+  primitive["extensions"][kDracoExtension] = {{"bufferView", b.view(r.bytes)}, {"attributes", ids}};
+  return primitive;
+}
+
 // Mesh of object k from its kept triangles; unused vertices left out, order kept.
-json object_mesh(const Scene& s, size_t k, const std::vector<uint32_t>& kept, GlbBuilder& b) {
+json object_mesh(const Scene& s, size_t k, const std::vector<uint32_t>& kept,
+                 const SceneGlbParams& params, GlbBuilder& b) {
   const SceneObjects& o = s.objects;
   const uint32_t v0 = o.vertex_begin[k], nv = o.vertex_count[k], t0 = o.triangle_begin[k];
   std::vector<uint32_t> remap(nv, UINT32_MAX);
@@ -111,21 +179,15 @@ json object_mesh(const Scene& s, size_t k, const std::vector<uint32_t>& kept, Gl
   std::vector<uint32_t> idx;
   for (uint32_t t : kept)
     for (uint32_t c : s.triangles[t0 + t]) idx.push_back(remap[c - v0]);
-  json attributes = {{"POSITION", b.floats(pos, 3, "VEC3", kArrayBuffer, true)}};
-  if (o.skin[k] >= 0) {
-    std::vector<uint16_t> joints;
-    std::vector<float> weights;
-    for (uint32_t v : used) {
+  std::vector<uint16_t> joints;
+  std::vector<float> weights;
+  for (uint32_t v : used)
+    if (o.skin[k] >= 0) {
       joints.insert(joints.end(), s.joints[v0 + v].begin(), s.joints[v0 + v].end());
       weights.insert(weights.end(), s.weights[v0 + v].begin(), s.weights[v0 + v].end());
     }
-    attributes["JOINTS_0"] =
-        b.accessor(joints.data(), joints.size() * 2, kUshort, "VEC4", used.size(), kArrayBuffer);
-    attributes["WEIGHTS_0"] = b.floats(weights, 4, "VEC4", kArrayBuffer, false);
-  }
-  json primitive = {{"attributes", attributes},
-                    {"indices", b.accessor(idx.data(), idx.size() * 4, kUint, "SCALAR", idx.size(),
-                                           kElementArrayBuffer)}};
+  json primitive = params.draco ? draco_primitive(pos, idx, joints, weights, params, b)
+                                : plain_primitive(pos, idx, joints, weights, b);
   json mesh = {{"name", o.name[k]}};
   if (o.morph_count[k] > 0) {
     json targets = json::array();
@@ -225,7 +287,7 @@ SceneGlbResult build_scene_glb(const Scene& s, const std::vector<std::vector<uin
   for (size_t k = 0; k < s.objects.size(); ++k) {
     json& node = nodes[size_t(s.objects.node[k])];
     if (node.contains("mesh")) throw Internal("scene.glb: two objects on one node");
-    meshes.push_back(object_mesh(s, k, kept[k], b));
+    meshes.push_back(object_mesh(s, k, kept[k], params, b));
     node["mesh"] = k;
     node["name"] = s.objects.name[k];
     if (s.objects.skin[k] >= 0) node["skin"] = s.objects.skin[k];
@@ -243,6 +305,10 @@ SceneGlbResult build_scene_glb(const Scene& s, const std::vector<std::vector<uin
     if (!children[i].empty()) nodes[i]["children"] = children[i];
   b.doc["nodes"] = nodes;
   b.doc["meshes"] = meshes;
+  if (params.draco) {
+    b.doc["extensionsUsed"] = json::array({kDracoExtension});
+    b.doc["extensionsRequired"] = json::array({kDracoExtension});
+  }
   b.doc["scene"] = 0;
   b.doc["scenes"] = json::array({json::object({{"nodes", roots}})});
   if (s.skins.size() > 0) {

@@ -13,6 +13,13 @@ namespace stipple {
 struct SceneGlbParams {
   // asset.generator of the file.
   const char* generator = "stippler scene_build";
+  // KHR_draco_mesh_compression of every object's primitive (POSITION, JOINTS_0, WEIGHTS_0 and the
+  // indices; morph targets stay uncompressed, as the extension defines no compression for them),
+  // sequentially encoded so that vertex and triangle order are kept. false: plain accessors.
+  bool draco = true;
+  // POSITION quantization: each coordinate within L / (2^bits - 1) / 2, L the largest side of the
+  // object's mesh-space bounding box (20 bits: 4.8e-7 L). Joints and weights are exact.
+  int position_bits = 20;
 };
 
 struct SceneGlbResult {

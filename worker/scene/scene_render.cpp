@@ -30,9 +30,11 @@ nlohmann::json read_index(const fs::path& dir) {
   nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
   if (j.is_discarded() || !j.is_object() || j.value("format", "") != "stipple-scene")
     throw InvalidInput(path.string() + ": not a stipple scene index");
-  if (!j["version"].is_number_integer() || j["version"].get<int>() != 1)
+  // Version 2 differs only in a Draco-compressed scene.glb, which read_gltf reads either way.
+  if (!j["version"].is_number_integer() || j["version"].get<int>() < 1 ||
+      j["version"].get<int>() > 2)
     throw InvalidInput(path.string() + ": scene format version " + j["version"].dump() +
-                       " is not supported (only 1)");
+                       " is not supported (only 1 and 2)");
   return j;
 }
 

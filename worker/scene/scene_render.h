@@ -25,7 +25,7 @@ struct SceneResult {
   std::vector<std::string> styles;
 };
 
-// Reads `dir`/scene.json (format "stipple-scene", version 1), scene.glb and every object's
+// Reads `dir`/scene.json (format "stipple-scene", version 1 or 2), scene.glb and every object's
 // hierarchy.drc. Throws InvalidInput "<path>: <problem>" for a missing or foreign file, a version
 // it does not know, a style that is none of the four, or a hierarchy whose faces scene.glb does
 // not have.

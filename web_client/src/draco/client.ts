@@ -2,6 +2,7 @@
 import type { DecodedHierarchy, DecodedMesh } from './decode';
 import type { DecodedTile } from '../tiles/decode_tile';
 import type { DecodeReply, DecodeRequest } from './worker';
+import type { DecodedPrimitive, DracoAttributeRequest } from './gltf_primitive';
 
 let worker: Worker | null = null;
 let nextId = 1;
@@ -25,11 +26,11 @@ function getWorker(): Worker {
   return worker;
 }
 
-function request<T>(kind: DecodeRequest['kind'], bytes: ArrayBuffer, what: string): Promise<T> {
+function request<T>(kind: DecodeRequest['kind'], bytes: ArrayBuffer, what: string, requests?: Record<string, DracoAttributeRequest>): Promise<T> {
   const id = nextId++;
   return new Promise<T>((resolve, reject) => {
     pending.set(id, { resolve: resolve as (v: unknown) => void, reject });
-    getWorker().postMessage({ id, kind, bytes, what } satisfies DecodeRequest, [bytes]);
+    getWorker().postMessage({ id, kind, bytes, what, requests } satisfies DecodeRequest, [bytes]);
   });
 }
 
@@ -37,3 +38,7 @@ export const decodeHierarchyInWorker = (bytes: ArrayBuffer, what = 'hierarchy.dr
   request<DecodedHierarchy>('hierarchy', bytes, what);
 export const decodeMeshInWorker = (bytes: ArrayBuffer, what = 'mesh.drc') => request<DecodedMesh>('mesh', bytes, what);
 export const decodeTileInWorker = (bytes: ArrayBuffer, what: string) => request<DecodedTile>('tile', bytes, what);
+// A glTF primitive's KHR_draco_mesh_compression payload (the bytes are copied: the caller keeps its
+// file).
+export const decodeGltfPrimitiveInWorker = (bytes: Uint8Array, requests: Record<string, DracoAttributeRequest>, what: string) =>
+  request<DecodedPrimitive>('gltf', bytes.slice().buffer, what, requests);

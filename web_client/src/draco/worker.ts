@@ -4,8 +4,15 @@ import wrapperSource from 'three/examples/jsm/libs/draco/draco_wasm_wrapper.js?r
 import wasmUrl from 'three/examples/jsm/libs/draco/draco_decoder.wasm?url';
 import { decodeHierarchy, decodeMesh, type DracoModule } from './decode';
 import { decodeTile, tileTransferables } from '../tiles/decode_tile';
+import { decodeGltfPrimitive, type DracoAttributeRequest } from './gltf_primitive';
 
-export type DecodeRequest = { id: number; kind: 'hierarchy' | 'mesh' | 'tile'; bytes: ArrayBuffer; what: string };
+export type DecodeRequest = {
+  id: number;
+  kind: 'hierarchy' | 'mesh' | 'tile' | 'gltf';
+  bytes: ArrayBuffer;
+  what: string;
+  requests?: Record<string, DracoAttributeRequest>; // kind 'gltf': the primitive's attributes
+};
 export type DecodeReply = { id: number; ok: true; result: unknown } | { id: number; ok: false; error: string };
 
 let modulePromise: Promise<DracoModule> | null = null;
@@ -25,7 +32,7 @@ function loadModule(): Promise<DracoModule> {
 }
 
 self.onmessage = async (ev: MessageEvent<DecodeRequest>) => {
-  const { id, kind, bytes, what } = ev.data;
+  const { id, kind, bytes, what, requests } = ev.data;
   try {
     const M = await loadModule();
     const data = new Uint8Array(bytes);
@@ -34,6 +41,10 @@ self.onmessage = async (ev: MessageEvent<DecodeRequest>) => {
       const transfer: ArrayBuffer[] = [h.position, h.normal, h.radius, h.level, h.face, h.uv].map((a) => a.buffer as ArrayBuffer);
       for (const a of [h.albedo, h.colour]) if (a) transfer.push(a.buffer as ArrayBuffer);
       (self as unknown as Worker).postMessage({ id, ok: true, result: h } satisfies DecodeReply, transfer);
+    } else if (kind === 'gltf') {
+      const p = decodeGltfPrimitive(M, data, requests ?? {}, what);
+      const transfer = [p.index.buffer as ArrayBuffer, ...Object.values(p.attributes).map((a) => a.buffer as ArrayBuffer)];
+      (self as unknown as Worker).postMessage({ id, ok: true, result: p } satisfies DecodeReply, transfer);
     } else if (kind === 'tile') {
       const t = decodeTile(M, data, what);
       (self as unknown as Worker).postMessage({ id, ok: true, result: t } satisfies DecodeReply, tileTransferables(t));

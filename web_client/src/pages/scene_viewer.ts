@@ -4,9 +4,9 @@
 // live in the URL (replaceState), so the address is a shareable link.
 import * as THREE from 'three';
 import type { ApiClient } from '../api';
-import { decodeHierarchyInWorker } from '../draco/client';
+import { decodeGltfPrimitiveInWorker, decodeHierarchyInWorker } from '../draco/client';
 import { parseCamera, parseViewerSettings, serializeViewState, type CameraState, type ViewerSettings } from '../options';
-import { readSceneGlb, type SceneGlb } from '../scene/gltf';
+import { decodeSceneGlbDraco, readSceneGlb, type SceneGlb } from '../scene/gltf';
 import { evaluatePose } from '../scene/pose';
 import { OBJECT_STYLES, SceneRenderer, type ObjectStyle, type SceneFrameStats } from '../scene/scene_renderer';
 import { advance, parseSceneState, serializeSceneState, type SceneInfo, type SceneState } from '../scene/scene_state';
@@ -42,7 +42,7 @@ interface SceneJson extends SceneInfo {
 
 function parseSceneJson(bytes: ArrayBuffer): SceneJson {
   const j = JSON.parse(new TextDecoder().decode(bytes)) as SceneJson;
-  if (!j || j.format !== 'stipple-scene' || j.version !== 1) throw new Error('scene.json: not a version-1 stipple-scene');
+  if (!j || j.format !== 'stipple-scene' || (j.version !== 1 && j.version !== 2)) throw new Error('scene.json: not a version-1 or -2 stipple-scene');
   if (!Array.isArray(j.objects) || j.objects.length === 0 || j.objects.length > 100000) throw new Error('scene.json: no objects');
   const clips = Array.isArray(j.clips) ? j.clips : [];
   return {
@@ -269,7 +269,8 @@ export function sceneViewerPage(root: HTMLElement, api: ApiClient, id: string, q
     try {
       const [sj, glb] = await Promise.all([api.fetchSceneFile(id, 'scene.json'), api.fetchSceneFile(id, 'scene.glb')]);
       info = parseSceneJson(sj);
-      const scene = readSceneGlb(new Uint8Array(glb));
+      const glbBytes = new Uint8Array(glb);
+      const scene = readSceneGlb(glbBytes, await decodeSceneGlbDraco(glbBytes, decodeGltfPrimitiveInWorker));
       if (scene.meshes.length !== info.objects.length) throw new Error(`scene.glb has ${scene.meshes.length} meshes for ${info.objects.length} objects`);
       const hier = await Promise.all(info.objects.map(async (_, k) => decodeHierarchyInWorker(await api.fetchSceneFile(id, `objects/${k}/hierarchy.drc`), `objects/${k}/hierarchy.drc`)));
       if (cancelled) return;

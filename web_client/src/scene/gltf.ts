@@ -1,7 +1,11 @@
 // Reader of a scene result's scene.glb (proto/scene-format.md, "scene.glb"): the nodes, one mesh
 // per object (triangle f = face f of objects/<k>/hierarchy.drc), skins, morph targets and clips.
 // The file comes from our server, but it is still read as untrusted bytes: every length, offset,
-// count and index is checked against what holds it before it is used.
+// count and index is checked against what holds it before it is used. Meshes may be
+// KHR_draco_mesh_compression (version 2): their payloads are decoded by the caller's decoder and
+// checked against the accessors as any accessor is.
+
+import type { DecodedPrimitive, DracoAttributeRequest } from '../draco/gltf_primitive';
 
 export type Interpolation = 'LINEAR' | 'STEP' | 'CUBICSPLINE';
 export type ChannelPath = 'translation' | 'rotation' | 'scale' | 'weights';
@@ -124,23 +128,62 @@ function floats(doc: Json, bin: Uint8Array, i: unknown, width: number, what: str
   return a.data;
 }
 
-function readMesh(doc: Json, bin: Uint8Array, k: number): SceneMesh {
+const DRACO = 'KHR_draco_mesh_compression';
+type Data = Float32Array | Uint16Array | Uint32Array | Uint8Array;
+type Access = (i: unknown, what: string) => { data: Data; width: number; count: number };
+
+// The payload and the attribute requests of a primitive's KHR_draco_mesh_compression, checked.
+function dracoRequest(doc: Json, bin: Uint8Array, prim: Json, what: string): { bytes: Uint8Array; requests: Record<string, DracoAttributeRequest> } {
+  const ext = prim.extensions[DRACO];
+  const view = doc.bufferViews?.[ext?.bufferView];
+  if (!view || (view.buffer ?? 0) !== 0) throw new GltfError(`${what}: the Draco buffer view does not exist`);
+  const start = view.byteOffset ?? 0;
+  if (!Number.isInteger(start) || !Number.isInteger(view.byteLength) || start < 0 || start + view.byteLength > bin.byteLength) throw new GltfError(`${what}: the Draco buffer view lies beyond the buffer`);
+  const requests: Record<string, DracoAttributeRequest> = {};
+  for (const [name, id] of Object.entries((ext.attributes ?? {}) as Record<string, unknown>)) {
+    const a = doc.accessors?.[prim.attributes?.[name]];
+    if (!a || !Number.isInteger(id) || (id as number) < 0 || !TYPE_WIDTH[a.type] || ![5121, 5123, 5125, 5126].includes(a.componentType)) throw new GltfError(`${what}: Draco attribute ${name} has no valid id or accessor`);
+    requests[name] = { id: id as number, components: TYPE_WIDTH[a.type], componentType: a.componentType };
+  }
+  return { bytes: bin.subarray(start, start + view.byteLength), requests };
+}
+
+// Accessors of a Draco-compressed primitive: the decoded data, its count checked against each.
+function dracoAccess(doc: Json, prim: Json, p: DecodedPrimitive): Access {
+  return (i, name) => {
+    const a = Number.isInteger(i) ? doc.accessors?.[i as number] : undefined;
+    const key = i === prim.indices ? 'indices' : Object.keys(prim.attributes).find((k) => prim.attributes[k] === i);
+    const data = key === 'indices' ? p.index : key !== undefined ? p.attributes[key] : undefined;
+    if (!a || !data) throw new GltfError(`${name}: accessor ${String(i)} is not in the Draco data`);
+    const width = TYPE_WIDTH[a.type as string];
+    if (a.count * width !== data.length) throw new GltfError(`${name}: accessor ${String(i)} counts ${a.count}, the Draco data ${data.length / width}`);
+    return { data, width, count: a.count };
+  };
+}
+
+function readMesh(doc: Json, bin: Uint8Array, k: number, decoded?: DecodedPrimitive): SceneMesh {
   const m = doc.meshes[k];
   const what = `mesh ${k}`;
   const prim = m?.primitives?.[0];
   if (!prim || (prim.mode ?? 4) !== 4) throw new GltfError(`${what}: needs one TRIANGLES primitive`);
-  const position = floats(doc, bin, prim.attributes?.POSITION, 3, `${what} POSITION`);
+  const access: Access = decoded ? dracoAccess(doc, prim, decoded) : (i, w) => accessor(doc, bin, i, w);
+  const floatsOf = (i: unknown, width: number, w: string): Float32Array => {
+    const a = access(i, w);
+    if (!(a.data instanceof Float32Array) || a.width !== width) throw new GltfError(`${w}: expected FLOAT with ${width} components`);
+    return a.data;
+  };
+  const position = floatsOf(prim.attributes?.POSITION, 3, `${what} POSITION`);
   const nv = position.length / 3;
-  const idx = accessor(doc, bin, prim.indices, `${what} indices`);
+  const idx = access(prim.indices, `${what} indices`);
   const index = Uint32Array.from(idx.data);
   if (index.length % 3 !== 0) throw new GltfError(`${what}: index count is not a multiple of 3`);
   for (const v of index) if (v >= nv) throw new GltfError(`${what}: index ${v} beyond ${nv} vertices`);
   let joints: Uint16Array | null = null;
   let weights: Float32Array | null = null;
   if (prim.attributes.JOINTS_0 !== undefined) {
-    const j = accessor(doc, bin, prim.attributes.JOINTS_0, `${what} JOINTS_0`);
+    const j = access(prim.attributes.JOINTS_0, `${what} JOINTS_0`);
     joints = Uint16Array.from(j.data);
-    weights = floats(doc, bin, prim.attributes.WEIGHTS_0, 4, `${what} WEIGHTS_0`);
+    weights = floatsOf(prim.attributes.WEIGHTS_0, 4, `${what} WEIGHTS_0`);
     if (j.width !== 4 || joints.length !== 4 * nv || weights.length !== 4 * nv) throw new GltfError(`${what}: JOINTS_0/WEIGHTS_0 do not match POSITION`);
   }
   const targets = ((prim.targets ?? []) as Json[]).map((t, i) => {
@@ -205,10 +248,30 @@ function readClips(doc: Json, bin: Uint8Array, nodes: SceneNode[], meshes: Scene
   });
 }
 
-export function readSceneGlb(bytes: Uint8Array): SceneGlb {
+// Decodes a KHR_draco_mesh_compression payload (src/draco: in the Web Worker, or in Node tests).
+export type DracoDecode = (bytes: Uint8Array, requests: Record<string, DracoAttributeRequest>, what: string) => Promise<DecodedPrimitive>;
+
+// Per mesh of scene.glb its decoded Draco payload (undefined for an uncompressed mesh): what
+// readSceneGlb takes as `decoded`.
+export async function decodeSceneGlbDraco(bytes: Uint8Array, decode: DracoDecode): Promise<(DecodedPrimitive | undefined)[]> {
+  const { json: doc, bin } = splitGlb(bytes);
+  return Promise.all(
+    ((doc.meshes ?? []) as Json[]).map(async (m, k) => {
+      const prim = m?.primitives?.[0];
+      if (!prim?.extensions?.[DRACO]) return undefined;
+      const { bytes: payload, requests } = dracoRequest(doc, bin, prim, `mesh ${k}`);
+      return decode(payload, requests, `scene.glb mesh ${k}`);
+    }),
+  );
+}
+
+export function readSceneGlb(bytes: Uint8Array, decoded: (DecodedPrimitive | undefined)[] = []): SceneGlb {
   const { json: doc, bin } = splitGlb(bytes);
   const { nodes, order } = readNodes(doc);
-  const meshes = ((doc.meshes ?? []) as Json[]).map((_, k) => readMesh(doc, bin, k));
+  const meshes = ((doc.meshes ?? []) as Json[]).map((m, k) => {
+    if (m?.primitives?.[0]?.extensions?.[DRACO] && !decoded[k]) throw new GltfError(`mesh ${k}: Draco-compressed, and not decoded`);
+    return readMesh(doc, bin, k, decoded[k]);
+  });
   const meshNode = meshes.map((_, k) => nodes.findIndex((n) => n.mesh === k));
   meshNode.forEach((n, k) => {
     if (n < 0) throw new GltfError(`mesh ${k} is on no node`);
