@@ -115,10 +115,13 @@ void gltf_seeds(const fs::path& root) {
     put(g, std::string(name) + ".glb", std::string(glb.begin(), glb.end()));
     put(g, std::string(name) + ".gltf", doc.to_gltf());
   }
-  // KHR_draco_mesh_compression (issue 10): edgebreaker and sequential payloads.
+  // KHR_draco_mesh_compression (issue 10): edgebreaker and sequential payloads (three and keyed
+  // are small enough for the default -max_len of 16 KiB).
   test::DracoDocParams sequential;
   sequential.sequential = true;
   const std::pair<const char*, test::GltfDoc> draco[] = {
+      {"draco_three", test::draco_compressed(test::make_static_three())},
+      {"draco_keyed", test::draco_compressed(test::make_keyed_triangle(), sequential)},
       {"draco_cylinder", test::draco_compressed(test::make_bending_cylinder())},
       {"draco_heartbeat", test::draco_compressed(test::make_heartbeat(), sequential)}};
   for (const auto& [name, doc] : draco) {
