@@ -24,11 +24,6 @@ namespace {
 namespace fs = std::filesystem;
 using namespace draco_codec;
 
-struct TileCut {
-  std::string id;
-  std::vector<uint32_t> points;  // hierarchy indices, ascending
-};
-
 // Length of the root prefix: whole coarsest levels while they fit in root_points.
 size_t root_length(const std::vector<int64_t>& counts, int64_t root_points) {
   int64_t total = 0;
@@ -114,7 +109,7 @@ std::unique_ptr<draco::PointCloud> tile_cloud(const PointHierarchy& h, const Til
   const size_t n = cut.points.size();
   std::vector<std::array<float, 3>> pos(n), nor(n);
   std::vector<float> rad(n);
-  std::vector<int32_t> lev(n), index(n);
+  std::vector<int32_t> lev(n);
   std::vector<uint8_t> alb(h.albedo.empty() ? 0 : n);
   std::vector<std::array<uint8_t, 3>> col(h.colour.empty() ? 0 : n);
   for (size_t j = 0; j < n; ++j) {
@@ -123,14 +118,12 @@ std::unique_ptr<draco::PointCloud> tile_cloud(const PointHierarchy& h, const Til
     nor[j] = h.normal[i];
     rad[j] = h.radius[i];
     lev[j] = h.level[i];
-    index[j] = int32_t(i);
     if (!alb.empty()) alb[j] = h.albedo[i];
     if (!col.empty()) col[j] = h.colour[i];
   }
   draco::PointCloudBuilder b;
   b.Start(static_cast<draco::PointIndex::ValueType>(n));
-  const void* data[kTileAttributeCount] = {pos.data(), nor.data(), rad.data(), lev.data(),
-                                           index.data()};
+  const void* data[kTileAttributeCount] = {pos.data(), nor.data(), rad.data(), lev.data()};
   for (int a = 0; a < kTileAttributeCount; ++a) {
     ids[a] =
         b.AddAttribute(kTileAttributes[a].type, static_cast<int8_t>(kTileAttributes[a].components),
@@ -162,8 +155,9 @@ std::unique_ptr<draco::PointCloud> tile_cloud(const PointHierarchy& h, const Til
   pc->AddMetadata(std::move(md));
   for (int a = 0; a < total; ++a) {
     auto am = std::make_unique<draco::AttributeMetadata>();
-    am->AddEntryString(
-        "name", a < kTileAttributeCount ? kTileAttributes[a].name : extra[size_t(a) - 5].first);
+    am->AddEntryString("name", a < kTileAttributeCount
+                                   ? kTileAttributes[a].name
+                                   : extra[size_t(a - kTileAttributeCount)].first);
     pc->AddAttributeMetadata(ids[a], std::move(am));
   }
   return pc;
@@ -174,8 +168,6 @@ TileFile encode_tile(const PointHierarchy& h, const TileCut& cut, const TilePara
                      TileEntry& e) {
   e.id = cut.id;
   e.points = int64_t(cut.points.size());
-  e.first = cut.points.front();
-  e.last = cut.points.back();
   e.level_min = h.level[cut.points.back()];
   e.level_max = h.level[cut.points.front()];
   e.radius_max = h.radius[cut.points.front()];
@@ -190,10 +182,10 @@ TileFile encode_tile(const PointHierarchy& h, const TileCut& cut, const TilePara
   double range = 0;
   for (int k = 0; k < 3; ++k) range = std::max(range, double(e.bbox_max[k]) - e.bbox_min[k]);
   const int qp = bits_for(range, p.position_error * e.radius_min);
-  e.position_error = quantization_error(range, qp) + kFloatSlack * (range + 1e-30);
+  e.position_error = short_bound(quantization_error(range, qp) + kFloatSlack * (range + 1e-30));
   const double rrange = double(e.radius_max) - e.radius_min;
   const int qr = bits_for(rrange, p.radius_error * e.radius_min);
-  e.radius_error = quantization_error(rrange, qr) + kFloatSlack * e.radius_max;
+  e.radius_error = short_bound(quantization_error(rrange, qr) + kFloatSlack * e.radius_max);
 
   int ids[kTileAttributeCount + 2];
   std::unique_ptr<draco::PointCloud> pc = tile_cloud(h, cut, e, ids);
@@ -221,6 +213,28 @@ bool tile_before(const TileCut& a, const TileCut& b, const PointHierarchy& h) {
 
 }  // namespace
 
+std::vector<TileCut> cut_tiles(const PointHierarchy& h, const TileParams& p) {
+  check_hierarchy_arrays(h);
+  const std::string problem = find_hierarchy_problem(h, /*check_order=*/true);
+  if (!problem.empty()) throw Internal("cannot cut tiles: " + problem);
+  if (h.size() == 0 || h.size() > size_t(INT32_MAX)) {
+    throw Internal("cannot cut tiles: the hierarchy is empty or too large");
+  }
+  const std::vector<int64_t> counts = count_levels(h);
+  if (counts.size() > size_t(kMaxTileLevel) + 1) throw Internal("cannot cut tiles: level");
+  std::vector<TileCut> cuts;
+  const size_t root = std::min(h.size(), root_length(counts, p.root_points));
+  TileCut r{"root", {}};
+  for (size_t i = 0; i < root; ++i) r.points.push_back(uint32_t(i));
+  cuts.push_back(std::move(r));
+  std::vector<uint32_t> rest;
+  for (size_t i = root; i < h.size(); ++i) rest.push_back(uint32_t(i));
+  cut_node(h, rest, "", p.tile_points, cuts);
+  std::sort(cuts.begin(), cuts.end(),
+            [&](const TileCut& a, const TileCut& b) { return tile_before(a, b, h); });
+  return cuts;
+}
+
 TileSetResult build_tiles(const PointHierarchy& h, const HierarchyInfo& info, const TileParams& p) {
   if (p.root_points < 1 || p.root_points > kMaxTilePoints || p.tile_points < 1 ||
       p.tile_points > kMaxTilePoints) {
@@ -232,29 +246,12 @@ TileSetResult build_tiles(const PointHierarchy& h, const HierarchyInfo& info, co
     throw InvalidInput("tile position_error and radius_error must be in (0, 1]");
   }
   check_bits("normal_bits", p.normal_bits);
-  check_hierarchy_arrays(h);
-  const std::string problem = find_hierarchy_problem(h, /*check_order=*/true);
-  if (!problem.empty()) throw Internal("cannot write tiles: " + problem);
-  if (h.size() == 0 || h.size() > size_t(INT32_MAX)) {
-    throw Internal("cannot write tiles: the hierarchy is empty or too large");
-  }
-  const std::vector<int64_t> counts = count_levels(h);
-  if (counts.size() > size_t(kMaxTileLevel) + 1) throw Internal("cannot write tiles: level");
-
-  std::vector<TileCut> cuts;
-  const size_t root = std::min(h.size(), root_length(counts, p.root_points));
-  TileCut r{"root", {}};
-  for (size_t i = 0; i < root; ++i) r.points.push_back(uint32_t(i));
-  cuts.push_back(std::move(r));
-  std::vector<uint32_t> rest;
-  for (size_t i = root; i < h.size(); ++i) rest.push_back(uint32_t(i));
-  cut_node(h, rest, "", p.tile_points, cuts);
-  std::sort(cuts.begin(), cuts.end(),
-            [&](const TileCut& a, const TileCut& b) { return tile_before(a, b, h); });
-
+  const std::vector<TileCut> cuts = cut_tiles(h, p);
   TileSetResult out;
   out.index.point_count = int64_t(h.size());
-  out.index.level_counts = counts;
+  out.index.root_points = p.root_points;
+  out.index.tile_points = p.tile_points;
+  out.index.level_counts = count_levels(h);
   out.index.info = info;
   out.index.info.level_counts.clear();
   out.index.normal_error_deg = normal_error_bound_deg(p.normal_bits);

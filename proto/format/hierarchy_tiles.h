@@ -8,8 +8,10 @@
 // node of a kd-tree over the finer points (median splits on the longest axis), at the shallowest
 // node where they are at most `tile_points`. Coarse levels therefore get few large-area tiles and
 // fine levels many small-area tiles, all nested in the same tree. Each tile keeps its points in
-// hierarchy order and stores every point's global hierarchy index, so merging all tiles by that
-// index gives back the hierarchy in order.
+// hierarchy order (radius non-increasing). Tiles do not store the hierarchy index of a point (its
+// interleaving with the other tiles of its level costs log2(tiles) bits a point, which a viewer
+// never needs): the cut is a deterministic function of the hierarchy and the two point counts the
+// index records, so a tool that has the hierarchy recomputes it (cut_tiles, merge_tiles).
 #include <array>
 #include <cstdint>
 #include <filesystem>
@@ -45,7 +47,6 @@ struct TileEntry {
   std::string id;  // "root" or "L<level>-k<kd path of 0/1>"
   int level_min = 0, level_max = 0;
   int64_t points = 0;
-  int64_t first = 0, last = 0;  // smallest and largest hierarchy index the tile holds
   std::array<float, 3> bbox_min{}, bbox_max{};  // of the tile's (exact) points
   float radius_min = 0, radius_max = 0;
   double position_error = 0;  // per-axis bound of this tile's decoded positions
@@ -57,10 +58,17 @@ struct TileEntry {
 
 struct TileIndex {
   int64_t point_count = 0;
+  int64_t root_points = 0, tile_points = 0;  // the cut's TileParams (cut_tiles recomputes it)
   std::vector<int64_t> level_counts;
   HierarchyInfo info;            // surface area, bbox, seed, options (level_counts unused)
   double normal_error_deg = 0;   // bound of every decoded normal's angle error
   std::vector<TileEntry> tiles;  // root first, then by level (coarse first), then kd path
+};
+
+// One tile of the cut: its id and the hierarchy indices of its points, ascending.
+struct TileCut {
+  std::string id;
+  std::vector<uint32_t> points;
 };
 
 struct TileFile {
@@ -74,6 +82,10 @@ struct TileSetResult {
   std::string index_json;       // the content of index.json
 };
 
+// The cut of `h` (only p.root_points and p.tile_points matter), in index.json order. Deterministic.
+// Errors: Internal for an empty or invalid hierarchy.
+std::vector<TileCut> cut_tiles(const PointHierarchy& h, const TileParams& p = {});
+
 // Cuts `h` into tiles. Deterministic: the same hierarchy and params give the same bytes.
 // Errors: InvalidInput for params out of range; Internal for an empty or invalid hierarchy.
 TileSetResult build_tiles(const PointHierarchy& h, const HierarchyInfo& info,
@@ -81,8 +93,7 @@ TileSetResult build_tiles(const PointHierarchy& h, const HierarchyInfo& info,
 
 struct DecodedTile {
   std::string id;
-  PointHierarchy points;       // position, normal, radius, level (+ albedo/colour); no face/uv
-  std::vector<int64_t> index;  // hierarchy index of every point, strictly increasing
+  PointHierarchy points;  // position, normal, radius, level (+ albedo/colour); no face/uv
   double position_error = 0, radius_error = 0;
 };
 
@@ -101,8 +112,18 @@ bool is_valid_tile_id(std::string_view id);
 // removes other *.drc files there. Internal on I/O failure.
 void write_tiles(const TileSetResult& tiles, const std::filesystem::path& dir);
 
-// Reads `dir`/index.json and every tile, checks sizes and hashes against the index and merges
-// the points by hierarchy index. InvalidInput "<path>: <problem>" on any mismatch.
-PointHierarchy read_tiles_merged(const std::filesystem::path& dir, TileIndex* index_out = nullptr);
+struct TileSet {
+  TileIndex index;
+  std::vector<DecodedTile> tiles;  // same order as index.tiles
+};
+
+// Reads `dir`/index.json and every tile, checks each file's size and SHA-256 and each tile's id,
+// point count and levels against the index. InvalidInput "<path>: <problem>" on any mismatch.
+TileSet read_tiles(const std::filesystem::path& dir);
+
+// The tiles' points in hierarchy order: `h` is the hierarchy they were cut from (its positions,
+// levels and count decide the cut; the decoded values come from the tiles). InvalidInput when the
+// cut of `h` is not the tile set's (other ids or point counts).
+PointHierarchy merge_tiles(const TileSet& tiles, const PointHierarchy& h);
 
 }  // namespace stipple

@@ -35,7 +35,9 @@ std::unique_ptr<draco::PointCloud> decode_tile_cloud(std::span<const char> bytes
 
 // ---- index.json --------------------------------------------------------------------------------
 
-json floats3(const std::array<float, 3>& a) { return json::array({a[0], a[1], a[2]}); }
+json floats3(const std::array<float, 3>& a) {
+  return json::array({short_decimal(a[0]), short_decimal(a[1]), short_decimal(a[2])});
+}
 
 const json& field(const json& j, const char* key) {
   if (!j.is_object() || !j.contains(key)) corrupt(std::string("index.json: missing '") + key + "'");
@@ -104,10 +106,7 @@ TileEntry parse_entry(const json& t, int64_t point_count) {
   if (lv.size() != 2 || lv[0] > lv[1]) corrupt("index.json: bad tile levels");
   e.level_min = int(lv[0]);
   e.level_max = int(lv[1]);
-  e.points = need_int(t, "points", 1, kMaxTilePoints);
-  e.first = need_int(t, "first", 0, point_count - 1);
-  e.last = need_int(t, "last", e.first, point_count - 1);
-  if (e.last - e.first + 1 < e.points) corrupt("index.json: bad tile point range");
+  e.points = need_int(t, "points", 1, std::min<int64_t>(kMaxTilePoints, point_count));
   e.bbox_min = need3(t, "bbox_min");
   e.bbox_max = need3(t, "bbox_max");
   const auto rr = need_numbers(t, "radius", 2);
@@ -124,7 +123,7 @@ TileEntry parse_entry(const json& t, int64_t point_count) {
 }
 
 void check_index(const TileIndex& ix) {
-  if (ix.tiles.empty() || ix.tiles[0].id != "root" || ix.tiles[0].first != 0)
+  if (ix.tiles.empty() || ix.tiles[0].id != "root")
     corrupt("index.json: the first tile is not the root");
   std::vector<int64_t> counts(ix.level_counts.size(), 0);
   int64_t total = 0;
@@ -165,7 +164,7 @@ DecodedTile decode_tile(std::span<const char> bytes) {
   if (!md) corrupt("Draco file has no metadata (not a tile)");
   if (need_string(*md, "format") != kTileFormatName) corrupt("Draco file is not a stipple tile");
   const int version = need_int(*md, "version");
-  if (version < 1 || version > kTileFormatVersion) corrupt("unsupported tile format version");
+  if (version != kTileFormatVersion) corrupt("unsupported tile format version");
   DecodedTile d;
   d.id = need_string(*md, "tile");
   if (!is_valid_tile_id(d.id)) corrupt("invalid tile id in metadata");
@@ -188,17 +187,12 @@ DecodedTile decode_tile(std::span<const char> bytes) {
     if (att[a]->size() < n) corrupt("tile attribute has too few values");
   PointHierarchy& h = d.points;
   h.resize(n);
-  d.index.resize(n);
   for (size_t i = 0; i < n; ++i) {
     const draco::PointIndex pi{static_cast<uint32_t>(i)};
     att[0]->GetMappedValue(pi, h.position[i].data());
     att[1]->GetMappedValue(pi, h.normal[i].data());
     att[2]->GetMappedValue(pi, &h.radius[i]);
     att[3]->GetMappedValue(pi, &h.level[i]);
-    int32_t ix = 0;
-    att[4]->GetMappedValue(pi, &ix);
-    d.index[i] = ix;
-    if (ix < 0 || (i > 0 && d.index[i] <= d.index[i - 1])) corrupt("tile index not increasing");
   }
   h.face.clear();
   h.uv.clear();
@@ -221,33 +215,41 @@ std::string tile_index_json(const TileIndex& ix) {
                      {"file", e.file()},
                      {"levels", {e.level_min, e.level_max}},
                      {"points", e.points},
-                     {"first", e.first},
-                     {"last", e.last},
                      {"bbox_min", floats3(e.bbox_min)},
                      {"bbox_max", floats3(e.bbox_max)},
-                     {"radius", {e.radius_min, e.radius_max}},
+                     {"radius", {short_decimal(e.radius_min), short_decimal(e.radius_max)}},
                      {"position_error", e.position_error},
                      {"radius_error", e.radius_error},
                      {"bytes", e.bytes},
                      {"sha256", e.sha256}});
   }
-  json j = {{"format", kTileIndexFormatName},          {"version", kTileFormatVersion},
-            {"point_count", ix.point_count},           {"level_counts", ix.level_counts},
-            {"surface_area", ix.info.surface_area},    {"bbox_min", floats3(ix.info.bbox_min)},
-            {"bbox_max", floats3(ix.info.bbox_max)},   {"seed", std::to_string(ix.info.seed)},
-            {"normal_error_deg", ix.normal_error_deg}, {"tiles", tiles}};
-  return j.dump(1) + "\n";
+  const json j = {{"format", kTileIndexFormatName},         {"version", kTileFormatVersion},
+                  {"point_count", ix.point_count},          {"level_counts", ix.level_counts},
+                  {"root_points", ix.root_points},          {"tile_points", ix.tile_points},
+                  {"surface_area", ix.info.surface_area},   {"bbox_min", floats3(ix.info.bbox_min)},
+                  {"bbox_max", floats3(ix.info.bbox_max)},  {"seed", std::to_string(ix.info.seed)},
+                  {"normal_error_deg", ix.normal_error_deg}};
+  // Compact, one line per tile, "tiles" last (index.json is on the path to the first stipple:
+  // ~1,500 tiles at 10M points).
+  std::string text = j.dump();
+  text.back() = ',';
+  text += "\"tiles\":[";
+  for (size_t t = 0; t < tiles.size(); ++t) text += (t ? ",\n" : "\n") + tiles[t].dump();
+  return text + "\n]}\n";
 }
 
 TileIndex parse_tile_index(std::string_view text) {
   const json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
   if (j.is_discarded() || !j.is_object()) corrupt("index.json is not a JSON object");
   if (need_text(j, "format") != kTileIndexFormatName) corrupt("not a stipple tile index");
-  const int64_t version = need_int(j, "version", 1, INT32_MAX);
-  if (version > kTileFormatVersion) corrupt("unsupported tile index version");
+  // Version 1 (the first slice's, no cut parameters) is refused: `stipple tiles DIR` rewrites it.
+  if (need_int(j, "version", 1, INT32_MAX) != kTileFormatVersion)
+    corrupt("unsupported tile index version (rewrite the tiles with `stipple tiles DIR`)");
   TileIndex ix;
   ix.point_count = need_int(j, "point_count", 1, INT32_MAX);
   ix.level_counts = need_ints(j, "level_counts", 0, ix.point_count, size_t(kMaxTileLevel) + 1);
+  ix.root_points = need_int(j, "root_points", 1, kMaxTilePoints);
+  ix.tile_points = need_int(j, "tile_points", 1, kMaxTilePoints);
   int64_t sum = 0;
   for (int64_t c : ix.level_counts) sum += c;
   if (sum != ix.point_count) corrupt("index.json: level_counts do not sum to point_count");
@@ -263,47 +265,60 @@ TileIndex parse_tile_index(std::string_view text) {
   return ix;
 }
 
-PointHierarchy read_tiles_merged(const fs::path& dir, TileIndex* index_out) {
+TileSet read_tiles(const fs::path& dir) {
   const std::vector<char> text = read_whole_file(dir / "index.json", uint64_t{1} << 30);
-  TileIndex ix;
+  TileSet out;
   try {
-    ix = parse_tile_index(std::string_view(text.data(), text.size()));
+    out.index = parse_tile_index(std::string_view(text.data(), text.size()));
   } catch (const InvalidInput& e) {
     throw InvalidInput((dir / "index.json").string() + ": " + e.what());
   }
-  PointHierarchy out;
-  out.resize(size_t(ix.point_count));
-  std::vector<char> seen(size_t(ix.point_count), 0);
-  for (const TileEntry& e : ix.tiles) {
+  for (const TileEntry& e : out.index.tiles) {
     const fs::path path = dir / e.file();
     const std::vector<char> bytes = read_whole_file(path, uint64_t{1} << 30);
     auto fail = [&](const std::string& what) { throw InvalidInput(path.string() + ": " + what); };
     if (bytes.size() != e.bytes) fail("size differs from index.json");
     if (queue::sha256_hex(std::string_view(bytes.data(), bytes.size())) != e.sha256)
       fail("sha256 differs from index.json");
-    DecodedTile d;
     try {
-      d = decode_tile(bytes);
+      out.tiles.push_back(decode_tile(bytes));
     } catch (const InvalidInput& x) {
       fail(x.what());
     }
-    if (d.id != e.id || int64_t(d.index.size()) != e.points) fail("tile differs from index.json");
-    const bool colour = !d.points.colour.empty(), albedo = !d.points.albedo.empty();
-    if (albedo && out.albedo.empty()) out.albedo.resize(out.size());
-    if (colour && out.colour.empty()) out.colour.resize(out.size());
-    for (size_t k = 0; k < d.index.size(); ++k) {
-      const auto i = size_t(d.index[k]);
-      if (d.index[k] < e.first || d.index[k] > e.last || seen[i]) fail("point index out of place");
-      seen[i] = 1;
+    const DecodedTile& d = out.tiles.back();
+    if (d.id != e.id || int64_t(d.points.size()) != e.points) fail("tile differs from index.json");
+    for (int32_t l : d.points.level)
+      if (l < e.level_min || l > e.level_max) fail("point level outside the tile's levels");
+  }
+  return out;
+}
+
+PointHierarchy merge_tiles(const TileSet& tiles, const PointHierarchy& h) {
+  const TileIndex& ix = tiles.index;
+  if (int64_t(h.size()) != ix.point_count) corrupt("tiles: the hierarchy has another point count");
+  TileParams p;
+  p.root_points = ix.root_points;
+  p.tile_points = ix.tile_points;
+  const std::vector<TileCut> cuts = cut_tiles(h, p);
+  if (cuts.size() != tiles.tiles.size()) corrupt("tiles: not the cut of this hierarchy");
+  PointHierarchy out;
+  out.resize(h.size());
+  for (size_t t = 0; t < cuts.size(); ++t) {
+    const DecodedTile& d = tiles.tiles[t];
+    if (cuts[t].id != d.id || cuts[t].points.size() != d.points.size())
+      corrupt("tiles: tile " + d.id + " is not the cut of this hierarchy");
+    if (!d.points.albedo.empty() && out.albedo.empty()) out.albedo.resize(out.size());
+    if (!d.points.colour.empty() && out.colour.empty()) out.colour.resize(out.size());
+    for (size_t k = 0; k < d.points.size(); ++k) {
+      const size_t i = cuts[t].points[k];
       out.position[i] = d.points.position[k];
       out.normal[i] = d.points.normal[k];
       out.radius[i] = d.points.radius[k];
       out.level[i] = d.points.level[k];
-      if (albedo) out.albedo[i] = d.points.albedo[k];
-      if (colour) out.colour[i] = d.points.colour[k];
+      if (!d.points.albedo.empty()) out.albedo[i] = d.points.albedo[k];
+      if (!d.points.colour.empty()) out.colour[i] = d.points.colour[k];
     }
   }
-  if (index_out) *index_out = std::move(ix);
   return out;
 }
 

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <string>
 
 #include "errors/errors.h"
@@ -63,18 +64,22 @@ double angle_deg(const std::array<float, 3>& a, const std::array<float, 3>& b) {
 
 TEST(HierarchyTiles, BuildWritesTilesWhoseMergeIsTheHierarchyInOrderWithinTheStatedBounds) {
   const Built& b = sphere_build();
-  TileIndex ix;
-  const PointHierarchy m = read_tiles_merged(b.dir / "out" / "tiles", &ix);
-  ASSERT_EQ(m.size(), b.drc.points.size());
-  // Bounds of each point: those of its tile. Compare with the exact values the build had
-  // (hierarchy.ply), which the tiles were cut from.
+  const TileSet set = read_tiles(b.dir / "out" / "tiles");
+  const TileIndex& ix = set.index;
+  // Compare with the exact values the build had (hierarchy.ply), which the tiles were cut from;
+  // the cut of the hierarchy places every tile point.
   PointHierarchy ply = read_hierarchy_ply(b.dir / "out" / "hierarchy.ply");
+  const PointHierarchy m = merge_tiles(set, ply);
+  ASSERT_EQ(m.size(), b.drc.points.size());
+  // Bounds of each point: those of its tile.
   std::vector<double> pos_err(m.size()), rad_err(m.size());
-  for (const TileEntry& e : ix.tiles) {
-    const DecodedTile t = decode_tile(read_whole_file(b.dir / "out" / "tiles" / e.file()));
-    for (int64_t i : t.index) {
-      pos_err[size_t(i)] = e.position_error;
-      rad_err[size_t(i)] = e.radius_error;
+  const std::vector<TileCut> cuts = cut_tiles(ply);
+  ASSERT_EQ(cuts.size(), ix.tiles.size());
+  for (size_t t = 0; t < cuts.size(); ++t) {
+    EXPECT_EQ(set.tiles[t].position_error, ix.tiles[t].position_error);
+    for (uint32_t i : cuts[t].points) {
+      pos_err[i] = ix.tiles[t].position_error;
+      rad_err[i] = ix.tiles[t].radius_error;
     }
   }
   double worst_angle = 0;
@@ -99,15 +104,18 @@ TEST(HierarchyTiles, BuildWritesTilesWhoseMergeIsTheHierarchyInOrderWithinTheSta
 TEST(HierarchyTiles, IndexIsConsistentAndRootIsSmallAndHoldsTheCoarsestLevels) {
   const Built& b = sphere_build();
   const fs::path dir = b.dir / "out" / "tiles";
-  TileIndex ix;
-  read_tiles_merged(dir, &ix);
+  const TileIndex ix = read_tiles(dir).index;
   ASSERT_GT(ix.tiles.size(), 3u);
   const TileEntry& root = ix.tiles[0];
   EXPECT_EQ(root.id, "root");
   EXPECT_LE(root.bytes, 64u * 1024u);
-  EXPECT_EQ(root.first, 0);
-  EXPECT_EQ(root.last + 1, root.points);  // a prefix
   EXPECT_EQ(root.level_max, int(ix.level_counts.size()) - 1);
+  EXPECT_EQ(ix.root_points, TileParams{}.root_points);
+  EXPECT_EQ(ix.tile_points, TileParams{}.tile_points);
+  // The root is a prefix: whole coarsest levels.
+  int64_t coarse = 0;
+  for (int l = root.level_min; l <= root.level_max; ++l) coarse += ix.level_counts[size_t(l)];
+  EXPECT_EQ(root.points, coarse);
   int64_t total = 0;
   uint64_t bytes = 0;
   for (const TileEntry& e : ix.tiles) {
@@ -141,8 +149,7 @@ TEST(HierarchyTiles, SameHierarchyGivesTheSameBytesAndTheCliRewritesThem) {
 
 TEST(HierarchyTiles, FinerTilesCoverSmallerRegions) {
   const Built& b = sphere_build();
-  TileIndex ix;
-  read_tiles_merged(b.dir / "out" / "tiles", &ix);
+  const TileIndex ix = read_tiles(b.dir / "out" / "tiles").index;
   // Mean bbox extent per level: finer levels have more, smaller tiles.
   std::vector<double> extent(ix.level_counts.size(), 0), count(ix.level_counts.size(), 0);
   for (const TileEntry& e : ix.tiles) {
@@ -221,9 +228,95 @@ TEST(HierarchyTiles, ColourTravelsWithThePoints) {
   }
   const fs::path dir = temp_dir("colour");
   write_tiles(build_tiles(h, test::make_test_info(h, mesh)), dir);
-  const PointHierarchy m = read_tiles_merged(dir);
+  const PointHierarchy m = merge_tiles(read_tiles(dir), h);
   EXPECT_EQ(m.albedo, h.albedo);
   EXPECT_EQ(m.colour, h.colour);
+}
+
+// A two-level hierarchy of n level-0 points on the unit square (radius ~ 1/sqrt(n), as a build
+// gives) and n/4 level-1 points of twice the radius, in hierarchy order.
+PointHierarchy square_hierarchy(size_t n, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  const float r0 = 1.0f / std::sqrt(float(n));
+  std::vector<float> radii;
+  for (size_t i = 0; i < n / 4; ++i) radii.push_back(2 * r0 * (0.92f + 0.16f * unit(rng)));
+  for (size_t i = 0; i < n; ++i) radii.push_back(r0 * (0.92f + 0.16f * unit(rng)));
+  std::sort(radii.begin(), radii.end(), std::greater<float>());
+  PointHierarchy h;
+  h.resize(radii.size());
+  for (size_t i = 0; i < radii.size(); ++i) {
+    h.position[i] = {unit(rng), unit(rng), 0.0f};
+    h.normal[i] = {0.0f, 0.0f, 1.0f};
+    h.radius[i] = radii[i];
+    h.level[i] = i < n / 4 ? 1 : 0;
+    h.face[i] = 0;
+    h.uv[i] = {0.0f, 0.0f};
+  }
+  return h;
+}
+
+uint64_t total_bytes(const TileSetResult& t) {
+  uint64_t b = 0;
+  for (const TileFile& f : t.files) b += f.bytes.size();
+  return b;
+}
+
+// Acceptance 3 at any size: nothing in a tile grows with the number of tiles of its level (the
+// hierarchy index, which costs log2(tiles) bits a point, is not stored), so 16x the points in 16x
+// the tiles (768 level-0 points each at both sizes) cost the same bytes a point (format version 1
+// stored the index: +14% here).
+TEST(HierarchyTiles, BytesPerPointDoNotGrowWithTheTilesOfALevel) {
+  TileParams p;
+  p.root_points = 256;
+  p.tile_points = 1024;
+  const PointHierarchy small = square_hierarchy(768 * 16, 3);
+  const PointHierarchy large = square_hierarchy(768 * 256, 4);
+  const TileSetResult a = build_tiles(small, {}, p), b = build_tiles(large, {}, p);
+  ASSERT_GE(b.files.size(), 12 * a.files.size());
+  const double bpp_small = double(total_bytes(a)) / double(small.size());
+  const double bpp_large = double(total_bytes(b)) / double(large.size());
+  EXPECT_LE(bpp_large, 1.02 * bpp_small) << bpp_small << " " << bpp_large;
+}
+
+TEST(HierarchyTiles, MergeRefusesTheTilesOfAnotherHierarchy) {
+  const PointHierarchy h = square_hierarchy(4096, 5);
+  TileParams p;
+  p.root_points = 256;
+  p.tile_points = 512;
+  const fs::path dir = temp_dir("other");
+  write_tiles(build_tiles(h, {}, p), dir);
+  const TileSet set = read_tiles(dir);
+  EXPECT_EQ(merge_tiles(set, h).level, h.level);
+  EXPECT_THROW(merge_tiles(set, square_hierarchy(4096, 6)), InvalidInput);
+  EXPECT_THROW(merge_tiles(set, square_hierarchy(4000, 5)), InvalidInput);
+}
+
+// index.json is fetched before the first stipple: one compact line per tile, floats in their
+// shortest form that reads back as the same float, error bounds rounded up.
+TEST(HierarchyTiles, IndexJsonIsCompactAndReadsBackExactly) {
+  const PointHierarchy h = square_hierarchy(size_t{1} << 15, 7);
+  TileParams p;
+  p.root_points = 256;
+  p.tile_points = 1024;
+  const TileSetResult t = build_tiles(h, {}, p);
+  const TileIndex back = parse_tile_index(t.index_json);
+  EXPECT_EQ(size_t(std::count(t.index_json.begin(), t.index_json.end(), '\n')),
+            t.index.tiles.size() + 2);
+  EXPECT_LE(double(t.index_json.size()) / double(t.index.tiles.size()), 360.0);
+  ASSERT_EQ(back.tiles.size(), t.index.tiles.size());
+  for (size_t i = 0; i < back.tiles.size(); ++i) {
+    const TileEntry &x = back.tiles[i], &y = t.index.tiles[i];
+    EXPECT_EQ(x.bbox_min, y.bbox_min);
+    EXPECT_EQ(x.bbox_max, y.bbox_max);
+    EXPECT_EQ(x.radius_min, y.radius_min);
+    EXPECT_EQ(x.radius_max, y.radius_max);
+    EXPECT_EQ(x.position_error, y.position_error);
+    EXPECT_EQ(x.radius_error, y.radius_error);
+    EXPECT_GE(y.position_error, y.radius_min * p.position_error / 2);
+  }
+  EXPECT_EQ(back.root_points, 256);
+  EXPECT_EQ(back.tile_points, 1024);
 }
 
 TEST(HierarchyTiles, ParamsOutOfRangeAreInvalidInput) {

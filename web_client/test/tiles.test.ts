@@ -16,15 +16,15 @@ import { decoderModule, icosphere } from './draco_fixture';
 const cli = process.env.STIPPLE_CLI ?? resolve(__dirname, '../../build/worker/stipple');
 const haveCli = existsSync(cli);
 
-const tile = (id: string, level: [number, number], points: number, first: number, lo: number[], hi: number[], radius: [number, number]) => ({
-  id, file: `${id}.drc`, levels: level, points, first, last: first + points - 1, bbox_min: lo, bbox_max: hi, radius, bytes: 100, sha256: 'a'.repeat(64),
+const tile = (id: string, level: [number, number], points: number, _first: number, lo: number[], hi: number[], radius: [number, number]) => ({
+  id, file: `${id}.drc`, levels: level, points, bbox_min: lo, bbox_max: hi, radius, bytes: 100, sha256: 'a'.repeat(64),
 });
 
 // A root with levels 2..3, level 1 in two halves along x (the right one larger), level 0 in four
 // small quarters.
 function authored(): Record<string, unknown> {
   return {
-    format: 'stipple-tiles', version: 1, point_count: 70, level_counts: [20, 40, 8, 2], bbox_min: [-1, -1, 0], bbox_max: [1, 1, 0],
+    format: 'stipple-tiles', version: 2, point_count: 70, root_points: 10, tile_points: 30, level_counts: [20, 40, 8, 2], bbox_min: [-1, -1, 0], bbox_max: [1, 1, 0],
     tiles: [
       tile('root', [2, 3], 10, 0, [-1, -1, 0], [1, 1, 0], [0.4, 0.8]),
       tile('L1-k0', [1, 1], 10, 10, [-1, -1, 0], [0, 1, 0], [0.2, 0.25]),
@@ -125,28 +125,51 @@ describe.skipIf(!haveCli)('tiles written by `stipple build`', () => {
     execFileSync(cli, ['build', join(dir, 'sphere.obj'), '-o', join(dir, 'out'), '--points', '40000', '--seed', '4'], { stdio: 'pipe', timeout: 120000 });
   });
 
-  it('decodes every tile; merged by hierarchy index they are hierarchy.drc', async () => {
+  it('decodes every tile; each tile point is a hierarchy.drc point of its level within the bounds', async () => {
     const raw = JSON.parse(readFileSync(join(dir, 'out', 'tiles', 'index.json'), 'utf8'));
     const index = parseTileIndex(raw);
     expect(index.tiles.length).toBeGreaterThan(3);
     const M = await decoderModule();
     const drc = decodeHierarchy(M, readFileSync(join(dir, 'out', 'hierarchy.drc')));
-    const seen = new Uint8Array(index.pointCount);
+    // Tiles carry no hierarchy index: match every tile point with the unused hierarchy.drc point
+    // of its level in a grid cell around it (cells of the level's largest radius), nearest first.
+    const cells = new Array<number>(index.levelCounts.length).fill(0);
+    for (let i = 0; i < drc.count; ++i) cells[drc.level[i]] = Math.max(cells[drc.level[i]], drc.radius[i]);
+    const key = (x: number, y: number, z: number, l: number) => `${Math.floor(x / cells[l])},${Math.floor(y / cells[l])},${Math.floor(z / cells[l])},${l}`;
+    const grid = new Map<string, number[]>();
+    for (let i = 0; i < drc.count; ++i) {
+      const k = key(drc.position[3 * i], drc.position[3 * i + 1], drc.position[3 * i + 2], drc.level[i]);
+      const list = grid.get(k);
+      if (list) list.push(i);
+      else grid.set(k, [i]);
+    }
+    const used = new Uint8Array(drc.count);
+    const perLevel = new Array<number>(index.levelCounts.length).fill(0);
     for (const [n, e] of index.tiles.entries()) {
-      let maxOff = 0;
       const t = decodeTile(M, readFileSync(join(dir, 'out', 'tiles', e.file)), e.file);
       expect(t.count).toBe(e.points);
+      let worst = 0;
       for (let k = 0; k < t.count; ++k) {
-        const i = t.index[k];
-        expect(seen[i]).toBe(0);
-        seen[i] = 1;
-        expect(t.level[k]).toBe(drc.level[i]);
-        for (let c = 0; c < 3; ++c) maxOff = Math.max(maxOff, Math.abs(t.position[3 * k + c] - drc.position[3 * i + c]));
+        const p = [t.position[3 * k], t.position[3 * k + 1], t.position[3 * k + 2]];
+        const cell = cells[t.level[k]];
+        let best = -1;
+        let bestD = Infinity;
+        for (let dx = -1; dx <= 1; ++dx)
+          for (let dy = -1; dy <= 1; ++dy)
+            for (let dz = -1; dz <= 1; ++dz)
+              for (const i of grid.get(key(p[0] + dx * cell, p[1] + dy * cell, p[2] + dz * cell, t.level[k])) ?? []) {
+                const d = Math.max(...p.map((v, c) => Math.abs(v - drc.position[3 * i + c])));
+                if (!used[i] && d < bestD) [best, bestD] = [i, d];
+              }
+        if (best < 0) throw new Error(`${e.file}: point ${k} has no hierarchy.drc point of its level near it`);
+        used[best] = 1;
+        worst = Math.max(worst, bestD);
+        perLevel[t.level[k]]++;
       }
-      // Both quantized: within the tile's stated bound plus hierarchy.drc's (16 bits over 2).
-      expect(maxOff).toBeLessThan(raw.tiles[n].position_error + 1e-4);
+      // Both quantized: within the tile's stated bound plus hierarchy.drc's (14 bits over 2).
+      expect(worst).toBeLessThan(raw.tiles[n].position_error + 1.3e-4);
     }
-    expect(seen.every((v) => v === 1)).toBe(true);
+    expect(perLevel).toEqual(index.levelCounts);
   });
 
   it('refuses a truncated tile with an error naming it', async () => {

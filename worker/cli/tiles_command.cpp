@@ -52,7 +52,7 @@ int run_tiles(const Args& args) {
       "[--position-error F] [--normal-bits B] [--radius-error F]";
   ArgParser p(
       args,
-      {"--tile-points", "--root-points", "--position-error", "--normal-bits", "--radius-bits"},
+      {"--tile-points", "--root-points", "--position-error", "--normal-bits", "--radius-error"},
       {"--check"}, kUsage);
   if (p.help_requested()) return 0;
   if (p.positional().size() != 1) throw InvalidInput(kUsage);
@@ -62,18 +62,25 @@ int run_tiles(const Args& args) {
     throw InvalidInput(dir.string() + ": not a build directory");
   }
   if (p.has("--check")) {
-    TileIndex ix;
-    const PointHierarchy merged = read_tiles_merged(dir / "tiles", &ix);
+    const TileSet set = read_tiles(dir / "tiles");
+    const TileIndex& ix = set.index;
     uint64_t bytes = 0;
     for (const TileEntry& e : ix.tiles) bytes += e.bytes;
-    std::printf("%zu tiles, %zu points, %llu bytes (%.2f bytes/point), root %llu bytes\n",
-                ix.tiles.size(), merged.size(), static_cast<unsigned long long>(bytes),
-                double(bytes) / double(merged.size()),
+    std::printf("%zu tiles, %lld points, %llu bytes (%.2f bytes/point), root %llu bytes\n",
+                ix.tiles.size(), static_cast<long long>(ix.point_count),
+                static_cast<unsigned long long>(bytes), double(bytes) / double(ix.point_count),
                 static_cast<unsigned long long>(ix.tiles[0].bytes));
-    if (std::filesystem::exists(dir / "hierarchy.ply", ec))
-      print_errors("hierarchy.ply", merged, read_hierarchy_ply(dir / "hierarchy.ply"));
-    if (std::filesystem::exists(dir / "hierarchy.drc", ec))
-      print_errors("hierarchy.drc", merged, read_hierarchy_drc(dir / "hierarchy.drc").points);
+    // Tiles store no hierarchy index: the cut of the reference gives each point's place.
+    if (std::filesystem::exists(dir / "hierarchy.ply", ec)) {
+      const PointHierarchy ply = read_hierarchy_ply(dir / "hierarchy.ply");
+      const PointHierarchy merged = merge_tiles(set, ply);
+      print_errors("hierarchy.ply", merged, ply);
+      if (std::filesystem::exists(dir / "hierarchy.drc", ec))
+        print_errors("hierarchy.drc", merged, read_hierarchy_drc(dir / "hierarchy.drc").points);
+    } else if (std::filesystem::exists(dir / "hierarchy.drc", ec)) {
+      const PointHierarchy drc = read_hierarchy_drc(dir / "hierarchy.drc").points;
+      print_errors("hierarchy.drc", merge_tiles(set, drc), drc);
+    }
     return 0;
   }
   PointHierarchy points;

@@ -1,6 +1,6 @@
-// Decoding of one tile file (proto/hierarchy-format.md "Tile files"): the five named attributes
-// and the optional colour, found by their metadata `name`; checks the reader side of the format
-// (point count, levels, strictly increasing hierarchy indices, radius order inside the tile).
+// Decoding of one tile file (proto/hierarchy-format.md "Tile files", version 2): the four named
+// attributes and the optional colour, found by their metadata `name`; checks the reader side of
+// the format (point count, levels, radius order inside the tile). Tiles carry no hierarchy index.
 // Runs in the Draco Web Worker (draco/worker.ts) and in Node tests with the npm draco3d build.
 import { attributeByName, DecodeError, readAttribute, readOptionalBytes, toDracoArray, type DracoModule } from '../draco/decode';
 
@@ -11,7 +11,6 @@ export interface DecodedTile {
   normal: Float32Array; // 3 per point
   radius: Float32Array; // non-increasing
   level: Int32Array;
-  index: Int32Array; // hierarchy index, strictly increasing
   albedo?: Uint8Array;
   colour?: Uint8Array;
 }
@@ -27,7 +26,6 @@ function required(M: DracoModule, decoder: any, pc: any, name: string, what: str
 function check(t: DecodedTile, what: string): void {
   for (let i = 0; i < t.count; ++i) {
     if (!Number.isFinite(t.radius[i]) || t.radius[i] <= 0) throw new DecodeError(`${what}: point ${i} has radius ${t.radius[i]}`);
-    if (i > 0 && t.index[i] <= t.index[i - 1]) throw new DecodeError(`${what}: hierarchy indices are not strictly increasing at point ${i}`);
     if (i > 0 && t.radius[i] > t.radius[i - 1]) throw new DecodeError(`${what}: radii are not largest first at point ${i}`);
     if (t.level[i] < 0 || t.level[i] > 1023) throw new DecodeError(`${what}: point ${i} has level ${t.level[i]}`);
   }
@@ -54,7 +52,6 @@ export function decodeTile(M: DracoModule, bytes: Uint8Array, what: string): Dec
       normal: read('normal', 'float', 3) as Float32Array,
       radius: read('radius', 'float', 1) as Float32Array,
       level: read('level', 'int', 1) as Int32Array,
-      index: read('index', 'int', 1) as Int32Array,
       albedo: readOptionalBytes(M, decoder, pc, 'albedo', 1, what),
       colour: readOptionalBytes(M, decoder, pc, 'colour', 3, what),
     };
@@ -69,7 +66,7 @@ export function decodeTile(M: DracoModule, bytes: Uint8Array, what: string): Dec
 
 // The typed arrays of a decoded tile, for a zero-copy postMessage.
 export function tileTransferables(t: DecodedTile): ArrayBuffer[] {
-  const out = [t.position, t.normal, t.radius, t.level, t.index].map((a) => a.buffer as ArrayBuffer);
+  const out = [t.position, t.normal, t.radius, t.level].map((a) => a.buffer as ArrayBuffer);
   for (const a of [t.albedo, t.colour]) if (a) out.push(a.buffer as ArrayBuffer);
   return out;
 }

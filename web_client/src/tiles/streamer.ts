@@ -109,8 +109,7 @@ export class TileStreamer {
     const t = await this.decode(bytes, `tiles/${e.file}`);
     if (t.count !== e.points) throw new Error(`tiles/${e.file}: ${t.count} points, the index says ${e.points}`);
     for (let k = 0; k < t.count; ++k)
-      if (t.index[k] < e.first || t.index[k] > e.last || t.level[k] < e.levels[0] || t.level[k] > e.levels[1])
-        throw new Error(`tiles/${e.file}: point ${k} lies outside its index entry's ranges`);
+      if (t.level[k] < e.levels[0] || t.level[k] > e.levels[1]) throw new Error(`tiles/${e.file}: point ${k} lies outside its index entry's levels`);
     return t;
   }
 

@@ -10,8 +10,6 @@ export interface TileEntry {
   file: string; // `<id>.drc`
   levels: [number, number]; // [level_min, level_max]
   points: number;
-  first: number;
-  last: number;
   bboxMin: Vec3;
   bboxMax: Vec3;
   radius: [number, number]; // [smallest, largest]
@@ -73,10 +71,7 @@ function parseTile(t: unknown, k: number, pointCount: number): TileEntry {
   const levels = pair(o.levels, `tile ${id} levels`, true);
   const root = id === 'root';
   if (!root && (levels[0] !== levels[1] || levels[0] !== Number(m[1]))) throw new TileIndexError(`tile ${id}: levels disagree with its id`);
-  const points = int(o.points, `tile ${id} points`, 1, MAX_TILE_POINTS);
-  const first = int(o.first, `tile ${id} first`, 0, pointCount - 1);
-  const last = int(o.last, `tile ${id} last`, first, pointCount - 1);
-  if (last - first + 1 < points) throw new TileIndexError(`tile ${id}: [first, last] holds fewer than its points`);
+  const points = int(o.points, `tile ${id} points`, 1, Math.min(MAX_TILE_POINTS, pointCount));
   const bboxMin = vec3(o.bbox_min, `tile ${id} bbox_min`);
   const bboxMax = vec3(o.bbox_max, `tile ${id} bbox_max`);
   if (bboxMin.some((v, i) => v > bboxMax[i])) throw new TileIndexError(`tile ${id}: bbox_min exceeds bbox_max`);
@@ -84,7 +79,7 @@ function parseTile(t: unknown, k: number, pointCount: number): TileEntry {
   const bytes = int(o.bytes, `tile ${id} bytes`, 1, 1 << 30);
   const sha256 = typeof o.sha256 === 'string' && /^[0-9a-f]{64}$/.test(o.sha256) ? o.sha256 : '';
   if (!sha256) throw new TileIndexError(`tile ${id}: sha256 is not 64 hex digits`);
-  return { id, file: `${id}.drc`, levels, points, first, last, bboxMin, bboxMax, radius, bytes, sha256, root, path: root ? '' : m[2] };
+  return { id, file: `${id}.drc`, levels, points, bboxMin, bboxMax, radius, bytes, sha256, root, path: root ? '' : m[2] };
 }
 
 // Parses and checks the index (structure, ids, sums); throws TileIndexError naming the problem.
@@ -92,7 +87,8 @@ export function parseTileIndex(body: unknown): TileIndex {
   if (!body || typeof body !== 'object') throw new TileIndexError('not a JSON object');
   const o = body as Record<string, unknown>;
   if (o.format !== 'stipple-tiles') throw new TileIndexError('format is not "stipple-tiles"');
-  if (o.version !== 1) throw new TileIndexError('unsupported version');
+  // Version 2: tiles without a per-point hierarchy index (version 1 was the first slice's).
+  if (o.version !== 2) throw new TileIndexError('unsupported version');
   const pointCount = int(o.point_count, 'point_count', 1);
   if (!Array.isArray(o.level_counts) || o.level_counts.length < 1 || o.level_counts.length > 1024) throw new TileIndexError('level_counts is not a list of 1..1024 counts');
   const levelCounts = o.level_counts.map((c, l) => int(c, `level_counts[${l}]`));
