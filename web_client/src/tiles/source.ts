@@ -51,24 +51,37 @@ export function serializeTileOptions(o: TileOptions, q: URLSearchParams): void {
 
 // The job's tile streamer with its root tile decoded, or null when the job has no tiles (404:
 // built before tiles existed, or with --no-tiles) so the caller reads hierarchy.drc instead.
+// root.drc is requested together with index.json (its name is fixed), so the first stipple waits
+// for the slower of the two, not for both in a row; it is checked against the index on arrival.
 export async function openTileStream(api: ApiClient, id: string, budget: number): Promise<TileStreamer | null> {
   const base = `/v1/jobs/${encodeURIComponent(id)}/tiles/`;
+  const fetchTile = async (e: { file: string }, signal: AbortSignal) => {
+    const r = await fetch(api.url(`${base}${e.file}`), { signal });
+    if (!r.ok) throw await problemFromResponse(r);
+    return r.arrayBuffer();
+  };
+  const rootCtl = new AbortController();
+  const root = fetchTile({ file: 'root.drc' }, rootCtl.signal);
+  root.catch(() => {}); // awaited below, or abandoned when there are no tiles
   const res = await fetch(api.url(`${base}index.json`));
+  if (!res.ok) rootCtl.abort();
   if (res.status === 404) return null;
   if (!res.ok) throw await problemFromResponse(res);
   let body: unknown;
   try {
     body = await res.json();
   } catch {
+    rootCtl.abort();
     throw new Error('tiles/index.json: not JSON');
   }
-  const index = parseTileIndex(body);
-  const fetchTile = async (e: { file: string }, signal: AbortSignal) => {
-    const r = await fetch(api.url(`${base}${e.file}`), { signal });
-    if (!r.ok) throw await problemFromResponse(r);
-    return r.arrayBuffer();
-  };
+  let index;
+  try {
+    index = parseTileIndex(body);
+  } catch (e) {
+    rootCtl.abort();
+    throw e;
+  }
   const s = new TileStreamer(index, fetchTile, decodeTileInWorker, budget);
-  await s.loadRoot();
+  await s.loadRoot(await root);
   return s;
 }

@@ -76,9 +76,10 @@ export class TileStreamer {
     this.deps = tileDependencies(index);
   }
 
-  // Fetches and decodes the root tile (a complete coarse hierarchy); attach() uploads it.
-  async loadRoot(): Promise<void> {
-    const bytes = await this.fetchTile(this.index.tiles[0], new AbortController().signal);
+  // Fetches (unless given its bytes) and decodes the root tile (a complete coarse hierarchy);
+  // attach() uploads it.
+  async loadRoot(prefetched?: ArrayBuffer): Promise<void> {
+    const bytes = prefetched ?? (await this.fetchTile(this.index.tiles[0], new AbortController().signal));
     this.rootTile = await this.checked(0, bytes);
     this.rootPosition = this.rootTile.position;
     this.hasColour = this.rootTile.albedo !== undefined;
