@@ -20,6 +20,7 @@ add_library(stipple_server_lib
   problem.cpp
   supervisor.cpp
   upload_checks.cpp
+  import_build.cpp  # --import: a `stipple build` folder as a succeeded job (issue 13)
   view_renderer.cpp
 )
 target_include_directories(stipple_server_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

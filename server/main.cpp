@@ -24,6 +24,7 @@
 #include "errors/errors.h"
 #include "format/file_io.h"
 #include "http/connection_server.h"
+#include "import_build.h"
 #include "open_store.h"
 #include "problem.h"
 #include "supervisor.h"
@@ -59,6 +60,7 @@ struct Flags {
   std::string store;                // --store: "" (SQLite in --data) or a postgresql:// URL
   bool migrate_only = false;        // apply the store's schema migrations and exit
   int store_wait_seconds = 60;      // how long to wait for an unreachable store at start
+  std::vector<std::string> import;  // --import MESH BUILD_DIR: record a build as a job and exit
 };
 
 // The flag table: one line per flag (name, target, range, help); defaults are the Flags above.
@@ -91,6 +93,10 @@ void add_flags(CLI::App& app, Flags& f) {
   app.add_flag("--migrate-only", f.migrate_only, "migrate the store's schema and exit");
   flags::add_int(app, "--store-wait-seconds", f.store_wait_seconds, 0, 86400,
                  "wait this long for an unreachable store at start (0: one try)");
+  app.add_option("--import", f.import,
+                 "MESH BUILD_DIR: record a `stipple build` of MESH as a succeeded job, print "
+                 "its id and exit (use on an idle store)")
+      ->expected(2);
 }
 
 // Returns false when --help was printed.
@@ -289,6 +295,16 @@ std::unique_ptr<queue::JobStore> open_store_waiting(const Flags& f, const sigset
   return queue::open_store_waiting(f.store, f.data, w);
 }
 
+int import_and_exit(const Flags& f, const sigset_t& sigs) {
+  std::unique_ptr<queue::JobStore> store = open_store_waiting(f, sigs);
+  if (!store) return 1;
+  const server::ImportResult r = server::import_build(*store, f.import[0], f.import[1]);
+  std::printf("%s\n", r.id.c_str());
+  if (!r.created)
+    std::fprintf(stderr, "stipple-server: the store already had job %s for it\n", r.id.c_str());
+  return 0;
+}
+
 int run(int argc, char** argv) {
   Flags f;
   if (!parse_flags(argc, argv, f)) return 0;
@@ -296,6 +312,7 @@ int run(int argc, char** argv) {
   if (f.workers < 0) f.workers = cores;
   sigset_t sigs = block_signals();
   if (f.migrate_only) return open_store_waiting(f, sigs) ? 0 : 1;
+  if (!f.import.empty()) return import_and_exit(f, sigs);
   raise_open_file_limit(f.max_connections);
   server::http::ConnectionParams cp;
   cp.max_connections = f.max_connections;

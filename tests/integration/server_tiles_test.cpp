@@ -90,5 +90,43 @@ TEST_F(ServerTilesTest, HostileTileNamesAreProblemsAndReachNoFile) {
   expect_problem(cli, "/v1/jobs/0123456789abcdef0123456789abcdef/tiles/root.drc", 404);
 }
 
+// `stipple-server --import MESH BUILD_DIR`: a CLI build becomes a succeeded job, served like a
+// built one, and the same mesh posted with the same options gets that job (its content key).
+TEST_F(ServerTilesTest, AnImportedCliBuildIsServedAndAnsweredForTheSameUpload) {
+  const std::string mesh = mesh_file(make_icosphere(2), "ico.obj");
+  const fs::path out = dir_ / "cli";
+  ASSERT_EQ(run_program({STIPPLE_CLI_BIN, "build", (dir_ / "ico.obj").string(), "-o", out.string(),
+                         "--points", "3000", "--seed", "4"},
+                        dir_ / "cli.log"),
+            0)
+      << read_file(dir_ / "cli.log");
+  std::vector<std::string> args = {STIPPLE_SERVER_BIN,          "--data",
+                                   (dir_ / "data").string(),    "--import",
+                                   (dir_ / "ico.obj").string(), out.string()};
+  for (const std::string& a : test_store_for(dir_ / "data")) args.push_back(a);
+  ASSERT_EQ(run_program(args, dir_ / "import.log"), 0) << read_file(dir_ / "import.log");
+  const std::string id = read_file(dir_ / "import.log").substr(0, 32);
+  args[4] = out.string();  // not a mesh: one line naming the file, non-zero
+  ASSERT_NE(run_program(args, dir_ / "bad.log"), 0);
+  EXPECT_NE(read_file(dir_ / "bad.log").find(out.string()), std::string::npos);
+
+  ServerProcess& s = start({"--workers", "0"});
+  auto cli = s.client();
+  auto job = cli.Get(("/v1/jobs/" + id).c_str());
+  ASSERT_TRUE(job);
+  ASSERT_EQ(job->status, 200) << job->body;
+  EXPECT_EQ(nlohmann::json::parse(job->body)["status"], "succeeded");
+  for (const char* name : {"hierarchy.drc", "tiles/index.json", "tiles/root.drc"}) {
+    auto r = cli.Get(("/v1/jobs/" + id + "/" + name).c_str());
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 200) << name;
+    EXPECT_TRUE(r->body == read_file(out / name)) << name;
+  }
+  // No worker runs: the upload is answered from the imported job.
+  nlohmann::json again = build(mesh, "ico.obj", R"({"points":3000,"seed":4})");
+  EXPECT_EQ(again["id"], id);
+  EXPECT_EQ(again["status"], "succeeded");
+}
+
 }  // namespace
 }  // namespace stipple::test
