@@ -9,6 +9,11 @@
 //     interval over 10 frames while the zoom animates (tiles arriving meanwhile), against the whole-file static view.
 // Usage: node tests/bench/tiles_stream.mjs [MESH] [POINTS] [BUDGET]
 //   (default ../shared/meshes/horse.ply, 1,000,000 points, 2,000,000; environment as harness.mjs).
+//        node tests/bench/tiles_stream.mjs --import MESH DIR [REF_DIR] [BUDGET] [X,Y,Z]
+//   serves existing `stipple build` outputs of MESH (DIR, and REF_DIR for comparison, e.g. 10M
+//   and 100K points) through `stipple-server --import` instead of building, streamed only, and
+//   zooms from the whole view onto the point X,Y,Z (default: a front hoof of the horse).
+import { spawnSync } from 'node:child_process';
 import { existsSync, readFileSync } from 'node:fs';
 import { basename, join } from 'node:path';
 import { buildJob, newPage, requirePrerequisites, root, startStack } from '../browser/harness.mjs';
@@ -17,7 +22,7 @@ requirePrerequisites('tile streaming benchmark');
 const mesh = process.argv[2] ?? join(root, '../shared/meshes/horse.ply');
 const points = Number(process.argv[3] ?? 1000000);
 const budget = Number(process.argv[4] ?? 2000000);
-if (!existsSync(mesh)) {
+if (process.argv[2] !== '--import' && !existsSync(mesh)) {
   console.log(`tile streaming benchmark skipped: no mesh ${mesh}`);
   process.exit(77);
 }
@@ -56,6 +61,7 @@ const animatedZoom = (page, a, b, frames) =>
     [a, b, frames, VIEW],
   );
 
+if (process.argv[2] === '--import') await importedBench(process.argv.slice(3));
 const stack = await startStack();
 try {
   const t0 = Date.now();
@@ -108,4 +114,86 @@ try {
   }, null, 1));
 } finally {
   await stack.stop();
+}
+
+// --import mode: existing builds through `stipple-server --import`, streamed, zoomed onto a point.
+async function importedBench(args) {
+  const [mesh, dir, refDir] = args;
+  const budgetArg = Number(args[3] ?? 2000000);
+  const target = (args[4] ?? '-0.0035,0.0392,-0.0743').split(',').map(Number);
+  const server = process.env.STIPPLE_SERVER ?? join(root, 'build/server/stipple-server');
+  const HOOF = [3.5, 2.0, 1.0, 0.5, 0.25, 0.12, 0.06];
+  const view = { azimuth: -90, elevation: 10 };
+  const stack = await startStack({ workers: 0, prefix: 'stipple-tiles-bench-' });
+  try {
+    const importDir = (d) => {
+      const r = spawnSync(server, ['--data', join(stack.work, 'data'), '--import', mesh, d], { encoding: 'utf8' });
+      if (r.status !== 0) throw new Error(`--import ${d}: ${r.stderr}`);
+      return r.stdout.trim();
+    };
+    const out = { mesh: basename(mesh), budget: budgetArg, target, view, runs: [] };
+    for (const d of [dir, refDir].filter(Boolean)) {
+      const t0 = Date.now();
+      const id = importDir(d);
+      progress(`imported ${d} as ${id} in ${(Date.now() - t0) / 1000} s`);
+      const ixRes = await get(`${stack.base}/v1/jobs/${id}/tiles/index.json`);
+      const indexBytes = (await ixRes.clone().arrayBuffer()).byteLength;
+      const index = await ixRes.json();
+      const job = await (await get(`${stack.base}/v1/jobs/${id}`)).json();
+      const drc = job.result?.files?.['hierarchy.drc']?.size ?? -1;
+      const page = await newPage(stack.browser);
+      await page.goto(`${stack.base}/#/jobs/${id}?az=${view.azimuth}&el=${view.elevation}&dist=${HOOF[0]}&budget=${budgetArg}`);
+      await page.waitForFunction(() => window.stippler?.error || window.stippler?.tiles?.()?.firstStippleMs > 0, null, { timeout: 600000, polling: 'raf' });
+      const first = await page.evaluate(() => {
+        const t = window.stippler.tiles();
+        const ix = performance.getEntriesByType('resource').find((e) => e.name.endsWith('/tiles/index.json'));
+        const rt = performance.getEntriesByType('resource').find((e) => e.name.endsWith('/tiles/root.drc'));
+        return { error: window.stippler.error, sinceNavigation: t.firstStippleMs, sinceIndexRequest: ix ? t.firstStippleMs - ix.startTime : -1, indexMs: ix ? ix.responseEnd - ix.startTime : -1, rootStartAfterIndexStart: ix && rt ? rt.startTime - ix.startTime : -1, rootMs: rt ? rt.responseEnd - rt.startTime : -1, bytes: t.bytesAtFirstStipple };
+      });
+      if (first.error) throw new Error(first.error);
+      progress(`${index.point_count} points: first stipple ${JSON.stringify(first)}`);
+      await settle(page);
+      const staticMs = await page.evaluate((f) => window.stippler.frameTime(f), FRAMES);
+      await page.evaluate((p) => window.stippler.setTarget(p), target);
+      const steps = [];
+      for (let k = 0; k < HOOF.length; ++k) {
+        const raf = await animatedZoomAt(page, HOOF[Math.max(0, k - 1)], HOOF[k], RAF_FRAMES, view);
+        await settle(page);
+        const r = await page.evaluate((f) => ({ ms: window.stippler.frameTime(f), st: window.stippler.stats(), t: window.stippler.tiles() }), FRAMES);
+        steps.push({ distance: HOOF[k], rafMs: +raf.toFixed(1), frameMs: +r.ms.toFixed(1), drawn: r.st.points, resident: r.t.residentPoints, peakResident: r.t.peakResidentPoints, bytesFetched: r.t.bytesFetched, evicted: r.t.evicted, aborted: r.t.aborted });
+        progress(JSON.stringify(steps[steps.length - 1]));
+      }
+      const end = await page.evaluate(() => window.stippler.tiles());
+      await page.close();
+      out.runs.push({ dir: d, points: index.point_count, tiles: index.tiles.length, indexJsonBytes: indexBytes, rootBytes: index.tiles[0].bytes, allTileBytes: end.totalBytes, hierarchyDrc: drc,
+        firstStipple: first, staticFrameMs: +staticMs.toFixed(1), peakResidentPoints: end.peakResidentPoints, bytesFetched: end.bytesFetched, zoom: steps });
+    }
+    console.log(JSON.stringify(out, null, 1));
+  } finally {
+    await stack.stop();
+  }
+  process.exit(0);
+}
+
+// fetch, once more on a socket the server closed meanwhile (keep-alive reuse after an idle spell).
+function get(url) {
+  return fetch(url).catch(() => fetch(url, { headers: { Connection: 'close' } }));
+}
+
+// animatedZoom with another view direction.
+function animatedZoomAt(page, a, b, frames, view) {
+  return page.evaluate(
+    ([a, b, frames, view]) =>
+      new Promise((resolve) => {
+        const t = [];
+        const step = (now) => {
+          t.push(now);
+          if (t.length > frames) return resolve((t[t.length - 1] - t[1]) / (t.length - 2));
+          window.stippler.setCamera({ ...view, distance: a * Math.pow(b / a, t.length / frames) });
+          requestAnimationFrame(step);
+        };
+        requestAnimationFrame(step);
+      }),
+    [a, b, frames, view],
+  );
 }

@@ -30,6 +30,7 @@ export interface ViewerHook {
   setLod: (enabled: boolean) => void;
   scene?: SceneHook; // the scene viewer only (pages/scene_viewer.ts)
   tiles?: () => TileStats | null; // issue 13: the tile streamer's counters (null: hierarchy.drc)
+  setTarget?: (p: [number, number, number]) => void; // orbit about p (same direction and distance)
 }
 
 declare global {
@@ -148,6 +149,11 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
     renderNow: () => draw(),
     coverage: (x, y, w, hh) => (renderer ? renderer.coverage(x, y, w, hh, settings) : 0),
     ...cameraHook(cameraState, applyCamera, saveUrl),
+    setTarget: (p) => {
+      const c = cameraState();
+      target.set(...p);
+      applyCamera(c);
+    },
     settings: () => ({ ...settings }),
     set: (patch) => {
       settings = { ...settings, ...patch };
