@@ -26,7 +26,7 @@ json read_stats(const fs::path& dir) {
       throw InvalidInput(dir.string() + ": not a build folder (no " + name + ")");
   }
   std::ifstream in(dir / "stats.json", std::ios::binary);
-  const json j = json::parse(in, nullptr, /*allow_exceptions=*/false);
+  json j = json::parse(in, nullptr, /*allow_exceptions=*/false);
   if (!j.is_object() || !j.contains("options") || !j["options"].is_object() ||
       !j.contains("points") || !j["points"].is_number_integer() || !j.contains("level_counts") ||
       !j["level_counts"].is_array())
@@ -50,7 +50,7 @@ std::string mesh_format(const fs::path& mesh) {
   in.read(head.data(), std::streamsize(head.size()));
   head.resize(size_t(in.gcount()));
   try {
-    const std::string format = detect_format("", "", mesh.filename().string());
+    std::string format = detect_format("", "", mesh.filename().string());
     check_mesh_magic(format, head, size);
     return format;
   } catch (const InvalidInput& e) {
