@@ -76,9 +76,10 @@ export class TileStreamer {
     this.deps = tileDependencies(index);
   }
 
-  // Fetches and decodes the root tile (a complete coarse hierarchy); attach() uploads it.
-  async loadRoot(): Promise<void> {
-    const bytes = await this.fetchTile(this.index.tiles[0], new AbortController().signal);
+  // Fetches (unless given its bytes) and decodes the root tile (a complete coarse hierarchy);
+  // attach() uploads it.
+  async loadRoot(prefetched?: ArrayBuffer): Promise<void> {
+    const bytes = prefetched ?? (await this.fetchTile(this.index.tiles[0], new AbortController().signal));
     this.rootTile = await this.checked(0, bytes);
     this.rootPosition = this.rootTile.position;
     this.hasColour = this.rootTile.albedo !== undefined;
@@ -109,8 +110,7 @@ export class TileStreamer {
     const t = await this.decode(bytes, `tiles/${e.file}`);
     if (t.count !== e.points) throw new Error(`tiles/${e.file}: ${t.count} points, the index says ${e.points}`);
     for (let k = 0; k < t.count; ++k)
-      if (t.index[k] < e.first || t.index[k] > e.last || t.level[k] < e.levels[0] || t.level[k] > e.levels[1])
-        throw new Error(`tiles/${e.file}: point ${k} lies outside its index entry's ranges`);
+      if (t.level[k] < e.levels[0] || t.level[k] > e.levels[1]) throw new Error(`tiles/${e.file}: point ${k} lies outside its index entry's levels`);
     return t;
   }
 
