@@ -147,6 +147,7 @@ stipple_add_unit_test(preview_test stipple_preview stipple_pipeline stipple_base
 # Deep zoom (issue 13): finer levels on demand, and the tone under zoom in `stipple render`.
 stipple_add_unit_test(refinement_test stipple_engine stipple_pipeline)
 stipple_add_unit_test(deep_zoom_test stipple_cli stipple_ink_grid)
+stipple_add_unit_test(refinement_blocks_test stipple_engine stipple_pipeline)
 # Print output (issue 17): SVG/PDF against the PNG through the external rasterisers, posters.
 add_library(stipple_ink_grid support/ink_grid.cpp)
 target_include_directories(stipple_ink_grid PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)

@@ -14,6 +14,7 @@ add_library(stipple_engine
   # Finer levels on demand (issue 13, deep zoom).
   hierarchy/refinement.cpp
   hierarchy/refinement_cells.cpp
+  hierarchy/refinement_blocks.cpp
   hierarchy/spacing.cpp
   hierarchy/spatial_hash.cpp
   hierarchy/surface_walk.cpp
@@ -89,6 +90,7 @@ add_library(stipple_cli
   cli/render_command.cpp
   cli/scene_render_command.cpp
   cli/tiles_command.cpp
+  cli/refine_command.cpp
 )
 target_include_directories(stipple_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(stipple_cli PUBLIC stipple_proto

@@ -18,7 +18,8 @@ constexpr const char* kUsage =
     "  export FILE.drc -o FILE.ply   convert a hierarchy file to PLY\n"
     "  render DIR -o OUT.png [view options]   render a stipple drawing of a build directory\n"
     "  measure POINTS.ply --mesh MESH [--json]   spacing of every level prefix of a point set\n"
-    "  tiles DIR [--check]     (re)write DIR/tiles/ from DIR's hierarchy; --check verifies them\n";
+    "  tiles DIR [--check]     (re)write DIR/tiles/ from DIR's hierarchy; --check verifies them\n"
+    "  refine DIR --index|--block K-X-Y-Z -o FILE   refinement blocks (finer levels on demand)\n";
 
 struct Command {
   const char* name;
@@ -26,12 +27,10 @@ struct Command {
 };
 
 constexpr Command kCommands[] = {
-    {"build", stipple::cli::run_build},
-    {"info", stipple::cli::run_info},
-    {"export", stipple::cli::run_export},
-    {"render", stipple::cli::run_render},
-    {"measure", stipple::cli::run_measure},
-    {"tiles", stipple::cli::run_tiles},
+    {"build", stipple::cli::run_build},     {"info", stipple::cli::run_info},
+    {"export", stipple::cli::run_export},   {"render", stipple::cli::run_render},
+    {"measure", stipple::cli::run_measure}, {"tiles", stipple::cli::run_tiles},
+    {"refine", stipple::cli::run_refine},
 };
 
 }  // namespace

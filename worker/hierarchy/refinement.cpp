@@ -15,48 +15,12 @@ namespace stipple {
 namespace {
 
 using refinement_detail::Candidate;
+using refinement_detail::kHexCell;
 using refinement_detail::Octree;
+using refinement_detail::Setup;
+using refinement_detail::to_vec;
 
-constexpr double kHexCell = 0.86602540378443864676;  // sqrt(3)/2: the renderer's cell per r^2
 constexpr uint64_t kPurposeCandidates = 0x5245464e;  // "REFN"
-
-Vec3 to_vec(const std::array<float, 3>& p) { return {p[0], p[1], p[2]}; }
-
-struct Setup {
-  double rho1 = 0;     // radius of refinement level 1
-  double spacing = 0;  // conflict radius / rho_k for this hierarchy
-  int depth1 = 0;      // octree depth of level-1 cells
-  float normal_sign = 1;
-};
-
-Setup make_setup(const PointHierarchy& h, const Octree& tree, const RefinementParams& p) {
-  std::vector<float> finest;
-  float smallest = h.radius.empty() ? 0.0f : h.radius[0];
-  for (size_t i = 0; i < h.size(); ++i) {
-    if (h.level[i] == 0) finest.push_back(h.radius[i]);
-    smallest = std::min(smallest, h.radius[i]);
-  }
-  if (finest.empty()) finest.push_back(smallest);
-  std::nth_element(finest.begin(), finest.begin() + ptrdiff_t(finest.size() / 2), finest.end());
-  const double rho0 = finest[finest.size() / 2];
-  Setup s;
-  s.rho1 = std::min(0.5 * rho0, 0.999 * double(smallest) / (1 + p.radius_jitter));
-  // The hierarchy's own density per radius: area / (sqrt(3)/2 rho0^2 N) (about 0.95 for ours).
-  // The refinement keeps it (4x the points per level), so the tone does not step at level 0.
-  double area = 0;
-  for (const auto& f : tree.face_data()) area += 0.5 * f.area2;
-  const double law = area / (kHexCell * rho0 * rho0 * double(h.size()));
-  // Measured: the refinement's area / (sqrt(3)/2 rho^2 n) grows as spacing^1.44.
-  s.spacing = p.spacing * std::pow(std::clamp(law, 0.7, 1.3), 1.0 / 1.44);
-  // Level-1 cells at least 2 * rounds conflict radii wide: a cell's result depends on its 27.
-  const double min_side = 2.0 * p.rounds * s.spacing * s.rho1;
-  while (s.depth1 < refinement_detail::kMaxDepth - 1 && tree.side(s.depth1 + 1) >= min_side)
-    ++s.depth1;
-  const auto& fd = tree.face_data();
-  const auto f0 = size_t(h.face[0]);
-  if (f0 < fd.size() && dot(fd[f0].normal, to_vec(h.normal[0])) < 0) s.normal_sign = -1;
-  return s;
-}
 
 // The cells the selector asks for, per level (index k - 1), ascending keys.
 std::vector<std::vector<uint64_t>> select_cells(Octree& tree, const Setup& s, int levels,
@@ -216,6 +180,39 @@ void append_level(const PointHierarchy& h, const SpatialHash& coarse, const Octr
 
 }  // namespace
 
+namespace refinement_detail {
+
+Setup make_setup(const PointHierarchy& h, const Octree& tree, const RefinementParams& p) {
+  std::vector<float> finest;
+  float smallest = h.radius.empty() ? 0.0f : h.radius[0];
+  for (size_t i = 0; i < h.size(); ++i) {
+    if (h.level[i] == 0) finest.push_back(h.radius[i]);
+    smallest = std::min(smallest, h.radius[i]);
+  }
+  if (finest.empty()) finest.push_back(smallest);
+  std::nth_element(finest.begin(), finest.begin() + ptrdiff_t(finest.size() / 2), finest.end());
+  const double rho0 = finest[finest.size() / 2];
+  Setup s;
+  s.rho1 = std::min(0.5 * rho0, 0.999 * double(smallest) / (1 + p.radius_jitter));
+  // The hierarchy's own density per radius: area / (sqrt(3)/2 rho0^2 N) (about 0.95 for ours).
+  // The refinement keeps it (4x the points per level), so the tone does not step at level 0.
+  double area = 0;
+  for (const auto& f : tree.face_data()) area += 0.5 * f.area2;
+  const double law = area / (kHexCell * rho0 * rho0 * double(h.size()));
+  // Measured: the refinement's area / (sqrt(3)/2 rho^2 n) grows as spacing^1.44.
+  s.spacing = p.spacing * std::pow(std::clamp(law, 0.7, 1.3), 1.0 / 1.44);
+  // Level-1 cells at least 2 * rounds conflict radii wide: a cell's result depends on its 27.
+  const double min_side = 2.0 * p.rounds * s.spacing * s.rho1;
+  while (s.depth1 < refinement_detail::kMaxDepth - 1 && tree.side(s.depth1 + 1) >= min_side)
+    ++s.depth1;
+  const auto& fd = tree.face_data();
+  const auto f0 = size_t(h.face[0]);
+  if (f0 < fd.size() && dot(fd[f0].normal, to_vec(h.normal[0])) < 0) s.normal_sign = -1;
+  return s;
+}
+
+}  // namespace refinement_detail
+
 RefinementResult build_refinement(const RefinementInput& input, const RefinementParams& params) {
   const auto t0 = std::chrono::steady_clock::now();
   if (!input.hierarchy || input.hierarchy->size() == 0)
@@ -224,7 +221,7 @@ RefinementResult build_refinement(const RefinementInput& input, const Refinement
     throw InvalidInput("refinement: the mesh is empty");
   const PointHierarchy& h = *input.hierarchy;
   Octree tree(*input.mesh);
-  const Setup s = make_setup(h, tree, params);
+  const Setup s = refinement_detail::make_setup(h, tree, params);
   const int levels = std::clamp(params.max_levels, 0, refinement_detail::kMaxDepth - s.depth1);
   auto cells = select_cells(tree, s, levels, s.rho1, input.wanted);
   while (!cells.empty() && cells.back().empty()) cells.pop_back();

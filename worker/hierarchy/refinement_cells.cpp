@@ -9,8 +9,6 @@
 namespace stipple::refinement_detail {
 namespace {
 
-Vec3 to_vec(const std::array<float, 3>& p) { return {p[0], p[1], p[2]}; }
-
 Face make_face(const Vec3& a, const Vec3& b, const Vec3& c) {
   Face f;
   f.a = a;

@@ -6,10 +6,17 @@
 #include <unordered_map>
 #include <vector>
 
+#include "format/hierarchy.h"
 #include "format/triangle_mesh.h"
 #include "geometry/vec3.h"
+#include "hierarchy/refinement.h"
 
 namespace stipple::refinement_detail {
+
+inline constexpr double kHexCell =
+    0.86602540378443864676;  // sqrt(3)/2: the renderer's cell per r^2
+
+inline Vec3 to_vec(const std::array<float, 3>& p) { return {p[0], p[1], p[2]}; }
 
 // depth (5 bits) | x | y | z (19 bits each): a cell of the octree.
 inline constexpr int kMaxDepth = 19;
@@ -45,6 +52,7 @@ class Octree {
  public:
   Octree(const TriangleMesh& mesh);
   double side(int depth) const { return side_ / double(int64_t(1) << depth); }
+  const Vec3& origin() const { return lo_; }
   void box(uint64_t key, Vec3& lo, Vec3& hi) const;
   // The triangles meeting the cell (conservative: bounding box and plane slab), ascending.
   const std::vector<uint32_t>& faces(uint64_t key);
@@ -65,5 +73,19 @@ class Octree {
 // unit area, from a seed of (level_seed, key, f); their `cell` = cell_index.
 void sample_candidates(const Octree& tree, uint64_t key, uint32_t f, double lambda,
                        uint64_t level_seed, uint32_t cell_index, std::vector<Candidate>& out);
+
+}  // namespace stipple::refinement_detail
+
+namespace stipple::refinement_detail {
+
+// The hierarchy's refinement geometry (refinement.cpp).
+struct Setup {
+  double rho1 = 0;     // radius of refinement level 1
+  double spacing = 0;  // conflict radius / rho_k for this hierarchy
+  int depth1 = 0;      // octree depth of level-1 cells
+  float normal_sign = 1;
+};
+
+Setup make_setup(const PointHierarchy& h, const Octree& tree, const RefinementParams& p);
 
 }  // namespace stipple::refinement_detail
