@@ -352,6 +352,50 @@ paths:
         A name the job's index does not list answers 404 (problem+json); a name outside the
         pattern is no route (404). The ETag is the tile's SHA-256, the same as in index.json.
       responses: *result_file_responses
+  /v1/jobs/{id}/refine/index.json:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      summary: The refinement grid of a job (proto/hierarchy-format.md, "Refinement blocks")
+      description: |
+        Finer levels on demand for deep zoom (issue 13): the octree cube (origin, side), the
+        refinement levels (radius, block depth) and the level-1 blocks that meet the mesh.
+        Computed on first use by a child `stipple refine` and cached; immutable (strong ETag =
+        SHA-256, 304). 404 for a job without mesh.drc, 409 before it succeeded, 503 with
+        Retry-After while the refiner is busy or off.
+      responses:
+        "200": {description: "The index (application/json)"}
+        "304": {description: Not modified (If-None-Match)}
+        "404": {$ref: "#/components/responses/Problem"}
+        "409": {$ref: "#/components/responses/Problem"}
+        "422": {$ref: "#/components/responses/Problem"}
+        "500": {$ref: "#/components/responses/Problem"}
+        "503": {$ref: "#/components/responses/Problem"}
+  /v1/jobs/{id}/refine/{block}:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+      - {name: block, in: path, required: true,
+         description: "<level>-<x>-<y>-<z>.drc: refinement level k >= 1 and the block's integer coordinates at the level's block depth (index.json)",
+         schema: {type: string, pattern: "^[A-Za-z0-9-]{1,80}\\.drc$"}}
+    get:
+      summary: One refinement block, a Draco point cloud in the tile encoding
+      description: |
+        The level-k points of the block, the same points `stipple render` draws there, computed
+        on demand by a child `stipple refine` from the job's hierarchy.drc, mesh.drc and seed and
+        cached in the job's cache folder. 204 when the block has no points. Immutable (strong
+        ETag = SHA-256, 304). 400 for a malformed id, 404 for a block outside the job's grid
+        (level or coordinates), 422 when the block needs more than the server's cap of points,
+        503 with Retry-After when the server runs its limit of refinements at once.
+      responses:
+        "200": {description: "The block (application/octet-stream, Draco)"}
+        "204": {description: The block has no points}
+        "304": {description: Not modified (If-None-Match)}
+        "400": {$ref: "#/components/responses/Problem"}
+        "404": {$ref: "#/components/responses/Problem"}
+        "409": {$ref: "#/components/responses/Problem"}
+        "422": {$ref: "#/components/responses/Problem"}
+        "500": {$ref: "#/components/responses/Problem"}
+        "503": {$ref: "#/components/responses/Problem"}
   /healthz:
     get:
       summary: Liveness and the supervised workers

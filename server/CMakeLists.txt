@@ -12,6 +12,8 @@ add_library(stipple_server_lib
   job_events.cpp
   routes_events.cpp
   routes_files.cpp
+  routes_refine.cpp
+  refine_blocks.cpp
   routes_jobs.cpp
   routes_ops.cpp
   upload_bundle.cpp  # multipart `files` packed into a zip (issue 11)

@@ -112,6 +112,7 @@ void install_api(httplib::Server& server, queue::JobStore& store, const ApiParam
   install_job_routes(server, store, p);
   install_event_routes(server, store, p);
   install_file_routes(server, store, p);
+  install_refine_routes(server, store, p);
   install_ops_routes(server, store, p, supervisor);
 }
 

@@ -16,6 +16,7 @@ namespace stipple::server {
 
 class WorkerSupervisor;
 class ViewRenderer;
+class BlockRefiner;
 
 struct ApiParams {
   uint64_t max_upload_bytes = 512ull << 20;  // 413 above this, decided from Content-Length
@@ -24,6 +25,8 @@ struct ApiParams {
   int events_poll_ms = 200;                  // how often an SSE stream looks for changes
   // Renders preview.png views with query parameters; null: such requests answer 503.
   ViewRenderer* views = nullptr;
+  // Computes refinement blocks (/v1/jobs/{id}/refine/...); null: they answer 503.
+  BlockRefiner* refiner = nullptr;
   // Open client connections, for /metrics (stipple_http_connections); empty: not reported.
   std::function<int()> open_connections;
 };

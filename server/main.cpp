@@ -26,6 +26,7 @@
 #include "http/connection_server.h"
 #include "open_store.h"
 #include "problem.h"
+#include "refine_blocks.h"
 #include "supervisor.h"
 #include "view_renderer.h"
 
@@ -322,6 +323,7 @@ int run(int argc, char** argv) {
   ap.events_poll_ms = f.events_poll_ms;
   ap.open_connections = [&http] { return http.open_connections(); };
   std::unique_ptr<server::ViewRenderer> views;
+  std::unique_ptr<server::BlockRefiner> refiner;
   if (fs::path render = find_render(f); !render.empty()) {
     server::ViewRendererParams vp;
     vp.render_binary = render;
@@ -329,6 +331,12 @@ int run(int argc, char** argv) {
     vp.max_concurrent = f.render_concurrency;
     views = std::make_unique<server::ViewRenderer>(vp);
     ap.views = views.get();
+    server::BlockRefinerParams rp;  // issue 13: the same binary and cache folder
+    rp.binary = render;
+    rp.cache_dir = vp.cache_dir;
+    rp.max_concurrent = std::max(1, f.render_concurrency);
+    refiner = std::make_unique<server::BlockRefiner>(rp);
+    ap.refiner = refiner.get();
   }
   server::install_api(http, store, ap, sup.get());
   std::printf("stipple-server: listening on %s:%d, data %s, %d workers, web %s\n", f.host.c_str(),

@@ -36,6 +36,8 @@ auto guarded(F f) {
 void install_job_routes(httplib::Server& server, queue::JobStore& store, const ApiParams& p);
 // GET /v1/jobs/{id}/<result file> (routes_files.cpp).
 void install_file_routes(httplib::Server& server, queue::JobStore& store, const ApiParams& p);
+// GET /v1/jobs/{id}/refine/index.json and refine/{block} (routes_refine.cpp, issue 13).
+void install_refine_routes(httplib::Server& server, queue::JobStore& store, const ApiParams& p);
 // GET /v1/jobs/{id}/events, Server-Sent Events (routes_events.cpp).
 void install_event_routes(httplib::Server& server, queue::JobStore& store, const ApiParams& p);
 // /healthz, /metrics and "/" (routes_ops.cpp).

@@ -58,6 +58,8 @@ std::string print_number(double x) {
   return buf;
 }
 
+}  // namespace
+
 std::string read_tail(const fs::path& p, size_t max_bytes) {
   std::ifstream f(p, std::ios::binary);
   std::string s((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
@@ -66,8 +68,6 @@ std::string read_tail(const fs::path& p, size_t max_bytes) {
   return s;
 }
 
-// Runs argv with stdout to /dev/null and stderr to `err`; the child is killed by SIGALRM after
-// `timeout` seconds. Returns the wait status.
 int run_child(const std::vector<std::string>& args, const fs::path& err, int timeout) {
   std::vector<char*> argv;
   argv.reserve(args.size() + 1);
@@ -93,8 +93,6 @@ int run_child(const std::vector<std::string>& args, const fs::path& err, int tim
   }
   return status;
 }
-
-}  // namespace
 
 ViewOptions parse_view_query(const std::multimap<std::string, std::string>& query) {
   ViewOptions out;
@@ -286,6 +284,8 @@ fs::path ViewRenderer::render(const std::string& job_id, const fs::path& result_
     args.push_back(k);
     if (!v.empty()) args.push_back(v);
   }
+  args.push_back("--refine-points");
+  args.push_back(std::to_string(params_.refine_points));
   const fs::path err = dir / ("view-" + std::to_string(::getpid()) + "-" +
                               std::to_string(reinterpret_cast<uintptr_t>(&args)) + ".err");
   int status = run_child(args, err, params_.timeout_seconds);

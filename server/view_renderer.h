@@ -23,6 +23,9 @@ struct ViewRendererParams {
   std::filesystem::path cache_dir;      // <data>/cache; one folder per job
   int max_concurrent = 2;               // more renders at once answer 503 + Retry-After; 0 = off
   int timeout_seconds = 60;             // a render running longer is killed (SIGALRM) -> 500
+  // Finer levels on demand a close-up view may add (`stipple render --refine-points`): 500,000
+  // rather than the CLI's 2,000,000 keeps a view's CPU under ~6 s (docs/BENCHMARKS.md).
+  int64_t refine_points = 500000;
   // Cache bounds, over all jobs: beyond either, least recently used views are deleted.
   int max_cache_entries = 256;
   int64_t max_cache_bytes = int64_t(256) << 20;
@@ -44,6 +47,12 @@ enum class ViewFormat { kPng, kSvg, kPdf };
 const char* view_extension(ViewFormat f);
 // "view.svg" -> kSvg, "view.pdf" -> kPdf, anything else kPng.
 ViewFormat view_format_of(const std::string& file_name);
+
+// Runs argv (argv[0] a path) with stdout to /dev/null and stderr to `err`; the child is killed by
+// SIGALRM after `timeout` seconds. Returns the wait status (refine_blocks.cpp shares it).
+int run_child(const std::vector<std::string>& args, const std::filesystem::path& err, int timeout);
+// The last `max_bytes` of a file, trailing newlines cut.
+std::string read_tail(const std::filesystem::path& p, size_t max_bytes);
 
 class ViewRenderer {
  public:

@@ -246,6 +246,8 @@ stipple_add_integration_test(server_topology_test)
 stipple_add_integration_test(server_scenes_test)
 # Issue 13: the tiles of a job over HTTP (index, ETag per tile, hostile names).
 stipple_add_integration_test(server_tiles_test)
+stipple_add_integration_test(server_refine_test)  # refinement blocks (issue 13)
+target_link_libraries(server_refine_test PRIVATE stipple_queue)  # sha256_hex for the ETags
 # Chaos on its own PostgreSQL (it restarts it): one run, whatever STIPPLE_TEST_STORE says.
 add_executable(chaos_test integration/chaos_test.cpp)
 target_include_directories(chaos_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/integration)

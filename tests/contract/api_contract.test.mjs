@@ -35,8 +35,9 @@ async function documentedRoutes() {
 
 const SAMPLE_OBJECT = '0';
 const SAMPLE_TILE = 'root.drc';
+const SAMPLE_BLOCK = '1-0-0-0.drc'; // a refinement block (issue 13)
 const concrete = (template) =>
-  template.replaceAll('{id}', SAMPLE_ID).replaceAll('{object}', SAMPLE_OBJECT).replaceAll('{tile}', SAMPLE_TILE);
+  template.replaceAll('{id}', SAMPLE_ID).replaceAll('{object}', SAMPLE_OBJECT).replaceAll('{tile}', SAMPLE_TILE).replaceAll('{block}', SAMPLE_BLOCK);
 const key = (r) => `${r.method.toUpperCase()} ${r.template}`;
 
 // A route pattern of the server made concrete: groups of literal alternatives expand, an id group
@@ -89,7 +90,7 @@ function serverRoutes() {
 
 const fullMatch = (pattern, path) => new RegExp(`^(?:${pattern})$`).test(path);
 const templateRegex = (t) =>
-  `${t.replace(/[.*+?^$()|[\]\\]/g, '\\$&').replaceAll('{id}', '[^/]+').replaceAll('{object}', '[^/]+').replaceAll('{tile}', '[^/]+')}`;
+  `${t.replace(/[.*+?^$()|[\]\\]/g, '\\$&').replaceAll('{id}', '[^/]+').replaceAll('{object}', '[^/]+').replaceAll('{tile}', '[^/]+').replaceAll('{block}', '[^/]+')}`;
 
 describe('proto/openapi.yaml', () => {
   it('is a valid OpenAPI 3.1 document', async () => {
