@@ -4,6 +4,7 @@ import { problemFromResponse, type ApiClient } from '../api';
 import { decodeTileInWorker } from '../draco/client';
 import type { DecodedHierarchy } from '../draco/decode';
 import type { StippleRenderer } from '../viewer/renderer';
+import { openRefineStream } from './refine_stream_open';
 import { DEFAULT_BUDGET, TileStreamer } from './streamer';
 import { parseTileIndex, type Vec3 } from './tile_index';
 
@@ -70,5 +71,6 @@ export async function openTileStream(api: ApiClient, id: string, budget: number)
   };
   const s = new TileStreamer(index, fetchTile, decodeTileInWorker, budget);
   await s.loadRoot();
+  void openRefineStream(api, id, s); // finer levels on demand, when the server offers them
   return s;
 }

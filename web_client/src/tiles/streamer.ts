@@ -7,6 +7,7 @@
 import { toneUniform, type ColourSettings } from '../viewer/colour';
 import { instanceAttrib, type Program } from '../viewer/gl';
 import type { DecodedTile } from './decode_tile';
+import type { RefineStats, RefineStreamer } from './refine_stream';
 import { drawCount, evictionOrder, selectTiles, type TileView } from './selection';
 import { tileDependencies, type TileEntry, type TileIndex } from './tile_index';
 
@@ -43,6 +44,7 @@ export interface TileStats {
   bytesAtFirstStipple: number;
   drawnTiles: number;
   viewProjection: number[]; // of the last update (column-major), so a test can check visibility
+  refine: RefineStats | null; // finer levels on demand (refine_stream.ts), null without them
 }
 
 export class TileStreamer {
@@ -60,6 +62,7 @@ export class TileStreamer {
   private disposed = false;
   private lastViewProjection: number[] = [];
   hasColour = false;
+  refine: RefineStreamer | null = null; // refinement blocks below the finest tiles (issue 13)
   lastError: string | null = null;
   onChange: () => void = () => {};
 
@@ -227,6 +230,15 @@ export class TileStreamer {
       points += count;
       calls++;
     }
+    if (this.refine) {
+      // Finer levels on demand get what the wanted tiles leave of the budget.
+      const tilePoints = needs.reduce((s, n) => s + this.index.tiles[n.tile].points, 0);
+      this.refine.gl = gl;
+      this.refine.update(view, Math.max(0, this.budget - tilePoints));
+      const [rp, rc] = this.refine.draw(gl, attr, view, this.hasColour);
+      points += rp;
+      calls += rc;
+    }
     this.counters.drawnTiles = calls;
     if (points > 0 && this.firstStippleMs < 0) {
       this.firstStippleMs = performance.now();
@@ -251,11 +263,13 @@ export class TileStreamer {
       firstStippleMs: this.firstStippleMs,
       bytesAtFirstStipple: this.bytesAtFirstStipple,
       viewProjection: this.lastViewProjection,
+      refine: this.refine?.stats() ?? null,
     };
   }
 
   dispose(): void {
     this.disposed = true;
+    this.refine?.dispose();
     for (const c of this.inFlight.values()) c.abort();
     this.inFlight.clear();
     for (const i of [...this.resident.keys()]) this.evict(i);
