@@ -164,7 +164,7 @@ describe('tile streaming viewer against a real stipple-server', () => {
       return c;
     };
     for (const dist of [3, 1.5]) {
-      const streamed = await coverage(`az=30&el=20&dist=${dist}`);
+      const streamed = await coverage(`az=30&el=20&dist=${dist}&refine=0`); // the file's points only
       const whole = await coverage(`az=30&el=20&dist=${dist}&tiles=0`);
       console.log(`ink at distance ${dist}:`, JSON.stringify({ streamed, whole }));
       assert.ok(streamed.tiles && !whole.tiles);

@@ -10,6 +10,7 @@ import { colourControls, parseColourSettings, serializeColourSettings } from '..
 import { exportMenu } from '../viewer/export_menu';
 import { StippleRenderer, type FrameStats } from '../viewer/renderer';
 import { field, h } from './dom';
+import { refineEnabled } from '../tiles/refine_stream_open';
 import { hierarchySource, openTileStream, parseTileOptions, serializeTileOptions, tileSource, type PointSource } from '../tiles/source';
 import type { TileStats } from '../tiles/streamer';
 import type { SceneHook } from './scene_viewer';
@@ -100,6 +101,7 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
     const q = new URLSearchParams(serializeViewState(settings, cameraState()));
     serializeColourSettings(colourSettings, q);
     serializeTileOptions(tileOptions, q);
+    if (!refineEnabled(query)) q.set('refine', '0');
     return `#/${local ? 'local' : `jobs/${id}`}?${q.toString()}`;
   });
   const saveUrl = () => url.save();
@@ -265,7 +267,7 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
     bar.hidden = true;
     try {
       // Tiles first (issue 13): draw the root tile at once, the mesh's depth pass when it arrives.
-      const stream = local || !api || !tileOptions.enabled ? null : await openTileStream(api, id, tileOptions.budget).catch((e: Error) => (console.warn(`tiles: ${e.message}; reading hierarchy.drc`), null));
+      const stream = local || !api || !tileOptions.enabled ? null : await openTileStream(api, id, tileOptions.budget, refineEnabled(query)).catch((e: Error) => (console.warn(`tiles: ${e.message}; reading hierarchy.drc`), null));
       if (stream && !cancelled) {
         meshPending = true;
         show(tileSource(stream), null, job);

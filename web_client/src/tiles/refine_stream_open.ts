@@ -8,6 +8,12 @@ import { parseRefineIndex } from './refine';
 import { RefineStreamer } from './refine_stream';
 import type { TileStreamer } from './streamer';
 
+// URL key `refine=0` (or false): the tiles alone, no finer levels on demand.
+export function refineEnabled(q: URLSearchParams): boolean {
+  const v = q.get('refine');
+  return !(v === '0' || v === 'false');
+}
+
 const retryAfterMs = (r: Response) => {
   const s = Number(r.headers.get('Retry-After'));
   return 1000 * (Number.isFinite(s) && s > 0 ? Math.min(s, 30) : 1);

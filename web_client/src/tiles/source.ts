@@ -52,7 +52,7 @@ export function serializeTileOptions(o: TileOptions, q: URLSearchParams): void {
 
 // The job's tile streamer with its root tile decoded, or null when the job has no tiles (404:
 // built before tiles existed, or with --no-tiles) so the caller reads hierarchy.drc instead.
-export async function openTileStream(api: ApiClient, id: string, budget: number): Promise<TileStreamer | null> {
+export async function openTileStream(api: ApiClient, id: string, budget: number, refine = true): Promise<TileStreamer | null> {
   const base = `/v1/jobs/${encodeURIComponent(id)}/tiles/`;
   const res = await fetch(api.url(`${base}index.json`));
   if (res.status === 404) return null;
@@ -71,6 +71,6 @@ export async function openTileStream(api: ApiClient, id: string, budget: number)
   };
   const s = new TileStreamer(index, fetchTile, decodeTileInWorker, budget);
   await s.loadRoot();
-  void openRefineStream(api, id, s); // finer levels on demand, when the server offers them
+  if (refine) void openRefineStream(api, id, s); // finer levels on demand, when the server offers them
   return s;
 }
