@@ -1,0 +1,90 @@
+// Browser test of the tone under zoom (issue 13, acceptance 1 in the browser): a real
+// stipple-server with a real worker builds a 20,000-point unit sphere; Debian Chromium streams its
+// tiles and the server's refinement blocks (GET /v1/jobs/{id}/refine/...). The ink of the same
+// surface patch (normals within 15 degrees of the view axis) at the centre of the view, read from
+// the canvas at distances 6, 3, 2, 1.5, 1.25 and 1.1, stays within 15% of the ink at 6; without
+// refinement (refine=0) it does not, so the test can fail.
+// Run: node tests/browser/deep_zoom.test.mjs (environment: see harness.mjs). Exits 77 when a
+// prerequisite is missing.
+import { after, before, describe, it } from 'node:test';
+import assert from 'node:assert/strict';
+import { icosphere, objText } from './fixtures.mjs';
+import { buildJob, newPage, requirePrerequisites, startStack } from './harness.mjs';
+
+requirePrerequisites('deep zoom test');
+
+const DISTANCES = [6, 3, 2, 1.5, 1.25, 1.1];
+const FOV = 35; // degrees, vertical: VIEW_FOV of the viewer
+let stack;
+let id;
+
+before(async () => {
+  stack = await startStack({ prefix: 'stipple-deep-zoom-' });
+  id = await buildJob(stack.base, objText(icosphere(4)), 'sphere.obj', { points: 20000, seed: 1 });
+});
+
+after(async () => {
+  await stack?.stop();
+});
+
+// Half the side, in pixels, of the square inscribed in the patch's disc on a canvas of height h:
+// the patch's rim (15 degrees from the axis on the unit sphere) seen from distance d.
+function patchHalfSide(d, h) {
+  const s = Math.sin((15 * Math.PI) / 180);
+  const c = Math.cos((15 * Math.PI) / 180);
+  const r = ((h / 2) * (s / (d - c))) / Math.tan((FOV * Math.PI) / 360);
+  return r / Math.SQRT2;
+}
+
+// Moves the camera and waits until the tiles and the refinement the view wants are resident.
+async function inkAt(page, d, refine) {
+  await page.evaluate((dist) => window.stippler.setCamera({ azimuth: 0, elevation: 0, distance: dist }), d);
+  await page.waitForFunction(
+    (want) => {
+      window.stippler.renderNow();
+      const t = window.stippler.tiles();
+      return t.idle && (!want || (t.refine !== null && t.refine.idle));
+    },
+    refine,
+    { timeout: 300000, polling: 250 },
+  );
+  return page.evaluate((half) => {
+    const st = window.stippler.renderNow();
+    const s = window.stippler.stats();
+    const a = Math.min(half, s.width / 2, s.height / 2);
+    const t = window.stippler.tiles();
+    return { ink: window.stippler.coverage(Math.round(s.width / 2 - a), Math.round(s.height / 2 - a), Math.round(2 * a), Math.round(2 * a)), points: st.points, resident: t.residentPoints + (t.refine?.residentPoints ?? 0), refine: t.refine };
+  }, patchHalfSide(d, await page.evaluate(() => window.stippler.stats().height)));
+}
+
+async function zoom(refine) {
+  const page = await newPage(stack.browser, { width: 600, height: 600 });
+  await page.goto(`${stack.base}/#/jobs/${id}?az=0&el=0&dist=6${refine ? '' : '&refine=0'}`);
+  await page.waitForFunction(() => window.stippler && (window.stippler.ready || window.stippler.error), null, { timeout: 120000 });
+  assert.equal(await page.evaluate(() => window.stippler.error), null);
+  const out = [];
+  for (const d of DISTANCES) out.push({ d, ...(await inkAt(page, d, refine)) });
+  assert.deepEqual(page.errors, []);
+  await page.close();
+  return out;
+}
+
+describe('tone under zoom in the browser (refinement blocks)', () => {
+  it('holds the ink of the centre patch within 15% of the ink at distance 6', async () => {
+    const withRefine = await zoom(true);
+    for (const r of withRefine)
+      console.log(`distance ${r.d}: ink ${r.ink.toFixed(3)}, drawn ${r.points}, resident ${r.resident}, refinement ${JSON.stringify({ blocks: r.refine.residentBlocks, points: r.refine.residentPoints, deepest: r.refine.deepestDrawn, bytes: r.refine.bytesFetched, busy: r.refine.busyRetries })}`);
+    const flat = await zoom(false);
+    console.log(`without refinement: ${flat.map((r) => `${r.d}: ${r.ink.toFixed(3)}`).join(', ')}`);
+    const ink6 = withRefine[0].ink;
+    assert.ok(ink6 > 0.05, `no ink at distance 6: ${ink6}`);
+    assert.equal(withRefine[0].refine.deepestDrawn, 0, 'distance 6 needs no finer level');
+    for (const r of withRefine) {
+      assert.ok(Math.abs(r.ink - ink6) <= 0.15 * ink6, `distance ${r.d}: ink ${r.ink} vs ${ink6} at 6`);
+      assert.ok(r.resident <= 2_000_000, `distance ${r.d}: ${r.resident} points resident`);
+    }
+    assert.ok(withRefine.at(-1).refine.deepestDrawn >= 2, 'distance 1.1 drew no second refinement level');
+    // The test can fail: without the blocks the close views lose their tone.
+    assert.ok(flat.at(-1).ink < 0.85 * flat[0].ink, `without refinement: ${flat.at(-1).ink} vs ${flat[0].ink}`);
+  });
+});
