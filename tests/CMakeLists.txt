@@ -205,6 +205,11 @@ if(TARGET stipple_web)
            COMMAND ${STIPPLE_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/tiles_viewer.test.mjs)
   set_tests_properties(browser_tiles_viewer PROPERTIES LABELS browser ENVIRONMENT "${browser_env}"
                        SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
+  # Tone under zoom in the browser (issue 13): tiles plus the server's refinement blocks.
+  add_test(NAME browser_deep_zoom
+           COMMAND ${STIPPLE_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/deep_zoom.test.mjs)
+  set_tests_properties(browser_deep_zoom PROPERTIES LABELS browser ENVIRONMENT "${browser_env}"
+                       SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
 endif()
 
 # Integration tests: the built stipple-server, stipple-worker and stipple over real HTTP on
