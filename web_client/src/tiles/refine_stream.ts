@@ -10,6 +10,7 @@ import { radiusThreshold } from '../lod';
 
 const MAX_IN_FLIGHT = 2;
 const MAX_FAILURES = 3;
+const FETCH_TIMEOUT_MS = 120_000; // a block that takes longer is dropped and asked again (a failure)
 
 // null: the block has no points (204).
 export type BlockFetcher = (id: string, signal: AbortSignal) => Promise<ArrayBuffer | null | { retryAfterMs: number }>;
@@ -38,6 +39,8 @@ export interface RefineStats {
   drawnPoints: number;
   deepestDrawn: number;
   idle: boolean;
+  wanted: string[]; // ids, best first
+  missing: string[]; // wanted, fetchable, not resident
 }
 
 type Attr = (name: string, buf: WebGLBuffer | undefined, comps: number, bytes: boolean) => void;
@@ -128,6 +131,15 @@ export class RefineStreamer {
   private request(b: Block): void {
     const ctl = new AbortController();
     this.inFlight.set(b.id, { ctl, block: b });
+    const timer = setTimeout(() => {
+      if (this.inFlight.get(b.id)?.ctl !== ctl) return;
+      ctl.abort();
+      this.inFlight.delete(b.id);
+      this.failures.set(b.id, (this.failures.get(b.id) ?? 0) + 1);
+      this.counters.failed++;
+      console.warn(`refine/${b.id}.drc: timed out`);
+      this.onChange();
+    }, FETCH_TIMEOUT_MS);
     const run = async () => {
       const got = await this.fetchBlock(b.id, ctl.signal);
       if (ctl.signal.aborted || this.disposed) return;
@@ -146,14 +158,16 @@ export class RefineStreamer {
       this.accept(b, t);
       this.onChange();
     };
-    run().catch((err: unknown) => {
-      if (ctl.signal.aborted || this.disposed) return;
-      this.inFlight.delete(b.id);
-      this.failures.set(b.id, (this.failures.get(b.id) ?? 0) + 1);
-      this.counters.failed++;
-      console.warn(`refine/${b.id}.drc:`, err instanceof Error ? err.message : err);
-      this.onChange();
-    });
+    run()
+      .catch((err: unknown) => {
+        if (ctl.signal.aborted || this.disposed) return;
+        this.inFlight.delete(b.id);
+        this.failures.set(b.id, (this.failures.get(b.id) ?? 0) + 1);
+        this.counters.failed++;
+        console.warn(`refine/${b.id}.drc:`, err instanceof Error ? err.message : err);
+        this.onChange();
+      })
+      .finally(() => clearTimeout(timer));
   }
 
   private accept(b: Block, t: DecodedTile | null): void {
@@ -206,8 +220,17 @@ export class RefineStreamer {
   }
 
   stats(): RefineStats {
-    const missing = this.wanted.some((w) => !this.resident.has(w.block.id) && (this.failures.get(w.block.id) ?? 0) < MAX_FAILURES && (!w.block.parent || this.resident.has(w.block.parent)));
-    return { levels: this.index.levels.length, residentBlocks: this.resident.size, residentPoints: this.residentPoints, inFlight: this.inFlight.size, ...this.counters, idle: this.inFlight.size === 0 && !missing && performance.now() >= this.notBefore };
+    const missing = this.wanted.filter((w) => !this.resident.has(w.block.id) && (this.failures.get(w.block.id) ?? 0) < MAX_FAILURES && (!w.block.parent || this.resident.has(w.block.parent))).map((w) => w.block.id);
+    return {
+      levels: this.index.levels.length,
+      residentBlocks: this.resident.size,
+      residentPoints: this.residentPoints,
+      inFlight: this.inFlight.size,
+      ...this.counters,
+      idle: this.inFlight.size === 0 && missing.length === 0 && performance.now() >= this.notBefore,
+      wanted: this.wanted.map((w) => w.block.id),
+      missing,
+    };
   }
 
   dispose(): void {
