@@ -36,9 +36,20 @@ function patchHalfSide(d, h) {
   return r / Math.SQRT2;
 }
 
-// Moves the camera and waits until the tiles and the refinement the view wants are resident.
-async function inkAt(page, d, refine) {
-  await page.evaluate((dist) => window.stippler.setCamera({ azimuth: 0, elevation: 0, distance: dist }), d);
+// The viewer's distances are in its own bounding radius (half the bbox diagonal: sqrt(3) for the
+// unit sphere); `stipple render`'s and the issue's are in the sphere's radius. The eye depth of the
+// origin (w row of the view-projection) over the viewer's distance gives the viewer's radius.
+async function viewerRadius(page) {
+  return page.evaluate(() => {
+    const t = window.stippler.tiles();
+    return t.viewProjection[15] / window.stippler.camera().distance;
+  });
+}
+
+// Moves the camera to d unit radii and waits until the tiles and the refinement the view wants
+// are resident.
+async function inkAt(page, d, refine, radius) {
+  await page.evaluate((dist) => window.stippler.setCamera({ azimuth: 0, elevation: 0, distance: dist }), d / radius);
   await page.waitForFunction(
     (want) => {
       window.stippler.renderNow();
@@ -63,8 +74,10 @@ async function zoom(refine) {
   await page.goto(`${stack.base}/#/jobs/${id}?az=0&el=0&dist=6${refine ? '' : '&refine=0'}`);
   await page.waitForFunction(() => window.stippler && (window.stippler.ready || window.stippler.error), null, { timeout: 120000 });
   assert.equal(await page.evaluate(() => window.stippler.error), null);
+  const radius = await viewerRadius(page);
+  assert.ok(radius > 0.99 && radius < 2, `viewer radius ${radius}`);
   const out = [];
-  for (const d of DISTANCES) out.push({ d, ...(await inkAt(page, d, refine)) });
+  for (const d of DISTANCES) out.push({ d, ...(await inkAt(page, d, refine, radius)) });
   assert.deepEqual(page.errors, []);
   await page.close();
   return out;

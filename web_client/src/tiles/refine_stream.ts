@@ -41,6 +41,8 @@ export interface RefineStats {
   idle: boolean;
   wanted: string[]; // ids, best first
   missing: string[]; // wanted, fetchable, not resident
+  perLevel: [number, number][]; // [candidates, wanted] per level of the last selection
+  view: { focalPx: number; near: number; rMinPx: number; eye: number[] } | null;
 }
 
 type Attr = (name: string, buf: WebGLBuffer | undefined, comps: number, bytes: boolean) => void;
@@ -51,6 +53,8 @@ export class RefineStreamer {
   private failures = new Map<string, number>();
   private notBefore = 0; // performance.now() before which no fetch starts (Retry-After)
   private wanted: { block: Block; depth: number }[] = [];
+  private perLevel: [number, number][] = [];
+  private lastView: TileView | null = null;
   private frame = 0;
   private counters = { fetched: 0, bytesFetched: 0, busyRetries: 0, aborted: 0, evicted: 0, failed: 0, drawnPoints: 0, deepestDrawn: 0 };
   private disposed = false;
@@ -77,10 +81,13 @@ export class RefineStreamer {
     const out: { block: Block; depth: number }[] = [];
     let frontier = ix.level1.map((xyz) => makeBlock(ix, 1, xyz));
     let used = 0;
+    this.perLevel = [];
+    this.lastView = view;
     for (let k = 1; k <= ix.levels.length && frontier.length; ++k) {
       const R = ix.levels[k - 1].radius;
       const level = frontier.map((b) => ({ block: b, depth: blockWanted(b, R, view) })).filter((w): w is { block: Block; depth: number } => w.depth !== null);
       level.sort((a, b) => a.depth - b.depth || (a.block.id < b.block.id ? -1 : 1));
+      this.perLevel.push([frontier.length, level.length]);
       const next: Block[] = [];
       for (const w of level) {
         const r = this.resident.get(w.block.id);
@@ -230,6 +237,8 @@ export class RefineStreamer {
       idle: this.inFlight.size === 0 && missing.length === 0 && performance.now() >= this.notBefore,
       wanted: this.wanted.map((w) => w.block.id),
       missing,
+      perLevel: this.perLevel,
+      view: this.lastView && { focalPx: this.lastView.focalPx, near: this.lastView.near, rMinPx: this.lastView.rMinPx, eye: [...this.lastView.eye] },
     };
   }
 
