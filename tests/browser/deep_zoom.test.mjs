@@ -68,18 +68,26 @@ async function inkAt(page, d, refine, radius) {
   }, patchHalfSide(d, await page.evaluate(() => window.stippler.stats().height)));
 }
 
+// One page per distance, opened at that view (moving one page's camera through the distances
+// stalled the refinement requests in this session: see docs/BENCHMARKS.md "Tone under zoom").
+// 320 x 320 (the C++ measurement draws 256 x 256): the blocks a view needs grow with its pixels.
 async function zoom(refine) {
-  // 320 x 320 (the C++ measurement draws 256 x 256): the blocks a view needs grow with its pixels.
-  const page = await newPage(stack.browser, { width: 320, height: 320 });
-  await page.goto(`${stack.base}/#/jobs/${id}?az=0&el=0&dist=6${refine ? '' : '&refine=0'}`);
-  await page.waitForFunction(() => window.stippler && (window.stippler.ready || window.stippler.error), null, { timeout: 120000 });
-  assert.equal(await page.evaluate(() => window.stippler.error), null);
-  const radius = await viewerRadius(page);
-  assert.ok(radius > 0.99 && radius < 2, `viewer radius ${radius}`);
   const out = [];
-  for (const d of DISTANCES) out.push({ d, ...(await inkAt(page, d, refine, radius)) });
-  assert.deepEqual(page.errors, []);
-  await page.close();
+  let radius = 0;
+  for (const d of DISTANCES) {
+    const page = await newPage(stack.browser, { width: 320, height: 320 });
+    const dist = radius ? d / radius : 6;
+    await page.goto(`${stack.base}/#/jobs/${id}?az=0&el=0&dist=${dist}${refine ? '' : '&refine=0'}`);
+    await page.waitForFunction(() => window.stippler && (window.stippler.ready || window.stippler.error), null, { timeout: 120000 });
+    assert.equal(await page.evaluate(() => window.stippler.error), null);
+    if (!radius) {
+      radius = await viewerRadius(page);
+      assert.ok(radius > 0.99 && radius < 2, `viewer radius ${radius}`);
+    }
+    out.push({ d, ...(await inkAt(page, d, refine, radius)) });
+    assert.deepEqual(page.errors, []);
+    await page.close();
+  }
   return out;
 }
 
