@@ -4,6 +4,7 @@ import { problemFromResponse, type ApiClient } from '../api';
 import { decodeTileInWorker } from '../draco/client';
 import type { DecodedHierarchy } from '../draco/decode';
 import type { StippleRenderer } from '../viewer/renderer';
+import { openRefineStream } from './refine_stream_open';
 import { DEFAULT_BUDGET, TileStreamer } from './streamer';
 import { parseTileIndex, type Vec3 } from './tile_index';
 
@@ -53,7 +54,7 @@ export function serializeTileOptions(o: TileOptions, q: URLSearchParams): void {
 // built before tiles existed, or with --no-tiles) so the caller reads hierarchy.drc instead.
 // root.drc is requested together with index.json (its name is fixed), so the first stipple waits
 // for the slower of the two, not for both in a row; it is checked against the index on arrival.
-export async function openTileStream(api: ApiClient, id: string, budget: number): Promise<TileStreamer | null> {
+export async function openTileStream(api: ApiClient, id: string, budget: number, refine = true): Promise<TileStreamer | null> {
   const base = `/v1/jobs/${encodeURIComponent(id)}/tiles/`;
   const fetchTile = async (e: { file: string }, signal: AbortSignal) => {
     const r = await fetch(api.url(`${base}${e.file}`), { signal });
@@ -83,5 +84,6 @@ export async function openTileStream(api: ApiClient, id: string, budget: number)
   }
   const s = new TileStreamer(index, fetchTile, decodeTileInWorker, budget);
   await s.loadRoot(await root);
+  if (refine) void openRefineStream(api, id, s); // finer levels on demand, when the server offers them
   return s;
 }
