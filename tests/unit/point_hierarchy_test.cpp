@@ -127,21 +127,41 @@ TEST(PointHierarchy, LevelCountsShrinkCoarsewardAndTotalMatchesTarget) {
   }
 }
 
+bool same(const PointHierarchy& x, const PointHierarchy& y) {
+  return x.size() == y.size() &&
+         std::memcmp(x.position.data(), y.position.data(), x.size() * 12) == 0 &&
+         std::memcmp(x.normal.data(), y.normal.data(), x.size() * 12) == 0 &&
+         std::memcmp(x.radius.data(), y.radius.data(), x.size() * 4) == 0 &&
+         std::memcmp(x.uv.data(), y.uv.data(), x.size() * 8) == 0 && x.face == y.face &&
+         x.level == y.level;
+}
+
 TEST(PointHierarchy, OutputIsByteIdenticalForOneTwoAndFourThreads) {
   const TriangleMesh m = test::make_torus(1.0, 0.4, 48, 24);
   const Built a = build(m, 4000, 1), b = build(m, 4000, 2), c = build(m, 4000, 4);
-  auto same = [](const PointHierarchy& x, const PointHierarchy& y) {
-    return x.size() == y.size() &&
-           std::memcmp(x.position.data(), y.position.data(), x.size() * 12) == 0 &&
-           std::memcmp(x.normal.data(), y.normal.data(), x.size() * 12) == 0 &&
-           std::memcmp(x.radius.data(), y.radius.data(), x.size() * 4) == 0 &&
-           std::memcmp(x.uv.data(), y.uv.data(), x.size() * 8) == 0 && x.face == y.face &&
-           x.level == y.level;
-  };
   EXPECT_TRUE(same(a.result.points, b.result.points));
   EXPECT_TRUE(same(a.result.points, c.result.points));
   const Built d = build(m, 4000, 2, 2);
   EXPECT_FALSE(same(a.result.points, d.result.points)) << "the seed must matter";
+}
+
+// Issue 14 (memory): the overload that consumes the working mesh and the patch hierarchy frees
+// their geometry, adjacency and levels, and gives the same points bit for bit.
+TEST(PointHierarchy, ConsumingBuildFreesItsInputsAndGivesTheSameBytes) {
+  for (int64_t points : {int64_t(40), int64_t(3000)}) {  // a tiny build and a multi-level one
+    Built a = build(test::make_torus(1.0, 0.4, 48, 24), points, 2);
+    PointHierarchyParams hp;
+    hp.target_points = points;
+    hp.threads = 2;
+    const size_t nt = a.sub.mesh.triangles.size();
+    const PointHierarchyResult r =
+        build_point_hierarchy(std::move(a.sub.mesh), std::move(a.patches), a.input, hp);
+    EXPECT_TRUE(same(a.result.points, r.points)) << points;
+    EXPECT_EQ(r.levels.size(), a.result.levels.size());
+    EXPECT_TRUE(a.sub.mesh.positions.empty() && a.sub.mesh.triangles.empty());  // NOLINT
+    EXPECT_EQ(a.sub.mesh.input_face.size(), nt);                                // NOLINT
+    EXPECT_TRUE(a.patches.levels.empty() && a.patches.edge_neighbour.empty());  // NOLINT
+  }
 }
 
 // Bounds from measurements with margin: icosphere(5), 20,000 points, seeds 1-3 measured

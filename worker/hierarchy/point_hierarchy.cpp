@@ -1,6 +1,7 @@
 #include "hierarchy/point_hierarchy.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -148,6 +149,9 @@ struct LevelContext {
   bool tiny = false;
   OccupiedPatches occupied;
   std::vector<uint8_t> excluded_top;  // top patches of parts below one point's share
+  // The finest level of a consuming build (one attempt): the patch levels are freed once its
+  // tokens have their start locations, before the polish, the stage's memory peak.
+  PatchHierarchy* release_patches = nullptr;
 
   // Attempt 0 uses the level's own seeds; restarts of tiny levels use derived ones.
   uint64_t seed_for(uint64_t purpose, int attempt) const {
@@ -239,6 +243,7 @@ Attempt run_attempt(const LevelContext& c, int attempt, PhaseClock& clock) {
     a.relaxation.token_node = std::move(placed.token_node);  // energy stays empty: skipped
   }
   a.loc = start_locations(c, a.relaxation.token_node, c.seed_for(kPurposeSpread, attempt));
+  if (c.release_patches) *c.release_patches = PatchHierarchy{};  // the polish does not read them
   clock.lap(2);
 
   PolishRequest rq;
@@ -291,7 +296,8 @@ LevelContext level_context(const PointHierarchyParams& p, const PatchHierarchy& 
                            const SurfaceWalker& walker, const FixedPoints& fixed,
                            const BoundaryWalls* walls, ThreadPool& pool, const LevelPlan& plan,
                            int j, double area) {
-  LevelContext c{p, patches, walker, fixed, walls, pool, 0, 0, 0, 0, 0, 0, 0, false, {}, {}};
+  LevelContext c{p, patches, walker, fixed, walls, pool, 0,  0,      0,
+                 0, 0,       0,      0,     false, {},   {}, nullptr};
   c.j = j;
   c.h = plan.k + j;
   c.g = graph_level_for(c.h, p.placement);
@@ -341,9 +347,27 @@ PointHierarchyParams paper_point_hierarchy_params(PointHierarchyParams p) {
   return p;
 }
 
-PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchHierarchy& patches,
-                                           const TriangleMesh& input, const PointHierarchyParams& p,
-                                           const std::function<void(double)>& progress) {
+namespace {
+
+// What build() may free as soon as it no longer reads it (both null: nothing is freed).
+struct Release {
+  SurfaceMesh* mesh = nullptr;
+  PatchHierarchy* patches = nullptr;
+};
+
+// Once the walker and the walls exist, the point stage reads only mesh.input_face and
+// mesh.corner_uv (map_to_input) and the patch levels (placement, relaxation).
+void release_geometry(const Release& r) {
+  if (r.mesh) {
+    std::vector<Vec3>().swap(r.mesh->positions);
+    std::vector<std::array<uint32_t, 3>>().swap(r.mesh->triangles);
+  }
+  if (r.patches) std::vector<uint32_t>().swap(r.patches->edge_neighbour);
+}
+
+PointHierarchyResult build(const SurfaceMesh& mesh, const PatchHierarchy& patches,
+                           const TriangleMesh& input, const PointHierarchyParams& p,
+                           const std::function<void(double)>& progress, const Release& release) {
   validate(mesh, patches, input, p);
   double area = 0;
   for (double a : patches.levels[0].area) area += a;
@@ -356,6 +380,7 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
   plan.part_fraction = part_fractions(patches);
   const std::vector<uint8_t> seams = seams_of_hidden_faces(mesh, input, patches.edge_neighbour);
   const BoundaryWalls walls(mesh, patches.edge_neighbour, &seams);
+  release_geometry(release);
   const int J = int(plan.prefix.size()) - 1;
   FixedPoints fixed;
   fixed.loc.reserve(size_t(p.target_points));
@@ -365,8 +390,9 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
   result.levels.resize(size_t(J + 1));
   for (int j = J; j >= 0; --j) {
     clock.lap(0);
-    const LevelContext c = level_context(p, patches, walker, fixed,
-                                         p.polish.walls ? &walls : nullptr, pool, plan, j, area);
+    LevelContext c = level_context(p, patches, walker, fixed, p.polish.walls ? &walls : nullptr,
+                                   pool, plan, j, area);
+    if (j == 0 && !c.tiny) c.release_patches = release.patches;
     Attempt built = build_level(c, clock);
     clock.lap(3);
     fix_level(c, built.loc, fixed);
@@ -380,6 +406,8 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
     if (progress) progress(std::min(1.0, double(fixed.pos.size()) / double(p.target_points)));
   }
 
+  if (release.patches)
+    *release.patches = PatchHierarchy{};  // (tiny builds) nothing below reads them
   clock.lap(0);
   const OrderResult order = order_points(fixed.level, fixed.radius);
   result.points =
@@ -387,6 +415,20 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
   if (clock.on) std::fprintf(stderr, "hierarchy: %lld radii clamped\n", (long long)order.clamped);
   clock.lap(5);
   return result;
+}
+
+}  // namespace
+
+PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchHierarchy& patches,
+                                           const TriangleMesh& input, const PointHierarchyParams& p,
+                                           const std::function<void(double)>& progress) {
+  return build(mesh, patches, input, p, progress, {});
+}
+
+PointHierarchyResult build_point_hierarchy(SurfaceMesh&& mesh, PatchHierarchy&& patches,
+                                           const TriangleMesh& input, const PointHierarchyParams& p,
+                                           const std::function<void(double)>& progress) {
+  return build(mesh, patches, input, p, progress, {&mesh, &patches});
 }
 
 }  // namespace stipple

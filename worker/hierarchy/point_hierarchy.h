@@ -67,6 +67,16 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
                                            const PointHierarchyParams& p = {},
                                            const std::function<void(double)>& progress = {});
 
+// The same build and the same bytes, for a caller done with `mesh` and `patches` (the pipeline):
+// they are consumed to lower the peak memory (issue 14). The working mesh's positions and
+// triangles and the patch edge adjacency are freed once the surface walker and the boundary walls
+// hold their own copies (before the first point level), and the patch levels after the last point
+// level; `mesh` keeps input_face and corner_uv, `patches` is left empty.
+PointHierarchyResult build_point_hierarchy(SurfaceMesh&& mesh, PatchHierarchy&& patches,
+                                           const TriangleMesh& input,
+                                           const PointHierarchyParams& p = {},
+                                           const std::function<void(double)>& progress = {});
+
 // The subdivision policy: the largest working face area for a target point count (passed to
 // subdivide() as max_face_area): one working face per point, or faces_per_point (> 0) of them.
 // Throws InvalidInput if surface_area <= 0, target_points < 1 or faces_per_point <= 0.

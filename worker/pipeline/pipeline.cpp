@@ -3,6 +3,7 @@
 #include <chrono>
 #include <string>
 #include <system_error>
+#include <utility>
 #include <vector>
 
 #include "baseline/simplification_hierarchy.h"
@@ -108,8 +109,9 @@ PointHierarchy run_graph_method(const LoadResult& loaded, const JobOptions& opti
   hp.seed = options.seed;
   hp.threads = options.threads;
   if (paper) hp = paper_point_hierarchy_params(hp);
-  PointHierarchyResult built =
-      build_point_hierarchy(sub.mesh, patches, loaded.mesh, hp, [&](double f) { clock.report(f); });
+  // Consumed: the point stage frees what it no longer reads (lower peak memory, same bytes).
+  PointHierarchyResult built = build_point_hierarchy(
+      std::move(sub.mesh), std::move(patches), loaded.mesh, hp, [&](double f) { clock.report(f); });
   nlohmann::json levels = nlohmann::json::array();
   for (const LevelStats& l : built.levels) {
     levels.push_back({{"level", l.level},
