@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <memory>
 #include <string>
 
 #include "errors/errors.h"
@@ -375,7 +376,8 @@ PointHierarchyResult build(const SurfaceMesh& mesh, const PatchHierarchy& patche
 
   PhaseClock clock;
   ThreadPool pool(p.threads);
-  const SurfaceWalker walker(mesh, &patches.edge_neighbour);
+  auto walker_owner = std::make_unique<const SurfaceWalker>(mesh, &patches.edge_neighbour);
+  const SurfaceWalker& walker = *walker_owner;
   LevelPlan plan = plan_levels(patches, p.target_points);
   plan.part_fraction = part_fractions(patches);
   const std::vector<uint8_t> seams = seams_of_hidden_faces(mesh, input, patches.edge_neighbour);
@@ -409,9 +411,12 @@ PointHierarchyResult build(const SurfaceMesh& mesh, const PatchHierarchy& patche
   if (release.patches)
     *release.patches = PatchHierarchy{};  // (tiny builds) nothing below reads them
   clock.lap(0);
+  std::vector<Vec3>().swap(fixed.pos);  // dead: the mapping starts from fixed.loc
+  PointHierarchy mapped = map_to_input(walker, mesh, input, fixed.loc, pool);
+  walker_owner.reset();  // the last reader of the walker (88 B per working triangle)
+  std::vector<SurfaceLocation>().swap(fixed.loc);
   const OrderResult order = order_points(fixed.level, fixed.radius);
-  result.points =
-      gather_in_order(map_to_input(walker, mesh, input, fixed.loc, pool), fixed.level, order);
+  result.points = gather_in_order(mapped, fixed.level, order);
   if (clock.on) std::fprintf(stderr, "hierarchy: %lld radii clamped\n", (long long)order.clamped);
   clock.lap(5);
   return result;

@@ -59,6 +59,7 @@ SurfaceWalker::SurfaceWalker(const SurfaceMesh& mesh, const std::vector<uint32_t
   }
   mean_edge = n ? mean_edge / double(n) : 1.0;
   ext_of_int_ = spatial_order(centroid, 4 * mean_edge);
+  std::vector<Vec3>().swap(centroid);  // 24 B per triangle less at the peak of the walker's build
   int_of_ext_.resize(n);
   for (size_t i = 0; i < n; ++i) int_of_ext_[ext_of_int_[i]] = uint32_t(i);
 
