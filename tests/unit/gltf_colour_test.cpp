@@ -14,6 +14,7 @@
 #include "colour_assets.h"
 #include "errors/errors.h"
 #include "format/hierarchy_draco.h"
+#include "gltf_validator.h"
 #include "gltf_writer.h"
 #include "mesh_generators.h"
 #include "preview/stipple_renderer.h"
@@ -350,10 +351,7 @@ TEST(GltfColourTone, SceneWithoutMaterialColourKeepsItsBytes) {
 
 // The coloured assets pass the Khronos validator with 0 errors.
 TEST(GltfColourAssets, PassTheKhronosValidator) {
-  const std::string node = STIPPLE_NODE_BIN;
-  const fs::path web = STIPPLE_WEB_CLIENT;
-  if (node.empty() || !fs::exists(web / "node_modules" / "gltf-validator"))
-    GTEST_SKIP() << "node or web_client/node_modules/gltf-validator missing (npm ci in web_client)";
+  if (!test::gltf_validator_available()) GTEST_SKIP() << test::kNoGltfValidator;
   const fs::path d = temp_dir("validator");
   GltfDoc data = textured_plane();
   data.json["images"][0] = {{"uri", data_uri("image/png", half_png())}};
@@ -366,13 +364,9 @@ TEST(GltfColourAssets, PassTheKhronosValidator) {
   write_text(d / "data_uri.gltf", data.to_gltf());
   write_bytes(d / "transformed.glb", transformed.to_glb());
   write_bytes(d / "color0.glb", coloured_plane().to_glb());
-  std::string cmd = "'" + node + "' '" STIPPLE_VALIDATE_GLTF "' '" + web.string() + "'";
-  for (const char* f : {"textured.glb", "data_uri.gltf", "transformed.glb", "color0.glb"})
-    cmd += " '" + (d / f).string() + "'";
-  cmd += " > '" + (d / "report.txt").string() + "' 2>&1";
-  const int status = std::system(cmd.c_str());
-  std::ifstream report(d / "report.txt");
-  const std::string text((std::istreambuf_iterator<char>(report)), {});
+  const auto [status, text] = test::validate_gltf(
+      {d / "textured.glb", d / "data_uri.gltf", d / "transformed.glb", d / "color0.glb"},
+      d / "report.txt");
   EXPECT_EQ(status, 0) << text;
   for (const char* f : {"textured.glb: 0 errors", "data_uri.gltf: 0 errors",
                         "transformed.glb: 0 errors", "color0.glb: 0 errors"})

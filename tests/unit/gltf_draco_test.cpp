@@ -14,6 +14,7 @@
 #include "errors/errors.h"
 #include "gltf_draco_doc.h"
 #include "gltf_test_scenes.h"
+#include "gltf_validator.h"
 #include "sanitizer_factor.h"
 #include "scene/gltf_reader.h"
 #include "scene/scene_eval.h"
@@ -186,10 +187,7 @@ TEST(GltfDraco, CompressedTriangleStripIsUnsupported) {
 
 // The Draco twins pass the Khronos validator with 0 errors.
 TEST(GltfDraco, TwinsPassTheKhronosValidator) {
-  const std::string node = STIPPLE_NODE_BIN;
-  const std::filesystem::path web = STIPPLE_WEB_CLIENT;
-  if (node.empty() || !std::filesystem::exists(web / "node_modules" / "gltf-validator"))
-    GTEST_SKIP() << "node or web_client/node_modules/gltf-validator missing (npm ci in web_client)";
+  if (!test::gltf_validator_available()) GTEST_SKIP() << test::kNoGltfValidator;
   const auto dir = test::fresh_temp_dir("gltf_draco", "validator");
   test::DracoDocParams seq;
   seq.sequential = true;
@@ -198,13 +196,8 @@ TEST(GltfDraco, TwinsPassTheKhronosValidator) {
   test::write_bytes(dir / "heartbeat.glb",
                     test::draco_compressed(test::make_heartbeat(), seq).to_glb());
   test::write_bytes(dir / "three.glb", test::draco_compressed(test::make_static_three()).to_glb());
-  std::string cmd = "'" + node + "' '" STIPPLE_VALIDATE_GLTF "' '" + web.string() + "'";
-  for (const char* f : {"cylinder.glb", "heartbeat.glb", "three.glb"})
-    cmd += " '" + (dir / f).string() + "'";
-  cmd += " > '" + (dir / "report.txt").string() + "' 2>&1";
-  const int status = std::system(cmd.c_str());
-  std::ifstream report(dir / "report.txt");
-  const std::string text((std::istreambuf_iterator<char>(report)), {});
+  const auto [status, text] = test::validate_gltf(
+      {dir / "cylinder.glb", dir / "heartbeat.glb", dir / "three.glb"}, dir / "report.txt");
   EXPECT_EQ(status, 0) << text;
   EXPECT_NE(text.find("cylinder.glb: 0 errors"), std::string::npos) << text;
   std::filesystem::remove_all(dir);

@@ -17,6 +17,7 @@
 
 #include "errors/errors.h"
 #include "gltf_test_scenes.h"
+#include "gltf_validator.h"
 #include "sanitizer_factor.h"
 
 namespace stipple {
@@ -285,10 +286,7 @@ TEST(GltfReader, RefusesTruncatedAndNonJsonInput) {
 
 // The well-formed assets pass the Khronos validator with 0 errors.
 TEST(GltfAssets, PassTheKhronosValidator) {
-  const std::string node = STIPPLE_NODE_BIN;
-  const std::filesystem::path web = STIPPLE_WEB_CLIENT;
-  if (node.empty() || !std::filesystem::exists(web / "node_modules" / "gltf-validator"))
-    GTEST_SKIP() << "node or web_client/node_modules/gltf-validator missing (npm ci in web_client)";
+  if (!test::gltf_validator_available()) GTEST_SKIP() << test::kNoGltfValidator;
   const auto dir = temp_dir("assets");
   test::write_bytes(dir / "cylinder.glb", test::make_bending_cylinder().to_glb());
   test::write_text(dir / "cylinder.gltf", test::make_bending_cylinder().to_gltf());
@@ -297,14 +295,11 @@ TEST(GltfAssets, PassTheKhronosValidator) {
   test::write_bytes(dir / "keyed_triangle.glb", test::make_keyed_triangle().to_glb());
   test::write_bytes(dir / "strip_and_fan.glb", test::make_strip_and_fan().to_glb());
   test::write_bytes(dir / "inflating_sphere.glb", test::make_inflating_sphere().to_glb());
-  std::string cmd = "'" + node + "' '" STIPPLE_VALIDATE_GLTF "' '" + web.string() + "'";
+  std::vector<std::filesystem::path> files;
   for (const auto& f : {"cylinder.glb", "cylinder.gltf", "heartbeat.glb", "static_three.glb",
                         "keyed_triangle.glb", "strip_and_fan.glb", "inflating_sphere.glb"})
-    cmd += " '" + (dir / f).string() + "'";
-  cmd += " > '" + (dir / "report.txt").string() + "' 2>&1";
-  const int status = std::system(cmd.c_str());
-  std::ifstream report(dir / "report.txt");
-  const std::string text((std::istreambuf_iterator<char>(report)), {});
+    files.push_back(dir / f);
+  const auto [status, text] = test::validate_gltf(files, dir / "report.txt");
   EXPECT_EQ(status, 0) << text;
   EXPECT_NE(text.find("heartbeat.glb: 0 errors"), std::string::npos) << text;
   EXPECT_NE(text.find("cylinder.glb: 0 errors, 0 warnings"), std::string::npos) << text;

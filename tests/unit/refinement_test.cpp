@@ -13,6 +13,7 @@
 #include <set>
 #include <tuple>
 
+#include "built_sphere.h"
 #include "errors/errors.h"
 #include "format/hierarchy_ply.h"
 #include "hierarchy/spacing.h"
@@ -22,27 +23,8 @@
 namespace stipple {
 namespace {
 
-struct Sphere {
-  std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / ("stipple_refinement_" + std::to_string(getpid()));
-  TriangleMesh mesh = test::make_icosphere(4);
-  PointHierarchy points;
-  Sphere() {
-    std::filesystem::create_directories(dir);
-    test::write_obj(mesh, dir / "sphere.obj");
-    JobOptions o;
-    o.points = 4000;
-    o.seed = 3;
-    run_pipeline({dir / "sphere.obj", dir / "build", false}, o);
-    points = read_hierarchy_ply(dir / "build" / "hierarchy.ply");
-  }
-  ~Sphere() {
-    std::error_code ec;
-    std::filesystem::remove_all(dir, ec);
-  }
-};
-Sphere& sphere() {
-  static Sphere s;
+test::BuiltSphere& sphere() {
+  static test::BuiltSphere s("stipple_refinement", 4000, 3);
   return s;
 }
 

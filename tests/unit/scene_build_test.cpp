@@ -14,6 +14,7 @@
 #include "errors/errors.h"
 #include "format/hierarchy_ply.h"
 #include "gltf_test_scenes.h"
+#include "gltf_validator.h"
 #include "mesh_generators.h"
 #include "scene/gltf_reader.h"
 #include "scene/scene_eval.h"
@@ -363,12 +364,9 @@ TEST(SceneBuild, ObjectsOptionNamingNoObjectFailsListingTheKnownOnesAndWritesNot
 
 // The scene.glb of every test scene passes the Khronos validator with 0 errors.
 TEST(SceneBuild, SceneGlbPassesTheKhronosValidator) {
-  const std::string node = STIPPLE_NODE_BIN;
-  const fs::path web = STIPPLE_WEB_CLIENT;
-  if (node.empty() || !fs::exists(web / "node_modules" / "gltf-validator"))
-    GTEST_SKIP() << "node or web_client/node_modules/gltf-validator missing (npm ci in web_client)";
+  if (!test::gltf_validator_available()) GTEST_SKIP() << test::kNoGltfValidator;
   const fs::path dir = temp_dir("validator");
-  std::string cmd = "'" + node + "' '" STIPPLE_VALIDATE_GLTF "' '" + web.string() + "'";
+  std::vector<fs::path> files;
   for (const auto& [name, doc] : {std::pair{"heart", test::make_heartbeat()},
                                   std::pair{"cylinder", test::make_bending_cylinder()},
                                   std::pair{"three", test::make_static_three()},
@@ -376,12 +374,9 @@ TEST(SceneBuild, SceneGlbPassesTheKhronosValidator) {
     test::write_bytes(dir / (std::string(name) + ".glb"), doc.to_glb());
     build_scene(dir / (std::string(name) + ".glb"), dir / name, with_points(300, 1));
     fs::rename(dir / name / "scene.glb", dir / (std::string(name) + "_scene.glb"));
-    cmd += " '" + (dir / (std::string(name) + "_scene.glb")).string() + "'";
+    files.push_back(dir / (std::string(name) + "_scene.glb"));
   }
-  cmd += " > '" + (dir / "report.txt").string() + "' 2>&1";
-  const int status = std::system(cmd.c_str());
-  std::ifstream report(dir / "report.txt");
-  const std::string text((std::istreambuf_iterator<char>(report)), {});
+  const auto [status, text] = test::validate_gltf(files, dir / "report.txt");
   EXPECT_EQ(status, 0) << text;
   EXPECT_NE(text.find("heart_scene.glb: 0 errors"), std::string::npos) << text;
   EXPECT_NE(text.find("cylinder_scene.glb: 0 errors"), std::string::npos) << text;
