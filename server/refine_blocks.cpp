@@ -26,8 +26,7 @@ namespace fs = std::filesystem;
 }
 
 [[noreturn]] void fail_limit(std::string detail) {
-  throw HttpProblem(
-      make_problem(problems::by_type("/problems/limit-exceeded"), std::move(detail), 422));
+  throw HttpProblem(make_problem(problems::kLimitExceeded, std::move(detail), 422));
 }
 
 std::string slurp(const fs::path& p) {

@@ -271,6 +271,8 @@ TEST_F(ServerApiTest, EveryDocumentedRouteIsServed) {
     path = std::regex_replace(path, std::regex("\\{object\\}"), "0");
     // A tile of the job's tiled hierarchy (issue 13): its root tile exists.
     path = std::regex_replace(path, std::regex("\\{tile\\}"), "root.drc");
+    // A well-formed refinement block (issue 13): computed, empty, or a routed 404 off the grid.
+    path = std::regex_replace(path, std::regex("\\{block\\}"), "1-0-0-0.drc");
     httplib::Result r = method == "get"      ? cli.Get(path.c_str())
                         : method == "post"   ? cli.Post(path.c_str(), "", "model/obj")
                         : method == "delete" ? cli.Delete(path.c_str())
