@@ -1,6 +1,6 @@
 #pragma once
 // The fixture of the API integration tests (server_api_test, server_uploads_test): a server in
-// a temporary directory, meshes written by the test generators, upload-and-wait.
+// a temporary directory, meshes written by the test generators, upload-and-wait, problem checks.
 #include <gtest/gtest.h>
 
 #include "mesh_generators.h"
@@ -45,5 +45,16 @@ class ServerApiTest : public ::testing::Test {
   fs::path dir_;
   std::unique_ptr<ServerProcess> server_;
 };
+
+// GET `url` answers `status` as an application/problem+json whose "status" says the same.
+inline void expect_problem(httplib::Client& cli, const std::string& url, int status) {
+  auto r = cli.Get(url.c_str());
+  ASSERT_TRUE(r) << url;
+  EXPECT_EQ(r->status, status) << url << ": " << r->body;
+  EXPECT_EQ(r->get_header_value("Content-Type"), "application/problem+json") << url;
+  auto j = nlohmann::json::parse(r->body, nullptr, false);
+  ASSERT_FALSE(j.is_discarded()) << url;
+  EXPECT_EQ(j["status"], status) << url;
+}
 
 }  // namespace stipple::test

@@ -33,16 +33,6 @@ class ServerRefineTest : public ServerApiTest {
   }
 };
 
-void expect_problem(httplib::Client& c, const std::string& url, int status) {
-  auto r = c.Get(url.c_str());
-  ASSERT_TRUE(r) << url;
-  EXPECT_EQ(r->status, status) << url << ": " << r->body;
-  EXPECT_EQ(r->get_header_value("Content-Type"), "application/problem+json") << url;
-  auto j = nlohmann::json::parse(r->body, nullptr, false);
-  ASSERT_FALSE(j.is_discarded()) << url;
-  EXPECT_EQ(j["status"], status) << url;
-}
-
 std::string quoted_sha(const std::string& body) {
   std::string etag(1, '"');  // appended piecewise: GCC 12 warns falsely (-Wrestrict)
   etag.append(queue::sha256_hex(body)).push_back('"');

@@ -13,16 +13,6 @@ namespace {
 
 class ServerTilesTest : public ServerApiTest {};
 
-void expect_problem(httplib::Client& cli, const std::string& url, int status) {
-  auto r = cli.Get(url.c_str());
-  ASSERT_TRUE(r) << url;
-  EXPECT_EQ(r->status, status) << url << ": " << r->body;
-  EXPECT_EQ(r->get_header_value("Content-Type"), "application/problem+json") << url;
-  auto j = nlohmann::json::parse(r->body, nullptr, false);
-  ASSERT_FALSE(j.is_discarded()) << url;
-  EXPECT_EQ(j["status"], status) << url;
-}
-
 TEST_F(ServerTilesTest, TilesAreServedImmutableWithTheirHashAsEtagAndEqualTheCliBuild) {
   ServerProcess& s = start();
   const std::string mesh = mesh_file(make_icosphere(3), "sphere.obj");
