@@ -45,21 +45,7 @@ async function open(stack, id, query) {
 const settle = (page) => page.waitForFunction(() => (window.stippler.renderNow(), window.stippler.tiles().idle), null, { timeout: 600000, polling: 200 });
 
 // Mean rAF interval while the camera moves from distance a to b over `frames` frames.
-const animatedZoom = (page, a, b, frames) =>
-  page.evaluate(
-    ([a, b, frames, view]) =>
-      new Promise((resolve) => {
-        const t = [];
-        const step = (now) => {
-          t.push(now);
-          if (t.length > frames) return resolve((t[t.length - 1] - t[1]) / (t.length - 2));
-          window.stippler.setCamera({ ...view, distance: a * Math.pow(b / a, t.length / frames) });
-          requestAnimationFrame(step);
-        };
-        requestAnimationFrame(step);
-      }),
-    [a, b, frames, VIEW],
-  );
+const animatedZoom = (page, a, b, frames) => animatedZoomAt(page, a, b, frames, VIEW);
 
 if (process.argv[2] === '--import') await importedBench(process.argv.slice(3));
 const stack = await startStack();
@@ -180,7 +166,7 @@ function get(url) {
   return fetch(url).catch(() => fetch(url, { headers: { Connection: 'close' } }));
 }
 
-// animatedZoom with another view direction.
+// animatedZoom along any view direction (hoisted: used above).
 function animatedZoomAt(page, a, b, frames, view) {
   return page.evaluate(
     ([a, b, frames, view]) =>
