@@ -39,6 +39,22 @@ struct PointHierarchy {
   }
 };
 
+// Calls f(a_array, b_array) for every per-point array of two hierarchies, the same field of each,
+// in declaration order (position, normal, radius, level, face, uv, albedo, colour): the one list of
+// the fields for code that slices, joins or compares hierarchies whole. A and B are PointHierarchy,
+// const or not.
+template <class A, class B, class F>
+void for_each_point_array(A& a, B& b, F&& f) {
+  f(a.position, b.position);
+  f(a.normal, b.normal);
+  f(a.radius, b.radius);
+  f(a.level, b.level);
+  f(a.face, b.face);
+  f(a.uv, b.uv);
+  f(a.albedo, b.albedo);
+  f(a.colour, b.colour);
+}
+
 // What a client needs besides the points (Draco file metadata, stats).
 struct HierarchyInfo {
   std::vector<int64_t> level_counts;  // level_counts[l] = number of points with level l

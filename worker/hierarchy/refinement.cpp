@@ -264,17 +264,10 @@ RefinementResult build_refinement(const RefinementInput& input, const Refinement
 PointHierarchy append_refinement(const PointHierarchy& hierarchy,
                                  const PointHierarchy& refinement) {
   PointHierarchy out = hierarchy;
-  auto cat = [](auto& a, const auto& b) { a.insert(a.end(), b.begin(), b.end()); };
-  cat(out.position, refinement.position);
-  cat(out.normal, refinement.normal);
-  cat(out.radius, refinement.radius);
-  cat(out.level, refinement.level);
-  cat(out.face, refinement.face);
-  cat(out.uv, refinement.uv);
-  if (!hierarchy.albedo.empty() && refinement.albedo.size() == refinement.size()) {
-    cat(out.albedo, refinement.albedo);
-    cat(out.colour, refinement.colour);
-  } else {
+  for_each_point_array(out, refinement,
+                       [](auto& a, const auto& b) { a.insert(a.end(), b.begin(), b.end()); });
+  // Colour only when both have it for every point: a half-coloured hierarchy has none.
+  if (hierarchy.albedo.empty() || refinement.albedo.size() != refinement.size()) {
     out.albedo.clear();
     out.colour.clear();
   }

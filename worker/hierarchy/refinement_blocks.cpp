@@ -44,17 +44,9 @@ std::array<double, 3> centre(const std::array<double, 3>& lo, const std::array<d
 
 PointHierarchy suffix(const PointHierarchy& h, size_t first) {
   PointHierarchy out;
-  auto tail = [first](auto& dst, const auto& src) {
+  for_each_point_array(out, h, [first](auto& dst, const auto& src) {
     if (src.size() > first) dst.assign(src.begin() + ptrdiff_t(first), src.end());
-  };
-  tail(out.position, h.position);
-  tail(out.normal, h.normal);
-  tail(out.radius, h.radius);
-  tail(out.level, h.level);
-  tail(out.face, h.face);
-  tail(out.uv, h.uv);
-  tail(out.albedo, h.albedo);
-  tail(out.colour, h.colour);
+  });
   return out;
 }
 
