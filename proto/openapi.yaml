@@ -34,8 +34,8 @@ paths:
         makes retries safe: the same key returns the job it created (200).
         A Content-Length over --max-upload (default 512 MiB) is refused with 413 before the
         body is read.
-        A mesh with its files (OBJ + MTL + PNG/JPEG textures, issue 11) travels as one zip
-        archive: the raw body with Content-Type application/zip (or ?format=zip), or the `mesh`
+        A mesh with its files (OBJ + MTL + PNG/JPEG textures, issue 11; or a .gltf with its
+        .bin and images, built as a scene) travels as one zip archive: the raw body with Content-Type application/zip (or ?format=zip), or the `mesh`
         part with a `.zip` file name. The worker unpacks it with limits enforced while reading
         (1000 entries, 2 GiB, an entry expanding over 200 times); absolute names, `..`, symbolic
         links and duplicate names are refused, and so are names in the mesh or MTL that leave the

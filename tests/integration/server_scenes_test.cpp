@@ -2,6 +2,7 @@
 // a real worker through the CLI's build_scene, its scene files and per-object hierarchies are
 // served like any result; hostile glTF gets a problem naming the fault and the server goes on.
 #include "api_fixture.h"
+#include "colour_assets.h"
 #include "gltf_test_scenes.h"
 #include "mesh_generators.h"
 
@@ -94,6 +95,25 @@ TEST_F(ServerApiTest, ObjUploadsOfSeveralGroupsBuildAsScenesAsInTheCli) {
   ASSERT_EQ(one["status"], "succeeded") << one.dump();
   EXPECT_EQ(one["result"]["files"].count("hierarchy.drc"), 1u) << one.dump();
   EXPECT_EQ(one["result"]["files"].count("scene.json"), 0u) << one.dump();
+}
+
+// Issue 11's follow-up: a .gltf with its buffer beside it, uploaded as one .zip, is a scene.
+TEST_F(ServerApiTest, ZippedGltfWithItsFilesBuildsAsAScene) {
+  ServerProcess& s = start();
+  auto cli = s.client();
+  const GltfDoc heart = make_heartbeat();
+  const std::filesystem::path zip = dir_ / "heart.zip";
+  write_zip(zip, {{"model/heart.gltf", heart.to_gltf("heart.bin")},
+                  {"model/heart.bin", std::string(heart.bin.begin(), heart.bin.end())}});
+  std::ifstream in(zip, std::ios::binary);
+  nlohmann::json job = build(std::string((std::istreambuf_iterator<char>(in)), {}), "heart.zip",
+                             R"({"points":1500})");
+  ASSERT_EQ(job["status"], "succeeded") << job.dump();
+  nlohmann::json scene;
+  ASSERT_NO_FATAL_FAILURE(get_scene_index(cli, "/v1/jobs/" + job["id"].get<std::string>(), scene));
+  ASSERT_EQ(scene["objects"].size(), 2u);
+  EXPECT_EQ(scene["objects"][1]["name"], "heart");
+  EXPECT_EQ(job["result"]["files"].count("objects/1/hierarchy.drc"), 1u) << job.dump();
 }
 
 TEST_F(ServerApiTest, RawGltfBodiesTakeTheFormatFromTheGltfContentType) {

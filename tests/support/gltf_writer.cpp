@@ -39,7 +39,8 @@ int components(const std::string& type) {
 GltfDoc::GltfDoc() {
   json = {{"asset", {{"version", "2.0"}, {"generator", "stippler tests"}}},
           {"scene", 0},
-          {"scenes", nlohmann::json::array({nlohmann::json::object({{"nodes", nlohmann::json::array()}})})},
+          {"scenes",
+           nlohmann::json::array({nlohmann::json::object({{"nodes", nlohmann::json::array()}})})},
           {"nodes", nlohmann::json::array()},
           {"meshes", nlohmann::json::array()},
           {"accessors", nlohmann::json::array()},
@@ -112,9 +113,10 @@ void GltfDoc::add_channel(nlohmann::json& animation, int node, const std::string
   const int out = add_floats(values, value_type, 0, false);
   if (!animation.contains("samplers")) animation["samplers"] = nlohmann::json::array();
   if (!animation.contains("channels")) animation["channels"] = nlohmann::json::array();
-  animation["samplers"].push_back({{"input", in}, {"output", out}, {"interpolation", interpolation}});
-  animation["channels"].push_back(
-      {{"sampler", animation["samplers"].size() - 1}, {"target", {{"node", node}, {"path", path}}}});
+  animation["samplers"].push_back(
+      {{"input", in}, {"output", out}, {"interpolation", interpolation}});
+  animation["channels"].push_back({{"sampler", animation["samplers"].size() - 1},
+                                   {"target", {{"node", node}, {"path", path}}}});
 }
 
 void GltfDoc::set_scene_roots(const std::vector<int>& roots) { json["scenes"][0]["nodes"] = roots; }
@@ -155,10 +157,12 @@ std::vector<uint8_t> GltfDoc::to_glb() const {
   return out;
 }
 
-std::string GltfDoc::to_gltf() const {
+std::string GltfDoc::to_gltf(const std::string& buffer_uri) const {
   nlohmann::json j = json;
-  j["buffers"] = nlohmann::json::array({nlohmann::json::object(
-      {{"byteLength", bin.size()}, {"uri", "data:application/octet-stream;base64," + base64(bin)}})});
+  const std::string uri =
+      buffer_uri.empty() ? "data:application/octet-stream;base64," + base64(bin) : buffer_uri;
+  j["buffers"] =
+      nlohmann::json::array({nlohmann::json::object({{"byteLength", bin.size()}, {"uri", uri}})});
   return j.dump();
 }
 

@@ -44,7 +44,8 @@ struct GltfDoc {
   int add_image(const std::string& bytes, const std::string& mime_type);
 
   std::vector<uint8_t> to_glb() const;
-  std::string to_gltf() const;  // the buffer as a base64 data: URI
+  // The buffer as a base64 data: URI, or, given a buffer_uri, as that file (write `bin` there).
+  std::string to_gltf(const std::string& buffer_uri = {}) const;
 };
 
 // "data:<mime_type>;base64,..." of `bytes`.

@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <fstream>
 
+#include "colour_assets.h"
 #include "errors/errors.h"
 #include "format/hierarchy_ply.h"
 #include "gltf_test_scenes.h"
@@ -91,6 +92,39 @@ TEST(SceneBuild, SameInputAndSeedGiveTheSameBytes) {
   };
   for (const char* f : {"objects/0/hierarchy.drc", "objects/1/hierarchy.drc", "scene.glb"})
     EXPECT_EQ(bytes(dir / "a" / f), bytes(dir / "b" / f)) << f;
+  fs::remove_all(dir);
+}
+
+// A glTF with its buffer in a file of a subfolder (a user's export), loose and zipped.
+TEST(SceneBuild, GltfWithItsFilesInAZipBuildsTheSameSceneAsTheLooseFiles) {
+  const fs::path dir = temp_dir("zip");
+  const test::GltfDoc heart = test::make_heartbeat();
+  fs::create_directories(dir / "loose" / "data");
+  test::write_text(dir / "loose" / "heart.gltf", heart.to_gltf("data/heart%20beat.bin"));
+  test::write_bytes(dir / "loose" / "data" / "heart beat.bin", heart.bin);
+  test::write_zip(dir / "heart.zip", test::folder_entries(dir / "loose"));
+  EXPECT_TRUE(is_scene_file(dir / "heart.zip"));
+  test::write_zip(dir / "mesh.zip", {{"m.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"}});
+  EXPECT_FALSE(is_scene_file(dir / "mesh.zip"));  // an OBJ in a zip stays one mesh
+  build_scene(dir / "loose" / "heart.gltf", dir / "a", with_points(1500, 1));
+  build_scene(dir / "heart.zip", dir / "b", with_points(1500, 1));
+  auto bytes = [](const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), {});
+  };
+  for (const char* f :
+       {"objects/0/hierarchy.drc", "objects/1/hierarchy.drc", "scene.glb", "scene.json"})
+    EXPECT_EQ(bytes(dir / "a" / f), bytes(dir / "b" / f)) << f;
+  // A missing buffer names the archive and the entry's URI, not the extraction folder.
+  test::write_zip(dir / "broken.zip", {{"heart.gltf", heart.to_gltf("data/gone.bin")}});
+  try {
+    build_scene(dir / "broken.zip", dir / "c", with_points(1500, 1));
+    ADD_FAILURE() << "no error";
+  } catch (const InvalidInput& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.rfind((dir / "broken.zip").string() + ": heart.gltf", 0), 0u) << m;
+    EXPECT_EQ(m.find("stipple-zip-"), std::string::npos) << m;
+  }
   fs::remove_all(dir);
 }
 

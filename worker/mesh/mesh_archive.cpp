@@ -1,5 +1,6 @@
 #include "mesh/mesh_archive.h"
 
+#include <stdlib.h>
 #include <sys/stat.h>
 #include <zip.h>
 
@@ -9,6 +10,8 @@
 #include <memory>
 #include <set>
 #include <string>
+#include <string_view>
+#include <system_error>
 #include <vector>
 
 #include "errors/errors.h"
@@ -25,6 +28,59 @@ struct ZipCloser {
 };
 struct ZipFileCloser {
   void operator()(zip_file_t* f) const { zip_fclose(f); }
+};
+
+bool is_model_name(const std::string& name) {
+  std::string ext = fs::path(name).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return char(std::tolower(c)); });
+  if (ext.size() < 2) return false;
+  const std::string_view format = std::string_view(ext).substr(1);
+  return mesh_format_named(format).has_value() || is_scene_format(format);
+}
+
+// The model among the archive's file names: the only one in the top-most folder holding any; ""
+// and `problem` set when there is none or that folder holds several.
+std::string pick_model(const std::vector<std::string>& files, std::string& problem) {
+  std::vector<std::string> models;
+  for (const std::string& f : files)
+    if (is_model_name(f)) models.push_back(f);
+  if (models.empty()) {
+    problem = "holds no mesh (an obj, ply, stl, off, gltf or glb file)";
+    return {};
+  }
+  auto depth = [](const std::string& s) { return std::count(s.begin(), s.end(), '/'); };
+  const auto top = depth(*std::min_element(models.begin(), models.end(),
+                                           [&](auto& a, auto& b) { return depth(a) < depth(b); }));
+  std::vector<std::string> at_top;
+  for (const auto& m : models)
+    if (depth(m) == top) at_top.push_back(m);
+  if (at_top.size() > 1) {
+    problem = "holds " + std::to_string(at_top.size()) + " meshes in one folder ('" +
+              excerpt(at_top[0], 60) + "', '" + excerpt(at_top[1], 60) + "'): which one is meant?";
+    return {};
+  }
+  return at_top[0];
+}
+
+// A private temporary folder, removed with everything in it when this goes out of scope.
+class TempFolder {
+ public:
+  TempFolder() {
+    std::string tmpl = (fs::temp_directory_path() / "stipple-zip-XXXXXX").string();
+    if (!::mkdtemp(tmpl.data())) throw Internal("cannot create a temporary folder for a zip");
+    path_ = tmpl;
+  }
+  ~TempFolder() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  TempFolder(const TempFolder&) = delete;
+  TempFolder& operator=(const TempFolder&) = delete;
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
 };
 
 class Extractor {
@@ -123,24 +179,10 @@ class Extractor {
   }
 
   fs::path pick_mesh() const {
-    std::vector<std::string> meshes;
-    for (const std::string& f : files_) {
-      std::string ext = fs::path(f).extension().string();
-      std::transform(ext.begin(), ext.end(), ext.begin(),
-                     [](unsigned char c) { return char(std::tolower(c)); });
-      if (ext.size() > 1 && mesh_format_named(std::string_view(ext).substr(1))) meshes.push_back(f);
-    }
-    if (meshes.empty()) refuse("holds no mesh (" + std::string(kMeshFormatNames) + " file)");
-    auto depth = [](const std::string& s) { return std::count(s.begin(), s.end(), '/'); };
-    const auto top = depth(*std::min_element(
-        meshes.begin(), meshes.end(), [&](auto& a, auto& b) { return depth(a) < depth(b); }));
-    std::vector<std::string> at_top;
-    for (const auto& m : meshes)
-      if (depth(m) == top) at_top.push_back(m);
-    if (at_top.size() > 1)
-      refuse("holds " + std::to_string(at_top.size()) + " meshes in one folder ('" +
-             excerpt(at_top[0], 60) + "', '" + excerpt(at_top[1], 60) + "'): which one is meant?");
-    return dir_ / at_top[0];
+    std::string problem;
+    const std::string model = pick_model(files_, problem);
+    if (model.empty()) refuse(problem);
+    return dir_ / model;
   }
 
   const fs::path& archive_;
@@ -157,6 +199,37 @@ class Extractor {
 fs::path extract_mesh_archive(const fs::path& archive, const fs::path& dir,
                               const ArchiveParams& params) {
   return Extractor(archive, dir, params).run();
+}
+
+std::string archive_model_name(const fs::path& archive) {
+  int err = 0;
+  std::unique_ptr<zip_t, ZipCloser> zip(zip_open(archive.c_str(), ZIP_RDONLY, &err));
+  if (!zip) return {};
+  const zip_int64_t n = zip_get_num_entries(zip.get(), 0);
+  if (n < 0 || uint64_t(n) > ArchiveParams{}.max_entries) return {};
+  std::vector<std::string> files;
+  for (zip_uint64_t i = 0; i < zip_uint64_t(n); ++i) {
+    const char* name = zip_get_name(zip.get(), i, 0);
+    if (name && *name && std::string_view(name).back() != '/') files.emplace_back(name);
+  }
+  std::string problem;
+  return pick_model(files, problem);
+}
+
+void with_extracted_model(const fs::path& archive, const ArchiveParams& params,
+                          const std::function<void(const fs::path& model)>& fn) {
+  TempFolder tmp;
+  const fs::path model = extract_mesh_archive(archive, tmp.path(), params);
+  try {
+    fn(model);
+  } catch (const InvalidInput& e) {
+    // Name the archive and the entry, not our temporary folder.
+    std::string m = e.what();
+    const std::string dir = tmp.path().string() + "/";
+    for (size_t at = m.find(dir); at != std::string::npos; at = m.find(dir))
+      m.replace(at, dir.size(), "");
+    throw InvalidInput(archive.string() + ": " + m);
+  }
 }
 
 }  // namespace stipple::mesh_input

@@ -209,43 +209,15 @@ bool is_zip(const fs::path& path) {
   return ext == ".zip";
 }
 
-// A private temporary folder, removed with everything in it when this goes out of scope.
-class TempFolder {
- public:
-  TempFolder() {
-    std::string tmpl = (fs::temp_directory_path() / "stipple-zip-XXXXXX").string();
-    if (!::mkdtemp(tmpl.data())) throw Internal("cannot create a temporary folder for a zip");
-    path_ = tmpl;
-  }
-  ~TempFolder() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempFolder(const TempFolder&) = delete;
-  TempFolder& operator=(const TempFolder&) = delete;
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
 }  // namespace
 
 LoadResult load_mesh(const fs::path& path, const LoadParams& params) {
   if (is_zip(path)) {
     checked_size(path, params);
-    TempFolder tmp;
-    const fs::path mesh = mesh_input::extract_mesh_archive(path, tmp.path(), params.archive);
-    try {
-      return load_mesh(mesh, params);
-    } catch (const InvalidInput& e) {
-      // Name the archive and the entry, not our temporary folder.
-      std::string m = e.what();
-      const std::string dir = tmp.path().string() + "/";
-      for (size_t at = m.find(dir); at != std::string::npos; at = m.find(dir))
-        m.replace(at, dir.size(), "");
-      throw InvalidInput(path.string() + ": " + m);
-    }
+    std::optional<LoadResult> r;
+    mesh_input::with_extracted_model(path, params.archive,
+                                     [&](const fs::path& mesh) { r = load_mesh(mesh, params); });
+    return std::move(*r);
   }
   const Format format = format_of(path);
   const uint64_t size = checked_size(path, params);

@@ -56,7 +56,10 @@ UvTransform uv_transform(const tinygltf::TextureInfo& info, std::string_view nam
   return t;
 }
 
-// "%20" and the like decoded (glTF URIs are URI references); malformed escapes are kept as is.
+bool is_white(const std::array<float, 3>& c) { return c[0] == 1 && c[1] == 1 && c[2] == 1; }
+
+}  // namespace
+
 std::string percent_decoded(const std::string& uri) {
   std::string out;
   for (size_t i = 0; i < uri.size(); ++i) {
@@ -74,10 +77,6 @@ std::string percent_decoded(const std::string& uri) {
   }
   return out;
 }
-
-bool is_white(const std::array<float, 3>& c) { return c[0] == 1 && c[1] == 1 && c[2] == 1; }
-
-}  // namespace
 
 ColourReader::ColourReader(const tinygltf::Model& m, std::string_view name,
                            const GltfReadParams& params)

@@ -3,9 +3,13 @@
 // replaced by callbacks that open nothing.
 #include <algorithm>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
 
 #include <nlohmann/json.hpp>
 
+#include "mesh/asset_path.h"
 #include "scene/gltf_internal.h"
 
 namespace stipple::gltf_detail {
@@ -37,9 +41,12 @@ void check_depth(std::string_view json, int max_depth, std::string_view name) {
   bool in_string = false, escaped = false;
   for (char c : json) {
     if (in_string) {
-      if (escaped) escaped = false;
-      else if (c == '\\') escaped = true;
-      else if (c == '"') in_string = false;
+      if (escaped)
+        escaped = false;
+      else if (c == '\\')
+        escaped = true;
+      else if (c == '"')
+        in_string = false;
     } else if (c == '"') {
       in_string = true;
     } else if (c == '[' || c == '{') {
@@ -58,7 +65,8 @@ struct GlbChunks {
 
 GlbChunks split_glb(std::span<const uint8_t> b, std::string_view name) {
   if (b.size() < 20) fail(name, "GLB shorter than its 20-byte header");
-  if (read_u32(&b[4]) != 2) fail(name, "GLB version " + std::to_string(read_u32(&b[4])) + ", not 2");
+  if (read_u32(&b[4]) != 2)
+    fail(name, "GLB version " + std::to_string(read_u32(&b[4])) + ", not 2");
   const uint64_t length = read_u32(&b[8]);
   if (length != b.size())
     fail(name, "GLB header length " + std::to_string(length) + " differs from the file size " +
@@ -87,19 +95,46 @@ uint64_t uint_member(const nlohmann::json& o, const char* key) {
   return (it != o.end() && it->is_number_unsigned()) ? it->get<uint64_t>() : 0;
 }
 
-// Refuses buffers that name anything but a data: URI, and image buffer views outside their buffer
-// (tinygltf hands those to the image callback unchecked).
+// The buffer files tinygltf may open (its file callbacks below), by the name it asks for.
+struct BufferFiles {
+  std::map<std::string, std::filesystem::path> paths;
+  uint64_t max_bytes = 0;  // of one file
+};
+
+// External buffer files (a `.gltf` with its `.bin` beside it, as exporters write it, in a zip
+// upload): each URI is resolved in asset_dir by the map_Kd rules (mesh/asset_path.h: nothing
+// absolute, no `..`, no symbolic link, `%20` decoded) and replaced in the JSON by a plain token,
+// so tinygltf, which decodes URIs its own way, opens exactly these files and nothing else. Without
+// an asset_dir (bytes only) they are refused. Returns whether the JSON changed.
+bool resolve_buffer_files(nlohmann::json& doc, std::string_view name, const GltfReadParams& params,
+                          BufferFiles& files) {
+  bool changed = false;
+  auto buffers = doc.find("buffers");
+  if (buffers == doc.end() || !buffers->is_array()) return false;
+  for (size_t i = 0; i < buffers->size(); ++i) {
+    nlohmann::json& b = (*buffers)[i];
+    if (!b.is_object()) fail(name, "buffer " + std::to_string(i) + " is not an object");
+    auto uri = b.find("uri");
+    if (uri == b.end()) continue;
+    const std::string s = uri->is_string() ? uri->get<std::string>() : std::string("?");
+    if (s.rfind("data:", 0) == 0) continue;
+    if (params.asset_dir.empty())
+      fail(name, "buffer " + std::to_string(i) + " names the external URI '" + printable(s) +
+                     "'; only data: URIs and the GLB BIN chunk are read here");
+    const std::string token = "stipple-buffer-" + std::to_string(i);
+    files.paths[token] = mesh_input::resolve_asset(
+        params.asset_dir, percent_decoded(s), "buffer " + std::to_string(i), std::string(name));
+    *uri = token;
+    changed = true;
+  }
+  files.max_bytes = params.max_file_bytes;
+  return changed;
+}
+
+// Refuses image buffer views outside their buffer (tinygltf hands those to the image callback
+// unchecked).
 void check_references(const nlohmann::json& doc, std::string_view name, SceneReadStats& stats) {
   const auto buffers = doc.value("buffers", nlohmann::json::array());
-  for (size_t i = 0; i < buffers.size(); ++i) {
-    if (!buffers[i].is_object()) fail(name, "buffer " + std::to_string(i) + " is not an object");
-    auto uri = buffers[i].find("uri");
-    if (uri == buffers[i].end()) continue;
-    const std::string s = uri->is_string() ? uri->get<std::string>() : std::string("?");
-    if (s.rfind("data:", 0) != 0)
-      fail(name, "buffer " + std::to_string(i) + " names the external URI '" + printable(s) +
-                     "'; only data: URIs and the GLB BIN chunk are read");
-  }
   const auto views = doc.value("bufferViews", nlohmann::json::array());
   const auto images = doc.value("images", nlohmann::json::array());
   stats.images_ignored = int64_t(images.size());
@@ -158,14 +193,29 @@ std::vector<uint8_t> rebuild_glb(std::string json, std::span<const uint8_t> byte
   return out;
 }
 
-// File system callbacks that open nothing: every URI tinygltf would read is refused (external
-// images are not read by tinygltf at all: TINYGLTF_NO_EXTERNAL_IMAGE). check_references() has
-// already refused external buffers with a clear message.
-bool no_file_exists(const std::string&, void*) { return false; }
+// File system callbacks that open only the buffer files resolve_buffer_files() allowed (external
+// images are not read by tinygltf at all: TINYGLTF_NO_EXTERNAL_IMAGE).
+bool allowed_file_exists(const std::string& path, void* files) {
+  return static_cast<const BufferFiles*>(files)->paths.count(path) > 0;
+}
 std::string same_path(const std::string& path, void*) { return path; }
-bool no_read(std::vector<unsigned char>*, std::string* err, const std::string&, void*) {
-  if (err) *err = "external files are never read";
-  return false;
+bool read_allowed(std::vector<unsigned char>* out, std::string* err, const std::string& path,
+                  void* files) {
+  const BufferFiles& f = *static_cast<const BufferFiles*>(files);
+  const auto it = f.paths.find(path);
+  std::error_code ec;
+  const uint64_t size = it == f.paths.end() ? 0 : std::filesystem::file_size(it->second, ec);
+  if (it == f.paths.end() || ec || size > f.max_bytes) {
+    if (err) *err = ec ? ec.message() : "not readable here, or over the file size limit";
+    return false;
+  }
+  std::ifstream in(it->second, std::ios::binary);
+  out->resize(size);
+  if (!in.read(reinterpret_cast<char*>(out->data()), std::streamsize(size))) {
+    if (err) *err = "cannot be read";
+    return false;
+  }
+  return true;
 }
 bool no_write(std::string*, const std::string&, const std::vector<unsigned char>&, void*) {
   return false;
@@ -182,9 +232,7 @@ bool keep_image(tinygltf::Image* image, const int, std::string*, std::string*, i
   return true;
 }
 
-std::string first_line(const std::string& s) {
-  return printable(s.substr(0, s.find('\n')));
-}
+std::string first_line(const std::string& s) { return printable(s.substr(0, s.find('\n'))); }
 
 }  // namespace
 
@@ -194,8 +242,10 @@ tinygltf::Model load_model(std::span<const uint8_t> bytes, std::string_view name
     fail(name, "larger than the 4 GiB a glTF can address");
   const bool binary = bytes.size() >= 4 && read_u32(bytes.data()) == kGlbMagic;
   GlbChunks chunks;
-  if (binary) chunks = split_glb(bytes, name);
-  else chunks.json = {reinterpret_cast<const char*>(bytes.data()), bytes.size()};
+  if (binary)
+    chunks = split_glb(bytes, name);
+  else
+    chunks.json = {reinterpret_cast<const char*>(bytes.data()), bytes.size()};
   if (chunks.json.size() > params.max_json_bytes)
     fail(name, "JSON of " + std::to_string(chunks.json.size()) + " bytes exceeds the limit of " +
                    std::to_string(params.max_json_bytes));
@@ -203,9 +253,11 @@ tinygltf::Model load_model(std::span<const uint8_t> bytes, std::string_view name
   nlohmann::json doc = nlohmann::json::parse(chunks.json, nullptr, /*allow_exceptions=*/false);
   if (doc.is_discarded() || !doc.is_object()) fail(name, "not a glTF JSON object");
   check_references(doc, name, stats);
-  std::string moved_json;  // the JSON tinygltf parses when Draco indices moved
+  BufferFiles files;
+  const bool renamed = resolve_buffer_files(doc, name, params, files);
+  std::string moved_json;  // the JSON tinygltf parses when Draco indices moved or URIs changed
   std::vector<uint8_t> moved_glb;
-  if (move_draco_indices(doc)) {
+  if (move_draco_indices(doc) || renamed) {
     moved_json = doc.dump();
     if (binary) {
       moved_glb = rebuild_glb(std::move(moved_json), bytes, chunks);
@@ -217,15 +269,14 @@ tinygltf::Model load_model(std::span<const uint8_t> bytes, std::string_view name
   doc = nlohmann::json();  // tinygltf parses its own copy; free ours first
 
   tinygltf::TinyGLTF loader;
-  loader.SetFsCallbacks({&no_file_exists, &same_path, &no_read, &no_write, nullptr});
+  loader.SetFsCallbacks({&allowed_file_exists, &same_path, &read_allowed, &no_write, &files});
   loader.SetImageLoader(&keep_image, const_cast<bool*>(&params.read_colour));
   tinygltf::Model model;
   std::string err, warn;
-  const bool ok =
-      binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(),
-                                           unsigned(bytes.size()), "")
-             : loader.LoadASCIIFromString(&model, &err, &warn, chunks.json.data(),
-                                          unsigned(chunks.json.size()), "");
+  const bool ok = binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(),
+                                                       unsigned(bytes.size()), "")
+                         : loader.LoadASCIIFromString(&model, &err, &warn, chunks.json.data(),
+                                                      unsigned(chunks.json.size()), "");
   if (!ok) fail(name, "invalid glTF: " + first_line(err.empty() ? warn : err));
   return model;
 }

@@ -21,8 +21,12 @@ namespace stipple::gltf_detail {
   throw InvalidInput(std::string(name) + ": " + problem);
 }
 
+// "%20" and the like decoded (glTF URIs are URI references); malformed escapes are kept as is.
+std::string percent_decoded(const std::string& uri);
+
 // Checks the container (GLB chunks, JSON size and depth, buffer URIs, image buffer views) and
-// parses it with tinygltf, whose file system and image callbacks refuse or ignore everything.
+// parses it with tinygltf, whose file system callbacks open only the external buffer files found
+// in params.asset_dir (none without one) and whose image callback decodes nothing.
 tinygltf::Model load_model(std::span<const uint8_t> bytes, std::string_view name,
                            const GltfReadParams& params, SceneReadStats& stats);
 

@@ -34,11 +34,13 @@ template <size_t N>
 std::array<double, N> fixed(const std::vector<double>& v, std::array<double, N> fallback,
                             const char* what, int node, std::string_view name) {
   if (v.empty()) return fallback;
-  if (v.size() != N) fail(name, "node " + std::to_string(node) + " has a " + what + " of " +
-                                    std::to_string(v.size()) + " numbers");
+  if (v.size() != N)
+    fail(name, "node " + std::to_string(node) + " has a " + what + " of " +
+                   std::to_string(v.size()) + " numbers");
   std::array<double, N> out;
   for (size_t i = 0; i < N; ++i) {
-    if (!std::isfinite(v[i])) fail(name, "node " + std::to_string(node) + " has a non-finite " + what);
+    if (!std::isfinite(v[i]))
+      fail(name, "node " + std::to_string(node) + " has a non-finite " + what);
     out[i] = v[i];
   }
   return out;
@@ -52,9 +54,11 @@ void read_nodes(const tinygltf::Model& m, std::string_view name, SceneNodes& nod
     const tinygltf::Node& node = m.nodes[i];
     for (int c : node.children) {
       if (c < 0 || size_t(c) >= n)
-        fail(name, "node " + std::to_string(i) + " has child " + std::to_string(c) + ", which does not exist");
+        fail(name, "node " + std::to_string(i) + " has child " + std::to_string(c) +
+                       ", which does not exist");
       if (nodes.parent[size_t(c)] != -1 || size_t(c) == i)
-        fail(name, "node " + std::to_string(c) + " has two parents or is its own ancestor (node cycle)");
+        fail(name,
+             "node " + std::to_string(c) + " has two parents or is its own ancestor (node cycle)");
       nodes.parent[size_t(c)] = int32_t(i);
     }
     const int idx = int(i);
@@ -83,7 +87,8 @@ void read_nodes(const tinygltf::Model& m, std::string_view name, SceneNodes& nod
 }
 
 // Triangle list of one primitive by its mode, as glTF numbers triangles of strips and fans.
-std::vector<std::array<uint32_t, 3>> primitive_triangles(const std::vector<uint32_t>& idx, int mode) {
+std::vector<std::array<uint32_t, 3>> primitive_triangles(const std::vector<uint32_t>& idx,
+                                                         int mode) {
   std::vector<std::array<uint32_t, 3>> t;
   const size_t n = idx.size();
   if (mode == TINYGLTF_MODE_TRIANGLES) {
@@ -143,7 +148,8 @@ void ObjectBuilder::add_skin_attributes(const tinygltf::Primitive& p, size_t n, 
   }
 }
 
-void ObjectBuilder::add_primitive(const tinygltf::Primitive& p, uint32_t index, int mesh, int skin) {
+void ObjectBuilder::add_primitive(const tinygltf::Primitive& p, uint32_t index, int mesh,
+                                  int skin) {
   const std::string at = "mesh " + std::to_string(mesh) + " primitive " + std::to_string(index);
   const int pa = attribute(p, "POSITION");
   if (pa < 0) fail(name, at + " has no POSITION");
@@ -151,16 +157,22 @@ void ObjectBuilder::add_primitive(const tinygltf::Primitive& p, uint32_t index, 
   const size_t n = pos.size() / 3, base = s.positions.size();
   if (base + n > std::numeric_limits<uint32_t>::max()) fail(name, "too many vertices");
   std::vector<uint32_t> idx(n);
-  if (p.indices >= 0) idx = read_uints(m, p.indices, {"indices", 1, {kUbyte, kUshort, kUint}}, name);
-  else std::iota(idx.begin(), idx.end(), 0u);
+  if (p.indices >= 0)
+    idx = read_uints(m, p.indices, {"indices", 1, {kUbyte, kUshort, kUint}}, name);
+  else
+    std::iota(idx.begin(), idx.end(), 0u);
   for (uint32_t i : idx)
-    if (i >= n) fail(name, at + " has index " + std::to_string(i) + " of " + std::to_string(n) + " vertices");
+    if (i >= n)
+      fail(name, at + " has index " + std::to_string(i) + " of " + std::to_string(n) + " vertices");
   auto tris = primitive_triangles(idx, p.mode);
   const size_t triangles_before = s.triangles.size();
   size_t kept = 0;
   for (uint32_t k = 0; k < tris.size(); ++k) {
     const auto& t = tris[k];
-    if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) { ++stats.degenerate_dropped; continue; }
+    if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {
+      ++stats.degenerate_dropped;
+      continue;
+    }
     s.triangles.push_back({uint32_t(base + t[0]), uint32_t(base + t[1]), uint32_t(base + t[2])});
     s.source_primitive.push_back(index);
     s.source_triangle.push_back(k);
@@ -170,7 +182,8 @@ void ObjectBuilder::add_primitive(const tinygltf::Primitive& p, uint32_t index, 
   if (colour) colour->add_primitive(p, at, n, tris, triangles_before, s.colour);
   if (s.triangles.size() > params.max_triangles)
     fail(name, "more than " + std::to_string(params.max_triangles) + " triangles");
-  for (size_t v = 0; v < n; ++v) s.positions.push_back({pos[3 * v], pos[3 * v + 1], pos[3 * v + 2]});
+  for (size_t v = 0; v < n; ++v)
+    s.positions.push_back({pos[3 * v], pos[3 * v + 1], pos[3 * v + 2]});
   add_skin_attributes(p, n, skin, at);
   if (p.targets.size() != deltas.size())
     fail(name, at + " has " + std::to_string(p.targets.size()) +
@@ -178,8 +191,10 @@ void ObjectBuilder::add_primitive(const tinygltf::Primitive& p, uint32_t index, 
   for (size_t k = 0; k < deltas.size(); ++k) {
     auto it = p.targets[k].find("POSITION");
     std::vector<float> d(3 * n, 0.0f);
-    if (it != p.targets[k].end()) d = read_floats(m, it->second, {"morph POSITION", 3, {kFloat}}, name);
-    if (d.size() != 3 * n) fail(name, at + ": morph target " + std::to_string(k) + " count differs from POSITION");
+    if (it != p.targets[k].end())
+      d = read_floats(m, it->second, {"morph POSITION", 3, {kFloat}}, name);
+    if (d.size() != 3 * n)
+      fail(name, at + ": morph target " + std::to_string(k) + " count differs from POSITION");
     for (size_t v = 0; v < n; ++v) deltas[k].push_back({d[3 * v], d[3 * v + 1], d[3 * v + 2]});
   }
   ++stats.primitives_read;
@@ -191,19 +206,25 @@ void add_object(const tinygltf::Model& m, int ni, std::string_view name,
                 std::unordered_set<std::string>& names, ColourReader* colour) {
   const tinygltf::Node& node = m.nodes[size_t(ni)];
   if (node.mesh < 0) return;
-  if (size_t(node.mesh) >= m.meshes.size()) fail(name, "node " + std::to_string(ni) + " names a missing mesh");
-  if (node.skin >= int(s.skins.size())) fail(name, "node " + std::to_string(ni) + " names a missing skin");
+  if (size_t(node.mesh) >= m.meshes.size())
+    fail(name, "node " + std::to_string(ni) + " names a missing mesh");
+  if (node.skin >= int(s.skins.size()))
+    fail(name, "node " + std::to_string(ni) + " names a missing skin");
   const tinygltf::Mesh& mesh = m.meshes[size_t(node.mesh)];
   const size_t v0 = s.positions.size(), t0 = s.triangles.size();
   ObjectBuilder b{m, name, params, s, stats, colour, {}};
   b.deltas.resize(mesh.primitives.empty() ? 0 : mesh.primitives[0].targets.size());
   for (size_t p = 0; p < mesh.primitives.size(); ++p) {
     const int mode = mesh.primitives[p].mode;
-    if (mode == TINYGLTF_MODE_POINTS) ++stats.point_primitives_skipped;
-    else if (mode >= TINYGLTF_MODE_LINE && mode <= TINYGLTF_MODE_LINE_STRIP) ++stats.line_primitives_skipped;
+    if (mode == TINYGLTF_MODE_POINTS)
+      ++stats.point_primitives_skipped;
+    else if (mode >= TINYGLTF_MODE_LINE && mode <= TINYGLTF_MODE_LINE_STRIP)
+      ++stats.line_primitives_skipped;
     else if (mode >= TINYGLTF_MODE_TRIANGLES && mode <= TINYGLTF_MODE_TRIANGLE_FAN)
       b.add_primitive(mesh.primitives[p], uint32_t(p), node.mesh, node.skin);
-    else fail(name, "mesh " + std::to_string(node.mesh) + " primitive " + std::to_string(p) + " has mode " + std::to_string(mode));
+    else
+      fail(name, "mesh " + std::to_string(node.mesh) + " primitive " + std::to_string(p) +
+                     " has mode " + std::to_string(mode));
   }
   if (s.triangles.size() == t0) {  // only index-degenerate triangles: no object, no vertices
     s.positions.resize(v0);
@@ -212,8 +233,9 @@ void add_object(const tinygltf::Model& m, int ni, std::string_view name,
     return;
   }
   SceneObjects& o = s.objects;
-  const std::string base = !node.name.empty() ? node.name
-                           : !mesh.name.empty() ? mesh.name : "object" + std::to_string(ni);
+  const std::string base = !node.name.empty()   ? node.name
+                           : !mesh.name.empty() ? mesh.name
+                                                : "object" + std::to_string(ni);
   o.name.push_back(unique_name(base, names));
   o.node.push_back(ni);
   o.skin.push_back(node.skin);
@@ -227,16 +249,18 @@ void add_object(const tinygltf::Model& m, int ni, std::string_view name,
   for (const auto& d : b.deltas) s.morph_deltas.insert(s.morph_deltas.end(), d.begin(), d.end());
   const std::vector<double>& w = !node.weights.empty() ? node.weights : mesh.weights;
   if (!w.empty() && w.size() != b.deltas.size())
-    fail(name, "node " + std::to_string(ni) + " has " + std::to_string(w.size()) + " morph weights for " +
-                   std::to_string(b.deltas.size()) + " targets");
-  for (size_t k = 0; k < b.deltas.size(); ++k) s.default_weights.push_back(w.empty() ? 0.0f : float(w[k]));
+    fail(name, "node " + std::to_string(ni) + " has " + std::to_string(w.size()) +
+                   " morph weights for " + std::to_string(b.deltas.size()) + " targets");
+  for (size_t k = 0; k < b.deltas.size(); ++k)
+    s.default_weights.push_back(w.empty() ? 0.0f : float(w[k]));
 }
 
 void read_skins(const tinygltf::Model& m, std::string_view name, SceneSkins& skins) {
   for (size_t i = 0; i < m.skins.size(); ++i) {
     const tinygltf::Skin& sk = m.skins[i];
     const std::string at = "skin " + std::to_string(i);
-    if (sk.joints.empty() || sk.joints.size() > 65536) fail(name, at + " has " + std::to_string(sk.joints.size()) + " joints");
+    if (sk.joints.empty() || sk.joints.size() > 65536)
+      fail(name, at + " has " + std::to_string(sk.joints.size()) + " joints");
     skins.name.push_back(sk.name);
     skins.joint_begin.push_back(uint32_t(skins.joints.size()));
     skins.joint_count.push_back(uint32_t(sk.joints.size()));
@@ -249,8 +273,10 @@ void read_skins(const tinygltf::Model& m, std::string_view name, SceneSkins& ski
       skins.inverse_bind.resize(skins.joints.size(), identity_mat4());
       continue;
     }
-    const auto f = read_floats(m, sk.inverseBindMatrices, {"inverseBindMatrices", 16, {kFloat}}, name);
-    if (f.size() != 16 * sk.joints.size()) fail(name, at + " has inverse bind matrices for another joint count");
+    const auto f =
+        read_floats(m, sk.inverseBindMatrices, {"inverseBindMatrices", 16, {kFloat}}, name);
+    if (f.size() != 16 * sk.joints.size())
+      fail(name, at + " has inverse bind matrices for another joint count");
     for (size_t j = 0; j < sk.joints.size(); ++j) {
       Mat4 mat;
       for (size_t e = 0; e < 16; ++e) mat[e] = f[16 * j + e];
@@ -308,8 +334,8 @@ double projected_bytes(const tinygltf::Model& m, const std::vector<uint8_t>& in_
   return bytes;
 }
 
-SceneReadResult convert(const tinygltf::Model& m, std::string_view name, const GltfReadParams& params,
-                        uint64_t input_bytes, SceneReadStats stats) {
+SceneReadResult convert(const tinygltf::Model& m, std::string_view name,
+                        const GltfReadParams& params, uint64_t input_bytes, SceneReadStats stats) {
   SceneReadResult r;
   r.stats = stats;
   Scene& s = r.scene;
@@ -317,19 +343,23 @@ SceneReadResult convert(const tinygltf::Model& m, std::string_view name, const G
   read_skins(m, name, s.skins);
   if (m.scenes.empty()) fail(name, "has no scene");
   const int si = m.defaultScene >= 0 ? m.defaultScene : 0;
-  if (size_t(si) >= m.scenes.size()) fail(name, "default scene " + std::to_string(si) + " does not exist");
+  if (size_t(si) >= m.scenes.size())
+    fail(name, "default scene " + std::to_string(si) + " does not exist");
   std::vector<uint8_t> in_scene(m.nodes.size(), 0);
   for (int root : m.scenes[size_t(si)].nodes) {
     if (root < 0 || size_t(root) >= m.nodes.size() || s.nodes.parent[size_t(root)] != -1)
-      fail(name, "scene " + std::to_string(si) + " names node " + std::to_string(root) + ", not a root node");
+      fail(name, "scene " + std::to_string(si) + " names node " + std::to_string(root) +
+                     ", not a root node");
     in_scene[size_t(root)] = 1;
   }
   for (int32_t ni : s.nodes.order)  // parents first: children inherit membership
-    if (s.nodes.parent[size_t(ni)] >= 0) in_scene[size_t(ni)] = in_scene[size_t(s.nodes.parent[size_t(ni)])];
+    if (s.nodes.parent[size_t(ni)] >= 0)
+      in_scene[size_t(ni)] = in_scene[size_t(s.nodes.parent[size_t(ni)])];
   const double limit = double(input_bytes) * double(params.max_bytes_per_input_byte) + (16 << 20);
   if (projected_bytes(m, in_scene) > limit)  // before anything is copied
-    fail(name, "expands to more scene data than its size allows (shared meshes, targets or "
-               "accessors repeated too often)");
+    fail(name,
+         "expands to more scene data than its size allows (shared meshes, targets or "
+         "accessors repeated too often)");
   std::unordered_set<std::string> names;
   ColourReader colour(m, name, params);
   for (int32_t ni : s.nodes.order)
@@ -349,8 +379,11 @@ SceneReadResult read_gltf_from_bytes(std::span<const uint8_t> bytes, std::string
                                      const GltfReadParams& params) {
   SceneReadStats stats;
   tinygltf::Model model = load_model(bytes, name, params, stats);
+  uint64_t external = 0;  // buffer files beside a .gltf count as input like its own bytes
+  for (const tinygltf::Buffer& b : model.buffers)
+    if (!b.uri.empty() && b.uri.rfind("data:", 0) != 0) external += b.data.size();
   const uint64_t decoded = expand_draco_primitives(model, name, params);
-  return convert(model, name, params, bytes.size() + decoded, stats);
+  return convert(model, name, params, bytes.size() + external + decoded, stats);
 }
 
 SceneReadResult read_gltf(const std::filesystem::path& path, const GltfReadParams& params) {

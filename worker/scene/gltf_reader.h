@@ -34,9 +34,11 @@ struct GltfReadParams {
   bool read_colour = true;
   TextureParams texture;                            // limits of each image
   uint64_t max_texture_pixels = uint64_t(1) << 25;  // all images of one file together
-  // Where external image files (a URI that is not data:) are looked up, by the rules of MTL's
-  // map_Kd (mesh/asset_path.h: nothing absolute, no `..`, no symbolic links). read_gltf() uses
-  // the file's folder when this is empty; read_gltf_from_bytes() with it empty refuses them.
+  // Where external image and buffer files (a URI that is not data:) are looked up, by the rules
+  // of MTL's map_Kd (mesh/asset_path.h: nothing absolute, no `..`, no symbolic links). read_gltf()
+  // uses the file's folder when this is empty; read_gltf_from_bytes() with it empty refuses them.
+  // Buffer files count as input bytes for max_bytes_per_input_byte; each is at most
+  // max_file_bytes.
   std::filesystem::path asset_dir;
 };
 

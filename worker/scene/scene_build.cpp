@@ -7,6 +7,7 @@
 
 #include "errors/errors.h"
 #include "format/hierarchy_draco.h"
+#include "mesh/mesh_archive.h"
 #include "scene/gltf_reader.h"
 #include "scene/obj_groups.h"
 #include "scene/scene_eval.h"
@@ -199,12 +200,20 @@ bool is_gltf_file(const fs::path& path) {
 
 bool is_scene_file(const fs::path& path) {
   const std::string ext = lower_extension(path);
+  if (ext == ".zip") return is_gltf_file(mesh_input::archive_model_name(path));
   return ext == ".gltf" || ext == ".glb" || (ext == ".obj" && count_obj_groups(path) >= 2);
 }
 
 SceneBuildResult build_scene(const fs::path& scene_path, const fs::path& output_dir,
                              const JobOptions& options, const SceneBuildParams& params,
                              const ProgressFn& progress) {
+  if (lower_extension(scene_path) == ".zip") {  // a glTF with its buffers and images
+    SceneBuildResult r;
+    mesh_input::with_extracted_model(scene_path, {}, [&](const fs::path& model) {
+      r = build_scene(model, output_dir, options, params, progress);
+    });
+    return r;
+  }
   const SceneReadResult read =
       lower_extension(scene_path) == ".obj" ? read_obj_groups(scene_path) : read_gltf(scene_path);
   const Scene& s = read.scene;

@@ -22,8 +22,9 @@ struct SceneBuildResult {
   nlohmann::json index;  // the content of scene.json
 };
 
-// True for the files build_scene() reads: .gltf and .glb (by extension, case-insensitive), and
-// .obj files with two or more groups (count_obj_groups). Any other file is one mesh, as before.
+// True for the files build_scene() reads: .gltf and .glb (by extension, case-insensitive), .obj
+// files with two or more groups (count_obj_groups), and .zip archives whose model is a .gltf or
+// .glb (mesh_archive.h; an OBJ in a zip stays one mesh). Any other file is one mesh, as before.
 bool is_scene_file(const std::filesystem::path& path);
 
 // True for .gltf and .glb (by extension, case-insensitive): what the worker builds as a scene.
@@ -36,7 +37,9 @@ bool is_gltf_file(const std::filesystem::path& path);
 // into output_dir/objects/<k>/ (directories are numbered, never named after the untrusted object
 // names). Then writes output_dir/scene.glb (scene_glb.h: the faces the hierarchies index, skins,
 // morph targets, clips) and output_dir/scene.json last.
-// Throws what the readers and run_pipeline throw; nothing is written before the scene is read.
+// A .zip is extracted into a private folder first (with_extracted_model: its limits, and errors
+// naming the archive and entry). Throws what the readers and run_pipeline throw; nothing is
+// written before the scene is read.
 SceneBuildResult build_scene(const std::filesystem::path& scene_path,
                              const std::filesystem::path& output_dir, const JobOptions& options,
                              const SceneBuildParams& params = {}, const ProgressFn& progress = {});
