@@ -123,9 +123,25 @@ TEST(HardSurfaces, TouchingBoxesHaveEvenPrefixes) {
   expect_even("touching boxes", build_and_measure(test::make_touching_boxes(), kPoints));
 }
 
-// Not reached yet (issue 14; docs/ALGORITHM.md "Hard surfaces" has the figures): sheets thinner
-// than the spacing put points close in 3D that the tangential polish cannot separate. Disabled,
-// not weakened: run with --gtest_also_run_disabled_tests.
+// A thin plate (2 x 2 x 0.02): its rim is a strip of 90-degree creases. Before the walker turned
+// the rest of a move across a sharp fold into the next plane (surface_walk.cpp), pushed points
+// stopped on the crease and rows of them collected along the rim: p1 0.291 / CV 0.168 at coarse
+// prefixes. Now no row forms: CV <= 0.10 on every prefix (measured <= 0.078) and the closest
+// pairs lie across the plate. p1 >= 0.65 in 3D is out of reach while d_hex exceeds the thickness
+// (two interleaved faces are d_hex / sqrt(2) = 0.707 d_hex apart at best; measured >= 0.514), so
+// the bound here is the one reached, and the issue's bound stays in the disabled test below.
+TEST(HardSurfaces, ThinPlateHasNoRowsOnItsRim) {
+  const Measured m = build_and_measure(test::make_thin_plate(), kPoints);
+  for (const PrefixSpacing& s : m.spacing.prefixes) {
+    if (s.points < 20) continue;
+    EXPECT_LE(s.cv, 0.10) << "n " << s.points;
+    EXPECT_GE(s.p1, 0.50) << "n " << s.points;  // 0.291 before
+  }
+}
+
+// Not reached yet (issue 14; docs/ALGORITHM.md "Hard surfaces" has the figures): sheets and tubes
+// thinner than the spacing put points close in 3D that the tangential polish cannot separate.
+// Disabled, not weakened: run with --gtest_also_run_disabled_tests.
 
 TEST(HardSurfaces, DISABLED_ThinPlateHasEvenPrefixes) {
   expect_even("thin plate", build_and_measure(test::make_thin_plate(), kPoints));

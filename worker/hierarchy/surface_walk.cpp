@@ -6,6 +6,11 @@
 #include "hierarchy/spatial_hash.h"
 
 namespace stipple {
+namespace {
+// Folds sharper than this turn the rest of a move into the next plane (SurfaceWalker::move).
+// Measured in docs/ALGORITHM.md ("Creases and thin sheets").
+constexpr double kUnfoldCos = 0.5;  // cos 60 degrees
+}  // namespace
 
 std::vector<uint32_t> edge_neighbours(const SurfaceMesh& mesh) {
   const size_t nt = mesh.triangles.size(), nv = mesh.positions.size();
@@ -117,6 +122,34 @@ Vec3 SurfaceWalker::normal(uint32_t tri) const {
   return normalized(cross(e1, e2));
 }
 
+Vec3 SurfaceWalker::corner_of(const Tri& t, int i) {
+  if (i == 0) return {};
+  const float* e = i == 1 ? t.e1 : t.e2;
+  return {e[0], e[1], e[2]};
+}
+
+// The rest d of a move leaving a triangle over its edge p -> q (corners relative to its corner 0)
+// into `next` (code: which of next's corners hold p and q): across a fold sharper than
+// 60 degrees the part of d across the edge is turned into next's plane at full length, as a
+// geodesic would go on. Projected, it shrinks by the fold's cosine: at a 90-degree crease (the
+// rim of a thin plate, a CAD edge) it vanished and pushed points stopped on the crease, which
+// collected rows of them (docs/ALGORITHM.md, "Creases and thin sheets"). Gentler folds keep the
+// projection (smooth meshes: the same moves as before).
+Vec3 SurfaceWalker::unfold_across(const Vec3& d, const Vec3& p, const Vec3& q, const Tri& next,
+                                  uint8_t code) {
+  const Vec3 a = q - p;
+  const double a2 = sqnorm(a);
+  if (!(a2 > 0)) return d;
+  const int np = code & 3, nq = (code >> 2) & 3, nr = 3 - np - nq;
+  const Vec3 w_raw = corner_of(next, nr) - corner_of(next, np);
+  const Vec3 w = w_raw - a * (dot(w_raw, a) / a2);  // in next's plane, across the edge, inwards
+  const double wl = norm(w);
+  const Vec3 along = a * (dot(d, a) / a2), across = d - along;
+  const double cl = norm(across);
+  if (!(wl > 0) || !(cl > 0) || dot(across, w) >= kUnfoldCos * cl * wl) return d;
+  return along + w * (cl / wl);
+}
+
 SurfaceLocation SurfaceWalker::move(SurfaceLocation l, Vec3 d) const {
   int slide = -1;  // boundary edge of the current triangle the point slides along, if any
   for (int step = 0; step < 64; ++step) {
@@ -184,6 +217,8 @@ SurfaceLocation SurfaceWalker::move(SurfaceLocation l, Vec3 d) const {
     double w[3] = {0, 0, 0};
     w[code & 3] = nb[(exit + 1) % 3];
     w[(code >> 2) & 3] = nb[(exit + 2) % 3];
+    d = unfold_across(d, corner_of(t, (exit + 1) % 3), corner_of(t, (exit + 2) % 3), tri_[next],
+                      code);
     l.tri = next;
     l.b1 = w[1];
     l.b2 = w[2];

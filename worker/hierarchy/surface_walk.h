@@ -72,6 +72,9 @@ class SurfaceWalker {
     uint8_t
         corner[3];  // corners of that neighbour holding corners (i+1)%3 and (i+2)%3, 2 bits each
   };
+  static Vec3 corner_of(const Tri& t, int i);  // corner i relative to corner 0
+  static Vec3 unfold_across(const Vec3& d, const Vec3& p, const Vec3& q, const Tri& next,
+                            uint8_t code);
   std::vector<Tri> tri_;
   std::vector<Adjacent> adj_;
   std::vector<uint32_t> ext_of_int_, int_of_ext_;
