@@ -9,7 +9,7 @@ namespace stipple {
 namespace {
 // Folds sharper than this turn the rest of a move into the next plane (SurfaceWalker::move).
 // Measured in docs/ALGORITHM.md ("Creases and thin sheets").
-constexpr double kUnfoldCos = 0.5;  // cos 60 degrees
+constexpr double kUnfoldCos = 0.08715574274765817;  // cos 85 degrees
 }  // namespace
 
 std::vector<uint32_t> edge_neighbours(const SurfaceMesh& mesh) {
@@ -130,7 +130,7 @@ Vec3 SurfaceWalker::corner_of(const Tri& t, int i) {
 
 // The rest d of a move leaving a triangle over its edge p -> q (corners relative to its corner 0)
 // into `next` (code: which of next's corners hold p and q): across a fold sharper than
-// 60 degrees the part of d across the edge is turned into next's plane at full length, as a
+// 85 degrees the part of d across the edge is turned into next's plane at full length, as a
 // geodesic would go on. Projected, it shrinks by the fold's cosine: at a 90-degree crease (the
 // rim of a thin plate, a CAD edge) it vanished and pushed points stopped on the crease, which
 // collected rows of them (docs/ALGORITHM.md, "Creases and thin sheets"). Gentler folds keep the
