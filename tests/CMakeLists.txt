@@ -88,6 +88,7 @@ stipple_add_unit_test(coverage_test stipple_engine)
 stipple_add_unit_test(hard_surfaces_test stipple_engine)
 stipple_add_unit_test(centroidal_test stipple_engine)
 stipple_add_unit_test(polish_test stipple_engine)
+stipple_add_unit_test(surface_walk_test stipple_engine)
 stipple_add_unit_test(visibility_test stipple_engine)
 # Scenes: the glTF reader (its validator check runs node with web_client's gltf-validator) and the
 # CPU reference of scene evaluation.
