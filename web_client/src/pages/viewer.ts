@@ -32,6 +32,7 @@ export interface ViewerHook {
   scene?: SceneHook; // the scene viewer only (pages/scene_viewer.ts)
   tiles?: () => TileStats | null; // issue 13: the tile streamer's counters (null: hierarchy.drc)
   setTarget?: (p: [number, number, number]) => void; // orbit about p (same direction and distance)
+  setTileCulling?: (enabled: boolean) => void; // false: per-tile prefixes, no chunk culling (measurements)
 }
 
 declare global {
@@ -305,6 +306,7 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
     hier.install(renderer);
     if (hier.streamer) hier.streamer.onChange = () => (dirty = true);
     if (window.stippler) window.stippler.tiles = () => hier.streamer?.stats() ?? null;
+    if (window.stippler && hier.streamer) window.stippler.setTileCulling = (on) => ((hier.streamer!.chunkCulling = on), (dirty = true));
     renderer.colourSettings = colourSettings;
     // The prefix LOD needs radius order; an unsorted file is still shown, every point drawn.
     if (!hier.sorted) renderer.lod = false;

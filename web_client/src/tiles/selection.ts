@@ -11,6 +11,10 @@ export interface TileView {
   // Frustum test of an axis-aligned box; absent = everything visible.
   boxVisible?: (lo: Vec3, hi: Vec3) => boolean;
   viewProjection?: ArrayLike<number>; // column-major, kept for tests and tools (not used here)
+  // Inside a resident tile (chunks.ts): the frustum widened by the largest stipple's half size in
+  // pixels, and whether back-facing points draw nothing (the opaque layer).
+  chunkVisible?: (lo: Vec3, hi: Vec3) => boolean;
+  cullBack?: boolean;
 }
 
 export interface TileNeed {

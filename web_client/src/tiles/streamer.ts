@@ -6,6 +6,7 @@
 // Nothing here waits: fetches resolve into uploads between frames and ask for a redraw.
 import { toneUniform, type ColourSettings } from '../viewer/colour';
 import { instanceAttrib, type Program } from '../viewer/gl';
+import { chunkDrawRanges, chunkTile, noCull, type ChunkedTile, type CullCounts, type TileChunks } from './chunks';
 import type { DecodedTile } from './decode_tile';
 import type { RefineStats, RefineStreamer } from './refine_stream';
 import { drawCount, evictionOrder, selectTiles, type TileView } from './selection';
@@ -22,6 +23,7 @@ interface Resident {
   points: number;
   lastWanted: number;
   radius: Float32Array;
+  chunks: TileChunks;
   buffers: WebGLBuffer[]; // position, normal, radius, [albedo, colour]
 }
 
@@ -45,6 +47,8 @@ export interface TileStats {
   drawnTiles: number;
   viewProjection: number[]; // of the last update (column-major), so a test can check visibility
   refine: RefineStats | null; // finer levels on demand (refine_stream.ts), null without them
+  cull: CullCounts; // the last frame: the per-tile prefixes and why the chunks left points out
+  chunkCulling: boolean;
 }
 
 export class TileStreamer {
@@ -62,12 +66,16 @@ export class TileStreamer {
   private disposed = false;
   private lastViewProjection: number[] = [];
   hasColour = false;
+  // false: every drawable tile draws its whole per-tile prefix (the rule before the chunks) — for
+  // measurements only (the picture is the same, more points are submitted).
+  chunkCulling = true;
+  private cull: CullCounts = noCull();
   refine: RefineStreamer | null = null; // refinement blocks below the finest tiles (issue 13)
   lastError: string | null = null;
   onChange: () => void = () => {};
 
   private gl: WebGL2RenderingContext | null = null;
-  private rootTile: DecodedTile | null = null;
+  private rootTile: ChunkedTile | null = null;
   rootPosition: Float32Array = new Float32Array(0);
 
   constructor(
@@ -101,7 +109,7 @@ export class TileStreamer {
     return s;
   }
 
-  private async checked(i: number, bytes: ArrayBuffer): Promise<DecodedTile> {
+  private async checked(i: number, bytes: ArrayBuffer): Promise<ChunkedTile> {
     const e = this.index.tiles[i];
     if (bytes.byteLength !== e.bytes) throw new Error(`tiles/${e.file}: ${bytes.byteLength} bytes, the index says ${e.bytes}`);
     if (globalThis.crypto?.subtle) {
@@ -114,10 +122,10 @@ export class TileStreamer {
     if (t.count !== e.points) throw new Error(`tiles/${e.file}: ${t.count} points, the index says ${e.points}`);
     for (let k = 0; k < t.count; ++k)
       if (t.level[k] < e.levels[0] || t.level[k] > e.levels[1]) throw new Error(`tiles/${e.file}: point ${k} lies outside its index entry's levels`);
-    return t;
+    return 'chunks' in t ? (t as ChunkedTile) : chunkTile(t);
   }
 
-  private accept(i: number, t: DecodedTile): void {
+  private accept(i: number, t: ChunkedTile): void {
     const gl = this.gl!;
     const make = (data: ArrayBufferView) => {
       const b = gl.createBuffer();
@@ -130,7 +138,7 @@ export class TileStreamer {
       buffers.push(make(t.albedo));
       buffers.push(make(t.colour ?? new Uint8Array(3 * t.count).fill(255)));
     }
-    this.resident.set(i, { points: t.count, lastWanted: this.frame, radius: t.radius, buffers });
+    this.resident.set(i, { points: t.count, lastWanted: this.frame, radius: t.radius, chunks: t.chunks, buffers });
     this.counters.tilesFetched++;
     this.fetchedIds.push(this.index.tiles[i].id);
     this.peak = Math.max(this.peak, this.residentPoints);
@@ -213,22 +221,27 @@ export class TileStreamer {
     const needs = this.update(view);
     gl.uniform1i(p.uniforms.get('u_tone') ?? null, toneUniform(colour, this.hasColour));
     gl.uniform1i(p.uniforms.get('u_ink_from_colour') ?? null, colour.inkFromColour && this.hasColour ? 1 : 0);
-    const attr = (name: string, buf: WebGLBuffer | undefined, comps: number, bytes: boolean) => instanceAttrib(gl, p.attribs, name, buf, comps, bytes);
+    const attr = (name: string, buf: WebGLBuffer | undefined, comps: number, bytes: boolean, offset = 0) => instanceAttrib(gl, p.attribs, name, buf, comps, bytes, offset);
     let points = 0;
     let calls = 0;
+    this.cull = noCull();
     for (const n of needs) {
       if (!this.drawable(n.tile)) continue;
       const r = this.resident.get(n.tile)!;
-      const count = drawCount(r.radius, n.threshold);
-      if (count === 0) continue;
-      attr('a_position', r.buffers[0], 3, false);
-      attr('a_normal', r.buffers[1], 3, false);
-      attr('a_radius', r.buffers[2], 1, false);
-      attr('a_albedo', r.buffers[3], 1, true);
-      attr('a_colour', r.buffers[4], 3, true);
-      gl.drawArraysInstanced(gl.TRIANGLE_STRIP, 0, 4, count);
-      points += count;
-      calls++;
+      const ranges = this.chunkCulling ? chunkDrawRanges(r.chunks, r.radius, n.threshold, view, this.cull) : [0, drawCount(r.radius, n.threshold)];
+      for (let k = 0; k < ranges.length; k += 2) {
+        const [s, count] = [ranges[k], ranges[k + 1]];
+        if (count === 0) continue;
+        // No baseInstance in WebGL2: the instance attributes are re-pointed at the range.
+        attr('a_position', r.buffers[0], 3, false, 12 * s);
+        attr('a_normal', r.buffers[1], 3, false, 12 * s);
+        attr('a_radius', r.buffers[2], 1, false, 4 * s);
+        attr('a_albedo', r.buffers[3], 1, true, s);
+        attr('a_colour', r.buffers[4], 3, true, 3 * s);
+        gl.drawArraysInstanced(gl.TRIANGLE_STRIP, 0, 4, count);
+        points += count;
+        calls++;
+      }
     }
     if (this.refine) {
       // Finer levels on demand get what the wanted tiles leave of the budget.
@@ -264,6 +277,8 @@ export class TileStreamer {
       bytesAtFirstStipple: this.bytesAtFirstStipple,
       viewProjection: this.lastViewProjection,
       refine: this.refine?.stats() ?? null,
+      cull: { ...this.cull },
+      chunkCulling: this.chunkCulling,
     };
   }
 

@@ -79,6 +79,15 @@ export function beginStippleFrame(
   return { light, paper };
 }
 
+// The view frustum widened by `marginPx` pixels on every side (the half size of the largest
+// stipple quad: a point centre that far outside the picture still inks its border pixels).
+export function widenedFrustum(camera: THREE.PerspectiveCamera, width: number, height: number, marginPx: number): THREE.Frustum {
+  const p = camera.projectionMatrix.clone();
+  p.elements[0] *= width / (width + 2 * marginPx);
+  p.elements[5] *= height / (height + 2 * marginPx);
+  return new THREE.Frustum().setFromProjectionMatrix(new THREE.Matrix4().multiplyMatrices(p, camera.matrixWorldInverse));
+}
+
 export class StippleRenderer {
   readonly gl: WebGL2RenderingContext;
   private stipple: Program;
@@ -275,8 +284,10 @@ export class StippleRenderer {
         const box = new THREE.Box3();
         const [lo, hi] = [new THREE.Vector3(), new THREE.Vector3()];
         const vp = new THREE.Matrix4().multiplyMatrices(camera.projectionMatrix, camera.matrixWorldInverse);
+        const wide = widenedFrustum(camera, w, h, s.maxSize / 2 + 1);
         const view = { eye: [eye.x, eye.y, eye.z] as Vec3, focalPx, near: camera.near, rMinPx: rMin, viewProjection: vp.elements,
-          boxVisible: (a: Vec3, b: Vec3) => frustum.intersectsBox(box.set(lo.set(...a), hi.set(...b))) };
+          boxVisible: (a: Vec3, b: Vec3) => frustum.intersectsBox(box.set(lo.set(...a), hi.set(...b))),
+          chunkVisible: (a: Vec3, b: Vec3) => wide.intersectsBox(box.set(lo.set(...a), hi.set(...b))), cullBack: opaque };
         [tilePoints, tileCalls] = this.tiles.draw(gl, p, view, this.colourSettings);
       }
       gl.disable(gl.BLEND);
