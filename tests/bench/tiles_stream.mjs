@@ -29,6 +29,7 @@ if (process.argv[2] !== '--import' && !existsSync(mesh)) {
 const VIEW = { azimuth: 90, elevation: 10 };
 const ZOOM = [3.5, 2.5, 1.8, 1.3, 1.0, 0.8, 0.6];
 const FRAMES = 3;
+const PREFIX_FRAMES = Number(process.env.PREFIX_FRAMES ?? 2); // frames of the per-tile-prefix comparison (--import)
 const RAF_FRAMES = 10;
 const progress = (what) => console.error(`${new Date().toISOString().slice(11, 19)} ${what}`);
 
@@ -134,7 +135,9 @@ async function importedBench(args) {
         const t = window.stippler.tiles();
         const ix = performance.getEntriesByType('resource').find((e) => e.name.endsWith('/tiles/index.json'));
         const rt = performance.getEntriesByType('resource').find((e) => e.name.endsWith('/tiles/root.drc'));
-        return { error: window.stippler.error, sinceNavigation: t.firstStippleMs, sinceIndexRequest: ix ? t.firstStippleMs - ix.startTime : -1, indexMs: ix ? ix.responseEnd - ix.startTime : -1, rootStartAfterIndexStart: ix && rt ? rt.startTime - ix.startTime : -1, rootMs: rt ? rt.responseEnd - rt.startTime : -1, bytes: t.bytesAtFirstStipple };
+        const open = performance.getEntriesByName('stipple:open')[0]?.startTime ?? 0;
+        const marks = Object.fromEntries(performance.getEntriesByType('mark').filter((m) => m.name.startsWith('stipple:')).map((m) => [m.name.slice(8), +(m.startTime - open).toFixed(0)]));
+        return { error: window.stippler.error, sinceNavigation: t.firstStippleMs, sinceOpen: +(t.firstStippleMs - open).toFixed(0), sinceIndexRequest: ix ? t.firstStippleMs - ix.startTime : -1, indexMs: ix ? ix.responseEnd - ix.startTime : -1, rootStartAfterIndexStart: ix && rt ? rt.startTime - ix.startTime : -1, rootMs: rt ? rt.responseEnd - rt.startTime : -1, bytes: t.bytesAtFirstStipple, marksSinceOpen: marks };
       });
       if (first.error) throw new Error(first.error);
       progress(`${index.point_count} points: first stipple ${JSON.stringify(first)}`);
@@ -145,20 +148,57 @@ async function importedBench(args) {
       for (let k = 0; k < HOOF.length; ++k) {
         const raf = await animatedZoomAt(page, HOOF[Math.max(0, k - 1)], HOOF[k], RAF_FRAMES, view);
         await settle(page);
-        const r = await page.evaluate((f) => ({ ms: window.stippler.frameTime(f), st: window.stippler.stats(), t: window.stippler.tiles() }), FRAMES);
-        steps.push({ distance: HOOF[k], rafMs: +raf.toFixed(1), frameMs: +r.ms.toFixed(1), drawn: r.st.points, resident: r.t.residentPoints, peakResident: r.t.peakResidentPoints, bytesFetched: r.t.bytesFetched, evicted: r.t.evicted, aborted: r.t.aborted });
+        const r = await page.evaluate((f) => ({ ms: window.stippler.frameTime(f), st: window.stippler.stats(), t: window.stippler.tiles(), cam: window.stippler.camera() }), FRAMES);
+        // The same view with per-tile prefixes only (the rule before tiles/chunks.ts): ink and frame.
+        const ink = await page.evaluate((f) => {
+          const { width: w, height: h } = window.stippler.stats();
+          const inkOf = (on) => (window.stippler.setTileCulling(on), window.stippler.renderNow(), window.stippler.coverage(0, 0, w, h));
+          const off = inkOf(false);
+          const tilePrefixMs = window.stippler.frameTime(f);
+          const drawnOff = window.stippler.stats().points;
+          const on = inkOf(true);
+          return { on: +on.toFixed(5), off: +off.toFixed(5), tilePrefixMs: +tilePrefixMs.toFixed(1), drawnOff };
+        }, PREFIX_FRAMES);
+        steps.push({ distance: HOOF[k], camera: r.cam, canvas: [r.st.width, r.st.height], wanted: r.t.wanted.length, rafMs: +raf.toFixed(1), frameMs: +r.ms.toFixed(1), drawn: r.st.points, drawCalls: r.st.ranges, cull: r.t.cull, refineDrawn: r.t.refine?.drawnPoints ?? 0,
+          tilePrefixFrameMs: ink.tilePrefixMs, drawnTilePrefix: ink.drawnOff, ink: ink.on, inkTilePrefix: ink.off,
+          resident: r.t.residentPoints, peakResident: r.t.peakResidentPoints, bytesFetched: r.t.bytesFetched, evicted: r.t.evicted, aborted: r.t.aborted });
         progress(JSON.stringify(steps[steps.length - 1]));
       }
       const end = await page.evaluate(() => window.stippler.tiles());
       await page.close();
+      const click = await firstStippleAfterClick(stack, id);
+      progress(`${index.point_count} points: first stipple after a click ${JSON.stringify(click)}`);
       out.runs.push({ dir: d, points: index.point_count, tiles: index.tiles.length, indexJsonBytes: indexBytes, rootBytes: index.tiles[0].bytes, allTileBytes: end.totalBytes, hierarchyDrc: drc,
-        firstStipple: first, staticFrameMs: +staticMs.toFixed(1), peakResidentPoints: end.peakResidentPoints, bytesFetched: end.bytesFetched, zoom: steps });
+        firstStipple: first, firstStippleAfterClick: click, staticFrameMs: +staticMs.toFixed(1), peakResidentPoints: end.peakResidentPoints, bytesFetched: end.bytesFetched, zoom: steps });
     }
     console.log(JSON.stringify(out, null, 1));
   } finally {
     await stack.stop();
   }
   process.exit(0);
+}
+
+// Opening a job as a user does from the job list (the app loaded, its decoder and WebGL context
+// warm, the thumbnails in): ms from the click on the job's link to the first stipple, and the
+// viewer's start-up marks since the click.
+async function firstStippleAfterClick(stack, id) {
+  const page = await newPage(stack.browser);
+  try {
+    await page.goto(`${stack.base}/#/jobs`);
+    const link = `a.open[href^="#/jobs/${id}"]`;
+    await page.waitForFunction((sel) => document.querySelector(sel) && performance.getEntriesByName('stipple:decoder-warm').length && performance.getEntriesByName('stipple:gl-warm').length, link, { timeout: 600000, polling: 100 });
+    await page.waitForFunction(() => [...document.images].every((i) => i.complete), null, { timeout: 600000, polling: 500 }).catch(() => {});
+    await page.evaluate(() => document.addEventListener('click', () => (window.__clickMs = performance.now()), { capture: true, once: true }));
+    await page.click(link);
+    await page.waitForFunction(() => window.stippler?.error || window.stippler?.tiles?.()?.firstStippleMs > 0, null, { timeout: 600000, polling: 'raf' });
+    return await page.evaluate(() => {
+      const c = window.__clickMs;
+      const marks = Object.fromEntries(performance.getEntriesByType('mark').filter((m) => m.name.startsWith('stipple:') && m.startTime >= c).map((m) => [m.name.slice(8), +(m.startTime - c).toFixed(0)]));
+      return { error: window.stippler.error, sinceClick: +(window.stippler.tiles().firstStippleMs - c).toFixed(0), marksSinceClick: marks };
+    });
+  } finally {
+    await page.close();
+  }
 }
 
 // fetch, once more on a socket the server closed meanwhile (keep-alive reuse after an idle spell).

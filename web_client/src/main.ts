@@ -8,6 +8,7 @@ import { viewerPage } from './pages/viewer';
 import { localPage } from './pages/local';
 import { sceneViewerPage } from './pages/scene_viewer';
 import { h } from './pages/dom';
+import { warmViewer } from './viewer/warm';
 
 const api = new ApiClient('');
 const root = document.getElementById('app')!;
@@ -23,6 +24,9 @@ function route(): void {
     if (current) a.setAttribute('aria-current', 'page');
     else a.removeAttribute('aria-current');
   });
+  // Issue 13: the Draco worker and a WebGL context get ready before a job is opened (a viewer
+  // page started from the address makes its own at once).
+  if (r.page !== 'viewer') setTimeout(warmViewer, 0);
   switch (r.page) {
     case 'upload':
       dispose = uploadPage(root, api);

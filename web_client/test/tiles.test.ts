@@ -9,8 +9,8 @@ import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import { decodeHierarchy } from '../src/draco/decode';
 import { decodeTile } from '../src/tiles/decode_tile';
 import { drawCount, evictionOrder, selectTiles, type TileView } from '../src/tiles/selection';
-import { parseTileOptions } from '../src/tiles/source';
-import { parseTileIndex, tileDependencies, TileIndexError, type TileIndex } from '../src/tiles/tile_index';
+import { parseTileOptions, readIndex } from '../src/tiles/source';
+import { lazyTileDependencies, parseTileIndex, parseTileIndexHead, tileDependencies, TileIndexError, type TileIndex } from '../src/tiles/tile_index';
 import { decoderModule, icosphere } from './draco_fixture';
 
 const cli = process.env.STIPPLE_CLI ?? resolve(__dirname, '../../build/worker/stipple');
@@ -49,6 +49,52 @@ describe('tiles/index.json', () => {
     expect(deps[1]).toEqual([]);
     expect(deps[3]).toEqual([1]); // L0-k00 lies in L1-k0
     expect(deps[6]).toEqual([2]);
+  });
+
+  it('reads the head of an index (header and root) for the first picture, and refuses a head without the root first', () => {
+    const head = parseTileIndexHead(authored());
+    expect(head.partial).toBe(true);
+    expect(head.tiles.map((t) => t.id)).toEqual(['root']);
+    expect(head.pointCount).toBe(70);
+    expect(head.levelCounts).toEqual([20, 40, 8, 2]);
+    expect(parseTileIndex(authored()).partial).toBeUndefined();
+    const o = authored();
+    (o.tiles as unknown[]).reverse();
+    expect(() => parseTileIndexHead(o)).toThrow(TileIndexError);
+    const p = authored();
+    p.level_counts = [20, 40, 10];
+    expect(() => parseTileIndexHead(p)).toThrow(TileIndexError);
+  });
+
+  it('computes each tile\'s dependencies lazily, the same as all at once', () => {
+    const index = parseTileIndex(authored());
+    const of = lazyTileDependencies(index);
+    const all = tileDependencies(index);
+    for (const i of [6, 0, 3, 1, 6]) expect(of(i)).toEqual(all[i]);
+  });
+
+  it('gives the head of a streamed index.json before the rest of its body has arrived', async () => {
+    const o = authored();
+    const tiles = o.tiles as unknown[];
+    delete o.tiles;
+    const text = `${JSON.stringify(o).slice(0, -1)},"tiles":[\n${tiles.map((t) => JSON.stringify(t)).join(',\n')}]}`;
+    const cut = text.indexOf('\n', text.indexOf('"tiles":[') + 11);
+    let more: (() => void) | null = null;
+    const body = new ReadableStream<Uint8Array>({
+      start(c) {
+        c.enqueue(new TextEncoder().encode(text.slice(0, cut)));
+        more = () => (c.enqueue(new TextEncoder().encode(text.slice(cut))), c.close());
+      },
+    });
+    const heads: TileIndex[] = [];
+    const whole = readIndex(new Response(body), (h) => (heads.push(h), more!()));
+    expect(parseTileIndex(await whole).tiles).toHaveLength(7);
+    expect(heads.map((h) => h.tiles.length)).toEqual([1]);
+    // A body laid out otherwise (tiles not last) gives no head, the whole index still parses.
+    const other: TileIndex[] = [];
+    const plain = await readIndex(new Response(JSON.stringify({ tiles, ...o })), (h) => other.push(h));
+    expect(other).toEqual([]);
+    expect(parseTileIndex(plain).tiles).toHaveLength(7);
   });
 
   it('refuses indexes whose counts, ids or ranges do not add up', () => {

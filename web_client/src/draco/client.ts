@@ -37,6 +37,13 @@ function request<T>(kind: DecodeRequest['kind'], bytes: ArrayBuffer, what: strin
 export const decodeHierarchyInWorker = (bytes: ArrayBuffer, what = 'hierarchy.drc') =>
   request<DecodedHierarchy>('hierarchy', bytes, what);
 export const decodeMeshInWorker = (bytes: ArrayBuffer, what = 'mesh.drc') => request<DecodedMesh>('mesh', bytes, what);
+// Starts the worker and its WASM module now (page load), so the first decode does not wait for them.
+let warmed = false;
+export function warmDecoder(): void {
+  if (warmed) return;
+  warmed = true;
+  request<null>('warm', new ArrayBuffer(0), 'warm-up').then(() => performance.mark('stipple:decoder-warm'), () => (warmed = false));
+}
 export const decodeTileInWorker = (bytes: ArrayBuffer, what: string) => request<DecodedTile>('tile', bytes, what);
 // A glTF primitive's KHR_draco_mesh_compression payload (the bytes are copied: the caller keeps its
 // file).

@@ -8,7 +8,7 @@ import { decodeGltfPrimitive, type DracoAttributeRequest } from './gltf_primitiv
 
 export type DecodeRequest = {
   id: number;
-  kind: 'hierarchy' | 'mesh' | 'tile' | 'gltf';
+  kind: 'hierarchy' | 'mesh' | 'tile' | 'gltf' | 'warm';
   bytes: ArrayBuffer;
   what: string;
   requests?: Record<string, DracoAttributeRequest>; // kind 'gltf': the primitive's attributes
@@ -36,7 +36,9 @@ self.onmessage = async (ev: MessageEvent<DecodeRequest>) => {
   try {
     const M = await loadModule();
     const data = new Uint8Array(bytes);
-    if (kind === 'hierarchy') {
+    if (kind === 'warm') {
+      (self as unknown as Worker).postMessage({ id, ok: true, result: null } satisfies DecodeReply);
+    } else if (kind === 'hierarchy') {
       const h = decodeHierarchy(M, data, what);
       const transfer: ArrayBuffer[] = [h.position, h.normal, h.radius, h.level, h.face, h.uv].map((a) => a.buffer as ArrayBuffer);
       for (const a of [h.albedo, h.colour]) if (a) transfer.push(a.buffer as ArrayBuffer);

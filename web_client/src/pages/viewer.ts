@@ -3,15 +3,16 @@
 // in the URL (replaceState) so the address is a shareable link to this exact picture.
 import * as THREE from 'three';
 import { ApiClient, ApiError, isSceneJob, isTerminal, jobErrorMessage, overallProgress, type Job } from '../api';
-import { decodeHierarchyInWorker, decodeMeshInWorker } from '../draco/client';
+import { decodeHierarchyInWorker, decodeMeshInWorker, warmDecoder } from '../draco/client';
 import type { DecodedMesh } from '../draco/decode';
 import { parseCamera, parseViewerSettings, serializeViewState, type CameraState, type ViewerSettings } from '../options';
 import { colourControls, parseColourSettings, serializeColourSettings } from '../viewer/colour';
 import { exportMenu } from '../viewer/export_menu';
 import { StippleRenderer, type FrameStats } from '../viewer/renderer';
+import { adoptRenderer } from '../viewer/warm';
 import { field, h } from './dom';
 import { refineEnabled } from '../tiles/refine_stream_open';
-import { hierarchySource, openTileStream, parseTileOptions, serializeTileOptions, tileSource, type PointSource } from '../tiles/source';
+import { hierarchySource, openTileStream, parseTileOptions, prefetchTiles, serializeTileOptions, tileSource, type PointSource } from '../tiles/source';
 import type { TileStats } from '../tiles/streamer';
 import type { SceneHook } from './scene_viewer';
 import { cameraHook, closeView, HashSaver, observeResize, OrbitView, VIEW_FOV, viewShell } from './view_page';
@@ -64,7 +65,11 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
   const initialCamera = parseCamera(query);
   const tileOptions = parseTileOptions(query); // issue 13: tiles/source.ts
   const disposers: (() => void)[] = [];
-  const { status, bar, canvas, readout, panel, fail } = viewShell(root, {
+  performance.mark('stipple:open');
+  warmDecoder();
+  // Issue 13: the first tile requests and the WebGL context start now, before the job is read.
+  const early = !local && api && tileOptions.enabled ? prefetchTiles(api, id) : undefined;
+  const shell = viewShell(root, {
     title: `Job ${id}`,
     loading: 'Loading…',
     canvasLabel: 'Stipple drawing: drag to orbit, right-drag or arrow keys to pan, wheel or + and − to zoom, Shift+arrows to orbit',
@@ -72,6 +77,14 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
     cannotShow: 'Cannot show this job.',
     progressBar: true,
   });
+  const { status, bar, readout, panel, fail } = shell;
+  let early3d: StippleRenderer | Error;
+  try {
+    early3d = adoptRenderer(shell.canvas);
+  } catch (e) {
+    early3d = e as Error;
+  }
+  const canvas = early3d instanceof Error ? shell.canvas : early3d.canvas;
 
   let renderer: StippleRenderer | null = null;
   const view = new OrbitView();
@@ -268,16 +281,20 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
       // An event stream's job may carry no result: read it once to tell a scene job.
       const full = job.result?.files ? job : await api.getJob(id).catch(() => job);
       if (cancelled) return;
-      if (isSceneJob(full)) return onScene(full);
+      if (isSceneJob(full)) {
+        early?.abort.abort();
+        return onScene(full);
+      }
     }
     status.textContent = 'Loading the stipple hierarchy…';
     bar.hidden = true;
     try {
       // Tiles first (issue 13): draw the root tile at once, the mesh's depth pass when it arrives.
-      const stream = local || !api || !tileOptions.enabled ? null : await openTileStream(api, id, tileOptions.budget, refineEnabled(query)).catch((e: Error) => (console.warn(`tiles: ${e.message}; reading hierarchy.drc`), null));
+      const stream = local || !api || !tileOptions.enabled ? null : await openTileStream(api, id, tileOptions.budget, refineEnabled(query), early).catch((e: Error) => (console.warn(`tiles: ${e.message}; reading hierarchy.drc`), null));
       if (stream && !cancelled) {
         meshPending = true;
-        show(tileSource(stream), null, job);
+        show(tileSource(stream.streamer), null, job);
+        stream.whole.catch((e: Error) => fail(e.message));
         // Without mesh.drc the stipples still show (no depth pass), as for a local hierarchy.
         const mesh = await api!.fetchResult(id, 'mesh.drc').then((b) => decodeMeshInWorker(b))
           .catch((e: Error) => (console.warn(`mesh.drc: ${e.message}`), null)).finally(() => ((meshPending = false), (dirty = true)));
@@ -297,12 +314,9 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
     }
   };
   const show = (hier: PointSource, mesh: DecodedMesh | null, job: Job) => {
-    try {
-      renderer = new StippleRenderer(canvas);
-    } catch (e) {
-      fail((e as Error).message);
-      return;
-    }
+    if (early3d instanceof Error) return fail(early3d.message);
+    renderer = early3d;
+    performance.mark('stipple:show');
     hier.install(renderer);
     if (hier.streamer) hier.streamer.onChange = () => (dirty = true);
     if (window.stippler) window.stippler.tiles = () => hier.streamer?.stats() ?? null;
@@ -378,6 +392,8 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
 
   return () => {
     cancelled = true;
+    early?.abort.abort();
+    if (!renderer && !(early3d instanceof Error)) early3d.dispose();
     stopWatch?.();
     closeView(raf, [url, view, renderer], disposers);
   };

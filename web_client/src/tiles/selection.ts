@@ -1,7 +1,7 @@
 // The tile selection rule (proto/hierarchy-format.md "Tiles: selection"): which tiles a view
 // needs, in which order to fetch them, and how far into each a frame draws. Pure, unit tested.
 import { prefixLength, radiusThreshold } from '../lod';
-import { boxDistance, type TileIndex, type Vec3 } from './tile_index';
+import { boxDistance, type DepsOf, type TileIndex, type Vec3 } from './tile_index';
 
 export interface TileView {
   eye: Vec3;
@@ -44,7 +44,8 @@ export function tileNeed(index: TileIndex, i: number, view: TileView): TileNeed 
 // nearest first; closed under dependencies (a wanted tile's coarser covering tiles are wanted,
 // even outside the view) and cut at `budget` points: a tile that does not fit is left out with
 // every tile depending on it, so the wanted set is always drawable whole.
-export function selectTiles(index: TileIndex, deps: readonly number[][], view: TileView, budget: number): TileNeed[] {
+export function selectTiles(index: TileIndex, depsIn: readonly number[][] | DepsOf, view: TileView, budget: number): TileNeed[] {
+  const deps = typeof depsIn === 'function' ? depsIn : (i: number) => depsIn[i];
   const needs = new Map<number, TileNeed>();
   for (let i = 0; i < index.tiles.length; ++i) {
     const n = tileNeed(index, i, view);
@@ -57,7 +58,7 @@ export function selectTiles(index: TileIndex, deps: readonly number[][], view: T
     const depth = Math.max(boxDistance(view.eye, t.bboxMin, t.bboxMax, t.radius[1]), view.near);
     needs.set(j, { tile: j, depth, threshold: Infinity });
   };
-  for (const i of [...needs.keys()]) for (const j of deps[i]) add(j);
+  for (const i of [...needs.keys()]) for (const j of deps(i)) add(j);
   if (!needs.has(0)) add(0);
   const order = [...needs.values()].sort((a, b) => {
     const ta = index.tiles[a.tile];
@@ -71,7 +72,7 @@ export function selectTiles(index: TileIndex, deps: readonly number[][], view: T
   let points = 0;
   for (const n of order) {
     const t = index.tiles[n.tile];
-    if (!t.root && (points + t.points > budget || deps[n.tile].some((j) => !taken.has(j)))) continue;
+    if (!t.root && (points + t.points > budget || deps(n.tile).some((j) => !taken.has(j)))) continue;
     points += t.points;
     taken.add(n.tile);
     out.push(n);

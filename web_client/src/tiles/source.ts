@@ -6,7 +6,7 @@ import type { DecodedHierarchy } from '../draco/decode';
 import type { StippleRenderer } from '../viewer/renderer';
 import { openRefineStream } from './refine_stream_open';
 import { DEFAULT_BUDGET, TileStreamer } from './streamer';
-import { parseTileIndex, type Vec3 } from './tile_index';
+import { parseTileIndex, parseTileIndexHead, type TileIndex, type Vec3 } from './tile_index';
 
 export interface PointSource {
   count: number; // points in the hierarchy
@@ -50,40 +50,106 @@ export function serializeTileOptions(o: TileOptions, q: URLSearchParams): void {
   if (o.budget !== DEFAULT_BUDGET) q.set('budget', String(o.budget));
 }
 
-// The job's tile streamer with its root tile decoded, or null when the job has no tiles (404:
-// built before tiles existed, or with --no-tiles) so the caller reads hierarchy.drc instead.
-// root.drc is requested together with index.json (its name is fixed), so the first stipple waits
-// for the slower of the two, not for both in a row; it is checked against the index on arrival.
-export async function openTileStream(api: ApiClient, id: string, budget: number, refine = true): Promise<TileStreamer | null> {
-  const base = `/v1/jobs/${encodeURIComponent(id)}/tiles/`;
-  const fetchTile = async (e: { file: string }, signal: AbortSignal) => {
-    const r = await fetch(api.url(`${base}${e.file}`), { signal });
-    if (!r.ok) throw await problemFromResponse(r);
-    return r.arrayBuffer();
+// The first tile requests of a job, started as soon as the viewer opens (before the job itself
+// is read): index.json and root.drc (its name is fixed). A job without tiles, or not finished,
+// answers 4xx and openTileStream asks again.
+export interface TilePrefetch {
+  index: Promise<Response | null>;
+  root: Promise<ArrayBuffer>;
+  abort: AbortController;
+}
+
+const tilesBase = (id: string) => `/v1/jobs/${encodeURIComponent(id)}/tiles/`;
+
+async function fetchTileFile(api: ApiClient, id: string, file: string, signal: AbortSignal): Promise<ArrayBuffer> {
+  const r = await fetch(api.url(`${tilesBase(id)}${file}`), { signal });
+  if (!r.ok) throw await problemFromResponse(r);
+  return r.arrayBuffer();
+}
+
+export function prefetchTiles(api: ApiClient, id: string): TilePrefetch {
+  const abort = new AbortController();
+  const root = fetchTileFile(api, id, 'root.drc', abort.signal);
+  root.catch(() => {}); // awaited by openTileStream, or abandoned
+  const index = fetch(api.url(`${tilesBase(id)}index.json`), { signal: abort.signal }).catch(() => null);
+  return { index, root, abort };
+}
+
+// Reads index.json as it arrives: `onHead` gets the head (header + root entry, parseTileIndexHead)
+// as soon as the first tile's line is in — the writer puts `tiles` last, one tile per line, root
+// first (proto/hierarchy-format.md) — and the promise the whole parsed body. A body laid out
+// otherwise gives no head; the whole index then serves for both.
+export async function readIndex(res: Response, onHead: (head: TileIndex) => void): Promise<unknown> {
+  const parts: string[] = [];
+  let headDone = false;
+  const tryHead = () => {
+    const text = parts.join('');
+    const at = text.indexOf('"tiles":[');
+    const open = at < 0 ? -1 : text.indexOf('{', at);
+    const close = open < 0 ? -1 : text.indexOf('}', open);
+    if (close < 0) return text.length > 65536; // give up on a head that large
+    try {
+      onHead(parseTileIndexHead(JSON.parse(`${text.slice(0, at)}"tiles":[${text.slice(open, close + 1)}]}`)));
+    } catch {
+      // not our layout: the whole index decides
+    }
+    return true;
   };
-  const rootCtl = new AbortController();
-  const root = fetchTile({ file: 'root.drc' }, rootCtl.signal);
-  root.catch(() => {}); // awaited below, or abandoned when there are no tiles
-  const res = await fetch(api.url(`${base}index.json`));
-  if (!res.ok) rootCtl.abort();
-  if (res.status === 404) return null;
-  if (!res.ok) throw await problemFromResponse(res);
-  let body: unknown;
+  const reader = res.body?.getReader();
+  if (!reader) return res.json();
+  const dec = new TextDecoder();
+  for (;;) {
+    const { done, value } = await reader.read();
+    if (done) break;
+    parts.push(dec.decode(value, { stream: true }));
+    if (!headDone) headDone = tryHead();
+  }
+  parts.push(dec.decode());
   try {
-    body = await res.json();
+    return JSON.parse(parts.join(''));
   } catch {
-    rootCtl.abort();
     throw new Error('tiles/index.json: not JSON');
   }
-  let index;
-  try {
-    index = parseTileIndex(body);
-  } catch (e) {
-    rootCtl.abort();
-    throw e;
+}
+
+export interface TileStreamOpen {
+  streamer: TileStreamer;
+  whole: Promise<void>; // the whole index in (the streamer completed), or why not
+}
+
+// The job's tile streamer with its root tile decoded, or null when the job has no tiles (404:
+// built before tiles existed, or with --no-tiles) so the caller reads hierarchy.drc instead.
+// It resolves with the head of index.json and root.drc (requested together): the first picture
+// needs no more; the rest of the index completes the streamer (`whole`) and then the refinement
+// stream is opened. A malformed index or root rejects (before) or rejects `whole` (after).
+export async function openTileStream(api: ApiClient, id: string, budget: number, refine = true, early?: TilePrefetch): Promise<TileStreamOpen | null> {
+  const fetchTile = (e: { file: string }, signal: AbortSignal) => fetchTileFile(api, id, e.file, signal);
+  let res = early ? await early.index : null;
+  let root = early?.root;
+  if (!res || !res.ok) {
+    early?.abort.abort();
+    const rootCtl = new AbortController();
+    root = fetchTileFile(api, id, 'root.drc', rootCtl.signal);
+    root.catch(() => {});
+    res = await fetch(api.url(`${tilesBase(id)}index.json`));
+    if (!res.ok) rootCtl.abort();
   }
-  const s = new TileStreamer(index, fetchTile, decodeTileInWorker, budget);
-  await s.loadRoot(await root);
-  if (refine) void openRefineStream(api, id, s); // finer levels on demand, when the server offers them
-  return s;
+  if (res.status === 404) return null;
+  if (!res.ok) throw await problemFromResponse(res);
+  let resolveHead: (i: TileIndex) => void = () => {};
+  const head = new Promise<TileIndex>((r) => (resolveHead = r));
+  const body = readIndex(res, (h) => resolveHead(h));
+  const full = body.then((b) => parseTileIndex(b));
+  full.catch(() => {});
+  const first = await Promise.race([head, full]);
+  performance.mark('stipple:index-head');
+  const s = new TileStreamer(first, fetchTile, decodeTileInWorker, budget);
+  await s.loadRoot(await root!);
+  performance.mark('stipple:root-decoded');
+  const whole = full.then((index) => {
+    if (index !== first) s.completeIndex(index);
+    performance.mark('stipple:index-whole');
+    if (refine) void openRefineStream(api, id, s); // finer levels on demand, when the server offers them
+  });
+  return { streamer: s, whole };
 }

@@ -9,8 +9,8 @@ import { instanceAttrib, type Program } from '../viewer/gl';
 import { chunkDrawRanges, chunkTile, noCull, type ChunkedTile, type CullCounts, type TileChunks } from './chunks';
 import type { DecodedTile } from './decode_tile';
 import type { RefineStats, RefineStreamer } from './refine_stream';
-import { drawCount, evictionOrder, selectTiles, type TileView } from './selection';
-import { tileDependencies, type TileEntry, type TileIndex } from './tile_index';
+import { evictionOrder, selectTiles, type TileView } from './selection';
+import { lazyTileDependencies, type DepsOf, type TileEntry, type TileIndex } from './tile_index';
 
 export const DEFAULT_BUDGET = 2_000_000;
 const MAX_IN_FLIGHT = 4;
@@ -52,7 +52,7 @@ export interface TileStats {
 }
 
 export class TileStreamer {
-  readonly deps: number[][];
+  private depsOf: DepsOf;
   private resident = new Map<number, Resident>();
   private inFlight = new Map<number, AbortController>();
   private failures = new Map<number, number>();
@@ -78,13 +78,37 @@ export class TileStreamer {
   private rootTile: ChunkedTile | null = null;
   rootPosition: Float32Array = new Float32Array(0);
 
+  // `index` may be the head only (parseTileIndexHead: the root alone); completeIndex brings the
+  // rest, and until then the view draws the root.
   constructor(
-    readonly index: TileIndex,
+    private idx: TileIndex,
     private readonly fetchTile: TileFetcher,
     private readonly decode: TileDecoder,
     readonly budget = DEFAULT_BUDGET,
   ) {
-    this.deps = tileDependencies(index);
+    this.depsOf = lazyTileDependencies(idx);
+  }
+
+  get index(): TileIndex {
+    return this.idx;
+  }
+
+  // The whole index after its head: the same root entry and header, else an error (nothing changes).
+  completeIndex(full: TileIndex): void {
+    const [a, b] = [this.idx.tiles[0], full.tiles[0]];
+    const same = a.sha256 === b.sha256 && a.bytes === b.bytes && a.points === b.points && full.pointCount === this.idx.pointCount && full.levelCounts.join() === this.idx.levelCounts.join();
+    if (!same) throw new Error('tiles/index.json: the whole index disagrees with its head');
+    this.idx = full;
+    this.depsOf = lazyTileDependencies(full);
+    this.onChange();
+  }
+
+  get complete(): boolean {
+    return !this.idx.partial;
+  }
+
+  deps(i: number): number[] {
+    return this.depsOf(i);
   }
 
   // Fetches (unless given its bytes) and decodes the root tile (a complete coarse hierarchy);
@@ -162,7 +186,7 @@ export class TileStreamer {
   update(view: TileView): ReturnType<typeof selectTiles> {
     this.frame++;
     this.lastViewProjection = view.viewProjection ? Array.from(view.viewProjection) : [];
-    const needs = selectTiles(this.index, this.deps, view, this.budget);
+    const needs = selectTiles(this.index, this.depsOf, view, this.budget);
     this.wanted = new Set(needs.map((n) => n.tile));
     for (const i of this.wanted) {
       const r = this.resident.get(i);
@@ -212,7 +236,7 @@ export class TileStreamer {
   }
 
   private drawable(i: number): boolean {
-    return this.resident.has(i) && this.resident.has(0) && this.deps[i].every((j) => this.resident.has(j));
+    return this.resident.has(i) && this.resident.has(0) && this.depsOf(i).every((j) => this.resident.has(j));
   }
 
   // Updates the selection, then draws every drawable wanted tile down to its prefix. The stipple
@@ -228,7 +252,9 @@ export class TileStreamer {
     for (const n of needs) {
       if (!this.drawable(n.tile)) continue;
       const r = this.resident.get(n.tile)!;
-      const ranges = this.chunkCulling ? chunkDrawRanges(r.chunks, r.radius, n.threshold, view, this.cull) : [0, drawCount(r.radius, n.threshold)];
+      // Without culling: each chunk's prefix at the tile's threshold (the per-tile prefix; the
+      // chunks are radius-ordered each, the tile as a whole no longer is).
+      const ranges = chunkDrawRanges(r.chunks, r.radius, n.threshold, this.chunkCulling ? view : { ...view, rMinPx: 0, chunkVisible: undefined, cullBack: false }, this.cull);
       for (let k = 0; k < ranges.length; k += 2) {
         const [s, count] = [ranges[k], ranges[k + 1]];
         if (count === 0) continue;
@@ -270,7 +296,7 @@ export class TileStreamer {
       inFlight: this.inFlight.size,
       ...this.counters,
       totalBytes: this.index.totalBytes,
-      idle: this.inFlight.size === 0 && !missing,
+      idle: this.inFlight.size === 0 && !missing && this.complete,
       wanted: [...this.wanted].map((i) => this.index.tiles[i].id),
       fetched: [...this.fetchedIds],
       firstStippleMs: this.firstStippleMs,

@@ -26,6 +26,7 @@ export interface TileIndex {
   bboxMax: Vec3;
   tiles: TileEntry[]; // root first
   totalBytes: number; // summed over all tiles
+  partial?: boolean; // the head only (parseTileIndexHead): the header and the root tile
 }
 
 export class TileIndexError extends Error {
@@ -82,8 +83,7 @@ function parseTile(t: unknown, k: number, pointCount: number): TileEntry {
   return { id, file: `${id}.drc`, levels, points, bboxMin, bboxMax, radius, bytes, sha256, root, path: root ? '' : m[2] };
 }
 
-// Parses and checks the index (structure, ids, sums); throws TileIndexError naming the problem.
-export function parseTileIndex(body: unknown): TileIndex {
+function parseHeader(body: unknown): { o: Record<string, unknown>; pointCount: number; levelCounts: number[]; bboxMin: Vec3; bboxMax: Vec3 } {
   if (!body || typeof body !== 'object') throw new TileIndexError('not a JSON object');
   const o = body as Record<string, unknown>;
   if (o.format !== 'stipple-tiles') throw new TileIndexError('format is not "stipple-tiles"');
@@ -94,7 +94,23 @@ export function parseTileIndex(body: unknown): TileIndex {
   const levelCounts = o.level_counts.map((c, l) => int(c, `level_counts[${l}]`));
   if (levelCounts.reduce((a, b) => a + b, 0) !== pointCount) throw new TileIndexError('level_counts do not sum to point_count');
   if (!Array.isArray(o.tiles) || o.tiles.length < 1) throw new TileIndexError('tiles is not a non-empty list');
-  const tiles = o.tiles.map((t, k) => parseTile(t, k, pointCount));
+  return { o, pointCount, levelCounts, bboxMin: vec3(o.bbox_min, 'bbox_min'), bboxMax: vec3(o.bbox_max, 'bbox_max') };
+}
+
+// The head of an index: its header and its first tile, which must be the root (checked as in
+// parseTileIndex); enough for the first picture. `tiles` holds the root only, `partial` is set.
+export function parseTileIndexHead(body: unknown): TileIndex {
+  const { o, pointCount, levelCounts, bboxMin, bboxMax } = parseHeader(body);
+  const root = parseTile((o.tiles as unknown[])[0], 0, pointCount);
+  if (!root.root) throw new TileIndexError('the root tile is not first and alone');
+  if (root.levels[1] >= levelCounts.length) throw new TileIndexError('tile root: level beyond level_counts');
+  return { pointCount, levelCounts, bboxMin, bboxMax, tiles: [root], totalBytes: root.bytes, partial: true };
+}
+
+// Parses and checks the index (structure, ids, sums); throws TileIndexError naming the problem.
+export function parseTileIndex(body: unknown): TileIndex {
+  const { o, pointCount, levelCounts, bboxMin, bboxMax } = parseHeader(body);
+  const tiles = (o.tiles as unknown[]).map((t, k) => parseTile(t, k, pointCount));
   if (!tiles[0].root || tiles.slice(1).some((t) => t.root)) throw new TileIndexError('the root tile is not first and alone');
   const ids = new Set(tiles.map((t) => t.id));
   if (ids.size !== tiles.length) throw new TileIndexError('tile ids repeat');
@@ -108,7 +124,7 @@ export function parseTileIndex(body: unknown): TileIndex {
   if (sum !== pointCount) throw new TileIndexError('the tiles\' points do not sum to point_count');
   if (perLevel.some((c, l) => c > levelCounts[l])) throw new TileIndexError('a level\'s tiles hold more points than level_counts says');
   const totalBytes = tiles.reduce((a, t) => a + t.bytes, 0);
-  return { pointCount, levelCounts, bboxMin: vec3(o.bbox_min, 'bbox_min'), bboxMax: vec3(o.bbox_max, 'bbox_max'), tiles, totalBytes };
+  return { pointCount, levelCounts, bboxMin, bboxMax, tiles, totalBytes };
 }
 
 // For every tile, the tiles it depends on: the finer tiles of a coarser level whose kd-tree node
@@ -116,14 +132,19 @@ export function parseTileIndex(body: unknown): TileIndex {
 // the tile's region). The root depends on nothing; every finer tile also depends on the root
 // (index 0, not listed). Sorted paths make descendants a contiguous run.
 export function tileDependencies(index: TileIndex): number[][] {
+  const of = lazyTileDependencies(index);
+  return index.tiles.map((_, i) => of(i));
+}
+
+export type DepsOf = (i: number) => number[];
+
+// tileDependencies one tile at a time, each computed when first asked for and kept (the first
+// picture needs a few tiles' dependencies, not all of them).
+export function lazyTileDependencies(index: TileIndex): DepsOf {
   const tiles = index.tiles;
-  const byPath = new Map<string, number[]>();
-  for (let i = 1; i < tiles.length; ++i) {
-    const list = byPath.get(tiles[i].path);
-    if (list) list.push(i);
-    else byPath.set(tiles[i].path, [i]);
-  }
-  const sorted = Array.from({ length: tiles.length - 1 }, (_, k) => k + 1).sort((a, b) => (tiles[a].path < tiles[b].path ? -1 : tiles[a].path > tiles[b].path ? 1 : a - b));
+  const memo: (number[] | undefined)[] = [[]];
+  let byPath: Map<string, number[]> | null = null;
+  let sorted: number[] = [];
   const lowerBound = (p: string) => {
     let lo = 0;
     let hi = sorted.length;
@@ -134,8 +155,20 @@ export function tileDependencies(index: TileIndex): number[][] {
     }
     return lo;
   };
-  const deps: number[][] = [[]];
-  for (let i = 1; i < tiles.length; ++i) {
+  const build = (): Map<string, number[]> => {
+    const m = new Map<string, number[]>();
+    for (let i = 1; i < tiles.length; ++i) {
+      const list = m.get(tiles[i].path);
+      if (list) list.push(i);
+      else m.set(tiles[i].path, [i]);
+    }
+    sorted = Array.from({ length: tiles.length - 1 }, (_, k) => k + 1).sort((a, b) => (tiles[a].path < tiles[b].path ? -1 : tiles[a].path > tiles[b].path ? 1 : a - b));
+    return m;
+  };
+  return (i: number) => {
+    const known = memo[i];
+    if (known) return known;
+    byPath ??= build();
     const t = tiles[i];
     const out: number[] = [];
     for (let len = 0; len < t.path.length; ++len)
@@ -144,9 +177,9 @@ export function tileDependencies(index: TileIndex): number[][] {
       const j = sorted[k];
       if (tiles[j].levels[0] > t.levels[0]) out.push(j);
     }
-    deps.push(out.sort((a, b) => a - b));
-  }
-  return deps;
+    memo[i] = out.sort((a, b) => a - b);
+    return memo[i];
+  };
 }
 
 // Distance from `eye` to the box [lo - grow, hi + grow] (0 inside).
