@@ -80,7 +80,8 @@ export function viewerPage(root: HTMLElement, api: ApiClient | null, id: string,
   const { status, bar, readout, panel, fail } = shell;
   let early3d: StippleRenderer | Error;
   try {
-    early3d = adoptRenderer(shell.canvas);
+    early3d = adoptRenderer(shell.canvas, settings);
+    performance.mark('stipple:renderer');
   } catch (e) {
     early3d = e as Error;
   }

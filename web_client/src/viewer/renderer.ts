@@ -333,6 +333,30 @@ export class StippleRenderer {
     return sum / (width * height);
   }
 
+  // One frame of a 1-point hierarchy over a 1-triangle mesh, finished, then forgotten: the GL
+  // driver compiles and links what the first real frame needs now (SwiftShader builds its
+  // routines at the first draw), so a spare renderer (viewer/warm.ts) draws its first stipples
+  // at once. Only on a renderer that has nothing set yet.
+  warmUp(settings: ViewerSettings): void {
+    this.canvas.width = 64;
+    this.canvas.height = 64;
+    this.setMesh({ position: new Float32Array([-1, -1, -0.5, 1, -1, -0.5, 0, 1, -0.5]), index: new Uint32Array([0, 1, 2]) });
+    const one = { count: 1, position: new Float32Array(3), normal: new Float32Array([0, 0, 1]), radius: new Float32Array([1]), level: new Int32Array(1), face: new Int32Array(1), uv: new Float32Array(2) };
+    this.setHierarchy({ ...one, metadata: {}, levelCounts: [1], bboxMin: [0, 0, 0], bboxMax: [0, 0, 0], sorted: true });
+    const cam = new THREE.PerspectiveCamera(35, 1, 0.1, 10);
+    cam.position.set(0, 0, 3);
+    cam.lookAt(0, 0, 0);
+    this.render(cam, { ...settings, edges: false });
+    this.finish();
+    clearFrame(this.gl, 64, 64, hexToRgb(settings.paperColor)); // what shows until the first frame
+    this.layout = null;
+    this.pointBuffers = null;
+    this.radii = new Float32Array(0);
+    this.meshData = null;
+    this.meshTriangles = 0;
+    this.meshIndexBuffer = null;
+  }
+
   // Forces the GPU to finish (a 1-pixel read), for frame-time measurements.
   finish(): void {
     finishGpu(this.gl);

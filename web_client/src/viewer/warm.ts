@@ -2,6 +2,7 @@
 // worker with its WASM module, and a WebGL2 context with the stipple and mesh programs compiled,
 // made when the app loads (or when a viewer page opens) and handed to the next viewer page.
 import { warmDecoder } from '../draco/client';
+import { defaultViewerSettings, type ViewerSettings } from '../options';
 import { StippleRenderer } from './renderer';
 
 let spare: StippleRenderer | null = null;
@@ -13,6 +14,7 @@ export function warmViewer(): void {
   if (spare) return;
   try {
     spare = new StippleRenderer(document.createElement('canvas'));
+    spare.warmUp(defaultViewerSettings);
     performance.mark('stipple:gl-warm');
   } catch {
     spare = null;
@@ -20,11 +22,15 @@ export function warmViewer(): void {
 }
 
 // The spare renderer put in place of `canvas` (its class, tab index and label carried over), or a
-// new renderer on `canvas`; throws as StippleRenderer does.
-export function adoptRenderer(canvas: HTMLCanvasElement): StippleRenderer {
+// new warmed-up renderer on `canvas`; throws as StippleRenderer does.
+export function adoptRenderer(canvas: HTMLCanvasElement, settings: ViewerSettings): StippleRenderer {
   const r = spare;
   spare = null;
-  if (!r || r.gl.isContextLost()) return new StippleRenderer(canvas);
+  if (!r || r.gl.isContextLost()) {
+    const fresh = new StippleRenderer(canvas);
+    fresh.warmUp(settings); // while the first tiles travel
+    return fresh;
+  }
   for (const a of Array.from(canvas.attributes)) r.canvas.setAttribute(a.name, a.value);
   canvas.replaceWith(r.canvas);
   return r;
