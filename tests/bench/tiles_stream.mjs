@@ -12,7 +12,9 @@
 //        node tests/bench/tiles_stream.mjs --import MESH DIR [REF_DIR] [BUDGET] [X,Y,Z]
 //   serves existing `stipple build` outputs of MESH (DIR, and REF_DIR for comparison, e.g. 10M
 //   and 100K points) through `stipple-server --import` instead of building, streamed only, and
-//   zooms from the whole view onto the point X,Y,Z (default: a front hoof of the horse).
+//   zooms from the whole view onto the point X,Y,Z (default: a front hoof of the horse); per
+//   step also the ink and frame with per-tile prefixes only (setTileCulling(false)), and the first
+//   stipple after a click in the job list. FIRST_ONLY=1 skips the zoom.
 import { spawnSync } from 'node:child_process';
 import { existsSync, readFileSync } from 'node:fs';
 import { basename, join } from 'node:path';
@@ -145,7 +147,8 @@ async function importedBench(args) {
       const staticMs = await page.evaluate((f) => window.stippler.frameTime(f), FRAMES);
       await page.evaluate((p) => window.stippler.setTarget(p), target);
       const steps = [];
-      for (let k = 0; k < HOOF.length; ++k) {
+      // FIRST_ONLY=1: the first-stipple figures only (no zoom).
+      for (let k = 0; k < (process.env.FIRST_ONLY ? 0 : HOOF.length); ++k) {
         const raf = await animatedZoomAt(page, HOOF[Math.max(0, k - 1)], HOOF[k], RAF_FRAMES, view);
         await settle(page);
         const r = await page.evaluate((f) => ({ ms: window.stippler.frameTime(f), st: window.stippler.stats(), t: window.stippler.tiles(), cam: window.stippler.camera() }), FRAMES);
