@@ -9,7 +9,8 @@
 // Usage: node tests/bench/tiles_cull.mjs DIR [X,Y,Z] [DISTANCES]
 //   DIR/tiles/index.json of a build; orbit about X,Y,Z (default: a front hoof of the horse) at
 //   azimuth −90°, elevation 10°, the distances in bounding radii (default 3.5,1,0.25,0.06);
-//   900×700 canvas, fov 35°, maximum stipple size 3 px, saturation 0.6, opaque layer.
+//   a 900×700 canvas (CANVAS=WxH; the bench page's is 546×544), fov 35°, maximum stipple size
+//   3 px, saturation 0.6, opaque layer; CHUNK_POINTS=N tries another chunk size.
 import { readFileSync } from 'node:fs';
 import { join } from 'node:path';
 import { root, webRequire } from '../browser/harness.mjs';
