@@ -79,6 +79,15 @@ export function beginStippleFrame(
   return { light, paper };
 }
 
+// The view frustum widened by `marginPx` pixels on every side (the half size of the largest
+// stipple quad: a point centre that far outside the picture still inks its border pixels).
+export function widenedFrustum(camera: THREE.PerspectiveCamera, width: number, height: number, marginPx: number): THREE.Frustum {
+  const p = camera.projectionMatrix.clone();
+  p.elements[0] *= width / (width + 2 * marginPx);
+  p.elements[5] *= height / (height + 2 * marginPx);
+  return new THREE.Frustum().setFromProjectionMatrix(new THREE.Matrix4().multiplyMatrices(p, camera.matrixWorldInverse));
+}
+
 export class StippleRenderer {
   readonly gl: WebGL2RenderingContext;
   private stipple: Program;
@@ -275,8 +284,10 @@ export class StippleRenderer {
         const box = new THREE.Box3();
         const [lo, hi] = [new THREE.Vector3(), new THREE.Vector3()];
         const vp = new THREE.Matrix4().multiplyMatrices(camera.projectionMatrix, camera.matrixWorldInverse);
+        const wide = widenedFrustum(camera, w, h, s.maxSize / 2 + 1);
         const view = { eye: [eye.x, eye.y, eye.z] as Vec3, focalPx, near: camera.near, rMinPx: rMin, viewProjection: vp.elements,
-          boxVisible: (a: Vec3, b: Vec3) => frustum.intersectsBox(box.set(lo.set(...a), hi.set(...b))) };
+          boxVisible: (a: Vec3, b: Vec3) => frustum.intersectsBox(box.set(lo.set(...a), hi.set(...b))),
+          chunkVisible: (a: Vec3, b: Vec3) => wide.intersectsBox(box.set(lo.set(...a), hi.set(...b))), cullBack: opaque };
         [tilePoints, tileCalls] = this.tiles.draw(gl, p, view, this.colourSettings);
       }
       gl.disable(gl.BLEND);
@@ -320,6 +331,30 @@ export class StippleRenderer {
     let sum = 0;
     for (let i = 0; i < px.length; i += 4) sum += Math.min(1, Math.max(0, (lp - lum(px[i], px[i + 1], px[i + 2])) / span));
     return sum / (width * height);
+  }
+
+  // One frame of a 1-point hierarchy over a 1-triangle mesh, finished, then forgotten: the GL
+  // driver compiles and links what the first real frame needs now (SwiftShader builds its
+  // routines at the first draw), so a spare renderer (viewer/warm.ts) draws its first stipples
+  // at once. Only on a renderer that has nothing set yet.
+  warmUp(settings: ViewerSettings): void {
+    this.canvas.width = 64;
+    this.canvas.height = 64;
+    this.setMesh({ position: new Float32Array([-1, -1, -0.5, 1, -1, -0.5, 0, 1, -0.5]), index: new Uint32Array([0, 1, 2]) });
+    const one = { count: 1, position: new Float32Array(3), normal: new Float32Array([0, 0, 1]), radius: new Float32Array([1]), level: new Int32Array(1), face: new Int32Array(1), uv: new Float32Array(2) };
+    this.setHierarchy({ ...one, metadata: {}, levelCounts: [1], bboxMin: [0, 0, 0], bboxMax: [0, 0, 0], sorted: true });
+    const cam = new THREE.PerspectiveCamera(35, 1, 0.1, 10);
+    cam.position.set(0, 0, 3);
+    cam.lookAt(0, 0, 0);
+    this.render(cam, { ...settings, edges: false });
+    this.finish();
+    clearFrame(this.gl, 64, 64, hexToRgb(settings.paperColor)); // what shows until the first frame
+    this.layout = null;
+    this.pointBuffers = null;
+    this.radii = new Float32Array(0);
+    this.meshData = null;
+    this.meshTriangles = 0;
+    this.meshIndexBuffer = null;
   }
 
   // Forces the GPU to finish (a 1-pixel read), for frame-time measurements.
