@@ -167,10 +167,12 @@ TEST(Subdivision, LongThinTrianglesAreSplitAlongTheirLongEdge) {
   double longest = 0;
   for (const auto& t : r.mesh.triangles)
     for (int k = 0; k < 3; ++k)
-      longest = std::max(longest, distance(r.mesh.positions[t[k]], r.mesh.positions[t[(k + 1) % 3]]));
+      longest =
+          std::max(longest, distance(r.mesh.positions[t[k]], r.mesh.positions[t[(k + 1) % 3]]));
   EXPECT_LE(longest, 2.0);
   for (const auto& t : r.mesh.triangles) {
-    const Vec3 &a = r.mesh.positions[t[0]], &b = r.mesh.positions[t[1]], &c = r.mesh.positions[t[2]];
+    const Vec3 &a = r.mesh.positions[t[0]], &b = r.mesh.positions[t[1]],
+               &c = r.mesh.positions[t[2]];
     EXPECT_LE(0.5 * norm(cross(b - a, c - a)), p.max_face_area * (1 + 1e-9));
   }
   EXPECT_NEAR(total_area(r.mesh), 1.0, 1e-6);
@@ -241,6 +243,55 @@ TEST(Subdivision, IsDeterministic) {
   ASSERT_EQ(a.mesh.positions.size(), b.mesh.positions.size());
   EXPECT_EQ(0, std::memcmp(a.mesh.positions.data(), b.mesh.positions.data(),
                            a.mesh.positions.size() * sizeof(Vec3)));
+}
+
+// FNV-1a over every output array, so one number pins the bytes and the order of the result.
+uint64_t fingerprint(const SubdivisionResult& r) {
+  uint64_t h = 1469598103934665603ull;
+  auto mix = [&](const void* data, size_t bytes) {
+    const auto* c = static_cast<const unsigned char*>(data);
+    for (size_t i = 0; i < bytes; ++i) h = (h ^ c[i]) * 1099511628211ull;
+  };
+  mix(r.mesh.positions.data(), r.mesh.positions.size() * sizeof(Vec3));
+  mix(r.mesh.triangles.data(), r.mesh.triangles.size() * sizeof(r.mesh.triangles[0]));
+  mix(r.mesh.input_face.data(), r.mesh.input_face.size() * sizeof(uint32_t));
+  mix(r.mesh.corner_uv.data(), r.mesh.corner_uv.size() * sizeof(r.mesh.corner_uv[0]));
+  return h;
+}
+
+// A torus with an open cut (a boundary) and a few long thin faces: several rounds of closure.
+TriangleMesh uneven_torus() {
+  TriangleMesh m = test::make_torus(1.0, 0.3, 23, 9);
+  m.triangles.resize(m.triangles.size() - 4);
+  for (auto& p : m.positions) p[0] *= 1.7f;
+  return m;
+}
+
+TEST(Subdivision, OutputIsTheSameForAnyThreadCount) {
+  const TriangleMesh m = uneven_torus();
+  SubdivisionParams p;
+  p.max_face_area = 1.5e-4;
+  p.threads = 1;
+  const SubdivisionResult one = subdivide(m, p);
+  ASSERT_GT(one.faces_out, 100000);  // several chunks of the parallel loops
+  EXPECT_GE(one.rounds, 8);
+  for (int threads : {2, 3, 8}) {
+    p.threads = threads;
+    EXPECT_EQ(fingerprint(subdivide(m, p)), fingerprint(one)) << threads << " threads";
+  }
+}
+
+TEST(Subdivision, OutputBytesAreTheSerialAlgorithms) {
+  // The value of the serial implementation (main at 194a85a, before the parallel rounds): the
+  // parallel rounds place every vertex, face and edge where the serial order put it.
+  const TriangleMesh m = uneven_torus();
+  SubdivisionParams p;
+  p.max_face_area = 1.5e-4;
+  p.threads = 2;
+  const SubdivisionResult r = subdivide(m, p);
+  EXPECT_EQ(r.faces_out, 180924);
+  EXPECT_EQ(r.rounds, 9);
+  EXPECT_EQ(fingerprint(r), 15562053173886486723ull);
 }
 
 TEST(Subdivision, RefusesRunawayFaceCount) {

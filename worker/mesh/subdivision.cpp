@@ -2,13 +2,17 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
+#include <functional>
 #include <limits>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "errors/errors.h"
+#include "hierarchy/parallel.h"
 
 namespace stipple {
 namespace {
@@ -20,6 +24,30 @@ using CornerUV = std::array<UV, 3>;
 constexpr uint32_t kNone = std::numeric_limits<uint32_t>::max();
 constexpr uint32_t kMarked = kNone - 1;  // marked for splitting, midpoint not made yet
 constexpr int kMaxRounds = 200;          // far beyond any real need: halving 200 times
+constexpr int64_t kChunk = 16384;        // items per parallel chunk (fixed: not per thread count)
+
+// An allocator whose resize leaves new elements uninitialised: the parallel loops that fill
+// them are then the first to touch the pages (a serial zero fill was half of a round's time).
+template <class T>
+struct NoInit : std::allocator<T> {
+  template <class U>
+  struct rebind {
+    using other = NoInit<U>;
+  };
+  NoInit() = default;
+  template <class U>
+  explicit NoInit(const NoInit<U>& /*other*/) {}
+  template <class U, class... A>
+  void construct(U* p, A&&... a) {
+    if constexpr (sizeof...(A) == 0) {
+      ::new (static_cast<void*>(p)) U;
+    } else {
+      ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
+    }
+  }
+};
+template <class T>
+using Flat = std::vector<T, NoInit<T>>;
 
 UV mid(const UV& a, const UV& b) { return {0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])}; }
 
@@ -33,39 +61,48 @@ struct Face {
   uint8_t queued;   // to be split this round
 };
 struct Edge {
-  uint32_t v0, v1;                   // end points
-  uint32_t mid = kNone;              // midpoint vertex once split, kMarked while marked
-  uint32_t half = kNone;             // halves: `half` is (v0, mid), `half + 1` is (mid, v1)
-  uint32_t tri[2] = {kNone, kNone};  // the triangles on it (kNone where fewer)
+  uint32_t v0, v1;  // end points
+  uint32_t mid;     // midpoint vertex once split, kMarked while marked, else kNone
+  uint32_t half;    // halves: `half` is (v0, mid), `half + 1` is (mid, v1)
+  uint32_t tri[2];  // the triangles on it (kNone where fewer)
 };
+Edge edge_between(uint32_t a, uint32_t b) { return Edge{a, b, kNone, kNone, {kNone, kNone}}; }
 
 // The working state. A split triangle's first child takes its index and the others go to the
 // end, so triangles that are not split cost nothing. Edges split in an earlier round stay in the
 // array (no live triangle refers to them); the waste is bounded by the geometric growth.
 struct Work {
   std::vector<Vec3> pos;
-  std::vector<Face> face;
+  Flat<Face> face;
   std::vector<CornerUV> uv;
-  std::vector<Edge> edge;
+  Flat<Edge> edge;
+  Flat<uint32_t> rank;  // per triangle queued this round: its place in the split order
+  ThreadPool* pool = nullptr;
 
   uint32_t new_edge(uint32_t a, uint32_t b) {
-    edge.push_back(Edge{a, b});
+    edge.push_back(edge_between(a, b));
     return uint32_t(edge.size() - 1);
+  }
+  void parallel(size_t n, const std::function<void(int64_t, int64_t)>& fn) {
+    pool->parallel_for(int64_t(n), kChunk, [&](int64_t b, int64_t e, int64_t) { fn(b, e); });
   }
   // The half of split edge e that ends at vertex x.
   uint32_t half(uint32_t e, uint32_t x) const {
     return edge[e].v0 == x ? edge[e].half : edge[e].half + 1;
   }
-  // Records that triangle t lies on edge e, in place of `old` (kNone: in a free slot).
+  // Records that triangle t lies on edge e in place of `old`. The split runs in parallel and the
+  // other slot of a shared edge may be rewritten by the triangle across it meanwhile: relaxed
+  // atomics make that well-defined (each slot has one writer, so the result is fixed).
   void attach(uint32_t e, uint32_t t, uint32_t old) {
     uint32_t* s = edge[e].tri;
-    if (s[0] == old) {
-      s[0] = t;
-    } else if (s[1] == old) {
-      s[1] = t;
-    } else {
-      throw Internal("subdivision: edge adjacency is inconsistent");
+    for (int k = 0; k < 2; ++k) {
+      std::atomic_ref<uint32_t> slot(s[k]);
+      if (slot.load(std::memory_order_relaxed) == old) {
+        if (t != old) slot.store(t, std::memory_order_relaxed);
+        return;
+      }
     }
+    throw Internal("subdivision: edge adjacency is inconsistent");
   }
   // Room for n triangles, growing geometrically (one copy per doubling, not per round).
   void reserve(size_t n) {
@@ -143,8 +180,10 @@ void build_edges(Work& w) {
 }
 
 // Splits triangle t along its marked edges (its longest edge is one of them). The first child
-// takes index t; the children's indices go to `created`.
-void split_triangle(Work& w, uint32_t t, std::vector<uint32_t>& created) {
+// takes index t, the others `face_at`, `face_at + 1`, ...; its new inner edges are `edge_at`, ...;
+// the children's indices go to created[0..]. Everything it writes is its own, but for the slots of
+// the edges it shares (see attach), so triangles split in parallel.
+void split_triangle(Work& w, uint32_t t, uint32_t face_at, uint32_t edge_at, uint32_t* created) {
   const Face F = w.face[t];
   const CornerUV U = w.uv[t];
   const int k = F.longest, k1 = (k + 1) % 3, k2 = (k + 2) % 3;
@@ -157,35 +196,30 @@ void split_triangle(Work& w, uint32_t t, std::vector<uint32_t>& created) {
   const Vec3 pm = w.pos[m];
   const UV &ua = U[k], &ub = U[k1], &uc = U[k2];
   const UV um = mid(ua, ub);
-  bool first = true;
+  int made = 0;
   auto emit = [&](const Tri& v, const Tri& e, const CornerUV& uv, const Vec3& p0, const Vec3& p1,
                   const Vec3& p2) {
-    uint32_t id = t;
-    const Face child{v, e, F.input, longest_edge(v, p0, p1, p2), 0};
-    if (first) {
-      w.face[t] = child;
-      w.uv[t] = uv;
-      first = false;
-    } else {
-      id = uint32_t(w.face.size());
-      w.face.push_back(child);
-      w.uv.push_back(uv);
-    }
-    for (uint32_t ce : e) {
-      // A parent edge that was not split changes owner; halves and inner edges gain one.
-      const bool parent_edge = ce == F.e[0] || ce == F.e[1] || ce == F.e[2];
-      w.attach(ce, id, parent_edge ? t : kNone);
-    }
-    created.push_back(id);
+    const uint32_t id = made == 0 ? t : face_at + uint32_t(made - 1);
+    w.face[id] = Face{v, e, F.input, longest_edge(v, p0, p1, p2), 0};
+    w.uv[id] = uv;
+    // Parent edges and halves (preset to the parents, split_edges) change owner from t to the
+    // child; inner edges gain one in a free slot.
+    for (uint32_t ce : e) w.attach(ce, id, ce >= edge_at ? kNone : t);
+    created[made++] = id;
+  };
+  uint32_t next_edge = edge_at;
+  auto inner = [&](uint32_t v0, uint32_t v1) {
+    w.edge[next_edge] = edge_between(v0, v1);
+    return next_edge++;
   };
   const uint32_t am = w.half(eab, a), mb = w.half(eab, b);
-  const uint32_t i1 = w.new_edge(c, m);
+  const uint32_t i1 = inner(c, m);
   if (q == kNone) {
     emit({a, m, c}, {am, i1, eca}, {ua, um, uc}, pa, pm, pc);
   } else {
     const UV uq = mid(uc, ua);
     const Vec3 pq = w.pos[q];
-    const uint32_t i3 = w.new_edge(m, q);
+    const uint32_t i3 = inner(m, q);
     emit({a, m, q}, {am, i3, w.half(eca, a)}, {ua, um, uq}, pa, pm, pq);
     emit({q, m, c}, {i3, i1, w.half(eca, c)}, {uq, um, uc}, pq, pm, pc);
   }
@@ -194,34 +228,34 @@ void split_triangle(Work& w, uint32_t t, std::vector<uint32_t>& created) {
   } else {
     const UV up = mid(ub, uc);
     const Vec3 pp = w.pos[p];
-    const uint32_t i2 = w.new_edge(m, p);
+    const uint32_t i2 = inner(m, p);
     emit({m, b, p}, {mb, w.half(ebc, b), i2}, {um, ub, up}, pm, pb, pp);
     emit({m, p, c}, {i2, w.half(ebc, c), i1}, {um, up, uc}, pm, pp, pc);
   }
 }
 
-// One round: mark the longest edge of every candidate over a limit, close the marking, split.
-// Only triangles made in the previous round can be over a limit (the others did not change), so
-// they are the next candidates. Returns false when nothing was marked.
-bool refine_round(Work& w, const Limits& lim, std::vector<uint32_t>& candidates) {
-  std::vector<uint32_t> marked, split;  // in marking order, which is deterministic
-  size_t next = 0;                      // marked[next..] still to close
+// Marks the longest edge of every candidate over a limit and closes the marking (a triangle with
+// a marked edge gets its longest edge marked too), queueing the triangles on marked edges. The
+// order of `marked` and `split` is the serial closure's, from the candidates on: it fixes every
+// index the round creates. Returns the face count after the round.
+int64_t mark_and_close(Work& w, const Limits& lim, const std::vector<uint32_t>& candidates,
+                       std::vector<uint32_t>& marked, std::vector<uint32_t>& split) {
+  std::vector<uint8_t> over(candidates.size());
+  w.parallel(candidates.size(), [&](int64_t b, int64_t e) {
+    for (int64_t i = b; i < e; ++i) over[i] = exceeds(w.pos, w.face[candidates[i]], lim);
+  });
   auto mark = [&](uint32_t e) {
     if (w.edge[e].mid != kNone) return;
     w.edge[e].mid = kMarked;
     marked.push_back(e);
   };
-  for (uint32_t t : candidates) {
-    const Face& f = w.face[t];
-    if (exceeds(w.pos, f, lim)) mark(f.e[f.longest]);
+  for (size_t i = 0; i < candidates.size(); ++i) {
+    const Face& f = w.face[candidates[i]];
+    if (over[i]) mark(f.e[f.longest]);
   }
-  if (marked.empty()) return false;
-  // Closure: a triangle with a marked edge gets its longest edge marked too. Queue the triangles
-  // on marked edges for splitting on the way.
   int64_t n_out = int64_t(w.face.size());
-  while (next < marked.size()) {
-    const uint32_t e = marked[next++];
-    for (uint32_t u : w.edge[e].tri) {
+  for (size_t next = 0; next < marked.size(); ++next) {
+    for (uint32_t u : w.edge[marked[next]].tri) {
       if (u == kNone) continue;
       ++n_out;  // a triangle with j marked edges becomes j + 1 triangles
       Face& f = w.face[u];
@@ -232,27 +266,112 @@ bool refine_round(Work& w, const Limits& lim, std::vector<uint32_t>& candidates)
       mark(f.e[f.longest]);
     }
   }
+  return n_out;
+}
+
+// Midpoints of the marked edges, in marking order, and their halves; each half starts out on the
+// triangles of its edge, in split order (the order in which the serial split attached them).
+void split_edges(Work& w, const std::vector<uint32_t>& marked) {
+  const size_t pos0 = w.pos.size(), edge0 = w.edge.size();
+  w.pos.resize(pos0 + marked.size());
+  w.edge.resize(edge0 + 2 * marked.size());
+  w.parallel(marked.size(), [&](int64_t b, int64_t end) {
+    for (int64_t i = b; i < end; ++i) {
+      Edge& e = w.edge[marked[i]];
+      const uint32_t m = uint32_t(pos0 + i), h = uint32_t(edge0 + 2 * i);
+      w.pos[m] = (w.pos[e.v0] + w.pos[e.v1]) * 0.5;
+      e.mid = m;
+      e.half = h;
+      uint32_t on[2] = {e.tri[0], e.tri[1]};
+      if (on[0] == kNone || (on[1] != kNone && w.rank[on[1]] < w.rank[on[0]]))
+        std::swap(on[0], on[1]);
+      w.edge[h] = Edge{e.v0, m, kNone, kNone, {on[0], on[1]}};
+      w.edge[h + 1] = Edge{m, e.v1, kNone, kNone, {on[0], on[1]}};
+    }
+  });
+}
+
+// One round: mark, close, split. Only triangles made in the previous round can be over a limit
+// (the others did not change), so they are the next candidates. Returns false when nothing was
+// marked. The closure runs on one thread; midpoints and splits in parallel, each at the index the
+// serial order gives it (prefix sums over the split order), so the bytes do not depend on threads.
+bool refine_round(Work& w, const Limits& lim, std::vector<uint32_t>& candidates) {
+  std::vector<uint32_t> marked, split;
+  const int64_t n_out = mark_and_close(w, lim, candidates, marked, split);
+  if (marked.empty()) return false;
   if (n_out > kMaxSubdivisionFaces) too_many(n_out);
 
-  // Midpoints in marking order (the closure visits the mesh locally, from the candidates on).
-  const size_t pos_needed = w.pos.size() + marked.size();
-  if (w.pos.capacity() < pos_needed) w.pos.reserve(std::max(pos_needed, 2 * w.pos.capacity()));
-  const size_t edges_needed = w.edge.size() + 2 * marked.size() + 3 * split.size();
-  if (w.edge.capacity() < edges_needed)
-    w.edge.reserve(std::max(edges_needed, 2 * w.edge.capacity()));
-  for (uint32_t e : marked) {
-    const uint32_t v0 = w.edge[e].v0, v1 = w.edge[e].v1;
-    const uint32_t m = uint32_t(w.pos.size());
-    w.pos.push_back((w.pos[v0] + w.pos[v1]) * 0.5);
-    w.edge[e].mid = m;
-    w.edge[e].half = w.new_edge(v0, m);
-    w.new_edge(m, v1);
-  }
+  // Extra children (= new inner edges) of each split triangle: its marked edges but one.
+  std::vector<uint32_t> extra(split.size() + 1, 0);
+  if (w.rank.size() < w.face.size()) w.rank.resize(std::max(w.face.size(), 2 * w.rank.size()));
+  w.parallel(split.size(), [&](int64_t b, int64_t e) {
+    for (int64_t j = b; j < e; ++j) {
+      const Face& f = w.face[split[j]];
+      uint32_t n = 0;
+      for (uint32_t fe : f.e) n += w.edge[fe].mid != kNone;
+      extra[j + 1] = n;
+      w.rank[split[j]] = uint32_t(j);
+    }
+  });
+  for (size_t j = 0; j < split.size(); ++j) extra[j + 1] += extra[j];
+  split_edges(w, marked);
 
-  w.reserve(size_t(n_out));
-  candidates.clear();
-  for (uint32_t t : split) split_triangle(w, t, candidates);
+  const size_t face0 = w.face.size(), edge0 = w.edge.size(), added = extra.back();
+  w.reserve(face0 + added);
+  w.face.resize(face0 + added);
+  w.uv.resize(face0 + added);
+  if (w.edge.capacity() < edge0 + added) w.edge.reserve(std::max(edge0 + added, 2 * edge0));
+  w.edge.resize(edge0 + added);
+  candidates.resize(split.size() + added);
+  w.parallel(split.size(), [&](int64_t b, int64_t e) {
+    for (int64_t j = b; j < e; ++j)
+      split_triangle(w, split[j], uint32_t(face0 + extra[j]), uint32_t(edge0 + extra[j]),
+                     candidates.data() + j + extra[j]);
+  });
   return true;
+}
+
+// The input as working state (positions in double, one face per input triangle); returns the
+// total area (summed per fixed chunk, then in chunk order) and whether anything is over the limit.
+std::pair<double, bool> init_work(Work& w, const TriangleMesh& input, const Limits& lim) {
+  const size_t nv = input.positions.size(), n = input.triangles.size();
+  w.pos.resize(nv);
+  w.parallel(nv, [&](int64_t b, int64_t e) {
+    for (int64_t v = b; v < e; ++v) {
+      const auto& p = input.positions[v];
+      w.pos[v] = {p[0], p[1], p[2]};
+    }
+  });
+  w.face.resize(n);
+  std::vector<double> area(size_t(ThreadPool::num_chunks(int64_t(n), kChunk)), 0.0);
+  std::vector<uint8_t> any(area.size(), 0);
+  w.pool->parallel_for(int64_t(n), kChunk, [&](int64_t b, int64_t e, int64_t c) {
+    for (int64_t t = b; t < e; ++t) {
+      Face& f = w.face[t];
+      f.v = input.triangles[t];
+      f.input = uint32_t(t);
+      f.longest = longest_edge(w.pos, f.v);
+      f.queued = 0;
+      any[c] = any[c] || exceeds(w.pos, f, lim);
+      area[c] += 0.5 * norm(cross(w.pos[f.v[1]] - w.pos[f.v[0]], w.pos[f.v[2]] - w.pos[f.v[0]]));
+    }
+  });
+  double total = 0;
+  for (double a : area) total += a;
+  return {total, std::find(any.begin(), any.end(), 1) != any.end()};
+}
+
+void to_surface_mesh(Work& w, SurfaceMesh& out) {
+  out.positions = std::move(w.pos);
+  out.triangles.resize(w.face.size());
+  out.input_face.resize(w.face.size());
+  w.parallel(w.face.size(), [&](int64_t b, int64_t e) {
+    for (int64_t t = b; t < e; ++t) {
+      out.triangles[t] = w.face[t].v;
+      out.input_face[t] = w.face[t].input;
+    }
+  });
+  out.corner_uv = std::move(w.uv);
 }
 
 }  // namespace
@@ -271,23 +390,10 @@ SubdivisionResult subdivide(const TriangleMesh& input, const SubdivisionParams& 
   SubdivisionResult result;
   result.faces_in = int64_t(input.triangles.size());
   Limits lim{params.max_face_area};
-
+  ThreadPool pool(params.threads);
   Work w;
-  w.pos.reserve(nv);
-  for (const auto& p : input.positions) w.pos.push_back({p[0], p[1], p[2]});
-  const size_t n = input.triangles.size();
-  w.face.resize(n);
-  bool any = false;
-  double area = 0;
-  for (size_t t = 0; t < n; ++t) {
-    Face& f = w.face[t];
-    f.v = input.triangles[t];
-    f.input = uint32_t(t);
-    f.longest = longest_edge(w.pos, f.v);
-    f.queued = 0;
-    any = any || exceeds(w.pos, f, lim);
-    area += 0.5 * norm(cross(w.pos[f.v[1]] - w.pos[f.v[0]], w.pos[f.v[2]] - w.pos[f.v[0]]));
-  }
+  w.pool = &pool;
+  const auto [area, any] = init_work(w, input, lim);
   // Nothing over the limits: the working mesh is the input mesh.
   if (!any) {
     result.mesh = make_surface_mesh(input);
@@ -299,7 +405,11 @@ SubdivisionResult subdivide(const TriangleMesh& input, const SubdivisionParams& 
   double needed = 0;
   if (lim.area > 0) needed = area / lim.area;
   if (needed > double(kMaxSubdivisionFaces)) too_many(int64_t(std::min(needed, 9e18)));
+  // Bisection ends with faces of 1/2 to 1 limit mostly (1.4-1.6 x the bound on real meshes):
+  // room for that up front spares the copies of the doubling (untouched room costs no memory).
+  w.reserve(size_t(std::min(1.75 * needed, double(kMaxSubdivisionFaces))) + input.triangles.size());
 
+  const size_t n = input.triangles.size();
   w.uv.assign(n, {{{0.0, 0.0}, {1.0, 0.0}, {0.0, 1.0}}});
   build_edges(w);
 
@@ -309,17 +419,8 @@ SubdivisionResult subdivide(const TriangleMesh& input, const SubdivisionParams& 
     if (++result.rounds > kMaxRounds)
       throw Internal("subdivision did not converge in " + std::to_string(kMaxRounds) + " rounds");
   }
-
-  SurfaceMesh& out = result.mesh;
-  out.positions = std::move(w.pos);
-  out.triangles.resize(w.face.size());
-  out.input_face.resize(w.face.size());
-  for (size_t t = 0; t < w.face.size(); ++t) {
-    out.triangles[t] = w.face[t].v;
-    out.input_face[t] = w.face[t].input;
-  }
-  out.corner_uv = std::move(w.uv);
-  result.faces_out = int64_t(out.triangles.size());
+  to_surface_mesh(w, result.mesh);
+  result.faces_out = int64_t(result.mesh.triangles.size());
   return result;
 }
 

@@ -11,6 +11,8 @@ namespace stipple {
 struct SubdivisionParams {
   // Split every working triangle whose area exceeds this; 0 = no subdivision.
   double max_face_area = 0.0;
+  // Threads for the per-face and per-edge loops (0 = all cores); never changes the output.
+  int threads = 1;
 };
 
 struct SubdivisionResult {
@@ -34,6 +36,11 @@ struct SubdivisionResult {
 // positions are doubles, each new vertex the exact midpoint of its edge's end points. Order: the
 // input vertices come first, unchanged; a split triangle's first child keeps its index and the
 // other children are appended, so an unsplit triangle keeps its input index.
+//
+// Threads: each round's closure runs on one thread; the limit tests, the midpoints and the splits
+// run on `threads`, every item at the index the serial order gives it (prefix sums over the
+// closure's order), so the bytes are the same for any thread count (and the same as before the
+// loops were parallel).
 //
 // Preconditions: triangle indices are in range, and no edge has more than two triangles (what
 // load_mesh returns); else InvalidInput. Limits must be >= 0 and finite (else InvalidInput).

@@ -79,6 +79,7 @@ PointHierarchy run_graph_method(const LoadResult& loaded, const JobOptions& opti
   SubdivisionParams sp;
   sp.max_face_area = target_face_area(loaded.stats.surface_area, options.points,
                                       paper ? kPaperFacesPerPoint : 1.0);
+  sp.threads = options.threads;
   SubdivisionResult sub = subdivide(loaded.mesh, sp);
   stats["subdivision"] = {{"faces_in", sub.faces_in},
                           {"faces_out", sub.faces_out},
