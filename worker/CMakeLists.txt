@@ -6,6 +6,7 @@ add_library(stipple_engine
   hierarchy/coverage.cpp
   hierarchy/parallel.cpp
   hierarchy/patch_fusion.cpp
+  hierarchy/patch_fusion_rounds.cpp
   hierarchy/point_hierarchy.cpp
   hierarchy/point_mapping.cpp
   hierarchy/point_placement.cpp

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "errors/errors.h"
+#include "mesh/subdivision.h"
 #include "mesh/surface_mesh.h"
 #include "mesh_generators.h"
 
@@ -133,6 +134,63 @@ TEST(PatchFusion, IsDeterministicForASeedAndSeedChangesCentres) {
     EXPECT_EQ(a.levels[l].centre_bary, b.levels[l].centre_bary);
   }
   EXPECT_NE(a.levels[0].centre_bary, c.levels[0].centre_bary);
+}
+
+// FNV-1a over every array of every level: one number pins the bytes of a hierarchy.
+uint64_t fingerprint(const PatchHierarchy& h) {
+  uint64_t x = 1469598103934665603ull;
+  auto mix = [&](const auto& v) {
+    const auto* c = reinterpret_cast<const unsigned char*>(v.data());
+    for (size_t i = 0; i < v.size() * sizeof(v[0]); ++i) x = (x ^ c[i]) * 1099511628211ull;
+  };
+  for (const PatchLevel& L : h.levels) {
+    mix(L.area), mix(L.centre), mix(L.centre_triangle), mix(L.centre_bary), mix(L.parent);
+    mix(L.child_offset), mix(L.child), mix(L.neighbour_offset), mix(L.neighbour);
+  }
+  mix(h.edge_neighbour);
+  return x;
+}
+
+// A subdivided torus with a cut (boundary) and uneven faces: ~100K working triangles.
+SurfaceMesh big_working_mesh() {
+  TriangleMesh m = test::make_torus(1.0, 0.3, 31, 11);
+  m.triangles.resize(m.triangles.size() - 6);
+  for (auto& p : m.positions) p[2] *= 1.6f;
+  SubdivisionParams sp;
+  sp.max_face_area = 1.8e-4;
+  return subdivide(m, sp).mesh;
+}
+
+TEST(PatchFusion, ParallelRoundsGiveTheSerialHierarchyForAnyThreadCount) {
+  const SurfaceMesh mesh = big_working_mesh();
+  ASSERT_GT(mesh.triangles.size(), 80000u);
+  PatchHierarchyParams p;
+  p.threads = 1;
+  const uint64_t serial = fingerprint(build_patch_hierarchy(mesh, p));
+  p.parallel_from = 100;  // every level but the top few through the rounds
+  for (int threads : {1, 2, 3, 8}) {
+    p.threads = threads;
+    EXPECT_EQ(fingerprint(build_patch_hierarchy(mesh, p)), serial) << threads << " threads";
+  }
+  p.grow_group = false;
+  p.threads = 1;
+  p.parallel_from = int64_t(1) << 40;
+  const uint64_t seed_only = fingerprint(build_patch_hierarchy(mesh, p));
+  p.threads = 2;
+  p.parallel_from = 100;
+  EXPECT_EQ(fingerprint(build_patch_hierarchy(mesh, p)), seed_only);
+}
+
+TEST(PatchFusion, HierarchyBytesAreTheSerialAlgorithms) {
+  // The value of the serial implementation (main at 194a85a, before the parallel rounds).
+  const SurfaceMesh mesh = big_working_mesh();
+  PatchHierarchyParams p;
+  p.threads = 2;
+  p.parallel_from = 100;
+  const PatchHierarchy h = build_patch_hierarchy(mesh, p);
+  EXPECT_EQ(mesh.triangles.size(), 118000u);
+  EXPECT_EQ(h.levels.size(), 8u);
+  EXPECT_EQ(fingerprint(h), 11619772147327395651ull);
 }
 
 TEST(PatchFusion, RejectsAnEmptyMesh) {

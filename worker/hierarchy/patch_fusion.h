@@ -22,6 +22,10 @@ struct PatchHierarchyParams {
   // wording); true = free neighbours of the whole growing group (fewer lone patches, so levels
   // shrink by about the fusion factor; see docs/ALGORITHM.md).
   bool grow_group = true;
+  // Threads (0 = all cores); never changes the output (docs/ALGORITHM.md "Parallel fusion").
+  int threads = 1;
+  // Levels with fewer patches than this fuse on one thread (the rounds cost more than they save).
+  int64_t parallel_from = 50000;
 };
 
 // One level: flat arrays, one entry per patch.

@@ -99,6 +99,7 @@ PointHierarchy run_graph_method(const LoadResult& loaded, const JobOptions& opti
   clock.begin("patch_hierarchy");
   PatchHierarchyParams pp;
   pp.seed = options.seed;
+  pp.threads = options.threads;
   PatchHierarchy patches = build_patch_hierarchy(sub.mesh, pp);
   nlohmann::json patch_counts = nlohmann::json::array();
   for (const PatchLevel& l : patches.levels) patch_counts.push_back(l.area.size());
