@@ -14,7 +14,6 @@
 namespace stipple {
 namespace {
 using fusion::Box;
-using fusion::kFree;
 constexpr uint64_t kPurposeCentre = 1;
 constexpr int64_t kChunk = 16384;  // items per parallel chunk (fixed: not per thread count)
 
