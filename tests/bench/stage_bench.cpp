@@ -77,13 +77,17 @@ void BM_Load(benchmark::State& state) {
 
 void BM_Subdivide(benchmark::State& state) {
   Inputs& in = inputs();
-  for (auto _ : state) benchmark::DoNotOptimize(subdivide(in.loaded.mesh, in.sub_params));
+  SubdivisionParams sp = in.sub_params;
+  sp.threads = int(state.range(0));
+  for (auto _ : state) benchmark::DoNotOptimize(subdivide(in.loaded.mesh, sp));
   state.counters["faces_out"] = double(in.sub.faces_out);
 }
 
 void BM_PatchHierarchy(benchmark::State& state) {
   Inputs& in = inputs();
-  for (auto _ : state) benchmark::DoNotOptimize(build_patch_hierarchy(in.sub.mesh, {}));
+  PatchHierarchyParams pp;
+  pp.threads = int(state.range(0));
+  for (auto _ : state) benchmark::DoNotOptimize(build_patch_hierarchy(in.sub.mesh, pp));
   state.counters["levels"] = double(in.patches.levels.size());
 }
 
@@ -135,8 +139,18 @@ void BM_BaselineUniform(benchmark::State& state) {
 }
 
 BENCHMARK(BM_Load)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Subdivide)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_PatchHierarchy)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Subdivide)
+    ->Arg(1)
+    ->Arg(2)
+    ->ArgName("threads")
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PatchHierarchy)
+    ->Arg(1)
+    ->Arg(2)
+    ->ArgName("threads")
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Relaxation)
     ->Arg(1)
     ->Arg(2)
