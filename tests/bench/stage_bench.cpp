@@ -2,6 +2,9 @@
 // order: load -> subdivide -> patch hierarchy -> relaxation -> output), plus the two baselines, so
 // a change's effect on each stage shows. Each stage's input is built once, outside the timing.
 //   build/tests/bench/stipple_stage_bench [--benchmark_filter=...] [--benchmark_min_time=...]
+// STIPPLE_BENCH_MESH=FILE and STIPPLE_BENCH_POINTS=N replace the torus and the 20,000 points (e.g.
+// the 1.5M-face horse at 10M points for the subdivision and fusion stages); the point hierarchy
+// is built only for the stages that need it.
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
@@ -38,7 +41,9 @@ struct Inputs {
   SubdivisionParams sub_params;
   SubdivisionResult sub;
   PatchHierarchy patches;
+  int64_t target_points = kPoints;
   PointHierarchyResult points;
+  bool points_built = false;
   HierarchyInfo info;
 
   Inputs() {
@@ -46,14 +51,16 @@ struct Inputs {
           ("stipple_stage_bench_" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir);
     mesh_file = dir / "torus.ply";
-    test::write_ply_binary(test::make_torus(1.0, 0.35, kNu, kNv), mesh_file);
+    if (const char* m = std::getenv("STIPPLE_BENCH_MESH")) {
+      mesh_file = m;
+    } else {
+      test::write_ply_binary(test::make_torus(1.0, 0.35, kNu, kNv), mesh_file);
+    }
+    if (const char* n = std::getenv("STIPPLE_BENCH_POINTS")) target_points = std::atoll(n);
     loaded = load_mesh(mesh_file);
-    sub_params.max_face_area = target_face_area(loaded.stats.surface_area, kPoints);
+    sub_params.max_face_area = target_face_area(loaded.stats.surface_area, target_points);
     sub = subdivide(loaded.mesh, sub_params);
     patches = build_patch_hierarchy(sub.mesh, {});
-    PointHierarchyParams hp;
-    hp.target_points = kPoints;
-    points = build_point_hierarchy(sub.mesh, patches, loaded.mesh, hp);
     info.surface_area = loaded.stats.surface_area;
     info.bbox_min = loaded.stats.bbox_min;
     info.bbox_max = loaded.stats.bbox_max;
@@ -66,6 +73,18 @@ struct Inputs {
 
 Inputs& inputs() {
   static Inputs in;
+  return in;
+}
+
+// The inputs with their point hierarchy (built on first use).
+Inputs& inputs_with_points() {
+  Inputs& in = inputs();
+  if (!in.points_built) {
+    PointHierarchyParams hp;
+    hp.target_points = in.target_points;
+    in.points = build_point_hierarchy(in.sub.mesh, in.patches, in.loaded.mesh, hp);
+    in.points_built = true;
+  }
   return in;
 }
 
@@ -92,9 +111,9 @@ void BM_PatchHierarchy(benchmark::State& state) {
 }
 
 void BM_Relaxation(benchmark::State& state) {
-  Inputs& in = inputs();
+  Inputs& in = inputs_with_points();
   PointHierarchyParams hp;
-  hp.target_points = kPoints;
+  hp.target_points = in.target_points;
   hp.threads = int(state.range(0));
   for (auto _ : state)
     benchmark::DoNotOptimize(build_point_hierarchy(in.sub.mesh, in.patches, in.loaded.mesh, hp));
@@ -104,13 +123,13 @@ void BM_Relaxation(benchmark::State& state) {
 }
 
 void BM_OutputPly(benchmark::State& state) {
-  Inputs& in = inputs();
+  Inputs& in = inputs_with_points();
   const auto path = in.dir / "hierarchy.ply";
   for (auto _ : state) write_hierarchy_ply(in.points.points, in.info, path);
 }
 
 void BM_OutputDraco(benchmark::State& state) {
-  Inputs& in = inputs();
+  Inputs& in = inputs_with_points();
   for (auto _ : state) {
     benchmark::DoNotOptimize(encode_hierarchy_drc(in.points.points, in.info));
     benchmark::DoNotOptimize(encode_mesh_drc(in.loaded.mesh));
@@ -118,7 +137,7 @@ void BM_OutputDraco(benchmark::State& state) {
 }
 
 void BM_Spacing(benchmark::State& state) {
-  Inputs& in = inputs();
+  Inputs& in = inputs_with_points();
   for (auto _ : state)
     benchmark::DoNotOptimize(measure_spacing(in.points.points.position, in.points.points.level,
                                              in.loaded.stats.surface_area));
