@@ -190,7 +190,7 @@ CentroidalResult centroidal_points(const SurfaceWalker& walker, std::vector<Surf
     pool.parallel_for(int64_t(n), kChunk, [&](int64_t b, int64_t e, int64_t) {
       for (int64_t i = b; i < e; ++i) pos[size_t(i)] = walker.position(loc[size_t(i)]);
     });
-    grid.build(pos, cell);
+    grid.build(pos, cell, &pool);
     const Neighbours nb{grid, fixed_grid, pos, fixed};
     pool.parallel_for(int64_t(n), kChunk, [&](int64_t b, int64_t e, int64_t) {
       std::vector<std::pair<double, uint32_t>> near;

@@ -34,7 +34,7 @@ struct NeighbourLists {
 // grid: scratch, kept by the caller across rebuilds (no fresh pages to fault in every time).
 void build_lists(const std::vector<Vec3>& pos, const SpatialHash& fixed_grid, double RL,
                  SpatialHash& grid, NeighbourLists& nl, ThreadPool& pool) {
-  grid.build(pos, 2 * RL);  // cells of 2 RL: a query touches at most 8 cells
+  grid.build(pos, 2 * RL, &pool);  // cells of 2 RL: a query touches at most 8 cells
   pool.parallel_for(int64_t(pos.size()), kChunk, [&](int64_t b, int64_t e, int64_t c) {
     auto& l = nl.list[size_t(c)];
     auto& off = nl.offset[size_t(c)];

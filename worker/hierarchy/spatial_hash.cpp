@@ -1,5 +1,8 @@
 #include "hierarchy/spatial_hash.h"
 
+#include <array>
+
+#include "hierarchy/parallel.h"
 #include "hierarchy/radix_sort.h"
 
 namespace stipple {
@@ -35,12 +38,40 @@ std::vector<uint32_t> spatial_order(const std::vector<Vec3>& points, double cell
   return radix_order(key);
 }
 
-void SpatialHash::build(const Vec3* points, size_t n, double cell) {
-  // Centre the grid on the points and keep cell coordinates within +-2^20.
+namespace {
+
+constexpr int64_t kBuildChunk = 16384;  // points per parallel chunk (fixed: not per thread count)
+
+// f(begin, end, chunk) over [0, n) in fixed chunks: on the pool when there is one.
+template <class F>
+void chunks(ThreadPool* pool, size_t n, F&& f) {
+  if (pool) {
+    pool->parallel_for(int64_t(n), kBuildChunk, f);
+  } else {
+    for (int64_t c = 0; c < ThreadPool::num_chunks(int64_t(n), kBuildChunk); ++c)
+      f(c * kBuildChunk, std::min(int64_t(n), (c + 1) * kBuildChunk), c);
+  }
+}
+
+}  // namespace
+
+void SpatialHash::build(const Vec3* points, size_t n, double cell, ThreadPool* pool) {
+  // Centre the grid on the points and keep cell coordinates within +-2^20. Min and max are exact,
+  // so per-chunk boxes joined in any order give the serial box.
+  const size_t nc = size_t(ThreadPool::num_chunks(int64_t(n), kBuildChunk));
+  std::vector<std::array<Vec3, 2>> box(nc,
+                                       {Vec3{1e300, 1e300, 1e300}, Vec3{-1e300, -1e300, -1e300}});
+  chunks(pool, n, [&](int64_t b, int64_t e, int64_t c) {
+    Vec3 &lo = box[size_t(c)][0], &hi = box[size_t(c)][1];
+    for (int64_t i = b; i < e; ++i) {
+      lo = {std::min(lo.x, points[i].x), std::min(lo.y, points[i].y), std::min(lo.z, points[i].z)};
+      hi = {std::max(hi.x, points[i].x), std::max(hi.y, points[i].y), std::max(hi.z, points[i].z)};
+    }
+  });
   Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
-  for (size_t i = 0; i < n; ++i) {
-    lo = {std::min(lo.x, points[i].x), std::min(lo.y, points[i].y), std::min(lo.z, points[i].z)};
-    hi = {std::max(hi.x, points[i].x), std::max(hi.y, points[i].y), std::max(hi.z, points[i].z)};
+  for (const auto& [l, h] : box) {
+    lo = {std::min(lo.x, l.x), std::min(lo.y, l.y), std::min(lo.z, l.z)};
+    hi = {std::max(hi.x, h.x), std::max(hi.y, h.y), std::max(hi.z, h.z)};
   }
   const double extent = n ? std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z}) : 0.0;
   cell_ = std::max(cell, extent / double(1 << 19));
@@ -58,20 +89,29 @@ void SpatialHash::build(const Vec3* points, size_t n, double cell) {
   auto& keys = tmp_key_;
   b.resize(n);
   keys.resize(n);
+  std::vector<std::array<int64_t, 6>> range(
+      nc, {INT64_MAX, INT64_MAX, INT64_MAX, INT64_MIN, INT64_MIN, INT64_MIN});
+  chunks(pool, n, [&](int64_t b0, int64_t e0, int64_t ch) {
+    auto& r = range[size_t(ch)];
+    for (int64_t i = b0; i < e0; ++i) {
+      const int64_t c[3] = {coord(points[i].x), coord(points[i].y), coord(points[i].z)};
+      for (int a = 0; a < 3; ++a) {
+        r[a] = std::min(r[a], c[a]);
+        r[3 + a] = std::max(r[3 + a], c[a]);
+      }
+      keys[i] = pack(c[0], c[1], c[2]);
+      b[i] = bucket(keys[i]);
+    }
+  });
   for (int a = 0; a < 3; ++a) {
     lo_[a] = INT64_MAX;
     hi_[a] = INT64_MIN;
-  }
-  for (size_t i = 0; i < n; ++i) {
-    const int64_t c[3] = {coord(points[i].x), coord(points[i].y), coord(points[i].z)};
-    for (int a = 0; a < 3; ++a) {
-      lo_[a] = std::min(lo_[a], c[a]);
-      hi_[a] = std::max(hi_[a], c[a]);
+    for (const auto& r : range) {
+      lo_[a] = std::min(lo_[a], r[a]);
+      hi_[a] = std::max(hi_[a], r[3 + a]);
     }
-    keys[i] = pack(c[0], c[1], c[2]);
-    b[i] = bucket(keys[i]);
-    ++start_[b[i] + 1];
   }
+  for (size_t i = 0; i < n; ++i) ++start_[b[i] + 1];
   for (size_t i = 0; i < m; ++i) start_[i + 1] += start_[i];
   for (size_t i = 0; i < n; ++i) {
     const uint32_t at = start_[b[i]]++;

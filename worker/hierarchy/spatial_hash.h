@@ -17,12 +17,15 @@ namespace stipple {
 // processing points in this order keeps the grid buckets a query touches in cache.
 std::vector<uint32_t> spatial_order(const std::vector<Vec3>& points, double cell);
 
+class ThreadPool;
+
 class SpatialHash {
  public:
-  // cell > 0. Points are copied (in bucket order) for cache-friendly queries.
-  void build(const Vec3* points, size_t n, double cell);
-  void build(const std::vector<Vec3>& points, double cell) {
-    build(points.data(), points.size(), cell);
+  // cell > 0. Points are copied (in bucket order) for cache-friendly queries. With a pool, the
+  // bounding box and the cell keys are computed in parallel; the table is the same either way.
+  void build(const Vec3* points, size_t n, double cell, ThreadPool* pool = nullptr);
+  void build(const std::vector<Vec3>& points, double cell, ThreadPool* pool = nullptr) {
+    build(points.data(), points.size(), cell, pool);
   }
 
   size_t size() const { return index_.size(); }
