@@ -20,6 +20,10 @@ set(STIPPLE_UNITY_ALONE
     worker/hierarchy/point_mapping.cpp
     worker/hierarchy/centroidal.cpp         # kChunk, kFixedBit (as polish.cpp)
     worker/hierarchy/visibility.cpp         # vec, find, triangle_area: generic helper names
+    worker/hierarchy/patch_fusion.cpp       # kChunk (as polish.cpp), each_chunk
+    worker/hierarchy/patch_fusion_rounds.cpp  # span_with, load, clear, ball: generic names
+    worker/hierarchy/spatial_hash.cpp       # chunks, kBuildChunk
+    worker/mesh/subdivision.cpp             # kChunk (as polish.cpp), NoInit, Flat
     worker/scene/scene_glb.cpp              # kFloat, kUshort, kUint (as gltf_reader.cpp)
     worker/scene/tiny_gltf_impl.cpp         # TINYGLTF_IMPLEMENTATION: must be its own unit
     tests/support/colour_assets.cpp)        # put_u32, write_bytes (as gltf_writer.cpp)
