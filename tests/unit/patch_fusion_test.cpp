@@ -167,6 +167,7 @@ TEST(PatchFusion, ParallelRoundsGiveTheSerialHierarchyForAnyThreadCount) {
   PatchHierarchyParams p;
   p.threads = 1;
   const uint64_t serial = fingerprint(build_patch_hierarchy(mesh, p));
+  p.greedy_rounds = true;
   p.parallel_from = 100;  // every level but the top few through the rounds
   for (int threads : {1, 2, 3, 8}) {
     p.threads = threads;
@@ -186,6 +187,7 @@ TEST(PatchFusion, HierarchyBytesAreTheSerialAlgorithms) {
   const SurfaceMesh mesh = big_working_mesh();
   PatchHierarchyParams p;
   p.threads = 2;
+  p.greedy_rounds = true;
   p.parallel_from = 100;
   const PatchHierarchy h = build_patch_hierarchy(mesh, p);
   EXPECT_EQ(mesh.triangles.size(), 118000u);

@@ -171,7 +171,7 @@ bool fuse_level(PatchLevel& cur, std::vector<Box>& box, const PatchHierarchyPara
     });
     order = radix_order(key);
   }
-  const bool rounds = pool.size() > 1 && int64_t(n) >= p.parallel_from;
+  const bool rounds = p.greedy_rounds && pool.size() > 1 && int64_t(n) >= p.parallel_from;
   // parent[c] = the seed of c's group, then its index in the next level (seeds in area order).
   std::vector<uint32_t> parent = rounds ? fusion::fuse_parallel(cur, box, order, p, pool)
                                         : fusion::fuse_serial(cur, box, order, p);

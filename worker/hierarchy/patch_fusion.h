@@ -24,7 +24,10 @@ struct PatchHierarchyParams {
   bool grow_group = true;
   // Threads (0 = all cores); never changes the output (docs/ALGORITHM.md "Parallel fusion").
   int threads = 1;
-  // Levels with fewer patches than this fuse on one thread (the rounds cost more than they save).
+  // The greedy in parallel rounds (same output) on levels of at least parallel_from patches. Off
+  // by default: on the loaded 2-core machine its ~8 barriers per round doubled the stage's wall
+  // time at 10M points (docs/BENCHMARKS.md); turn on after a measurement on idle cores.
+  bool greedy_rounds = false;
   int64_t parallel_from = 50000;
 };
 
