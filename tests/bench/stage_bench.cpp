@@ -2,6 +2,9 @@
 // order: load -> subdivide -> patch hierarchy -> relaxation -> output), plus the two baselines, so
 // a change's effect on each stage shows. Each stage's input is built once, outside the timing.
 //   build/tests/bench/stipple_stage_bench [--benchmark_filter=...] [--benchmark_min_time=...]
+// STIPPLE_BENCH_MESH=FILE and STIPPLE_BENCH_POINTS=N replace the torus and the 20,000 points (e.g.
+// the 1.5M-face horse at 10M points for the subdivision and fusion stages); the point hierarchy
+// is built only for the stages that need it.
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
@@ -38,7 +41,9 @@ struct Inputs {
   SubdivisionParams sub_params;
   SubdivisionResult sub;
   PatchHierarchy patches;
+  int64_t target_points = kPoints;
   PointHierarchyResult points;
+  bool points_built = false;
   HierarchyInfo info;
 
   Inputs() {
@@ -46,14 +51,16 @@ struct Inputs {
           ("stipple_stage_bench_" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir);
     mesh_file = dir / "torus.ply";
-    test::write_ply_binary(test::make_torus(1.0, 0.35, kNu, kNv), mesh_file);
+    if (const char* m = std::getenv("STIPPLE_BENCH_MESH")) {
+      mesh_file = m;
+    } else {
+      test::write_ply_binary(test::make_torus(1.0, 0.35, kNu, kNv), mesh_file);
+    }
+    if (const char* n = std::getenv("STIPPLE_BENCH_POINTS")) target_points = std::atoll(n);
     loaded = load_mesh(mesh_file);
-    sub_params.max_face_area = target_face_area(loaded.stats.surface_area, kPoints);
+    sub_params.max_face_area = target_face_area(loaded.stats.surface_area, target_points);
     sub = subdivide(loaded.mesh, sub_params);
     patches = build_patch_hierarchy(sub.mesh, {});
-    PointHierarchyParams hp;
-    hp.target_points = kPoints;
-    points = build_point_hierarchy(sub.mesh, patches, loaded.mesh, hp);
     info.surface_area = loaded.stats.surface_area;
     info.bbox_min = loaded.stats.bbox_min;
     info.bbox_max = loaded.stats.bbox_max;
@@ -69,6 +76,18 @@ Inputs& inputs() {
   return in;
 }
 
+// The inputs with their point hierarchy (built on first use).
+Inputs& inputs_with_points() {
+  Inputs& in = inputs();
+  if (!in.points_built) {
+    PointHierarchyParams hp;
+    hp.target_points = in.target_points;
+    in.points = build_point_hierarchy(in.sub.mesh, in.patches, in.loaded.mesh, hp);
+    in.points_built = true;
+  }
+  return in;
+}
+
 void BM_Load(benchmark::State& state) {
   Inputs& in = inputs();
   for (auto _ : state) benchmark::DoNotOptimize(load_mesh(in.mesh_file));
@@ -77,20 +96,24 @@ void BM_Load(benchmark::State& state) {
 
 void BM_Subdivide(benchmark::State& state) {
   Inputs& in = inputs();
-  for (auto _ : state) benchmark::DoNotOptimize(subdivide(in.loaded.mesh, in.sub_params));
+  SubdivisionParams sp = in.sub_params;
+  sp.threads = int(state.range(0));
+  for (auto _ : state) benchmark::DoNotOptimize(subdivide(in.loaded.mesh, sp));
   state.counters["faces_out"] = double(in.sub.faces_out);
 }
 
 void BM_PatchHierarchy(benchmark::State& state) {
   Inputs& in = inputs();
-  for (auto _ : state) benchmark::DoNotOptimize(build_patch_hierarchy(in.sub.mesh, {}));
+  PatchHierarchyParams pp;
+  pp.threads = int(state.range(0));
+  for (auto _ : state) benchmark::DoNotOptimize(build_patch_hierarchy(in.sub.mesh, pp));
   state.counters["levels"] = double(in.patches.levels.size());
 }
 
 void BM_Relaxation(benchmark::State& state) {
-  Inputs& in = inputs();
+  Inputs& in = inputs_with_points();
   PointHierarchyParams hp;
-  hp.target_points = kPoints;
+  hp.target_points = in.target_points;
   hp.threads = int(state.range(0));
   for (auto _ : state)
     benchmark::DoNotOptimize(build_point_hierarchy(in.sub.mesh, in.patches, in.loaded.mesh, hp));
@@ -100,13 +123,13 @@ void BM_Relaxation(benchmark::State& state) {
 }
 
 void BM_OutputPly(benchmark::State& state) {
-  Inputs& in = inputs();
+  Inputs& in = inputs_with_points();
   const auto path = in.dir / "hierarchy.ply";
   for (auto _ : state) write_hierarchy_ply(in.points.points, in.info, path);
 }
 
 void BM_OutputDraco(benchmark::State& state) {
-  Inputs& in = inputs();
+  Inputs& in = inputs_with_points();
   for (auto _ : state) {
     benchmark::DoNotOptimize(encode_hierarchy_drc(in.points.points, in.info));
     benchmark::DoNotOptimize(encode_mesh_drc(in.loaded.mesh));
@@ -114,7 +137,7 @@ void BM_OutputDraco(benchmark::State& state) {
 }
 
 void BM_Spacing(benchmark::State& state) {
-  Inputs& in = inputs();
+  Inputs& in = inputs_with_points();
   for (auto _ : state)
     benchmark::DoNotOptimize(measure_spacing(in.points.points.position, in.points.points.level,
                                              in.loaded.stats.surface_area));
@@ -135,8 +158,18 @@ void BM_BaselineUniform(benchmark::State& state) {
 }
 
 BENCHMARK(BM_Load)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Subdivide)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_PatchHierarchy)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Subdivide)
+    ->Arg(1)
+    ->Arg(2)
+    ->ArgName("threads")
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PatchHierarchy)
+    ->Arg(1)
+    ->Arg(2)
+    ->ArgName("threads")
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Relaxation)
     ->Arg(1)
     ->Arg(2)

@@ -79,6 +79,7 @@ PointHierarchy run_graph_method(const LoadResult& loaded, const JobOptions& opti
   SubdivisionParams sp;
   sp.max_face_area = target_face_area(loaded.stats.surface_area, options.points,
                                       paper ? kPaperFacesPerPoint : 1.0);
+  sp.threads = options.threads;
   SubdivisionResult sub = subdivide(loaded.mesh, sp);
   stats["subdivision"] = {{"faces_in", sub.faces_in},
                           {"faces_out", sub.faces_out},
@@ -98,6 +99,7 @@ PointHierarchy run_graph_method(const LoadResult& loaded, const JobOptions& opti
   clock.begin("patch_hierarchy");
   PatchHierarchyParams pp;
   pp.seed = options.seed;
+  pp.threads = options.threads;
   PatchHierarchy patches = build_patch_hierarchy(sub.mesh, pp);
   nlohmann::json patch_counts = nlohmann::json::array();
   for (const PatchLevel& l : patches.levels) patch_counts.push_back(l.area.size());
