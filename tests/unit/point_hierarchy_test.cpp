@@ -11,6 +11,7 @@
 #include "hierarchy/random.h"
 #include "hierarchy/spacing.h"
 #include "hierarchy/surface_walk.h"
+#include "hierarchy/visibility.h"
 #include "mesh/mesh_loader.h"
 #include "mesh/subdivision.h"
 #include "mesh_generators.h"
@@ -146,22 +147,72 @@ TEST(PointHierarchy, OutputIsByteIdenticalForOneTwoAndFourThreads) {
 }
 
 // Issue 14 (memory): the overload that consumes the working mesh and the patch hierarchy frees
-// their geometry, adjacency and levels, and gives the same points bit for bit.
+// their geometry, mapping, adjacency and levels, and gives the same points bit for bit.
 TEST(PointHierarchy, ConsumingBuildFreesItsInputsAndGivesTheSameBytes) {
   for (int64_t points : {int64_t(40), int64_t(3000)}) {  // a tiny build and a multi-level one
     Built a = build(test::make_torus(1.0, 0.4, 48, 24), points, 2);
     PointHierarchyParams hp;
     hp.target_points = points;
     hp.threads = 2;
-    const size_t nt = a.sub.mesh.triangles.size();
     const PointHierarchyResult r =
         build_point_hierarchy(std::move(a.sub.mesh), std::move(a.patches), a.input, hp);
     EXPECT_TRUE(same(a.result.points, r.points)) << points;
     EXPECT_EQ(r.levels.size(), a.result.levels.size());
-    EXPECT_TRUE(a.sub.mesh.positions.empty() && a.sub.mesh.triangles.empty());  // NOLINT
-    EXPECT_EQ(a.sub.mesh.input_face.size(), nt);                                // NOLINT
-    EXPECT_TRUE(a.patches.levels.empty() && a.patches.edge_neighbour.empty());  // NOLINT
+    EXPECT_TRUE(a.sub.mesh.positions.empty() && a.sub.mesh.triangles.empty());   // NOLINT
+    EXPECT_TRUE(a.sub.mesh.input_face.empty() && a.sub.mesh.corner_uv.empty());  // NOLINT
+    EXPECT_TRUE(a.patches.levels.empty() && a.patches.edge_neighbour.empty());   // NOLINT
   }
+}
+
+// The pipeline's order: the mapping is taken before the fusion, on a mesh with hidden faces (so
+// the seams between the parts are computed from the taken mapping): the same bytes.
+TEST(PointHierarchy, BuildWithTheMappingTakenEarlyGivesTheSameBytes) {
+  const TriangleMesh input = test::make_body_with_sunk_spheres();
+  SubdivisionParams sp;
+  sp.max_face_area = target_face_area(test::surface_area(input), 3000);
+  const VisibilityResult vis = find_hidden_faces(input);
+  ASSERT_FALSE(vis.hidden.empty());
+  SurfaceMesh working = visible_part(subdivide(input, sp).mesh, vis.hidden);
+  PatchHierarchy patches = build_patch_hierarchy(working, {.seed = 1});
+  PointHierarchyParams hp;
+  hp.target_points = 3000;
+  hp.threads = 2;
+  const PointHierarchyResult want = build_point_hierarchy(working, patches, input, hp);
+  InputMapping map = InputMapping::take(working);
+  EXPECT_TRUE(working.input_face.empty() && working.corner_uv.empty());  // NOLINT
+  const PointHierarchyResult got =
+      build_point_hierarchy(std::move(working), std::move(map), std::move(patches), input, hp);
+  EXPECT_TRUE(same(want.points, got.points));
+}
+
+// The compact mapping returns the very doubles it was given, in each of its three storages.
+TEST(InputMapping, ReturnsTheStoredCornersExactlyInEveryStorage) {
+  SurfaceMesh m;
+  m.triangles.resize(3);
+  m.input_face = {0, 1, 2};
+  m.corner_uv = {{{{0.0, 0.0}, {1.0, 0.0}, {0.0, 1.0}}},
+                 {{{0.5, 0.25}, {0.75, 0.125}, {0.0, 0.5}}},
+                 {{{0.375, 0.0}, {1.0, 0.0}, {0.5, 0.5}}}};
+  const auto check = [](const SurfaceMesh& mesh, int bits) {
+    const InputMapping map(mesh);
+    EXPECT_EQ(map.bits(), bits);
+    ASSERT_EQ(map.size(), mesh.corner_uv.size());
+    for (size_t t = 0; t < map.size(); ++t) {
+      EXPECT_EQ(map.face(t), mesh.input_face[t]);
+      const InputMapping::CornerUV c = map.corner_uv(t);
+      EXPECT_EQ(std::memcmp(c.data(), mesh.corner_uv[t].data(), sizeof c), 0) << bits << " " << t;
+    }
+  };
+  check(m, 16);
+  m.corner_uv[1][2][0] = std::ldexp(1.0, -20);  // a 20-bit fraction: 32-bit storage
+  check(m, 32);
+  m.corner_uv[2][1][1] = 1.0 / 3.0;  // not a dyadic fraction: doubles
+  check(m, 64);
+  m.corner_uv[2][1][1] = -0.0;  // the sign of a zero is kept too (it reaches the output)
+  check(m, 64);
+  const InputMapping taken = InputMapping::take(m);
+  EXPECT_EQ(taken.size(), 3u);
+  EXPECT_TRUE(m.input_face.empty() && m.corner_uv.empty());
 }
 
 // Bounds from measurements with margin: icosphere(5), 20,000 points, seeds 1-3 measured

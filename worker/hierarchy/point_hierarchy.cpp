@@ -10,6 +10,7 @@
 #include <string>
 
 #include "errors/errors.h"
+#include "hierarchy/memory_trace.h"
 #include "hierarchy/parallel.h"
 #include "hierarchy/point_mapping.h"
 #include "hierarchy/random.h"
@@ -48,18 +49,17 @@ struct PhaseClock {
 };
 
 constexpr uint64_t kPurposePlace = 11, kPurposeOrder = 12, kPurposeJitter = 13, kPurposeSpread = 14;
-void validate(const SurfaceMesh& mesh, const PatchHierarchy& patches, const TriangleMesh& input,
-              const PointHierarchyParams& p) {
+void validate(const SurfaceMesh& mesh, const InputMapping& map, const PatchHierarchy& patches,
+              const TriangleMesh& input, const PointHierarchyParams& p) {
   if (p.target_points < 1) throw InvalidInput("points must be at least 1");
   const size_t nt = mesh.triangles.size();
   if (patches.levels.empty() || patches.levels[0].size() != nt)
     throw InvalidInput("patch hierarchy does not match the working mesh");
-  if (mesh.input_face.size() != nt || mesh.corner_uv.size() != nt)
-    throw InvalidInput("working mesh lacks its input-face mapping");
+  if (map.size() != nt) throw InvalidInput("working mesh lacks its input-face mapping");
   for (size_t t = 0; t < nt; ++t)
-    if (mesh.input_face[t] >= input.triangles.size())
+    if (map.face(t) >= input.triangles.size())
       throw InvalidInput("working triangle " + std::to_string(t) + " maps to input face " +
-                         std::to_string(mesh.input_face[t]) + " out of range");
+                         std::to_string(map.face(t)) + " out of range");
   for (const auto& tr : input.triangles)
     for (uint32_t v : tr)
       if (v >= input.positions.size()) throw InvalidInput("input mesh vertex index out of range");
@@ -230,6 +230,7 @@ Attempt run_attempt(const LevelContext& c, int attempt, PhaseClock& clock) {
   pr.excluded_top = &c.excluded_top;
   PlacementResult placed = place_tokens(c.patches, c.occupied, pr, c.pool);
   clock.lap(1);
+  trace_memory("placed");
 
   const PatchLevel& graph = c.patches.levels[size_t(c.g)];
   const double free_nodes = double(graph.size()) - double(c.fixed.loc.size());
@@ -246,6 +247,7 @@ Attempt run_attempt(const LevelContext& c, int attempt, PhaseClock& clock) {
   a.loc = start_locations(c, a.relaxation.token_node, c.seed_for(kPurposeSpread, attempt));
   if (c.release_patches) *c.release_patches = PatchHierarchy{};  // the polish does not read them
   clock.lap(2);
+  trace_memory("relaxed");
 
   PolishRequest rq;
   rq.d_hex = c.dh;
@@ -255,7 +257,9 @@ Attempt run_attempt(const LevelContext& c, int attempt, PhaseClock& clock) {
   rq.seed = c.seed_for(kPurposeJitter, attempt);
   rq.walls = c.walls;
   polish_points(c.walker, a.loc, c.fixed.pos, rq, c.p.polish, c.pool);
+  trace_memory("polished");
   close_holes(c, rq, a.loc);
+  trace_memory("holes closed");
   clock.lap(3);
   return a;
 }
@@ -356,8 +360,8 @@ struct Release {
   PatchHierarchy* patches = nullptr;
 };
 
-// Once the walker and the walls exist, the point stage reads only mesh.input_face and
-// mesh.corner_uv (map_to_input) and the patch levels (placement, relaxation).
+// Once the walker and the walls exist, the point stage reads only the input mapping
+// (map_to_input) and the patch levels (placement, relaxation).
 void release_geometry(const Release& r) {
   if (r.mesh) {
     std::vector<Vec3>().swap(r.mesh->positions);
@@ -366,23 +370,62 @@ void release_geometry(const Release& r) {
   if (r.patches) std::vector<uint32_t>().swap(r.patches->edge_neighbour);
 }
 
-PointHierarchyResult build(const SurfaceMesh& mesh, const PatchHierarchy& patches,
-                           const TriangleMesh& input, const PointHierarchyParams& p,
+// seams_of_hidden_faces() for a mesh whose mapping may have been taken (InputMapping::take).
+std::vector<uint8_t> seams_of(const SurfaceMesh& mesh, const InputMapping& map,
+                              const TriangleMesh& input, const std::vector<uint32_t>& edge_nb) {
+  if (mesh.input_face.size() == mesh.triangles.size() &&
+      mesh.corner_uv.size() == mesh.triangles.size())
+    return seams_of_hidden_faces(mesh, input, edge_nb);
+  std::vector<uint8_t> present(input.triangles.size(), 0);
+  for (size_t t = 0; t < map.size(); ++t) present[map.face(t)] = 1;
+  if (std::all_of(present.begin(), present.end(), [](uint8_t x) { return x != 0; })) return {};
+  SurfaceMesh view;  // the function reads the triangle count, input_face and corner_uv only
+  view.triangles.resize(mesh.triangles.size());
+  view.input_face.resize(map.size());
+  view.corner_uv.resize(map.size());
+  for (size_t t = 0; t < map.size(); ++t) {
+    view.input_face[t] = map.face(t);
+    view.corner_uv[t] = map.corner_uv(t);
+  }
+  return seams_of_hidden_faces(view, input, edge_nb);
+}
+
+BoundaryWalls boundary_walls(const SurfaceMesh& mesh, const InputMapping& map,
+                             const TriangleMesh& input, const std::vector<uint32_t>& edge_nb) {
+  const std::vector<uint8_t> seams = seams_of(mesh, map, input, edge_nb);
+  return BoundaryWalls(mesh, edge_nb, &seams);
+}
+
+// The walker; a consuming build hands it the mesh's geometry and the edge adjacency, which it
+// frees as it goes (the walls are built before: they read both).
+std::unique_ptr<const SurfaceWalker> make_walker(const SurfaceMesh& mesh,
+                                                 const PatchHierarchy& patches,
+                                                 const Release& release) {
+  if (release.mesh && release.patches)
+    return std::make_unique<const SurfaceWalker>(std::move(*release.mesh),
+                                                 std::move(release.patches->edge_neighbour));
+  return std::make_unique<const SurfaceWalker>(mesh, &patches.edge_neighbour);
+}
+
+PointHierarchyResult build(const SurfaceMesh& mesh, const InputMapping& map,
+                           const PatchHierarchy& patches, const TriangleMesh& input,
+                           const PointHierarchyParams& p,
                            const std::function<void(double)>& progress, const Release& release) {
-  validate(mesh, patches, input, p);
+  validate(mesh, map, patches, input, p);
   double area = 0;
   for (double a : patches.levels[0].area) area += a;
   if (!(area > 0)) throw InvalidInput("mesh has zero surface area");
 
   PhaseClock clock;
   ThreadPool pool(p.threads);
-  auto walker_owner = std::make_unique<const SurfaceWalker>(mesh, &patches.edge_neighbour);
-  const SurfaceWalker& walker = *walker_owner;
   LevelPlan plan = plan_levels(patches, p.target_points);
   plan.part_fraction = part_fractions(patches);
-  const std::vector<uint8_t> seams = seams_of_hidden_faces(mesh, input, patches.edge_neighbour);
-  const BoundaryWalls walls(mesh, patches.edge_neighbour, &seams);
+  const BoundaryWalls walls = boundary_walls(mesh, map, input, patches.edge_neighbour);
+  std::unique_ptr<const SurfaceWalker> walker_owner = make_walker(mesh, patches, release);
+  const SurfaceWalker& walker = *walker_owner;
   release_geometry(release);
+  return_free_memory();
+  trace_memory("walker, geometry released");
   const int J = int(plan.prefix.size()) - 1;
   FixedPoints fixed;
   fixed.loc.reserve(size_t(p.target_points));
@@ -392,6 +435,7 @@ PointHierarchyResult build(const SurfaceMesh& mesh, const PatchHierarchy& patche
   result.levels.resize(size_t(J + 1));
   for (int j = J; j >= 0; --j) {
     clock.lap(0);
+    if (j == 0) return_free_memory();  // before the stage's peak (the finest placement)
     LevelContext c = level_context(p, patches, walker, fixed, p.polish.walls ? &walls : nullptr,
                                    pool, plan, j, area);
     if (j == 0 && !c.tiny) c.release_patches = release.patches;
@@ -412,11 +456,14 @@ PointHierarchyResult build(const SurfaceMesh& mesh, const PatchHierarchy& patche
     *release.patches = PatchHierarchy{};  // (tiny builds) nothing below reads them
   clock.lap(0);
   std::vector<Vec3>().swap(fixed.pos);  // dead: the mapping starts from fixed.loc
-  PointHierarchy mapped = map_to_input(walker, mesh, input, fixed.loc, pool);
+  PointHierarchy mapped = map_to_input(walker, map, input, fixed.loc, pool);
+  trace_memory("mapped");
   walker_owner.reset();  // the last reader of the walker (88 B per working triangle)
+  return_free_memory();
   std::vector<SurfaceLocation>().swap(fixed.loc);
   const OrderResult order = order_points(fixed.level, fixed.radius);
   result.points = gather_in_order(mapped, fixed.level, order);
+  trace_memory("gathered");
   if (clock.on) std::fprintf(stderr, "hierarchy: %lld radii clamped\n", (long long)order.clamped);
   clock.lap(5);
   return result;
@@ -427,13 +474,28 @@ PointHierarchyResult build(const SurfaceMesh& mesh, const PatchHierarchy& patche
 PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchHierarchy& patches,
                                            const TriangleMesh& input, const PointHierarchyParams& p,
                                            const std::function<void(double)>& progress) {
-  return build(mesh, patches, input, p, progress, {});
+  if (mesh.input_face.size() != mesh.triangles.size() ||
+      mesh.corner_uv.size() != mesh.triangles.size())
+    throw InvalidInput("working mesh lacks its input-face mapping");
+  return build(mesh, InputMapping(mesh), patches, input, p, progress, {});
 }
 
 PointHierarchyResult build_point_hierarchy(SurfaceMesh&& mesh, PatchHierarchy&& patches,
                                            const TriangleMesh& input, const PointHierarchyParams& p,
                                            const std::function<void(double)>& progress) {
-  return build(mesh, patches, input, p, progress, {&mesh, &patches});
+  if (mesh.input_face.size() != mesh.triangles.size() ||
+      mesh.corner_uv.size() != mesh.triangles.size())
+    throw InvalidInput("working mesh lacks its input-face mapping");
+  InputMapping map = InputMapping::take(mesh);
+  return build(mesh, map, patches, input, p, progress, {&mesh, &patches});
+}
+
+PointHierarchyResult build_point_hierarchy(SurfaceMesh&& mesh, InputMapping&& map,
+                                           PatchHierarchy&& patches, const TriangleMesh& input,
+                                           const PointHierarchyParams& p,
+                                           const std::function<void(double)>& progress) {
+  const InputMapping owned = std::move(map);  // freed with this build
+  return build(mesh, owned, patches, input, p, progress, {&mesh, &patches});
 }
 
 }  // namespace stipple

@@ -13,6 +13,7 @@
 #include "format/triangle_mesh.h"
 #include "hierarchy/centroidal.h"
 #include "hierarchy/patch_fusion.h"
+#include "hierarchy/point_mapping.h"
 #include "hierarchy/point_placement.h"
 #include "hierarchy/point_radii.h"
 #include "hierarchy/polish.h"
@@ -68,12 +69,20 @@ PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchH
                                            const std::function<void(double)>& progress = {});
 
 // The same build and the same bytes, for a caller done with `mesh` and `patches` (the pipeline):
-// they are consumed to lower the peak memory (issue 14). The working mesh's positions and
-// triangles and the patch edge adjacency are freed once the surface walker and the boundary walls
-// hold their own copies (before the first point level), and the patch levels after the last point
-// level; `mesh` keeps input_face and corner_uv, `patches` is left empty.
+// they are consumed to lower the peak memory (issue 14). input_face and corner_uv move at once
+// into a compact InputMapping (point_mapping.h); the working mesh's positions and triangles and
+// the patch edge adjacency are freed once the surface walker and the boundary walls hold their
+// own copies (before the first point level), and the patch levels before the finest level's
+// polish; `mesh` and `patches` are left empty.
 PointHierarchyResult build_point_hierarchy(SurfaceMesh&& mesh, PatchHierarchy&& patches,
                                            const TriangleMesh& input,
+                                           const PointHierarchyParams& p = {},
+                                           const std::function<void(double)>& progress = {});
+
+// The same, with the mapping already taken from `mesh` (InputMapping::take), so that a caller
+// can free corner_uv before it builds the patch hierarchy (the pipeline does).
+PointHierarchyResult build_point_hierarchy(SurfaceMesh&& mesh, InputMapping&& map,
+                                           PatchHierarchy&& patches, const TriangleMesh& input,
                                            const PointHierarchyParams& p = {},
                                            const std::function<void(double)>& progress = {});
 

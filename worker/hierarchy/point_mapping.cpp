@@ -1,15 +1,43 @@
 #include "hierarchy/point_mapping.h"
 
 #include <algorithm>
+#include <cmath>
 
 namespace stipple {
 namespace {
 
 constexpr int64_t kChunk = 2048;
 
+// True if every corner coordinate is k / 2^shift with 0 <= k <= max_k (then exact in that form).
+bool fits(const std::vector<InputMapping::CornerUV>& uv, int shift, double max_k) {
+  const double scale = std::ldexp(1.0, shift);
+  for (const auto& c : uv)
+    for (const auto& p : c)
+      for (double x : p) {
+        const double k = x * scale;  // exact: a power-of-two scale
+        if (!(k >= 0 && k <= max_k) || std::signbit(x) || std::floor(k) != k) return false;
+      }
+  return true;
+}
+
+template <class Q>
+void quantise(const std::vector<InputMapping::CornerUV>& uv, int shift, std::vector<Q>& out) {
+  const double scale = std::ldexp(1.0, shift);
+  out.resize(6 * uv.size());
+  for (size_t t = 0; t < uv.size(); ++t)
+    for (size_t i = 0; i < 6; ++i) out[6 * t + i] = Q(uv[t][i / 2][i % 2] * scale);
+}
+
+template <class Q>
+InputMapping::CornerUV dequantise(const Q* q, int shift) {
+  const double inv = std::ldexp(1.0, -shift);
+  InputMapping::CornerUV c{};
+  for (size_t i = 0; i < 6; ++i) c[i / 2][i % 2] = double(q[i]) * inv;
+  return c;
+}
+
 // (u, v) of location l on its input face, clamped into the triangle.
-std::array<double, 2> input_uv(const SurfaceMesh& mesh, uint32_t wt, const SurfaceLocation& l) {
-  const auto& cuv = mesh.corner_uv[wt];
+std::array<double, 2> input_uv(const InputMapping::CornerUV& cuv, const SurfaceLocation& l) {
   const double b0 = 1 - l.b1 - l.b2;
   double u = b0 * cuv[0][0] + l.b1 * cuv[1][0] + l.b2 * cuv[2][0];
   double v = b0 * cuv[0][1] + l.b1 * cuv[1][1] + l.b2 * cuv[2][1];
@@ -25,7 +53,39 @@ std::array<double, 2> input_uv(const SurfaceMesh& mesh, uint32_t wt, const Surfa
 
 }  // namespace
 
-PointHierarchy map_to_input(const SurfaceWalker& walker, const SurfaceMesh& mesh,
+InputMapping::InputMapping(const SurfaceMesh& mesh) : face_(mesh.input_face) {
+  store(mesh.corner_uv);
+}
+
+InputMapping InputMapping::take(SurfaceMesh& mesh) {
+  InputMapping m;
+  m.face_ = std::move(mesh.input_face);
+  mesh.input_face = {};
+  m.store(mesh.corner_uv);
+  std::vector<CornerUV>().swap(mesh.corner_uv);
+  return m;
+}
+
+void InputMapping::store(const std::vector<CornerUV>& uv) {
+  if (fits(uv, 15, 65535.0)) {
+    bits_ = 16;
+    quantise(uv, 15, q16_);
+  } else if (fits(uv, 31, 4294967295.0)) {
+    bits_ = 32;
+    quantise(uv, 31, q32_);
+  } else {
+    bits_ = 64;
+    exact_ = uv;
+  }
+}
+
+InputMapping::CornerUV InputMapping::corner_uv(size_t t) const {
+  if (bits_ == 16) return dequantise(q16_.data() + 6 * t, 15);
+  if (bits_ == 32) return dequantise(q32_.data() + 6 * t, 31);
+  return exact_[t];
+}
+
+PointHierarchy map_to_input(const SurfaceWalker& walker, const InputMapping& map,
                             const TriangleMesh& input, const std::vector<SurfaceLocation>& loc,
                             ThreadPool& pool) {
   const size_t n = loc.size();
@@ -36,8 +96,8 @@ PointHierarchy map_to_input(const SurfaceWalker& walker, const SurfaceMesh& mesh
     for (int64_t s = b; s < e; ++s) {
       const SurfaceLocation& l = loc[size_t(s)];
       const uint32_t wt = walker.external(l.tri);
-      const auto [u, v] = input_uv(mesh, wt, l);
-      const uint32_t f = mesh.input_face[wt];
+      const auto [u, v] = input_uv(map.corner_uv(wt), l);
+      const uint32_t f = map.face(wt);
       const auto& tri = input.triangles[f];
       const auto& pa = input.positions[tri[0]];
       const auto& pb = input.positions[tri[1]];

@@ -49,6 +49,27 @@ std::vector<uint32_t> edge_neighbours(const SurfaceMesh& mesh) {
 }
 
 SurfaceWalker::SurfaceWalker(const SurfaceMesh& mesh, const std::vector<uint32_t>* edge_nb) {
+  order_triangles(mesh);
+  fill_triangles(mesh);
+  std::vector<uint32_t> own;
+  if (!edge_nb || edge_nb->size() != 3 * mesh.triangles.size()) {
+    own = edge_neighbours(mesh);
+    edge_nb = &own;
+  }
+  fill_adjacency(mesh, *edge_nb);
+}
+
+SurfaceWalker::SurfaceWalker(SurfaceMesh&& mesh, std::vector<uint32_t>&& edge_nb) {
+  order_triangles(mesh);
+  if (edge_nb.size() != 3 * mesh.triangles.size()) edge_nb = edge_neighbours(mesh);
+  fill_adjacency(mesh, edge_nb);
+  std::vector<uint32_t>().swap(edge_nb);
+  fill_triangles(mesh);
+  std::vector<Vec3>().swap(mesh.positions);
+  std::vector<std::array<uint32_t, 3>>().swap(mesh.triangles);
+}
+
+void SurfaceWalker::order_triangles(const SurfaceMesh& mesh) {
   const size_t n = mesh.triangles.size();
   std::vector<Vec3> centroid(n);
   double mean_edge = 0;
@@ -62,7 +83,10 @@ SurfaceWalker::SurfaceWalker(const SurfaceMesh& mesh, const std::vector<uint32_t
   std::vector<Vec3>().swap(centroid);  // 24 B per triangle less at the peak of the walker's build
   int_of_ext_.resize(n);
   for (size_t i = 0; i < n; ++i) int_of_ext_[ext_of_int_[i]] = uint32_t(i);
+}
 
+void SurfaceWalker::fill_triangles(const SurfaceMesh& mesh) {
+  const size_t n = mesh.triangles.size();
   tri_.resize(n);
   for (size_t i = 0; i < n; ++i) {
     const auto& tr = mesh.triangles[ext_of_int_[i]];
@@ -82,12 +106,10 @@ SurfaceWalker::SurfaceWalker(const SurfaceMesh& mesh, const std::vector<uint32_t
     o.inv_det = det > 1e-24 * (g11 * g22) && det > 0 ? float(1.0 / det) : 0.0f;
     if (!std::isfinite(o.inv_det)) o.inv_det = 0.0f;
   }
-  std::vector<uint32_t> own;
-  if (!edge_nb || edge_nb->size() != 3 * n) {
-    own = edge_neighbours(mesh);
-    edge_nb = &own;
-  }
-  const std::vector<uint32_t>& nb = *edge_nb;
+}
+
+void SurfaceWalker::fill_adjacency(const SurfaceMesh& mesh, const std::vector<uint32_t>& nb) {
+  const size_t n = mesh.triangles.size();
   adj_.resize(n);
   for (size_t i = 0; i < n; ++i) {
     const uint32_t t = ext_of_int_[i];

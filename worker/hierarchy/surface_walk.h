@@ -29,6 +29,10 @@ class SurfaceWalker {
  public:
   // edge_nb: edge_neighbours(mesh) if already known (3 per triangle), else it is computed.
   explicit SurfaceWalker(const SurfaceMesh& mesh, const std::vector<uint32_t>* edge_nb = nullptr);
+  // The same walker, for a caller done with the mesh's positions and triangles and with edge_nb
+  // (issue 14, memory): each is freed as soon as the build no longer reads it, so the walker's
+  // build never holds all of them and all of its own arrays at once.
+  SurfaceWalker(SurfaceMesh&& mesh, std::vector<uint32_t>&& edge_nb);
 
   uint32_t internal(uint32_t mesh_triangle) const { return int_of_ext_[mesh_triangle]; }
   uint32_t external(uint32_t walker_triangle) const { return ext_of_int_[walker_triangle]; }
@@ -60,6 +64,10 @@ class SurfaceWalker {
   SurfaceLocation move(SurfaceLocation l, Vec3 d) const;
 
  private:
+  void order_triangles(const SurfaceMesh& mesh);  // ext_of_int_, int_of_ext_
+  void fill_triangles(const SurfaceMesh& mesh);   // tri_
+  void fill_adjacency(const SurfaceMesh& mesh, const std::vector<uint32_t>& nb);  // adj_
+
   // One cache line per triangle (the walk is bound by memory latency): corner 0 in double (the
   // mesh may sit far from the origin), edges and their Gram matrix in float, relative to it.
   struct alignas(64) Tri {

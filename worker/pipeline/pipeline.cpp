@@ -12,6 +12,7 @@
 #include "format/hierarchy_draco.h"
 #include "format/hierarchy_ply.h"
 #include "format/hierarchy_tiles.h"
+#include "hierarchy/memory_trace.h"
 #include "hierarchy/patch_fusion.h"
 #include "hierarchy/point_hierarchy.h"
 #include "hierarchy/spacing.h"
@@ -80,6 +81,8 @@ PointHierarchy run_graph_method(const LoadResult& loaded, const JobOptions& opti
   sp.max_face_area = target_face_area(loaded.stats.surface_area, options.points,
                                       paper ? kPaperFacesPerPoint : 1.0);
   SubdivisionResult sub = subdivide(loaded.mesh, sp);
+  return_free_memory();
+  trace_memory("subdivided");
   stats["subdivision"] = {{"faces_in", sub.faces_in},
                           {"faces_out", sub.faces_out},
                           {"rounds", sub.rounds},
@@ -95,6 +98,10 @@ PointHierarchy run_graph_method(const LoadResult& loaded, const JobOptions& opti
                            {"visible_area", vis.visible_area}};
   }
 
+  // corner_uv in its compact form before the fusion's peak (issue 14, memory; same bytes).
+  InputMapping mapping = InputMapping::take(sub.mesh);
+  return_free_memory();
+  trace_memory("visible part");
   clock.begin("patch_hierarchy");
   PatchHierarchyParams pp;
   pp.seed = options.seed;
@@ -102,6 +109,8 @@ PointHierarchy run_graph_method(const LoadResult& loaded, const JobOptions& opti
   nlohmann::json patch_counts = nlohmann::json::array();
   for (const PatchLevel& l : patches.levels) patch_counts.push_back(l.area.size());
   stats["patch_levels"] = patch_counts;
+  return_free_memory();
+  trace_memory("patch hierarchy");
 
   clock.begin("relaxation");
   PointHierarchyParams hp;
@@ -110,8 +119,9 @@ PointHierarchy run_graph_method(const LoadResult& loaded, const JobOptions& opti
   hp.threads = options.threads;
   if (paper) hp = paper_point_hierarchy_params(hp);
   // Consumed: the point stage frees what it no longer reads (lower peak memory, same bytes).
-  PointHierarchyResult built = build_point_hierarchy(
-      std::move(sub.mesh), std::move(patches), loaded.mesh, hp, [&](double f) { clock.report(f); });
+  PointHierarchyResult built =
+      build_point_hierarchy(std::move(sub.mesh), std::move(mapping), std::move(patches),
+                            loaded.mesh, hp, [&](double f) { clock.report(f); });
   nlohmann::json levels = nlohmann::json::array();
   for (const LevelStats& l : built.levels) {
     levels.push_back({{"level", l.level},
@@ -121,6 +131,7 @@ PointHierarchy run_graph_method(const LoadResult& loaded, const JobOptions& opti
                       {"energy", l.energy}});
   }
   stats["levels"] = levels;
+  trace_memory("point hierarchy");
   return std::move(built.points);
 }
 
@@ -173,6 +184,8 @@ PipelineResult run_pipeline(const PipelineInput& input, const JobOptions& option
   LoadResult loaded = load_mesh(input.mesh_path);
   if (input.colour_of) loaded.colour = input.colour_of(loaded.mesh);
   stats["input"] = load_stats_json(loaded.stats, input.mesh_path);
+  return_free_memory();
+  trace_memory("loaded");
 
   PointHierarchy points;
   if (options.method == "graph") {
@@ -206,12 +219,15 @@ PipelineResult run_pipeline(const PipelineInput& input, const JobOptions& option
 
   // Every writer goes through a temporary name and a rename: readers never see half a file.
   write_hierarchy_ply(points, info, input.output_dir / "hierarchy.ply");
+  trace_memory("ply written");
   DracoParams dp;
   dp.lossless = options.lossless;
   write_file_atomically(input.output_dir / "hierarchy.drc", encode_hierarchy_drc(points, info, dp));
   write_file_atomically(input.output_dir / "mesh.drc", encode_mesh_drc(loaded.mesh, dp));
+  trace_memory("drc written");
   if (input.tiles) stats["tiles"] = write_tile_files(points, info, input.output_dir / "tiles");
   clock.end();
+  trace_memory("tiles written");
 
   stats["points"] = int64_t(points.size());
   stats["level_counts"] = info.level_counts;
