@@ -360,6 +360,33 @@ struct Release {
   PatchHierarchy* patches = nullptr;
 };
 
+// Before the finest level (a consuming build): the fields of the patch levels that its placement
+// does not read (docs/ALGORITHM.md, "Freeing what the point stage no longer reads"). It reads every
+// level's area (size()) and parent, the child lists above the graph level g, and on level g the
+// centres and, where the token rule runs there, the adjacency.
+void release_unread_patch_fields(const LevelContext& c, PatchHierarchy& patches) {
+  const PatchLevel& graph = patches.levels[size_t(c.g)];
+  const double free_nodes = double(graph.size()) - double(c.fixed.loc.size());
+  const bool relax = relaxation_applies(c.p.relaxation, c.h, c.p.placement.descend_levels,
+                                        free_nodes, c.new_count);
+  for (size_t l = 0; l < patches.levels.size(); ++l) {
+    PatchLevel& L = patches.levels[l];
+    if (int(l) != c.g) {
+      std::vector<Vec3>().swap(L.centre);
+      std::vector<uint32_t>().swap(L.centre_triangle);
+      std::vector<std::array<double, 2>>().swap(L.centre_bary);
+    }
+    if (int(l) != c.g || !relax) {
+      std::vector<uint32_t>().swap(L.neighbour_offset);
+      std::vector<uint32_t>().swap(L.neighbour);
+    }
+    if (int(l) <= c.g) {  // descendants() reads levels g+1..h, the stratified split those above
+      std::vector<uint32_t>().swap(L.child_offset);
+      std::vector<uint32_t>().swap(L.child);
+    }
+  }
+}
+
 // Once the walker and the walls exist, the point stage reads only the input mapping
 // (map_to_input) and the patch levels (placement, relaxation).
 void release_geometry(const Release& r) {
@@ -435,10 +462,13 @@ PointHierarchyResult build(const SurfaceMesh& mesh, const InputMapping& map,
   result.levels.resize(size_t(J + 1));
   for (int j = J; j >= 0; --j) {
     clock.lap(0);
-    if (j == 0) return_free_memory();  // before the stage's peak (the finest placement)
     LevelContext c = level_context(p, patches, walker, fixed, p.polish.walls ? &walls : nullptr,
                                    pool, plan, j, area);
     if (j == 0 && !c.tiny) c.release_patches = release.patches;
+    if (j == 0 && release.patches) {
+      release_unread_patch_fields(c, *release.patches);
+      return_free_memory();
+    }
     Attempt built = build_level(c, clock);
     clock.lap(3);
     fix_level(c, built.loc, fixed);
@@ -456,11 +486,12 @@ PointHierarchyResult build(const SurfaceMesh& mesh, const InputMapping& map,
     *release.patches = PatchHierarchy{};  // (tiny builds) nothing below reads them
   clock.lap(0);
   std::vector<Vec3>().swap(fixed.pos);  // dead: the mapping starts from fixed.loc
-  PointHierarchy mapped = map_to_input(walker, map, input, fixed.loc, pool);
-  trace_memory("mapped");
+  WorkingLocations detached = detach_from_walker(walker, map, input, std::move(fixed.loc), pool);
   walker_owner.reset();  // the last reader of the walker (88 B per working triangle)
   return_free_memory();
-  std::vector<SurfaceLocation>().swap(fixed.loc);
+  PointHierarchy mapped = map_to_input(detached, map, input, pool);
+  trace_memory("mapped");
+  detached = {};
   const OrderResult order = order_points(fixed.level, fixed.radius);
   result.points = gather_in_order(mapped, fixed.level, order);
   trace_memory("gathered");

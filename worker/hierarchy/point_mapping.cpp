@@ -51,6 +51,16 @@ std::array<double, 2> input_uv(const InputMapping::CornerUV& cuv, const SurfaceL
   return {u, v};
 }
 
+// The unit normal of input face f (zero if it is degenerate).
+Vec3 input_face_normal(const TriangleMesh& input, uint32_t f) {
+  const auto& tri = input.triangles[f];
+  const auto& pa = input.positions[tri[0]];
+  const auto& pb = input.positions[tri[1]];
+  const auto& pc = input.positions[tri[2]];
+  const Vec3 A{pa[0], pa[1], pa[2]}, B{pb[0], pb[1], pb[2]}, C{pc[0], pc[1], pc[2]};
+  return normalized(cross(B - A, C - A));
+}
+
 }  // namespace
 
 InputMapping::InputMapping(const SurfaceMesh& mesh) : face_(mesh.input_face) {
@@ -85,17 +95,32 @@ InputMapping::CornerUV InputMapping::corner_uv(size_t t) const {
   return exact_[t];
 }
 
-PointHierarchy map_to_input(const SurfaceWalker& walker, const InputMapping& map,
-                            const TriangleMesh& input, const std::vector<SurfaceLocation>& loc,
-                            ThreadPool& pool) {
-  const size_t n = loc.size();
+WorkingLocations detach_from_walker(const SurfaceWalker& walker, const InputMapping& map,
+                                    const TriangleMesh& input, std::vector<SurfaceLocation>&& loc,
+                                    ThreadPool& pool) {
+  WorkingLocations w;
+  w.loc = std::move(loc);
+  pool.parallel_for(int64_t(w.loc.size()), kChunk, [&](int64_t b, int64_t e, int64_t) {
+    for (int64_t s = b; s < e; ++s) w.loc[size_t(s)].tri = walker.external(w.loc[size_t(s)].tri);
+  });
+  for (size_t s = 0; s < w.loc.size(); ++s) {
+    const uint32_t wt = w.loc[s].tri;
+    if (sqnorm(input_face_normal(input, map.face(wt))) == 0)
+      w.fallback_normal.emplace_back(uint32_t(s), walker.normal(walker.internal(wt)));
+  }
+  return w;
+}
+
+PointHierarchy map_to_input(const WorkingLocations& w, const InputMapping& map,
+                            const TriangleMesh& input, ThreadPool& pool) {
+  const size_t n = w.loc.size();
   PointHierarchy out;
   out.resize(n);
   // In fixing order: neighbouring points touch neighbouring memory.
   pool.parallel_for(int64_t(n), kChunk, [&](int64_t b, int64_t e, int64_t) {
     for (int64_t s = b; s < e; ++s) {
-      const SurfaceLocation& l = loc[size_t(s)];
-      const uint32_t wt = walker.external(l.tri);
+      const SurfaceLocation& l = w.loc[size_t(s)];
+      const uint32_t wt = l.tri;
       const auto [u, v] = input_uv(map.corner_uv(wt), l);
       const uint32_t f = map.face(wt);
       const auto& tri = input.triangles[f];
@@ -104,8 +129,13 @@ PointHierarchy map_to_input(const SurfaceWalker& walker, const InputMapping& map
       const auto& pc = input.positions[tri[2]];
       const Vec3 A{pa[0], pa[1], pa[2]}, B{pb[0], pb[1], pb[2]}, C{pc[0], pc[1], pc[2]};
       const Vec3 P = A + (B - A) * u + (C - A) * v;
-      Vec3 nrm = normalized(cross(B - A, C - A));
-      if (sqnorm(nrm) == 0) nrm = walker.normal(l.tri);
+      Vec3 nrm = input_face_normal(input, f);
+      if (sqnorm(nrm) == 0) {
+        const auto it = std::lower_bound(
+            w.fallback_normal.begin(), w.fallback_normal.end(), uint32_t(s),
+            [](const std::pair<uint32_t, Vec3>& x, uint32_t i) { return x.first < i; });
+        if (it != w.fallback_normal.end() && it->first == uint32_t(s)) nrm = it->second;
+      }
       if (sqnorm(nrm) == 0) nrm = {0, 0, 1};
       out.position[size_t(s)] = {float(P.x), float(P.y), float(P.z)};
       out.normal[size_t(s)] = {float(nrm.x), float(nrm.y), float(nrm.z)};
@@ -116,6 +146,14 @@ PointHierarchy map_to_input(const SurfaceWalker& walker, const InputMapping& map
     }
   });
   return out;
+}
+
+PointHierarchy map_to_input(const SurfaceWalker& walker, const InputMapping& map,
+                            const TriangleMesh& input, const std::vector<SurfaceLocation>& loc,
+                            ThreadPool& pool) {
+  std::vector<SurfaceLocation> copy = loc;
+  return map_to_input(detach_from_walker(walker, map, input, std::move(copy), pool), map, input,
+                      pool);
 }
 
 }  // namespace stipple

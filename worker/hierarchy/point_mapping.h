@@ -4,6 +4,7 @@
 // every point lies on its input face. See docs/ALGORITHM.md ("Output mapping").
 #include <array>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "format/hierarchy.h"
@@ -50,5 +51,19 @@ class InputMapping {
 PointHierarchy map_to_input(const SurfaceWalker& walker, const InputMapping& map,
                             const TriangleMesh& input, const std::vector<SurfaceLocation>& loc,
                             ThreadPool& pool);
+
+// What the mapping needs from the walker, taken before the walker is freed (issue 14, memory):
+// the locations with their triangles in the working mesh's numbering, and the walker's normal for
+// the points whose input face is degenerate (by point index, ascending).
+struct WorkingLocations {
+  std::vector<SurfaceLocation> loc;
+  std::vector<std::pair<uint32_t, Vec3>> fallback_normal;
+};
+WorkingLocations detach_from_walker(const SurfaceWalker& walker, const InputMapping& map,
+                                    const TriangleMesh& input, std::vector<SurfaceLocation>&& loc,
+                                    ThreadPool& pool);
+// The same mapping as above, without the walker; the same bytes.
+PointHierarchy map_to_input(const WorkingLocations& w, const InputMapping& map,
+                            const TriangleMesh& input, ThreadPool& pool);
 
 }  // namespace stipple
