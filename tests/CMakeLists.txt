@@ -89,6 +89,8 @@ stipple_add_unit_test(hard_surfaces_test stipple_engine)
 stipple_add_unit_test(centroidal_test stipple_engine)
 stipple_add_unit_test(polish_test stipple_engine)
 stipple_add_unit_test(visibility_test stipple_engine)
+# Memory (issue 14): the radix order that sorts keys and indices as separate arrays.
+stipple_add_unit_test(radix_sort_test stipple_engine)
 # Scenes: the glTF reader (its validator check runs node with web_client's gltf-validator) and the
 # CPU reference of scene evaluation.
 stipple_add_unit_test(gltf_reader_test stipple_scene)

@@ -8,6 +8,7 @@ add_library(stipple_engine
   hierarchy/patch_fusion.cpp
   hierarchy/point_hierarchy.cpp
   hierarchy/point_mapping.cpp
+  hierarchy/point_release.cpp
   hierarchy/point_placement.cpp
   hierarchy/point_radii.cpp
   hierarchy/polish.cpp

@@ -13,6 +13,7 @@
 #include "hierarchy/memory_trace.h"
 #include "hierarchy/parallel.h"
 #include "hierarchy/point_mapping.h"
+#include "hierarchy/point_release.h"
 #include "hierarchy/random.h"
 #include "hierarchy/spacing.h"
 #include "hierarchy/spatial_hash.h"
@@ -218,6 +219,14 @@ void close_holes(const LevelContext& c, const PolishRequest& rq,
   polish_points(c.walker, loc, c.fixed.pos, after, pp, c.pool);
 }
 
+// Whether the token rule runs on the level of `c` (then its graph's adjacency is read).
+bool graph_adjacency_read(const LevelContext& c) {
+  const double free_nodes =
+      double(c.patches.levels[size_t(c.g)].size()) - double(c.fixed.loc.size());
+  return relaxation_applies(c.p.relaxation, c.h, c.p.placement.descend_levels, free_nodes,
+                            c.new_count);
+}
+
 // One build of a level: placement (4.1), token relaxation (4.2-4.5) where it applies, polish.
 Attempt run_attempt(const LevelContext& c, int attempt, PhaseClock& clock) {
   PlacementRequest pr;
@@ -230,13 +239,10 @@ Attempt run_attempt(const LevelContext& c, int attempt, PhaseClock& clock) {
   pr.excluded_top = &c.excluded_top;
   PlacementResult placed = place_tokens(c.patches, c.occupied, pr, c.pool);
   clock.lap(1);
-  trace_memory("placed");
 
   const PatchLevel& graph = c.patches.levels[size_t(c.g)];
-  const double free_nodes = double(graph.size()) - double(c.fixed.loc.size());
   Attempt a;
-  if (relaxation_applies(c.p.relaxation, c.h, c.p.placement.descend_levels, free_nodes,
-                         c.new_count)) {
+  if (graph_adjacency_read(c)) {
     TokenRelaxationParams tp;
     tp.rep_radius = c.R;
     a.relaxation =
@@ -247,7 +253,6 @@ Attempt run_attempt(const LevelContext& c, int attempt, PhaseClock& clock) {
   a.loc = start_locations(c, a.relaxation.token_node, c.seed_for(kPurposeSpread, attempt));
   if (c.release_patches) *c.release_patches = PatchHierarchy{};  // the polish does not read them
   clock.lap(2);
-  trace_memory("relaxed");
 
   PolishRequest rq;
   rq.d_hex = c.dh;
@@ -257,9 +262,7 @@ Attempt run_attempt(const LevelContext& c, int attempt, PhaseClock& clock) {
   rq.seed = c.seed_for(kPurposeJitter, attempt);
   rq.walls = c.walls;
   polish_points(c.walker, a.loc, c.fixed.pos, rq, c.p.polish, c.pool);
-  trace_memory("polished");
   close_holes(c, rq, a.loc);
-  trace_memory("holes closed");
   clock.lap(3);
   return a;
 }
@@ -323,121 +326,28 @@ LevelContext level_context(const PointHierarchyParams& p, const PatchHierarchy& 
   return c;
 }
 
-// Fixes the level's points and gives them radii (4.6).
-void fix_level(const LevelContext& c, const std::vector<SurfaceLocation>& loc, FixedPoints& f) {
+// Fixes the level's points (freeing `loc`: 24 B per point) and gives them radii (4.6).
+void fix_level(const LevelContext& c, std::vector<SurfaceLocation>&& loc, FixedPoints& f) {
   const size_t first_new = f.pos.size();
   for (const auto& l : loc) {
     f.loc.push_back(l);
     f.pos.push_back(c.walker.position(l));
     f.level.push_back(c.j);
   }
+  std::vector<SurfaceLocation>().swap(loc);
   assign_radii(f.pos, first_new, c.dh, c.p.radii, f.radius, c.pool);
 }
 
-}  // namespace
-
-double target_face_area(double surface_area, int64_t target_points, double faces_per_point) {
-  if (!(surface_area > 0)) throw InvalidInput("mesh has zero surface area");
-  if (target_points < 1) throw InvalidInput("points must be at least 1");
-  if (!(faces_per_point > 0)) throw InvalidInput("faces per point must be positive");
-  return surface_area / (faces_per_point * double(target_points));
-}
-
-PointHierarchyParams paper_point_hierarchy_params(PointHierarchyParams p) {
-  p.relaxation.every_level = true;
-  p.polish.iterations = 0;
-  p.centroidal.iterations = 0;
-  p.part_share_rule = false;
-  p.tiny.attempts = 1;
-  return p;
-}
-
-namespace {
-
-// What build() may free as soon as it no longer reads it (both null: nothing is freed).
-struct Release {
-  SurfaceMesh* mesh = nullptr;
-  PatchHierarchy* patches = nullptr;
-};
-
-// Before the finest level (a consuming build): the fields of the patch levels that its placement
-// does not read (docs/ALGORITHM.md, "Freeing what the point stage no longer reads"). It reads every
-// level's area (size()) and parent, the child lists above the graph level g, and on level g the
-// centres and, where the token rule runs there, the adjacency.
-void release_unread_patch_fields(const LevelContext& c, PatchHierarchy& patches) {
-  const PatchLevel& graph = patches.levels[size_t(c.g)];
-  const double free_nodes = double(graph.size()) - double(c.fixed.loc.size());
-  const bool relax = relaxation_applies(c.p.relaxation, c.h, c.p.placement.descend_levels,
-                                        free_nodes, c.new_count);
-  for (size_t l = 0; l < patches.levels.size(); ++l) {
-    PatchLevel& L = patches.levels[l];
-    if (int(l) != c.g) {
-      std::vector<Vec3>().swap(L.centre);
-      std::vector<uint32_t>().swap(L.centre_triangle);
-      std::vector<std::array<double, 2>>().swap(L.centre_bary);
-    }
-    if (int(l) != c.g || !relax) {
-      std::vector<uint32_t>().swap(L.neighbour_offset);
-      std::vector<uint32_t>().swap(L.neighbour);
-    }
-    if (int(l) <= c.g) {  // descendants() reads levels g+1..h, the stratified split those above
-      std::vector<uint32_t>().swap(L.child_offset);
-      std::vector<uint32_t>().swap(L.child);
-    }
-  }
-}
-
-// Once the walker and the walls exist, the point stage reads only the input mapping
-// (map_to_input) and the patch levels (placement, relaxation).
-void release_geometry(const Release& r) {
-  if (r.mesh) {
-    std::vector<Vec3>().swap(r.mesh->positions);
-    std::vector<std::array<uint32_t, 3>>().swap(r.mesh->triangles);
-  }
-  if (r.patches) std::vector<uint32_t>().swap(r.patches->edge_neighbour);
-}
-
-// seams_of_hidden_faces() for a mesh whose mapping may have been taken (InputMapping::take).
-std::vector<uint8_t> seams_of(const SurfaceMesh& mesh, const InputMapping& map,
-                              const TriangleMesh& input, const std::vector<uint32_t>& edge_nb) {
-  if (mesh.input_face.size() == mesh.triangles.size() &&
-      mesh.corner_uv.size() == mesh.triangles.size())
-    return seams_of_hidden_faces(mesh, input, edge_nb);
-  std::vector<uint8_t> present(input.triangles.size(), 0);
-  for (size_t t = 0; t < map.size(); ++t) present[map.face(t)] = 1;
-  if (std::all_of(present.begin(), present.end(), [](uint8_t x) { return x != 0; })) return {};
-  SurfaceMesh view;  // the function reads the triangle count, input_face and corner_uv only
-  view.triangles.resize(mesh.triangles.size());
-  view.input_face.resize(map.size());
-  view.corner_uv.resize(map.size());
-  for (size_t t = 0; t < map.size(); ++t) {
-    view.input_face[t] = map.face(t);
-    view.corner_uv[t] = map.corner_uv(t);
-  }
-  return seams_of_hidden_faces(view, input, edge_nb);
-}
-
-BoundaryWalls boundary_walls(const SurfaceMesh& mesh, const InputMapping& map,
-                             const TriangleMesh& input, const std::vector<uint32_t>& edge_nb) {
-  const std::vector<uint8_t> seams = seams_of(mesh, map, input, edge_nb);
-  return BoundaryWalls(mesh, edge_nb, &seams);
-}
-
-// The walker; a consuming build hands it the mesh's geometry and the edge adjacency, which it
-// frees as it goes (the walls are built before: they read both).
-std::unique_ptr<const SurfaceWalker> make_walker(const SurfaceMesh& mesh,
-                                                 const PatchHierarchy& patches,
-                                                 const Release& release) {
-  if (release.mesh && release.patches)
-    return std::make_unique<const SurfaceWalker>(std::move(*release.mesh),
-                                                 std::move(release.patches->edge_neighbour));
-  return std::make_unique<const SurfaceWalker>(mesh, &patches.edge_neighbour);
+void require_mapping(const SurfaceMesh& m) {
+  if (m.input_face.size() != m.triangles.size() || m.corner_uv.size() != m.triangles.size())
+    throw InvalidInput("working mesh lacks its input-face mapping");
 }
 
 PointHierarchyResult build(const SurfaceMesh& mesh, const InputMapping& map,
                            const PatchHierarchy& patches, const TriangleMesh& input,
                            const PointHierarchyParams& p,
-                           const std::function<void(double)>& progress, const Release& release) {
+                           const std::function<void(double)>& progress,
+                           const PointStageRelease& release) {
   validate(mesh, map, patches, input, p);
   double area = 0;
   for (double a : patches.levels[0].area) area += a;
@@ -465,13 +375,11 @@ PointHierarchyResult build(const SurfaceMesh& mesh, const InputMapping& map,
     LevelContext c = level_context(p, patches, walker, fixed, p.polish.walls ? &walls : nullptr,
                                    pool, plan, j, area);
     if (j == 0 && !c.tiny) c.release_patches = release.patches;
-    if (j == 0 && release.patches) {
-      release_unread_patch_fields(c, *release.patches);
-      return_free_memory();
-    }
+    if (j == 0 && release.patches)
+      release_unread_patch_fields(*release.patches, c.g, graph_adjacency_read(c));
     Attempt built = build_level(c, clock);
     clock.lap(3);
-    fix_level(c, built.loc, fixed);
+    fix_level(c, std::move(built.loc), fixed);
     clock.lap(4);
     LevelStats& st = result.levels[size_t(j)];
     st.level = j;
@@ -490,11 +398,9 @@ PointHierarchyResult build(const SurfaceMesh& mesh, const InputMapping& map,
   walker_owner.reset();  // the last reader of the walker (88 B per working triangle)
   return_free_memory();
   PointHierarchy mapped = map_to_input(detached, map, input, pool);
-  trace_memory("mapped");
   detached = {};
   const OrderResult order = order_points(fixed.level, fixed.radius);
   result.points = gather_in_order(mapped, fixed.level, order);
-  trace_memory("gathered");
   if (clock.on) std::fprintf(stderr, "hierarchy: %lld radii clamped\n", (long long)order.clamped);
   clock.lap(5);
   return result;
@@ -505,18 +411,14 @@ PointHierarchyResult build(const SurfaceMesh& mesh, const InputMapping& map,
 PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchHierarchy& patches,
                                            const TriangleMesh& input, const PointHierarchyParams& p,
                                            const std::function<void(double)>& progress) {
-  if (mesh.input_face.size() != mesh.triangles.size() ||
-      mesh.corner_uv.size() != mesh.triangles.size())
-    throw InvalidInput("working mesh lacks its input-face mapping");
+  require_mapping(mesh);
   return build(mesh, InputMapping(mesh), patches, input, p, progress, {});
 }
 
 PointHierarchyResult build_point_hierarchy(SurfaceMesh&& mesh, PatchHierarchy&& patches,
                                            const TriangleMesh& input, const PointHierarchyParams& p,
                                            const std::function<void(double)>& progress) {
-  if (mesh.input_face.size() != mesh.triangles.size() ||
-      mesh.corner_uv.size() != mesh.triangles.size())
-    throw InvalidInput("working mesh lacks its input-face mapping");
+  require_mapping(mesh);
   InputMapping map = InputMapping::take(mesh);
   return build(mesh, map, patches, input, p, progress, {&mesh, &patches});
 }
@@ -527,6 +429,22 @@ PointHierarchyResult build_point_hierarchy(SurfaceMesh&& mesh, InputMapping&& ma
                                            const std::function<void(double)>& progress) {
   const InputMapping owned = std::move(map);  // freed with this build
   return build(mesh, owned, patches, input, p, progress, {&mesh, &patches});
+}
+
+double target_face_area(double surface_area, int64_t target_points, double faces_per_point) {
+  if (!(surface_area > 0)) throw InvalidInput("mesh has zero surface area");
+  if (target_points < 1) throw InvalidInput("points must be at least 1");
+  if (!(faces_per_point > 0)) throw InvalidInput("faces per point must be positive");
+  return surface_area / (faces_per_point * double(target_points));
+}
+
+PointHierarchyParams paper_point_hierarchy_params(PointHierarchyParams p) {
+  p.relaxation.every_level = true;
+  p.polish.iterations = 0;
+  p.centroidal.iterations = 0;
+  p.part_share_rule = false;
+  p.tiny.attempts = 1;
+  return p;
 }
 
 }  // namespace stipple

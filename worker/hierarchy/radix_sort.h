@@ -10,13 +10,15 @@
 
 namespace stipple {
 
-// Indices 0..n-1 ordered by keys[i] (ties by index).
-inline std::vector<uint32_t> radix_order(const std::vector<uint64_t>& keys) {
+// Indices 0..n-1 ordered by keys[i] (ties by index). Keys and indices sort as separate arrays
+// (24 bytes per element in all, with the caller's keys moved in; issue 14, memory).
+inline std::vector<uint32_t> radix_order(std::vector<uint64_t> keys) {
   const size_t n = keys.size();
-  std::vector<std::pair<uint64_t, uint32_t>> a(n), b(n);
+  std::vector<uint32_t> idx(n), idx2;
+  std::vector<uint64_t> keys2;
   uint64_t any = 0, all = ~uint64_t(0);
   for (size_t i = 0; i < n; ++i) {
-    a[i] = {keys[i], uint32_t(i)};
+    idx[i] = uint32_t(i);
     any |= keys[i];
     all &= keys[i];
   }
@@ -26,20 +28,25 @@ inline std::vector<uint32_t> radix_order(const std::vector<uint64_t>& keys) {
   std::vector<uint32_t> count(kBuckets);
   for (int shift = 0; shift < 64; shift += kBits) {
     if (((varying >> shift) & (kBuckets - 1)) == 0) continue;  // this digit is the same for all
+    idx2.resize(n);
+    keys2.resize(n);
     std::fill(count.begin(), count.end(), 0u);
-    for (const auto& k : a) ++count[(k.first >> shift) & (kBuckets - 1)];
+    for (uint64_t k : keys) ++count[(k >> shift) & (kBuckets - 1)];
     uint32_t sum = 0;
     for (auto& c : count) {
       const uint32_t t = c;
       c = sum;
       sum += t;
     }
-    for (const auto& k : a) b[count[(k.first >> shift) & (kBuckets - 1)]++] = k;
-    a.swap(b);
+    for (size_t i = 0; i < n; ++i) {
+      const uint32_t at = count[(keys[i] >> shift) & (kBuckets - 1)]++;
+      keys2[at] = keys[i];
+      idx2[at] = idx[i];
+    }
+    keys.swap(keys2);
+    idx.swap(idx2);
   }
-  std::vector<uint32_t> order(n);
-  for (size_t i = 0; i < n; ++i) order[i] = a[i].second;
-  return order;
+  return idx;
 }
 
 // Non-negative doubles compare like their bit patterns.

@@ -1,5 +1,7 @@
 #include "hierarchy/spatial_hash.h"
 
+#include <utility>
+
 #include "hierarchy/radix_sort.h"
 
 namespace stipple {
@@ -32,7 +34,7 @@ std::vector<uint32_t> spatial_order(const std::vector<Vec3>& points, double cell
     const Vec3 d = (points[i] - lo) / c;
     key[i] = spread3(uint64_t(d.x)) | spread3(uint64_t(d.y)) << 1 | spread3(uint64_t(d.z)) << 2;
   }
-  return radix_order(key);
+  return radix_order(std::move(key));
 }
 
 void SpatialHash::build(const Vec3* points, size_t n, double cell) {
