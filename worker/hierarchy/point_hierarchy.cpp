@@ -335,6 +335,7 @@ void fix_level(const LevelContext& c, std::vector<SurfaceLocation>&& loc, FixedP
     f.level.push_back(c.j);
   }
   std::vector<SurfaceLocation>().swap(loc);
+  return_free_memory();  // the polish's grids and lists, before the radii's
   assign_radii(f.pos, first_new, c.dh, c.p.radii, f.radius, c.pool);
 }
 
@@ -390,8 +391,7 @@ PointHierarchyResult build(const SurfaceMesh& mesh, const InputMapping& map,
     if (progress) progress(std::min(1.0, double(fixed.pos.size()) / double(p.target_points)));
   }
 
-  if (release.patches)
-    *release.patches = PatchHierarchy{};  // (tiny builds) nothing below reads them
+  if (release.patches) *release.patches = PatchHierarchy{};  // (tiny builds) not read below
   clock.lap(0);
   std::vector<Vec3>().swap(fixed.pos);  // dead: the mapping starts from fixed.loc
   WorkingLocations detached = detach_from_walker(walker, map, input, std::move(fixed.loc), pool);

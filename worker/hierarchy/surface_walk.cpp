@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "hierarchy/memory_trace.h"
 #include "hierarchy/spatial_hash.h"
 
 namespace stipple {
@@ -61,9 +62,11 @@ SurfaceWalker::SurfaceWalker(const SurfaceMesh& mesh, const std::vector<uint32_t
 
 SurfaceWalker::SurfaceWalker(SurfaceMesh&& mesh, std::vector<uint32_t>&& edge_nb) {
   order_triangles(mesh);
+  return_free_memory();  // the ordering's sort buffers, before the walker's own arrays
   if (edge_nb.size() != 3 * mesh.triangles.size()) edge_nb = edge_neighbours(mesh);
   fill_adjacency(mesh, edge_nb);
   std::vector<uint32_t>().swap(edge_nb);
+  return_free_memory();
   fill_triangles(mesh);
   std::vector<Vec3>().swap(mesh.positions);
   std::vector<std::array<uint32_t, 3>>().swap(mesh.triangles);
