@@ -10,8 +10,10 @@
 #include <string>
 
 #include "errors/errors.h"
+#include "hierarchy/memory_trace.h"
 #include "hierarchy/parallel.h"
 #include "hierarchy/point_mapping.h"
+#include "hierarchy/point_release.h"
 #include "hierarchy/random.h"
 #include "hierarchy/spacing.h"
 #include "hierarchy/spatial_hash.h"
@@ -48,18 +50,17 @@ struct PhaseClock {
 };
 
 constexpr uint64_t kPurposePlace = 11, kPurposeOrder = 12, kPurposeJitter = 13, kPurposeSpread = 14;
-void validate(const SurfaceMesh& mesh, const PatchHierarchy& patches, const TriangleMesh& input,
-              const PointHierarchyParams& p) {
+void validate(const SurfaceMesh& mesh, const InputMapping& map, const PatchHierarchy& patches,
+              const TriangleMesh& input, const PointHierarchyParams& p) {
   if (p.target_points < 1) throw InvalidInput("points must be at least 1");
   const size_t nt = mesh.triangles.size();
   if (patches.levels.empty() || patches.levels[0].size() != nt)
     throw InvalidInput("patch hierarchy does not match the working mesh");
-  if (mesh.input_face.size() != nt || mesh.corner_uv.size() != nt)
-    throw InvalidInput("working mesh lacks its input-face mapping");
+  if (map.size() != nt) throw InvalidInput("working mesh lacks its input-face mapping");
   for (size_t t = 0; t < nt; ++t)
-    if (mesh.input_face[t] >= input.triangles.size())
+    if (map.face(t) >= input.triangles.size())
       throw InvalidInput("working triangle " + std::to_string(t) + " maps to input face " +
-                         std::to_string(mesh.input_face[t]) + " out of range");
+                         std::to_string(map.face(t)) + " out of range");
   for (const auto& tr : input.triangles)
     for (uint32_t v : tr)
       if (v >= input.positions.size()) throw InvalidInput("input mesh vertex index out of range");
@@ -218,6 +219,14 @@ void close_holes(const LevelContext& c, const PolishRequest& rq,
   polish_points(c.walker, loc, c.fixed.pos, after, pp, c.pool);
 }
 
+// Whether the token rule runs on the level of `c` (then its graph's adjacency is read).
+bool graph_adjacency_read(const LevelContext& c) {
+  const double free_nodes =
+      double(c.patches.levels[size_t(c.g)].size()) - double(c.fixed.loc.size());
+  return relaxation_applies(c.p.relaxation, c.h, c.p.placement.descend_levels, free_nodes,
+                            c.new_count);
+}
+
 // One build of a level: placement (4.1), token relaxation (4.2-4.5) where it applies, polish.
 Attempt run_attempt(const LevelContext& c, int attempt, PhaseClock& clock) {
   PlacementRequest pr;
@@ -232,10 +241,8 @@ Attempt run_attempt(const LevelContext& c, int attempt, PhaseClock& clock) {
   clock.lap(1);
 
   const PatchLevel& graph = c.patches.levels[size_t(c.g)];
-  const double free_nodes = double(graph.size()) - double(c.fixed.loc.size());
   Attempt a;
-  if (relaxation_applies(c.p.relaxation, c.h, c.p.placement.descend_levels, free_nodes,
-                         c.new_count)) {
+  if (graph_adjacency_read(c)) {
     TokenRelaxationParams tp;
     tp.rep_radius = c.R;
     a.relaxation =
@@ -319,18 +326,110 @@ LevelContext level_context(const PointHierarchyParams& p, const PatchHierarchy& 
   return c;
 }
 
-// Fixes the level's points and gives them radii (4.6).
-void fix_level(const LevelContext& c, const std::vector<SurfaceLocation>& loc, FixedPoints& f) {
+// Fixes the level's points (freeing `loc`: 24 B per point) and gives them radii (4.6).
+void fix_level(const LevelContext& c, std::vector<SurfaceLocation>&& loc, FixedPoints& f) {
   const size_t first_new = f.pos.size();
   for (const auto& l : loc) {
     f.loc.push_back(l);
     f.pos.push_back(c.walker.position(l));
     f.level.push_back(c.j);
   }
+  std::vector<SurfaceLocation>().swap(loc);
+  return_free_memory();  // the polish's grids and lists, before the radii's
   assign_radii(f.pos, first_new, c.dh, c.p.radii, f.radius, c.pool);
 }
 
+void require_mapping(const SurfaceMesh& m) {
+  if (m.input_face.size() != m.triangles.size() || m.corner_uv.size() != m.triangles.size())
+    throw InvalidInput("working mesh lacks its input-face mapping");
+}
+
+PointHierarchyResult build(const SurfaceMesh& mesh, const InputMapping& map,
+                           const PatchHierarchy& patches, const TriangleMesh& input,
+                           const PointHierarchyParams& p,
+                           const std::function<void(double)>& progress,
+                           const PointStageRelease& release) {
+  validate(mesh, map, patches, input, p);
+  double area = 0;
+  for (double a : patches.levels[0].area) area += a;
+  if (!(area > 0)) throw InvalidInput("mesh has zero surface area");
+
+  PhaseClock clock;
+  ThreadPool pool(p.threads);
+  LevelPlan plan = plan_levels(patches, p.target_points);
+  plan.part_fraction = part_fractions(patches);
+  const BoundaryWalls walls = boundary_walls(mesh, map, input, patches.edge_neighbour);
+  std::unique_ptr<const SurfaceWalker> walker_owner = make_walker(mesh, patches, release);
+  const SurfaceWalker& walker = *walker_owner;
+  release_geometry(release);
+  return_free_memory();
+  trace_memory("walker, geometry released");
+  const int J = int(plan.prefix.size()) - 1;
+  FixedPoints fixed;
+  fixed.loc.reserve(size_t(p.target_points));
+  fixed.pos.reserve(size_t(p.target_points));
+
+  PointHierarchyResult result;
+  result.levels.resize(size_t(J + 1));
+  for (int j = J; j >= 0; --j) {
+    clock.lap(0);
+    LevelContext c = level_context(p, patches, walker, fixed, p.polish.walls ? &walls : nullptr,
+                                   pool, plan, j, area);
+    if (j == 0 && !c.tiny) c.release_patches = release.patches;
+    if (j == 0 && release.patches)
+      release_unread_patch_fields(*release.patches, c.g, graph_adjacency_read(c));
+    Attempt built = build_level(c, clock);
+    clock.lap(3);
+    fix_level(c, std::move(built.loc), fixed);
+    clock.lap(4);
+    LevelStats& st = result.levels[size_t(j)];
+    st.level = j;
+    st.points = c.new_count;
+    st.graph_level = c.g;
+    st.iterations = built.relaxation.iterations;
+    st.energy = std::move(built.relaxation.energy);
+    if (progress) progress(std::min(1.0, double(fixed.pos.size()) / double(p.target_points)));
+  }
+
+  if (release.patches) *release.patches = PatchHierarchy{};  // (tiny builds) not read below
+  clock.lap(0);
+  std::vector<Vec3>().swap(fixed.pos);  // dead: the mapping starts from fixed.loc
+  WorkingLocations detached = detach_from_walker(walker, map, input, std::move(fixed.loc), pool);
+  walker_owner.reset();  // the last reader of the walker (88 B per working triangle)
+  return_free_memory();
+  PointHierarchy mapped = map_to_input(detached, map, input, pool);
+  detached = {};
+  const OrderResult order = order_points(fixed.level, fixed.radius);
+  result.points = gather_in_order(mapped, fixed.level, order);
+  if (clock.on) std::fprintf(stderr, "hierarchy: %lld radii clamped\n", (long long)order.clamped);
+  clock.lap(5);
+  return result;
+}
+
 }  // namespace
+
+PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchHierarchy& patches,
+                                           const TriangleMesh& input, const PointHierarchyParams& p,
+                                           const std::function<void(double)>& progress) {
+  require_mapping(mesh);
+  return build(mesh, InputMapping(mesh), patches, input, p, progress, {});
+}
+
+PointHierarchyResult build_point_hierarchy(SurfaceMesh&& mesh, PatchHierarchy&& patches,
+                                           const TriangleMesh& input, const PointHierarchyParams& p,
+                                           const std::function<void(double)>& progress) {
+  require_mapping(mesh);
+  InputMapping map = InputMapping::take(mesh);
+  return build(mesh, map, patches, input, p, progress, {&mesh, &patches});
+}
+
+PointHierarchyResult build_point_hierarchy(SurfaceMesh&& mesh, InputMapping&& map,
+                                           PatchHierarchy&& patches, const TriangleMesh& input,
+                                           const PointHierarchyParams& p,
+                                           const std::function<void(double)>& progress) {
+  const InputMapping owned = std::move(map);  // freed with this build
+  return build(mesh, owned, patches, input, p, progress, {&mesh, &patches});
+}
 
 double target_face_area(double surface_area, int64_t target_points, double faces_per_point) {
   if (!(surface_area > 0)) throw InvalidInput("mesh has zero surface area");
@@ -346,94 +445,6 @@ PointHierarchyParams paper_point_hierarchy_params(PointHierarchyParams p) {
   p.part_share_rule = false;
   p.tiny.attempts = 1;
   return p;
-}
-
-namespace {
-
-// What build() may free as soon as it no longer reads it (both null: nothing is freed).
-struct Release {
-  SurfaceMesh* mesh = nullptr;
-  PatchHierarchy* patches = nullptr;
-};
-
-// Once the walker and the walls exist, the point stage reads only mesh.input_face and
-// mesh.corner_uv (map_to_input) and the patch levels (placement, relaxation).
-void release_geometry(const Release& r) {
-  if (r.mesh) {
-    std::vector<Vec3>().swap(r.mesh->positions);
-    std::vector<std::array<uint32_t, 3>>().swap(r.mesh->triangles);
-  }
-  if (r.patches) std::vector<uint32_t>().swap(r.patches->edge_neighbour);
-}
-
-PointHierarchyResult build(const SurfaceMesh& mesh, const PatchHierarchy& patches,
-                           const TriangleMesh& input, const PointHierarchyParams& p,
-                           const std::function<void(double)>& progress, const Release& release) {
-  validate(mesh, patches, input, p);
-  double area = 0;
-  for (double a : patches.levels[0].area) area += a;
-  if (!(area > 0)) throw InvalidInput("mesh has zero surface area");
-
-  PhaseClock clock;
-  ThreadPool pool(p.threads);
-  auto walker_owner = std::make_unique<const SurfaceWalker>(mesh, &patches.edge_neighbour);
-  const SurfaceWalker& walker = *walker_owner;
-  LevelPlan plan = plan_levels(patches, p.target_points);
-  plan.part_fraction = part_fractions(patches);
-  const std::vector<uint8_t> seams = seams_of_hidden_faces(mesh, input, patches.edge_neighbour);
-  const BoundaryWalls walls(mesh, patches.edge_neighbour, &seams);
-  release_geometry(release);
-  const int J = int(plan.prefix.size()) - 1;
-  FixedPoints fixed;
-  fixed.loc.reserve(size_t(p.target_points));
-  fixed.pos.reserve(size_t(p.target_points));
-
-  PointHierarchyResult result;
-  result.levels.resize(size_t(J + 1));
-  for (int j = J; j >= 0; --j) {
-    clock.lap(0);
-    LevelContext c = level_context(p, patches, walker, fixed, p.polish.walls ? &walls : nullptr,
-                                   pool, plan, j, area);
-    if (j == 0 && !c.tiny) c.release_patches = release.patches;
-    Attempt built = build_level(c, clock);
-    clock.lap(3);
-    fix_level(c, built.loc, fixed);
-    clock.lap(4);
-    LevelStats& st = result.levels[size_t(j)];
-    st.level = j;
-    st.points = c.new_count;
-    st.graph_level = c.g;
-    st.iterations = built.relaxation.iterations;
-    st.energy = std::move(built.relaxation.energy);
-    if (progress) progress(std::min(1.0, double(fixed.pos.size()) / double(p.target_points)));
-  }
-
-  if (release.patches)
-    *release.patches = PatchHierarchy{};  // (tiny builds) nothing below reads them
-  clock.lap(0);
-  std::vector<Vec3>().swap(fixed.pos);  // dead: the mapping starts from fixed.loc
-  PointHierarchy mapped = map_to_input(walker, mesh, input, fixed.loc, pool);
-  walker_owner.reset();  // the last reader of the walker (88 B per working triangle)
-  std::vector<SurfaceLocation>().swap(fixed.loc);
-  const OrderResult order = order_points(fixed.level, fixed.radius);
-  result.points = gather_in_order(mapped, fixed.level, order);
-  if (clock.on) std::fprintf(stderr, "hierarchy: %lld radii clamped\n", (long long)order.clamped);
-  clock.lap(5);
-  return result;
-}
-
-}  // namespace
-
-PointHierarchyResult build_point_hierarchy(const SurfaceMesh& mesh, const PatchHierarchy& patches,
-                                           const TriangleMesh& input, const PointHierarchyParams& p,
-                                           const std::function<void(double)>& progress) {
-  return build(mesh, patches, input, p, progress, {});
-}
-
-PointHierarchyResult build_point_hierarchy(SurfaceMesh&& mesh, PatchHierarchy&& patches,
-                                           const TriangleMesh& input, const PointHierarchyParams& p,
-                                           const std::function<void(double)>& progress) {
-  return build(mesh, patches, input, p, progress, {&mesh, &patches});
 }
 
 }  // namespace stipple

@@ -1,6 +1,7 @@
 #include "hierarchy/spatial_hash.h"
 
 #include <array>
+#include <utility>
 
 #include "hierarchy/parallel.h"
 #include "hierarchy/radix_sort.h"
@@ -35,7 +36,7 @@ std::vector<uint32_t> spatial_order(const std::vector<Vec3>& points, double cell
     const Vec3 d = (points[i] - lo) / c;
     key[i] = spread3(uint64_t(d.x)) | spread3(uint64_t(d.y)) << 1 | spread3(uint64_t(d.z)) << 2;
   }
-  return radix_order(key);
+  return radix_order(std::move(key));
 }
 
 namespace {
