@@ -2,7 +2,9 @@
 // point budget, fetched coarse first then nearest first, at most MAX_IN_FLIGHT at once (the
 // server refines two at a time by default), cancelled when no longer wanted, evicted least
 // recently wanted first. Nothing here waits: a busy server (503) is asked again after its
-// Retry-After, and a fetch resolves into an upload between frames.
+// Retry-After, and a fetch resolves into an upload between frames. The next fetches start when
+// one settles (against the last view), not at the next frame: a slow frame (seconds on a software
+// GPU) must not throttle the pipeline to one block per frame.
 import type { DecodedTile } from './decode_tile';
 import { blockWanted, childBlocks, makeBlock, type Block, type RefineIndex } from './refine';
 import { drawCount, type TileView } from './selection';
@@ -55,6 +57,7 @@ export class RefineStreamer {
   private wanted: { block: Block; depth: number }[] = [];
   private perLevel: [number, number][] = [];
   private lastView: TileView | null = null;
+  private lastBudget = 0;
   private frame = 0;
   private counters = { fetched: 0, bytesFetched: 0, busyRetries: 0, aborted: 0, evicted: 0, failed: 0, drawnPoints: 0, deepestDrawn: 0 };
   private disposed = false;
@@ -105,6 +108,7 @@ export class RefineStreamer {
   // Chooses the wanted blocks, cancels and evicts what is not wanted, starts fetches.
   update(view: TileView, budget: number): void {
     this.frame++;
+    this.lastBudget = budget;
     this.wanted = this.select(view, budget);
     const ids = new Set(this.wanted.map((w) => w.block.id));
     for (const id of ids) {
@@ -145,7 +149,7 @@ export class RefineStreamer {
       this.failures.set(b.id, (this.failures.get(b.id) ?? 0) + 1);
       this.counters.failed++;
       console.warn(`refine/${b.id}.drc: timed out`);
-      this.onChange();
+      this.pump();
     }, FETCH_TIMEOUT_MS);
     const run = async () => {
       const got = await this.fetchBlock(b.id, ctl.signal);
@@ -154,7 +158,7 @@ export class RefineStreamer {
         this.inFlight.delete(b.id);
         this.counters.busyRetries++;
         this.notBefore = Math.max(this.notBefore, performance.now() + got.retryAfterMs);
-        setTimeout(() => this.onChange(), got.retryAfterMs);
+        setTimeout(() => this.pump(), got.retryAfterMs);
         return;
       }
       const bytes = got ? got.byteLength : 0; // before the decoder takes the buffer
@@ -163,7 +167,7 @@ export class RefineStreamer {
       this.inFlight.delete(b.id);
       this.counters.bytesFetched += bytes;
       this.accept(b, t);
-      this.onChange();
+      this.pump();
     };
     run()
       .catch((err: unknown) => {
@@ -172,9 +176,17 @@ export class RefineStreamer {
         this.failures.set(b.id, (this.failures.get(b.id) ?? 0) + 1);
         this.counters.failed++;
         console.warn(`refine/${b.id}.drc:`, err instanceof Error ? err.message : err);
-        this.onChange();
+        this.pump();
       })
       .finally(() => clearTimeout(timer));
+  }
+
+  // A fetch settled (or a Retry-After ran out): choose again for the last view and start what it
+  // wants now (its children may have become candidates), then ask for a redraw.
+  private pump(): void {
+    if (this.disposed) return;
+    if (this.lastView) this.update(this.lastView, this.lastBudget);
+    this.onChange();
   }
 
   private accept(b: Block, t: DecodedTile | null): void {
