@@ -219,8 +219,12 @@ if(TARGET stipple_web)
            COMMAND ${STIPPLE_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/tiles_viewer.test.mjs)
   set_tests_properties(browser_tiles_viewer PROPERTIES LABELS browser ENVIRONMENT "${browser_env}"
                        SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
-  # Tone under zoom in the browser (issue 13): browser/deep_zoom.test.mjs is not registered yet:
-  # the viewer's refinement stalls at level 4 (docs/BENCHMARKS.md "Tone under zoom"); run it by hand.
+  # Tone under zoom in the browser (issue 13): refinement blocks streamed from the server, the ink
+  # of the same patch at distances 6 to 1.1 (docs/BENCHMARKS.md "Tone under zoom").
+  add_test(NAME browser_deep_zoom
+           COMMAND ${STIPPLE_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/deep_zoom.test.mjs)
+  set_tests_properties(browser_deep_zoom PROPERTIES LABELS browser ENVIRONMENT "${browser_env}"
+                       SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
 endif()
 
 # Integration tests: the built stipple-server, stipple-worker and stipple over real HTTP on

@@ -46,19 +46,35 @@ async function viewerRadius(page) {
   });
 }
 
-// Moves the camera to d unit radii and waits until the tiles and the refinement the view wants
-// are resident.
+// A compact line of the refinement streamer's counters (RefineStats), logged whenever they change.
+function refineLine(r) {
+  if (!r) return 'refinement: none';
+  return `wanted ${r.wanted.length} missing ${r.missing.length} inFlight ${r.inFlight} fetched ${r.fetched} failed ${r.failed} busy ${r.busyRetries} aborted ${r.aborted} perLevel ${JSON.stringify(r.perLevel)}`;
+}
+
+// Moves the camera to d unit radii, draws one frame (the streamers choose for the new view), then
+// waits, without drawing, until the tiles and the refinement the view wants are resident. The wait
+// must not draw: on SwiftShader a frame of 100,000 stipples takes seconds under load, and a frame
+// per poll queued GPU work faster than it ran, blocking the page (the "stall at level 4").
 async function inkAt(page, d, refine, radius) {
-  await page.evaluate((dist) => window.stippler.setCamera({ azimuth: 0, elevation: 0, distance: dist }), d / radius);
-  await page.waitForFunction(
-    (want) => {
-      window.stippler.renderNow();
+  await page.evaluate((dist) => {
+    window.stippler.setCamera({ azimuth: 0, elevation: 0, distance: dist });
+    window.stippler.renderNow();
+  }, d / radius);
+  let last = '';
+  const t0 = Date.now();
+  for (;;) {
+    const s = await page.evaluate(() => {
       const t = window.stippler.tiles();
-      return t.idle && (!want || (t.refine !== null && t.refine.idle));
-    },
-    refine,
-    { timeout: 300000, polling: 250 },
-  );
+      return { idle: t.idle, refine: t.refine };
+    });
+    const line = refineLine(s.refine);
+    if (line !== last) console.log(`  d ${d} +${((Date.now() - t0) / 1000).toFixed(1)} s: tiles ${s.idle ? 'idle' : 'busy'}, ${line}`);
+    last = line;
+    if (s.idle && (!refine || (s.refine !== null && s.refine.idle))) break;
+    if (Date.now() - t0 > 240000) throw new Error(`distance ${d}: the view never settled (${line})`);
+    await new Promise((r) => setTimeout(r, 250));
+  }
   return page.evaluate((half) => {
     const st = window.stippler.renderNow();
     const s = window.stippler.stats();
@@ -68,26 +84,24 @@ async function inkAt(page, d, refine, radius) {
   }, patchHalfSide(d, await page.evaluate(() => window.stippler.stats().height)));
 }
 
-// One page per distance, opened at that view (moving one page's camera through the distances
-// stalled the refinement requests in this session: see docs/BENCHMARKS.md "Tone under zoom").
-// 320 x 320 (the C++ measurement draws 256 x 256): the blocks a view needs grow with its pixels.
+// One page per mode, zoomed in through the distances (the blocks of a far view stay resident for
+// the nearer ones, as when a user zooms). SIZE x SIZE pixels: the blocks a view needs, and the
+// software GPU's frame time, grow with its pixels.
+const SIZE = Number(process.env.STIPPLE_DEEP_ZOOM_SIZE ?? 256);
 async function zoom(refine) {
+  const page = await newPage(stack.browser, { width: SIZE, height: SIZE });
+  await page.goto(`${stack.base}/#/jobs/${id}?az=0&el=0&dist=6${refine ? '' : '&refine=0'}`, { timeout: 120000 });
+  await page.waitForFunction(() => window.stippler && (window.stippler.ready || window.stippler.error), null, { timeout: 120000 });
+  assert.equal(await page.evaluate(() => window.stippler.error), null);
+  const radius = await viewerRadius(page);
+  assert.ok(radius > 0.99 && radius < 2, `viewer radius ${radius}`);
   const out = [];
-  let radius = 0;
   for (const d of DISTANCES) {
-    const page = await newPage(stack.browser, { width: 320, height: 320 });
-    const dist = radius ? d / radius : 6;
-    await page.goto(`${stack.base}/#/jobs/${id}?az=0&el=0&dist=${dist}${refine ? '' : '&refine=0'}`);
-    await page.waitForFunction(() => window.stippler && (window.stippler.ready || window.stippler.error), null, { timeout: 120000 });
-    assert.equal(await page.evaluate(() => window.stippler.error), null);
-    if (!radius) {
-      radius = await viewerRadius(page);
-      assert.ok(radius > 0.99 && radius < 2, `viewer radius ${radius}`);
-    }
-    out.push({ d, ...(await inkAt(page, d, refine, radius)) });
-    assert.deepEqual(page.errors, []);
-    await page.close();
+    const t0 = Date.now();
+    out.push({ d, ...(await inkAt(page, d, refine, radius)), seconds: (Date.now() - t0) / 1000 });
   }
+  assert.deepEqual(page.errors, []);
+  await page.close();
   return out;
 }
 
@@ -95,7 +109,7 @@ describe('tone under zoom in the browser (refinement blocks)', () => {
   it('holds the ink of the centre patch within 15% of the ink at distance 6', async () => {
     const withRefine = await zoom(true);
     for (const r of withRefine)
-      console.log(`distance ${r.d}: ink ${r.ink.toFixed(3)}, drawn ${r.points}, resident ${r.resident}, refinement ${JSON.stringify({ blocks: r.refine.residentBlocks, points: r.refine.residentPoints, deepest: r.refine.deepestDrawn, bytes: r.refine.bytesFetched, busy: r.refine.busyRetries })}`);
+      console.log(`distance ${r.d}: ink ${r.ink.toFixed(3)} (${(100 * (r.ink / withRefine[0].ink - 1)).toFixed(1)}%), ${r.seconds.toFixed(1)} s, drawn ${r.points}, resident ${r.resident}, refinement ${JSON.stringify({ blocks: r.refine.residentBlocks, points: r.refine.residentPoints, deepest: r.refine.deepestDrawn, bytes: r.refine.bytesFetched, busy: r.refine.busyRetries, failed: r.refine.failed })}`);
     const flat = await zoom(false);
     console.log(`without refinement: ${flat.map((r) => `${r.d}: ${r.ink.toFixed(3)}`).join(', ')}`);
     const ink6 = withRefine[0].ink;
