@@ -128,4 +128,23 @@ describe('refinement streamer', () => {
     expect(h.asked.length).toBe(2);
     expect(st.idle).toBe(true);
   });
+
+  it('draws only the resident blocks whose stipples can reach the screen', async () => {
+    const h = harness(ix);
+    h.s.update(VIEW, 1_000_000);
+    await drain(h, empty, () => h.s.update(VIEW, 1_000_000));
+    let calls = 0;
+    const gl = { drawArraysInstanced: () => calls++ } as unknown as WebGL2RenderingContext;
+    const attr = () => {};
+    const all = h.s.draw(gl, attr, VIEW, false)[1];
+    expect(all).toBe(calls);
+    expect(all).toBeGreaterThan(4);
+    calls = 0;
+    // Only the half-space x > 0 is on screen now (the selection is unchanged: the same view).
+    const right: TileView = { ...VIEW, boxVisible: (_lo, hi) => hi[0] > 0 };
+    const some = h.s.draw(gl, attr, right, false)[1];
+    expect(some).toBeGreaterThan(0);
+    expect(some).toBeLessThan(all);
+    expect(h.s.draw(gl, attr, { ...VIEW, boxVisible: () => false }, false)[1]).toBe(0);
+  });
 });

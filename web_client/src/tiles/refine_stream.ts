@@ -8,11 +8,23 @@
 import type { DecodedTile } from './decode_tile';
 import { blockWanted, childBlocks, makeBlock, type Block, type RefineIndex } from './refine';
 import { drawCount, type TileView } from './selection';
+import type { Vec3 } from './tile_index';
 import { radiusThreshold } from '../lod';
 
 const MAX_IN_FLIGHT = 2;
 const MAX_FAILURES = 3;
 const FETCH_TIMEOUT_MS = 120_000; // a block that takes longer is dropped and asked again (a failure)
+const DRAW_MARGIN_PX = 32; // a stipple reaches at most this far out of its point's pixel
+
+// Whether any stipple of block b can land on screen: its box grown by R and DRAW_MARGIN_PX (at
+// its farthest depth) meets the frustum. The selection keeps such blocks resident (its margin is
+// wider, for small moves); drawing them would only cost vertex work, on a software GPU seconds.
+function onScreen(b: Block, R: number, view: TileView): boolean {
+  if (!view.boxVisible) return true;
+  const far = Math.hypot(...[0, 1, 2].map((a) => Math.max(Math.abs(b.lo[a] - view.eye[a]), Math.abs(b.hi[a] - view.eye[a]))));
+  const m = R + (DRAW_MARGIN_PX * far) / view.focalPx;
+  return view.boxVisible(b.lo.map((v) => v - m) as Vec3, b.hi.map((v) => v + m) as Vec3);
+}
 
 // null: the block has no points (204).
 export type BlockFetcher = (id: string, signal: AbortSignal) => Promise<ArrayBuffer | null | { retryAfterMs: number }>;
@@ -221,6 +233,7 @@ export class RefineStreamer {
     for (const w of this.wanted) {
       const r = this.resident.get(w.block.id);
       if (!r || r.points === 0 || (w.block.parent && !this.resident.has(w.block.parent))) continue;
+      if (!onScreen(w.block, this.index.levels[w.block.level - 1].radius, view)) continue;
       const count = drawCount(r.radius, radiusThreshold(view.rMinPx, w.depth, view.focalPx));
       if (count === 0) continue;
       attr('a_position', r.buffers[0], 3, false);
