@@ -54,6 +54,7 @@ struct Flags {
   int events_poll_ms = 200;
   fs::path render_bin;
   int render_concurrency = 2;
+  int64_t refine_cache_bytes = int64_t(512) << 20;  // cached refinement blocks, all jobs (LRU)
   int max_connections = 4096;
   int head_timeout_ms = 10000;      // first byte to end of a request head; 408 after
   int idle_timeout_ms = 5000;       // a kept-alive connection waiting for its next request
@@ -86,6 +87,8 @@ void add_flags(CLI::App& app, Flags& f) {
   flags::add_int(app, "--events-poll-ms", f.events_poll_ms, 10, 10000, "SSE store poll period");
   app.add_option("--render-bin", f.render_bin, "the stipple binary for on-demand views");
   flags::add_int(app, "--render-concurrency", f.render_concurrency, 0, 64, "views at once");
+  flags::add_int(app, "--refine-cache-bytes", f.refine_cache_bytes, 0, int64_t(1) << 50,
+                 "bytes of cached refinement blocks (all jobs; least recently used go first)");
   flags::add_int(app, "--max-connections", f.max_connections, 1, 1 << 20, "open connections");
   flags::add_int(app, "--head-timeout-ms", f.head_timeout_ms, 100, 600000, "request head deadline");
   flags::add_int(app, "--idle-timeout-ms", f.idle_timeout_ms, 100, 600000, "kept-alive idle limit");
@@ -352,6 +355,7 @@ int run(int argc, char** argv) {
     rp.binary = render;
     rp.cache_dir = vp.cache_dir;
     rp.max_concurrent = std::max(1, f.render_concurrency);
+    rp.max_cache_bytes = f.refine_cache_bytes;
     refiner = std::make_unique<server::BlockRefiner>(rp);
     ap.refiner = refiner.get();
   }

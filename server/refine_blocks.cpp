@@ -10,6 +10,7 @@
 #include <fstream>
 #include <iterator>
 #include <system_error>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -34,7 +35,62 @@ std::string slurp(const fs::path& p) {
   return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
 }
 
+constexpr int64_t kMinFileBytes = 4096;  // what an empty or small file costs the disk
+
+int64_t cost(const fs::path& p) {
+  std::error_code ec;
+  const auto n = fs::file_size(p, ec);
+  return std::max<int64_t>(ec ? 0 : int64_t(n), kMinFileBytes);
+}
+
+bool is_refinement_block(const fs::path& p) { return p.extension() == ".drc"; }
+
 }  // namespace
+
+BlockRefiner::BlockRefiner(BlockRefinerParams params) : params_(std::move(params)) {
+  // Blocks cached by an earlier run count too, the least recently modified first out.
+  std::vector<std::pair<fs::file_time_type, fs::path>> found;
+  std::error_code ec;
+  for (const auto& job : fs::directory_iterator(params_.cache_dir, ec)) {
+    std::error_code jec;
+    for (const auto& e : fs::directory_iterator(job.path() / "refine", jec))
+      if (e.is_regular_file(jec) && is_refinement_block(e.path()))
+        found.emplace_back(e.last_write_time(jec), e.path());
+  }
+  std::sort(found.begin(), found.end());
+  for (const auto& f : found) remember(f.second, true);
+}
+
+int64_t BlockRefiner::cached_bytes() const {
+  std::lock_guard lock(cache_mu_);
+  return cached_bytes_;
+}
+
+void BlockRefiner::remember(const fs::path& file, bool fresh) {
+  std::lock_guard lock(cache_mu_);
+  const std::string key = file.string();
+  if (auto it = cached_.find(key); it != cached_.end()) {
+    lru_.splice(lru_.begin(), lru_, it->second);  // used again
+    if (!fresh) return;
+    cached_bytes_ -= it->second->bytes;  // made again (it had been removed behind our back)
+    it->second->bytes = cost(file);
+    cached_bytes_ += it->second->bytes;
+  } else {
+    lru_.push_front({key, cost(file)});
+    cached_[key] = lru_.begin();
+    cached_bytes_ += lru_.front().bytes;
+  }
+  // Evict from the cold end; the newest block stays even when it alone is over the cap. A file
+  // already gone (its job deleted) only leaves the count.
+  while (cached_bytes_ > params_.max_cache_bytes && lru_.size() > 1) {
+    const Cached& old = lru_.back();
+    std::error_code ec;
+    fs::remove(old.path, ec);
+    cached_bytes_ -= old.bytes;
+    cached_.erase(old.path);
+    lru_.pop_back();
+  }
+}
 
 BlockAddress parse_block_address(const std::string& id) {
   int64_t v[4] = {0, 0, 0, 0};
@@ -59,7 +115,10 @@ BlockAddress parse_block_address(const std::string& id) {
 fs::path BlockRefiner::make(const fs::path& out, const fs::path& result_dir,
                             const std::vector<std::string>& args) {
   std::error_code ec;
-  if (fs::exists(out, ec)) return out;
+  if (fs::exists(out, ec)) {
+    if (is_refinement_block(out)) remember(out, false);
+    return out;
+  }
   // Count ourselves in first, so that two racing requests cannot both pass the bound.
   if (running_.fetch_add(1) >= params_.max_concurrent) {
     running_.fetch_sub(1);
@@ -104,6 +163,7 @@ fs::path BlockRefiner::make(const fs::path& out, const fs::path& result_dir,
   }
   fs::rename(tmp, out, ec);
   if (ec) fail(500, "cannot store the refinement");
+  if (is_refinement_block(out)) remember(out, true);
   return out;
 }
 
@@ -111,8 +171,8 @@ fs::path BlockRefiner::index(const std::string& job_id, const fs::path& result_d
   return make(params_.cache_dir / job_id / "refine" / "index.json", result_dir, {"--index"});
 }
 
-fs::path BlockRefiner::block(const std::string& job_id, const fs::path& result_dir,
-                             const BlockAddress& b) {
+std::string BlockRefiner::block(const std::string& job_id, const fs::path& result_dir,
+                                const BlockAddress& b) {
   // Checked against the job's own grid before any path or child sees the numbers.
   const nlohmann::json ix = nlohmann::json::parse(slurp(index(job_id, result_dir)), nullptr, false);
   if (ix.is_discarded() || !ix.contains("levels") || !ix["levels"].is_array())
@@ -128,7 +188,18 @@ fs::path BlockRefiner::block(const std::string& job_id, const fs::path& result_d
   if (b.x >= n || b.y >= n || b.z >= n)
     fail(404, "block " + id + ": coordinates at level " + std::to_string(b.level) + " are 0.." +
                   std::to_string(n - 1));
-  return make(params_.cache_dir / job_id / "refine" / (id + ".drc"), result_dir, {"--block", id});
+  // Opened, the file is ours even if another request evicts it now; evicted between make() and
+  // the open, it is made again (the same bytes).
+  const fs::path out = params_.cache_dir / job_id / "refine" / (id + ".drc");
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    make(out, result_dir, {"--block", id});
+    std::ifstream f(out, std::ios::binary);
+    if (!f) continue;
+    std::string body{std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+    if (f.bad()) break;
+    return body;
+  }
+  fail(500, "block " + id + ": the refinement cache lost it while it was read");
 }
 
 }  // namespace stipple::server

@@ -43,21 +43,20 @@ void get_refine(const Request& req, Response& res, queue::JobStore& store, const
   const std::string id = req.matches[1], name = req.matches[2];
   const fs::path dir = refinable_job(store, id);
   if (!p.refiner) raise(503, "refinement is off on this server");
-  fs::path path;
+  std::string body;
   try {
     if (name == "index.json") {
-      path = p.refiner->index(id, dir);
+      const fs::path path = p.refiner->index(id, dir);
+      std::ifstream f(path, std::ios::binary);
+      body.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+      if (!f.good() && !f.eof()) raise(500, "refinement index of job " + id + " is unreadable");
     } else {
-      const BlockAddress b = parse_block_address(name.substr(0, name.size() - 4));
-      path = p.refiner->block(id, dir, b);
+      body = p.refiner->block(id, dir, parse_block_address(name.substr(0, name.size() - 4)));
     }
   } catch (const HttpProblem& e) {
     if (e.problem().status == 503) res.set_header("Retry-After", "1");
     throw;
   }
-  std::ifstream f(path, std::ios::binary);
-  std::string body{std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-  if (!f.good() && !f.eof()) raise(500, "refinement file of job " + id + " is unreadable");
   std::string etag(1, '"');  // appended piecewise: GCC 12 warns falsely (-Wrestrict)
   etag.append(queue::sha256_hex(body)).push_back('"');
   res.set_header("ETag", etag);

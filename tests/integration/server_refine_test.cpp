@@ -2,10 +2,16 @@
 // /v1/jobs/{id}/refine/index.json and /v1/jobs/{id}/refine/<k>-<x>-<y>-<z>.drc are computed by a
 // child `stipple refine`, equal the CLI's bytes, are immutable (strong ETag = SHA-256, 304), an
 // empty block is 204, bad ids are 4xx problem+json, and refinements beyond the concurrency bound
-// answer 503 with Retry-After. Runs against SQLite and, with the .postgresql suffix, PostgreSQL.
+// answer 503 with Retry-After, and the cached blocks stay under --refine-cache-bytes (an evicted
+// block is computed again, byte-identical). Runs against SQLite and, with the .postgresql suffix,
+// PostgreSQL.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
+#include <list>
+#include <map>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -151,6 +157,83 @@ TEST_F(ServerRefineTest, RefinementsBeyondTheBoundAnswer503WithRetryAfter) {
   EXPECT_EQ(other.load(), 0);
   EXPECT_GE(ok.load(), 1);
   EXPECT_GE(busy.load(), 1);
+}
+
+// The block files in a job's refinement cache folder, and their bytes.
+std::set<std::string> cached_blocks(const fs::path& dir, int64_t& bytes) {
+  std::set<std::string> out;
+  bytes = 0;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().extension() == ".drc") {
+      out.insert(e.path().stem().string());
+      bytes += int64_t(e.file_size());
+    }
+  return out;
+}
+
+// The cache as documented: least recently used first out, a file counts at least 4096 bytes, the
+// block just used always stays.
+struct LruModel {
+  int64_t cap;
+  std::list<std::pair<std::string, int64_t>> lru;  // most recent first
+  void use(const std::string& id, size_t size) {
+    lru.remove_if([&](const auto& e) { return e.first == id; });
+    lru.emplace_front(id, std::max<int64_t>(int64_t(size), 4096));
+    int64_t sum = 0;
+    for (const auto& e : lru) sum += e.second;
+    while (sum > cap && lru.size() > 1) {
+      sum -= lru.back().second;
+      lru.pop_back();
+    }
+  }
+  std::set<std::string> ids() const {
+    std::set<std::string> out;
+    for (const auto& e : lru) out.insert(e.first);
+    return out;
+  }
+};
+
+TEST_F(ServerRefineTest, TheBlockCacheStaysUnderItsByteCapAndRecomputesEvictedBlocks) {
+  const int64_t cap = 60000;  // two or three blocks of the 12,000-point sphere
+  ServerProcess& s =
+      start({"--render-bin", STIPPLE_CLI_BIN, "--refine-cache-bytes", std::to_string(cap)});
+  const std::string id = sphere_job();
+  const std::string base = "/v1/jobs/" + id + "/refine/";
+  const fs::path cache = dir_ / "data" / "cache" / id / "refine";
+  auto c = s.client();
+  auto ix = c.Get((base + "index.json").c_str());
+  ASSERT_TRUE(ix && ix->status == 200);
+  const nlohmann::json index = nlohmann::json::parse(ix->body);
+  std::vector<std::string> ids;
+  for (const auto& b : index["level1_blocks"])
+    ids.push_back("1-" + std::to_string(b[0].get<int>()) + "-" + std::to_string(b[1].get<int>()) +
+                  "-" + std::to_string(b[2].get<int>()));
+  std::map<std::string, std::string> body, etag;
+  LruModel model{cap, {}};
+  int64_t total = 0, bytes = 0;
+  auto get = [&](const std::string& b) {
+    auto r = c.Get((base + b + ".drc").c_str());
+    ASSERT_TRUE(r && (r->status == 200 || r->status == 204)) << b;
+    if (body.count(b)) {  // asked before (and maybe evicted and made again): the same bytes
+      EXPECT_EQ(r->body, body[b]) << b;
+      EXPECT_EQ(r->get_header_value("ETag"), etag[b]) << b;
+    } else {
+      total += int64_t(r->body.size());
+    }
+    body[b] = r->body;
+    etag[b] = r->get_header_value("ETag");
+    model.use(b, r->body.size());
+    EXPECT_EQ(cached_blocks(cache, bytes), model.ids()) << "after " << b;
+    EXPECT_LE(bytes, std::max<int64_t>(cap, int64_t(r->body.size()))) << "after " << b;
+  };
+  for (const std::string& b : ids) get(b);
+  ASSERT_GT(total, 2 * cap) << "the test needs more blocks than the cap holds";
+  ASSERT_FALSE(fs::exists(cache / (ids[0] + ".drc")));  // the least recently used went first
+  EXPECT_TRUE(fs::exists(cache / "index.json"));        // the index is never evicted
+  get(ids[0]);      // evicted: made again, byte-identical (same ETag)
+  get(ids.back());  // a cache hit: the most recently used now
+  get(ids[1]);      // made again: evicts from the cold end, not the block just hit
+  get(ids[ids.size() / 2]);
 }
 
 }  // namespace
