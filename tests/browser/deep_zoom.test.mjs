@@ -87,7 +87,7 @@ async function inkAt(page, d, refine, radius) {
 // One page per mode, zoomed in through the distances (the blocks of a far view stay resident for
 // the nearer ones, as when a user zooms). SIZE x SIZE pixels: the blocks a view needs, and the
 // software GPU's frame time, grow with its pixels.
-const SIZE = Number(process.env.STIPPLE_DEEP_ZOOM_SIZE ?? 256);
+const SIZE = Number(process.env.STIPPLE_DEEP_ZOOM_SIZE ?? 160);
 async function zoom(refine) {
   const page = await newPage(stack.browser, { width: SIZE, height: SIZE });
   await page.goto(`${stack.base}/#/jobs/${id}?az=0&el=0&dist=6${refine ? '' : '&refine=0'}`, { timeout: 120000 });
@@ -99,6 +99,7 @@ async function zoom(refine) {
   for (const d of DISTANCES) {
     const t0 = Date.now();
     out.push({ d, ...(await inkAt(page, d, refine, radius)), seconds: (Date.now() - t0) / 1000 });
+    console.log(`${refine ? 'refine' : 'refine=0'} distance ${d}: ink ${out.at(-1).ink.toFixed(3)}, drawn ${out.at(-1).points}, ${out.at(-1).seconds.toFixed(1)} s`);
   }
   assert.deepEqual(page.errors, []);
   await page.close();
