@@ -2,15 +2,29 @@
 // point budget, fetched coarse first then nearest first, at most MAX_IN_FLIGHT at once (the
 // server refines two at a time by default), cancelled when no longer wanted, evicted least
 // recently wanted first. Nothing here waits: a busy server (503) is asked again after its
-// Retry-After, and a fetch resolves into an upload between frames.
+// Retry-After, and a fetch resolves into an upload between frames. The next fetches start when
+// one settles (against the last view), not at the next frame: a slow frame (seconds on a software
+// GPU) must not throttle the pipeline to one block per frame.
 import type { DecodedTile } from './decode_tile';
 import { blockWanted, childBlocks, makeBlock, type Block, type RefineIndex } from './refine';
 import { drawCount, type TileView } from './selection';
+import type { Vec3 } from './tile_index';
 import { radiusThreshold } from '../lod';
 
 const MAX_IN_FLIGHT = 2;
 const MAX_FAILURES = 3;
 const FETCH_TIMEOUT_MS = 120_000; // a block that takes longer is dropped and asked again (a failure)
+const DRAW_MARGIN_PX = 32; // a stipple reaches at most this far out of its point's pixel
+
+// Whether any stipple of block b can land on screen: its box grown by R and DRAW_MARGIN_PX (at
+// its farthest depth) meets the frustum. The selection keeps such blocks resident (its margin is
+// wider, for small moves); drawing them would only cost vertex work, on a software GPU seconds.
+function onScreen(b: Block, R: number, view: TileView): boolean {
+  if (!view.boxVisible) return true;
+  const far = Math.hypot(...[0, 1, 2].map((a) => Math.max(Math.abs(b.lo[a] - view.eye[a]), Math.abs(b.hi[a] - view.eye[a]))));
+  const m = R + (DRAW_MARGIN_PX * far) / view.focalPx;
+  return view.boxVisible(b.lo.map((v) => v - m) as Vec3, b.hi.map((v) => v + m) as Vec3);
+}
 
 // null: the block has no points (204).
 export type BlockFetcher = (id: string, signal: AbortSignal) => Promise<ArrayBuffer | null | { retryAfterMs: number }>;
@@ -55,6 +69,7 @@ export class RefineStreamer {
   private wanted: { block: Block; depth: number }[] = [];
   private perLevel: [number, number][] = [];
   private lastView: TileView | null = null;
+  private lastBudget = 0;
   private frame = 0;
   private counters = { fetched: 0, bytesFetched: 0, busyRetries: 0, aborted: 0, evicted: 0, failed: 0, drawnPoints: 0, deepestDrawn: 0 };
   private disposed = false;
@@ -105,6 +120,7 @@ export class RefineStreamer {
   // Chooses the wanted blocks, cancels and evicts what is not wanted, starts fetches.
   update(view: TileView, budget: number): void {
     this.frame++;
+    this.lastBudget = budget;
     this.wanted = this.select(view, budget);
     const ids = new Set(this.wanted.map((w) => w.block.id));
     for (const id of ids) {
@@ -145,7 +161,7 @@ export class RefineStreamer {
       this.failures.set(b.id, (this.failures.get(b.id) ?? 0) + 1);
       this.counters.failed++;
       console.warn(`refine/${b.id}.drc: timed out`);
-      this.onChange();
+      this.pump();
     }, FETCH_TIMEOUT_MS);
     const run = async () => {
       const got = await this.fetchBlock(b.id, ctl.signal);
@@ -154,7 +170,7 @@ export class RefineStreamer {
         this.inFlight.delete(b.id);
         this.counters.busyRetries++;
         this.notBefore = Math.max(this.notBefore, performance.now() + got.retryAfterMs);
-        setTimeout(() => this.onChange(), got.retryAfterMs);
+        setTimeout(() => this.pump(), got.retryAfterMs);
         return;
       }
       const bytes = got ? got.byteLength : 0; // before the decoder takes the buffer
@@ -163,7 +179,7 @@ export class RefineStreamer {
       this.inFlight.delete(b.id);
       this.counters.bytesFetched += bytes;
       this.accept(b, t);
-      this.onChange();
+      this.pump();
     };
     run()
       .catch((err: unknown) => {
@@ -172,9 +188,17 @@ export class RefineStreamer {
         this.failures.set(b.id, (this.failures.get(b.id) ?? 0) + 1);
         this.counters.failed++;
         console.warn(`refine/${b.id}.drc:`, err instanceof Error ? err.message : err);
-        this.onChange();
+        this.pump();
       })
       .finally(() => clearTimeout(timer));
+  }
+
+  // A fetch settled (or a Retry-After ran out): choose again for the last view and start what it
+  // wants now (its children may have become candidates), then ask for a redraw.
+  private pump(): void {
+    if (this.disposed) return;
+    if (this.lastView) this.update(this.lastView, this.lastBudget);
+    this.onChange();
   }
 
   private accept(b: Block, t: DecodedTile | null): void {
@@ -209,6 +233,7 @@ export class RefineStreamer {
     for (const w of this.wanted) {
       const r = this.resident.get(w.block.id);
       if (!r || r.points === 0 || (w.block.parent && !this.resident.has(w.block.parent))) continue;
+      if (!onScreen(w.block, this.index.levels[w.block.level - 1].radius, view)) continue;
       const count = drawCount(r.radius, radiusThreshold(view.rMinPx, w.depth, view.focalPx));
       if (count === 0) continue;
       attr('a_position', r.buffers[0], 3, false);
