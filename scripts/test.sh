@@ -11,9 +11,12 @@ jobs="$(nproc)"
 # 1. Dependencies.
 scripts/install-deps.sh --browser
 
-# 2-3. Release build, every test.
+# 2-3. Release build, every test. A unity build (as stage 4's): CI has no compiler cache, and
+# each source's share of httplib, nlohmann-json, OpenMesh and gtest is parsed once per unit
+# instead of once per source, for the compiler and for clang-tidy alike (scripts/clang-tidy.sh).
 build="${STIPPLE_BUILD_DIR:-build}"
-cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DSTIPPLE_BUILD_TESTS=ON
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DSTIPPLE_BUILD_TESTS=ON \
+      -DCMAKE_UNITY_BUILD=ON
 cmake --build "$build" -j "$jobs"
 ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 900
 
